@@ -1,0 +1,25 @@
+"""Shared fixtures."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def mpeg7_dir() -> Path:
+    """Folder of MPEG-7 silhouettes: env ``PLANARGRASP_DATA`` or ``<repo>/../shared/data/mpeg7``.
+
+    Missing folder: the test fails on CI (env ``CI=true``) and is skipped elsewhere.
+    """
+    folder = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+    if not folder.is_dir():
+        message = f"MPEG-7 data folder not found: {folder} (set PLANARGRASP_DATA)"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message)
+        pytest.skip(message)
+    return folder
