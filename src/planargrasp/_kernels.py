@@ -311,14 +311,23 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
             counts[(lo_bin[i] + w) % n_bins + 1] += 1
     for b in range(n_bins):
         counts[b + 1] += counts[b]
+    # Farthest control point of each span from the centre bounds the distance of any hit on it.
+    reach = np.zeros(n)
+    for i in range(n):
+        for k in range(4):
+            j = (i + k) % n
+            reach[i] = max(reach[i], np.hypot(ctrl[j, 0] - cx, ctrl[j, 1] - cy))
+    # Fill the bins in order of decreasing reach, so the kernel can stop early.
+    order = np.argsort(-reach)
     fill = counts[:-1].copy()
     spans = np.empty(counts[-1], dtype=np.int64)
-    for i in range(n):
+    for q in range(n):
+        i = order[q]
         for w in range(width[i]):
             b = (lo_bin[i] + w) % n_bins
             spans[fill[b]] = i
             fill[b] += 1
-    return counts, spans
+    return counts, spans, reach
 
 
 @njit(cache=True, parallel=True)
@@ -336,7 +345,7 @@ def outermost_hits_from_center(
     """
     cx = center[0]
     cy = center[1]
-    counts, spans = _span_bins(ctrl, cx, cy, n_bins)
+    counts, spans, reach = _span_bins(ctrl, cx, cy, n_bins)
     r = theta.shape[0]
     lam_out = np.full(r, np.nan)
     s_out = np.full(r, np.nan)
@@ -354,6 +363,8 @@ def outermost_hits_from_center(
         best_t = 0.0
         for q in range(counts[b], counts[b + 1]):
             i = spans[q]
+            if reach[i] * (1.0 + 1e-12) < best:
+                break  # spans are sorted by reach: none further on can be hit farther out
             ok, tol = _span_may_cross(ctrl, i, cx, cy, ux, uy)
             if not ok:
                 continue

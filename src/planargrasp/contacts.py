@@ -46,7 +46,7 @@ def _rays(spline: ClosedBSpline, origin: np.ndarray, theta: np.ndarray):
     """Kernel dispatch: one shared origin uses the angle-binned kernel."""
     if origin.shape == (2,):
         flat = np.ascontiguousarray(theta.reshape(-1))
-        n_bins = int(np.clip(4 * spline.n_ctrl, 64, 4096))
+        n_bins = int(np.clip(8 * spline.n_ctrl, 256, 8192))
         out = outermost_hits_from_center(spline.polys, spline.coef, origin, flat, n_bins)
         shape = theta.shape
     else:
