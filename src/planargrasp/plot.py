@@ -1,0 +1,488 @@
+"""Figures of the paper (Figs. 3, 4, 8-14): ``plot_*(..., ax=None)`` draws and returns the artist.
+
+Matplotlib is imported inside the functions (``pip install matplotlib``); with ``ax=None`` a new
+figure is made with `matplotlib.pyplot.subplots`, nothing is shown or saved. Angles are in
+radians, CCW from +x; shapes are drawn in their own (aligned) frame with equal axis scales.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planargrasp.contacts import contacts_from_rays
+from planargrasp.errors import InputError
+from planargrasp.maps import ClassAxis, class_axis, closure_partners, integrated_score, shape_set
+from planargrasp.spline import ClosedBSpline
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.axes import Axes
+    from matplotlib.collections import QuadMesh
+
+__all__ = [
+    "figure_maps",
+    "figure_parallel",
+    "figure_partners",
+    "plot_class",
+    "plot_contacts",
+    "plot_fit",
+    "plot_integrated",
+    "plot_map",
+    "plot_parallel",
+    "plot_parallel_map",
+    "plot_partners",
+    "plot_shape",
+]
+
+_PI_TICKS = (np.arange(5) * np.pi / 2, ["0", r"$\pi/2$", r"$\pi$", r"$3\pi/2$", r"$2\pi$"])
+_CMAP = "turbo"  # red = likely force closure, blue = unlikely, as in the paper's maps
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is not None:
+        return ax
+    try:
+        import matplotlib.pyplot as plt
+    except ImportError as err:  # pragma: no cover - matplotlib is a dependency
+        raise ImportError("plotting needs matplotlib: pip install matplotlib") from err
+    return plt.subplots()[1]
+
+
+def _radian_ticks(ax: Axes, which: str = "xy") -> None:
+    if "x" in which:
+        ax.set_xticks(*_PI_TICKS)
+    if "y" in which:
+        ax.set_yticks(*_PI_TICKS)
+
+
+def _outline(spline: ClosedBSpline, n: int = 400) -> np.ndarray:
+    p = spline.sample(n)
+    return np.vstack([p, p[:1]])
+
+
+def plot_shape(spline: ClosedBSpline, *, ax: Axes | None = None, **line_kw: Any) -> Axes:
+    """Outline of one shape (closed), equal aspect; ``line_kw`` goes to ``ax.plot``."""
+    ax = _axes(ax)
+    p = _outline(spline)
+    ax.plot(p[:, 0], p[:, 1], **{"color": "k", "lw": 1.0, **line_kw})
+    ax.set_aspect("equal")
+    return ax
+
+
+def plot_class(
+    shapes: Any,
+    *,
+    c: ArrayLike = (-0.5, 0.0, 0.5),
+    highlight: int | None = None,
+    axis: ClassAxis | None = None,
+    ax: Axes | None = None,
+) -> Axes:
+    """The aligned class, its second-moment ellipse, principal axes and centers (Figs. 3, 9).
+
+    Parameters
+    ----------
+    shapes : ShapeSet or sequence of ClosedBSpline / AlignedShape
+        Aligned shapes, all drawn in light gray.
+    c : (m,) array_like
+        Approach-center offsets in units of ``sqrt(lambda1)``: 0 is drawn as the star (center of
+        mass), ``-0.5`` as a triangle, ``+0.5`` as a pentagram (Fig. 9), others as dots.
+    highlight : int, optional
+        Index of a shape drawn in black (e.g. `planargrasp.maps.typical_shape`).
+    axis : ClassAxis, optional
+        Default: `planargrasp.maps.class_axis` of ``shapes``.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    from matplotlib.patches import Ellipse
+
+    ax = _axes(ax)
+    model = shape_set(shapes)
+    axis = class_axis(model) if axis is None else axis
+    splines = list(model.enumerate()[0])
+    for i, s in enumerate(splines):
+        p = _outline(s)
+        if i != highlight:
+            ax.plot(p[:, 0], p[:, 1], color="0.6", lw=0.6, alpha=0.7)
+    if highlight is not None:
+        p = _outline(splines[highlight])
+        ax.plot(p[:, 0], p[:, 1], color="k", lw=1.2, label="typical shape")
+    l1, l2 = np.sqrt(axis.eigenvalues)
+    angle = np.degrees(np.arctan2(axis.axis[1], axis.axis[0]))
+    ax.add_patch(
+        Ellipse(axis.center, 2 * l1, 2 * l2, angle=angle, fill=False, color="tab:blue", lw=1.5,
+                label=r"second moment ($1\sqrt{\lambda}$ ellipse)")
+    )  # fmt: skip
+    for vec, half in ((axis.axis, l1), (axis.minor, l2)):
+        ends = axis.center + np.outer([-1.2, 1.2], vec * half)
+        ax.plot(ends[:, 0], ends[:, 1], "--", color="tab:blue", lw=0.8)
+    c = np.atleast_1d(np.asarray(c, dtype=float))
+    pts = axis.centers(c)
+    marks = {0.0: ("*", "center of mass"), -0.5: ("^", r"$-\sqrt{\lambda_1}/2$"),
+             0.5: ("p", r"$+\sqrt{\lambda_1}/2$")}  # fmt: skip
+    other = [i for i, v in enumerate(c) if not any(np.isclose(v, m) for m in marks)]
+    if other:
+        ax.plot(pts[other, 0], pts[other, 1], ".", color="tab:red", ms=5,
+                label=f"approach centers ({len(c)})")  # fmt: skip
+    for value, (marker, label) in marks.items():
+        hit = np.flatnonzero(np.isclose(c, value))
+        if hit.size:
+            ax.plot(*pts[hit[0]], marker, color="tab:red", ms=11, mec="k", label=label)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"x (aligned, units of $\sqrt{\lambda_1}$)")
+    ax.set_ylabel("y")
+    ax.legend(fontsize="x-small", loc="lower left")
+    return ax
+
+
+def plot_fit(
+    image_mask: ArrayLike | None,
+    contour: Any,
+    spline: ClosedBSpline,
+    *,
+    pixel_size: float = 1.0,
+    ax: Axes | None = None,
+) -> Axes:
+    """A spline fit over its silhouette (Fig. 4): image, boundary chain, spline.
+
+    Parameters
+    ----------
+    image_mask : (H, W) array or None
+        The silhouette (bool mask or gray image, row 0 at the top); None draws no image.
+    contour : Contour or (N, 2) array
+        Boundary chain in the shape frame, ``x = col * pixel_size``,
+        ``y = (H - 1 - row) * pixel_size`` (blue dashed line).
+    spline : ClosedBSpline
+        The fit in the same frame (red line).
+    pixel_size : float
+        Length of a pixel in the shape frame.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib Axes
+    """
+    ax = _axes(ax)
+    points = np.asarray(getattr(contour, "points", contour), dtype=float)
+    if points.ndim != 2 or points.shape[-1] != 2:
+        raise InputError(f"expected (N, 2) points, got shape {points.shape}", source="contour")
+    if image_mask is not None:
+        image = np.asarray(image_mask, dtype=float)
+        if image.ndim != 2:
+            raise InputError(f"expected a 2-D image, got shape {image.shape}", source="image_mask")
+        h, w = image.shape
+        extent = (-0.5 * pixel_size, (w - 0.5) * pixel_size, -0.5 * pixel_size,
+                  (h - 0.5) * pixel_size)  # fmt: skip
+        ax.imshow(image, cmap="gray_r", vmin=0, vmax=max(1.0, image.max()) * 2.5,
+                  extent=extent, origin="upper", interpolation="nearest")  # fmt: skip
+    closed = np.vstack([points, points[:1]])
+    ax.plot(closed[:, 0], closed[:, 1], "--", color="tab:blue", lw=1.0, label="boundary chain")
+    p = _outline(spline, 4 * spline.n_ctrl)
+    ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=1.0, label=f"spline ({spline.n_ctrl} ctrl)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.legend(fontsize="x-small", loc="best")
+    return ax
+
+
+def plot_contacts(
+    spline: ClosedBSpline,
+    center: ArrayLike,
+    theta: ArrayLike,
+    *,
+    parallel: bool = False,
+    annotate: bool = True,
+    ax: Axes | None = None,
+) -> Axes:
+    """A shape with the contacts of the sampled finger directions (Figs. 10, 11, 14).
+
+    Each direction ``theta[i]`` is drawn as a thin line from ``center`` to its contact, labelled
+    ``i + 1``. With ``parallel`` the opposite jaw's contact (``theta[i] + pi``) is drawn too, with
+    the same label: only the pairs ``(i, i)`` are reachable by a parallel-jaw gripper.
+    """
+    ax = plot_shape(spline, ax=ax)
+    center = np.asarray(center, dtype=float)
+    theta = np.atleast_1d(np.asarray(theta, dtype=float))
+    sets = [(theta, "tab:green")] + ([(theta + np.pi, "tab:purple")] if parallel else [])
+    for angles, color in sets:
+        hit = contacts_from_rays(spline, center, angles)
+        for i, (p, ok) in enumerate(zip(hit.point, hit.hit, strict=True)):
+            if not ok:
+                continue
+            ax.plot([center[0], p[0]], [center[1], p[1]], color=color, lw=0.4, alpha=0.6)
+            ax.plot(*p, "o", color=color, ms=3)
+            if annotate:
+                offset = 0.12 * (p - center) / max(np.linalg.norm(p - center), 1e-12)
+                ax.annotate(str(i + 1), p + offset, fontsize=6, ha="center", va="center")
+    ax.plot(*center, "*", color="tab:red", ms=10, mec="k")
+    return ax
+
+
+def plot_map(ds: xr.Dataset, *, center: float, ax: Axes | None = None) -> QuadMesh:
+    """The probability map at one center over ``(theta1, theta2)`` (Figs. 10, 11).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Independent-gripper maps (`planargrasp.maps.probability_maps`).
+    center : float
+        Offset ``c`` (units of sqrt(lambda1)); the nearest center of ``ds`` is drawn.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib QuadMesh
+        The image, with a colorbar beside ``ax``.
+    """
+    if "theta2" not in ds["probability"].dims:
+        raise InputError("expected independent-gripper maps, got parallel-jaw maps", source="ds")
+    ax = _axes(ax)
+    sel = ds.sel(center=center, method="nearest")
+    mesh = _mesh(ax, ds["theta1"].values, ds["theta2"].values, sel["probability"].values.T)
+    ax.figure.colorbar(mesh, ax=ax, label="P(force closure)")
+    _radian_ticks(ax)
+    ax.set_xlabel(r"$\theta_1$ (rad)")
+    ax.set_ylabel(r"$\theta_2$ (rad)")
+    ax.set_title(f"c = {float(sel['center']):+.2f}" + r" $\sqrt{\lambda_1}$", fontsize="small")
+    ax.set_aspect("equal")
+    return mesh
+
+
+def _edges(theta: np.ndarray) -> np.ndarray:
+    """Cell edges of a uniform periodic grid starting at 0 (cells centred on the angles)."""
+    step = 2 * np.pi / theta.size
+    return np.append(theta - step / 2, theta[-1] + step / 2)
+
+
+def _mesh(ax: Axes, x: np.ndarray, y: np.ndarray, z: np.ndarray, **kw: Any) -> QuadMesh:
+    """pcolormesh on cell edges, y edges periodic too unless given explicitly."""
+    ye = kw.pop("y_edges", None)
+    ye = _edges(y) if ye is None else ye
+    return ax.pcolormesh(_edges(x), ye, z, cmap=_CMAP, vmin=0, vmax=1, shading="flat", **kw)
+
+
+def plot_parallel(
+    ds: xr.Dataset, *, centers: ArrayLike | None = None, ax: Axes | None = None
+) -> Axes:
+    """Parallel-jaw probability against the jaw direction ``theta1``, one curve per center.
+
+    The ``lower``/``upper`` interval is shaded. ``centers`` are offsets ``c`` (nearest ones are
+    drawn); default: all centers of ``ds``.
+    """
+    if "theta2" in ds["probability"].dims:
+        raise InputError("expected parallel-jaw maps, got independent-gripper maps", source="ds")
+    ax = _axes(ax)
+    cs = ds["center"].values if centers is None else np.atleast_1d(centers)
+    theta = ds["theta1"].values
+    for value in cs:
+        sel = ds.sel(center=value, method="nearest")
+        (line,) = ax.plot(theta, sel["probability"], lw=1.2,
+                          label=f"c = {float(sel['center']):+.2f}")  # fmt: skip
+        ax.fill_between(theta, sel["lower"], sel["upper"], color=line.get_color(), alpha=0.15,
+                        lw=0)  # fmt: skip
+    _radian_ticks(ax, "x")
+    ax.set_xlim(0, 2 * np.pi)
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel(r"jaw direction $\theta_1$ (rad; $\theta_2 = \theta_1 + \pi$)")
+    ax.set_ylabel("P(force closure)")
+    ax.legend(fontsize="x-small", title=r"center ($\sqrt{\lambda_1}$)", title_fontsize="x-small")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_parallel_map(ds: xr.Dataset, *, ax: Axes | None = None) -> QuadMesh:
+    """Parallel-jaw probability over jaw direction and approach center (Fig. 14), with colorbar."""
+    if "theta2" in ds["probability"].dims:
+        raise InputError("expected parallel-jaw maps, got independent-gripper maps", source="ds")
+    ax = _axes(ax)
+    c = ds["center"].values
+    if c.size > 1:
+        mid = (c[1:] + c[:-1]) / 2
+        c_edges = np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+    else:
+        c_edges = np.array([c[0] - 0.5, c[0] + 0.5])
+    mesh = _mesh(ax, ds["theta1"].values, c, ds["probability"].values, y_edges=c_edges)
+    ax.figure.colorbar(mesh, ax=ax, label="P(force closure)")
+    _radian_ticks(ax, "x")
+    ax.set_xlabel(r"jaw direction $\theta_1$ (rad)")
+    ax.set_ylabel(r"approach center c ($\sqrt{\lambda_1}$)")
+    return mesh
+
+
+def plot_integrated(
+    scores: Mapping[str, xr.DataArray | xr.Dataset],
+    *,
+    band: tuple[float, float] | None = (-0.2, 0.2),
+    ax: Axes | None = None,
+) -> Axes:
+    """Integrated probability (map mean) against the approach center, per class (Fig. 12).
+
+    Parameters
+    ----------
+    scores : mapping of label to DataArray or Dataset
+        ``integrated_score`` curves (dim ``center``), or map datasets to reduce.
+    band : (float, float), optional
+        Offsets range to shade (default: the paper's Fig. 12 range, our reading).
+    ax : matplotlib Axes, optional
+    """
+    ax = _axes(ax)
+    if band is not None:
+        ax.axvspan(*band, color="0.9", zorder=0, label=f"c in [{band[0]:g}, {band[1]:g}]")
+    markers = iter("os^Dv<>")
+    for label, curve in scores.items():
+        if "probability" in getattr(curve, "data_vars", {}):
+            curve = integrated_score(curve)
+        ax.plot(curve["center"], curve, marker=next(markers, "o"), ms=4, label=label)
+    ax.set_xlabel(r"approach center $c$ on the principal axis ($\sqrt{\lambda_1}$)")
+    ax.set_ylabel("mean P(force closure) over directions")
+    ax.legend(fontsize="small")
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_partners(
+    spline: ClosedBSpline,
+    center: ArrayLike,
+    theta1: float,
+    theta2: Sequence[float] | np.ndarray,
+    *,
+    mu: float = 1.0,
+    ax: Axes | None = None,
+) -> Axes:
+    """Second-finger contacts that close with a chosen first finger (Figs. 8, 13).
+
+    The first finger's contact is the square, the contacts of all sampled second-finger
+    directions are green points, those forming force closure with the first are triangles.
+    """
+    ax = plot_shape(spline, ax=ax)
+    center = np.asarray(center, dtype=float)
+    first, second, closes = closure_partners(spline, center, theta1, theta2, mu=mu)
+    pts = second.point[second.hit]
+    ax.plot(pts[:, 0], pts[:, 1], "o", color="tab:green", ms=3, label="approach contacts")
+    good = second.point[closes]
+    ax.plot(good[:, 0], good[:, 1], "^", color="tab:orange", mec="k", ms=7,
+            label=f"force-closure partners ({int(closes.sum())})")  # fmt: skip
+    ax.plot(*first.point, "s", color="tab:red", mec="k", ms=9, label="first finger")
+    ax.plot(*center, "*", color="k", ms=8)
+    ax.legend(fontsize="x-small", loc="lower left")
+    return ax
+
+
+# ---------------------------------------------------------------------- composite figures
+def _figure(fig: Any, figsize: tuple[float, float]) -> Any:
+    """A new `matplotlib.figure.Figure` (not registered with pyplot) unless one is given."""
+    if fig is not None:
+        return fig
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, layout="constrained")
+
+
+def figure_maps(
+    ds: xr.Dataset,
+    spline: ClosedBSpline,
+    *,
+    c: Sequence[float] = (-0.5, 0.0, 0.5),
+    n_directions: int = 21,
+    title: str | None = None,
+    fig: Any = None,
+) -> Any:
+    """Maps at a few centers beside a typical shape with the sampled contacts (Figs. 10, 11).
+
+    Row ``r``: the shape with the contacts of ``n_directions`` directions ``2 pi k / n``
+    (the paper: 21, about 0.3 rad) from center ``c[r]``, and the map at that center.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    fig = _figure(fig, (7.5, 3.0 * len(c)))
+    axes = fig.subplots(len(c), 2, squeeze=False, width_ratios=[1, 1.15])
+    theta = 2 * np.pi * np.arange(n_directions) / n_directions
+    for row, value in zip(axes, c, strict=True):
+        sel = ds.sel(center=value, method="nearest")
+        center = (float(sel["center_x"]), float(sel["center_y"]))
+        plot_contacts(spline, center, theta, ax=row[0])
+        row[0].set_title(f"contacts from c = {float(sel['center']):+.2f}", fontsize="small")
+        plot_map(ds, center=value, ax=row[1])
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def figure_partners(
+    spline: ClosedBSpline,
+    center: ArrayLike,
+    *,
+    mu: float = 1.0,
+    n_directions: int = 21,
+    theta1: Sequence[float] | None = None,
+    title: str | None = None,
+    fig: Any = None,
+) -> Any:
+    """Case I / case II: two first-finger choices and their closing partners (Figs. 8, 13).
+
+    By default case I is the first-finger direction (of ``n_directions``) with the most
+    force-closure partners, case II the one with the fewest but at least one: both are
+    feasible in a standard analysis, case I survives more perturbations.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    theta = 2 * np.pi * np.arange(n_directions) / n_directions
+    if theta1 is None:
+        counts = np.array([closure_partners(spline, center, t, theta, mu=mu)[2].sum()
+                           for t in theta])  # fmt: skip
+        feasible = np.flatnonzero(counts > 0)
+        if feasible.size == 0:
+            raise InputError("no first-finger direction has a force-closure partner", source="mu")
+        theta1 = (theta[feasible[np.argmax(counts[feasible])]],
+                  theta[feasible[np.argmin(counts[feasible])]])  # fmt: skip
+    fig = _figure(fig, (3.6 * len(theta1), 4.2))
+    axes = fig.subplots(1, len(theta1), squeeze=False)[0]
+    for k, (ax, t) in enumerate(zip(axes, theta1, strict=True)):
+        plot_partners(spline, center, t, theta, mu=mu, ax=ax)
+        ax.set_title(f"case {'I' * (k + 1)}: " + r"$\theta_1$" + f" = {t:.2f} rad",
+                     fontsize="small")  # fmt: skip
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def figure_parallel(
+    ds: xr.Dataset,
+    spline: ClosedBSpline,
+    *,
+    c: Sequence[float] = (-0.5, 0.0, 0.5),
+    n_pairs: int = 11,
+    title: str | None = None,
+    fig: Any = None,
+) -> Any:
+    """Parallel-jaw results (Fig. 14): contact pairs, the map over (theta1, c), curves.
+
+    The shape panel shows ``n_pairs`` jaw directions over ``[0, pi)`` (the paper: 11 pairs,
+    0.2856 rad apart) from the center of mass; pair ``i`` is the contacts ``(i, i)``.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    fig = _figure(fig, (12.5, 3.8))
+    axes = fig.subplots(1, 3, width_ratios=[0.8, 1.2, 1.2])
+    sel = ds.sel(center=0.0, method="nearest")
+    center = (float(sel["center_x"]), float(sel["center_y"]))
+    plot_contacts(spline, center, np.pi * np.arange(n_pairs) / n_pairs, parallel=True, ax=axes[0])
+    axes[0].set_title(f"{n_pairs} jaw pairs (i, i) from c = 0", fontsize="small")
+    plot_parallel_map(ds, ax=axes[1])
+    plot_parallel(ds, centers=c, ax=axes[2])
+    if title:
+        fig.suptitle(title)
+    return fig
