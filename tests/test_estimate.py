@@ -370,3 +370,20 @@ def test_validation_of_mixed_shape_types(circle):
 
     with pytest.raises(InputError, match="shapes: expected ClosedBSpline shapes, got str"):
         estimate_mc(Broken(), [0.0, 0.0], 0.0, np.pi, n_shapes=2)
+
+
+def test_validation_of_finite_weights(circle):
+    class ZeroWeights:
+        is_finite = True
+
+        def sample(self, n, *, rng=None):
+            return [circle] * n
+
+        def enumerate(self):
+            return [circle, circle], np.zeros(2)
+
+    with pytest.raises(InputError, match="shapes: expected finite weights"):
+        estimate_mc(ZeroWeights(), [0.0, 0.0], 0.0, np.pi)
+    # With n_shapes the set is sampled instead of enumerated.
+    est = estimate_mc(ZeroWeights(), [0.0, 0.0], 0.0, np.pi, n_shapes=3, n_samples=10, rng=0)
+    assert est.n_samples == 30 and est.extra["n_shapes"] == 3

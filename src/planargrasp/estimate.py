@@ -74,8 +74,11 @@ def _draw_shapes(
         drawn, weights = shapes.enumerate()
         drawn = _check_shapes(list(drawn), "shapes")
         weights = np.asarray(weights, dtype=float)
-        if weights.shape != (len(drawn),) or not np.all(np.isfinite(weights) & (weights >= 0)):
-            raise InputError("expected finite weights >= 0, one per shape", source="shapes")
+        ok = np.all(np.isfinite(weights) & (weights >= 0)) and weights.sum() > 0
+        if weights.shape != (len(drawn),) or not ok:
+            raise InputError(
+                "expected finite weights >= 0, not all 0, one per shape", source="shapes"
+            )
         return drawn, weights / weights.sum()
     n = _DEFAULT_SHAPES if n_shapes is None else n_shapes
     drawn = _check_shapes(list(shapes.sample(n, rng=rng)), "shapes")

@@ -67,8 +67,8 @@ def _accepted(draw: Callable[[int], list[ClosedBSpline | None]], n: int, what: s
         out += [s for s in draw(max(n - len(out), 1)) if s is not None]
     if len(out) < n:
         raise InputError(
-            f"{what}: too many draws have non-positive area (mirror images); expected a "
-            f"distribution concentrated on orientation-preserving shapes",
+            "too many draws have non-positive area (mirror images); expected a "
+            "distribution concentrated on orientation-preserving shapes",
             source=what,
         )
     return out[:n]
@@ -219,9 +219,18 @@ class AffineShapeSpace:
         return q[:n]
 
     def _areas(self, q: np.ndarray) -> np.ndarray:
-        """Signed areas of the shapes ``W q`` (quadratic in the coefficients), (k,)."""
-        w = self.W
-        return np.array([ClosedBSpline((w @ qi).reshape(2, -1).T, 1.0).area for qi in q])
+        """Signed areas ``a_x^T K a_y`` of the shapes ``a = W q``, (k,).
+
+        Green's theorem: area = oint x dy = sum_ij a_x[i] a_y[j] int B_i B_j' ds, integrated
+        exactly per span (degree 5) by 4-point Gauss-Legendre.
+        """
+        base, n = self.base, self.base.n_ctrl
+        x, w = np.polynomial.legendre.leggauss(4)
+        s = ((np.arange(n)[:, None] + (x + 1) / 2) * base.knot_spacing).reshape(-1)
+        weight = np.tile(w / 2 * base.knot_spacing, n)
+        k = (base.basis(s) * weight[:, None]).T @ base.basis(s, derivative=1)
+        a = q @ self.W.T
+        return np.einsum("ki,ij,kj->k", a[:, :n], k, a[:, n:])
 
     def sample(self, n: int, *, rng: np.random.Generator | int | None = None) -> list:
         """``n`` shapes ``W q`` with ``q`` drawn from the model (mirror images redrawn)."""
