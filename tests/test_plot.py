@@ -81,8 +81,10 @@ def test_plot_fit(tmp_path):
     contour = contour_from_image(mask)
     spline = fit_closed_spline(contour.points)[0]
     ax = plot_fit(mask, contour, spline)
-    x0, x1 = ax.get_xlim()
-    assert x0 <= 0 and x1 >= 95  # the whole image is in view
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    lo, hi = contour.points.min(axis=0), contour.points.max(axis=0)
+    assert x0 < lo[0] and x1 > hi[0] and y0 < lo[1] and y1 > hi[1]  # the object is in view
+    assert len(ax.images) == 1
     saved(ax.figure, tmp_path / "fit.png")
     ax = plot_fit(None, contour.points, spline)  # points, no image
     assert len(ax.lines) == 2
@@ -94,8 +96,9 @@ def test_plot_map_and_contacts(tmp_path, shapes):
     ds = maps(shapes)
     fig = Figure()
     ax1, ax2 = fig.subplots(1, 2)
-    mesh = plot_map(ds, center=0.1, ax=ax2)  # nearest center: 0
-    assert mesh.get_array().size == 144
+    image = plot_map(ds, center=0.1, ax=ax2)  # nearest center: 0
+    assert image.get_array().shape == (12, 12)
+    np.testing.assert_allclose(image.get_array(), ds["probability"][1].values.T)
     assert "rad" in ax2.get_xlabel() and "0.00" in ax2.get_title()
     assert len(fig.axes) == 3  # the colorbar
     plot_contacts(shapes[0], [0.0, 0.0], plan_grid(8), ax=ax1)

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.axes import Axes
     from matplotlib.collections import QuadMesh
+    from matplotlib.image import AxesImage
 
 __all__ = [
     "figure_maps",
@@ -117,7 +118,7 @@ def plot_class(
     angle = np.degrees(np.arctan2(axis.axis[1], axis.axis[0]))
     ax.add_patch(
         Ellipse(axis.center, 2 * l1, 2 * l2, angle=angle, fill=False, color="tab:blue", lw=1.5,
-                label=r"second moment ($1\sqrt{\lambda}$ ellipse)")
+                label=r"second moment (semi-axes $\sqrt{\lambda_1}, \sqrt{\lambda_2}$)")
     )  # fmt: skip
     for vec, half in ((axis.axis, l1), (axis.minor, l2)):
         ends = axis.center + np.outer([-1.2, 1.2], vec * half)
@@ -137,8 +138,14 @@ def plot_class(
     ax.set_aspect("equal")
     ax.set_xlabel(r"x (aligned, units of $\sqrt{\lambda_1}$)")
     ax.set_ylabel("y")
-    ax.legend(fontsize="x-small", loc="lower left")
+    _legend_below(ax, offset=-0.3)
     return ax
+
+
+def _legend_below(ax: Axes, *, offset: float = -0.12, ncol: int = 3) -> None:
+    """A frameless legend under the axes, so it never hides the data."""
+    ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, offset), ncol=ncol,
+              frameon=False)  # fmt: skip
 
 
 def plot_fit(
@@ -182,13 +189,18 @@ def plot_fit(
         ax.imshow(image, cmap="gray_r", vmin=0, vmax=max(1.0, image.max()) * 2.5,
                   extent=extent, origin="upper", interpolation="nearest")  # fmt: skip
     closed = np.vstack([points, points[:1]])
-    ax.plot(closed[:, 0], closed[:, 1], "--", color="tab:blue", lw=1.0, label="boundary chain")
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    pad = 0.08 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
     p = _outline(spline, 4 * spline.n_ctrl)
-    ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=1.0, label=f"spline ({spline.n_ctrl} ctrl)")
+    ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=2.2, alpha=0.8,
+            label=f"spline ({spline.n_ctrl} control points)")  # fmt: skip
+    ax.plot(closed[:, 0], closed[:, 1], "--", color="tab:blue", lw=0.9, label="boundary chain")
     ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.legend(fontsize="x-small", loc="best")
+    ax.set_xlabel("x (pixels)" if pixel_size == 1 else "x")
+    ax.set_ylabel("y (pixels)" if pixel_size == 1 else "y")
+    _legend_below(ax, offset=-0.14, ncol=2)
     return ax
 
 
@@ -225,7 +237,7 @@ def plot_contacts(
     return ax
 
 
-def plot_map(ds: xr.Dataset, *, center: float, ax: Axes | None = None) -> QuadMesh:
+def plot_map(ds: xr.Dataset, *, center: float, ax: Axes | None = None) -> AxesImage:
     """The probability map at one center over ``(theta1, theta2)`` (Figs. 10, 11).
 
     Parameters
@@ -238,21 +250,23 @@ def plot_map(ds: xr.Dataset, *, center: float, ax: Axes | None = None) -> QuadMe
 
     Returns
     -------
-    matplotlib QuadMesh
-        The image, with a colorbar beside ``ax``.
+    matplotlib AxesImage
+        The image (``theta1`` along x, ``theta2`` along y, cells centred on the grid
+        directions), with a colorbar beside ``ax``.
     """
     if "theta2" not in ds["probability"].dims:
         raise InputError("expected independent-gripper maps, got parallel-jaw maps", source="ds")
     ax = _axes(ax)
     sel = ds.sel(center=center, method="nearest")
-    mesh = _mesh(ax, ds["theta1"].values, ds["theta2"].values, sel["probability"].values.T)
-    ax.figure.colorbar(mesh, ax=ax, label="P(force closure)")
+    e1, e2 = _edges(ds["theta1"].values), _edges(ds["theta2"].values)
+    image = ax.imshow(sel["probability"].values.T, origin="lower", cmap=_CMAP, vmin=0, vmax=1,
+                      extent=(e1[0], e1[-1], e2[0], e2[-1]), interpolation="nearest")  # fmt: skip
+    ax.figure.colorbar(image, ax=ax, label="P(force closure)")
     _radian_ticks(ax)
     ax.set_xlabel(r"$\theta_1$ (rad)")
     ax.set_ylabel(r"$\theta_2$ (rad)")
     ax.set_title(f"c = {float(sel['center']):+.2f}" + r" $\sqrt{\lambda_1}$", fontsize="small")
-    ax.set_aspect("equal")
-    return mesh
+    return image
 
 
 def _edges(theta: np.ndarray) -> np.ndarray:
@@ -334,7 +348,9 @@ def plot_integrated(
     """
     ax = _axes(ax)
     if band is not None:
-        ax.axvspan(*band, color="0.9", zorder=0, label=f"c in [{band[0]:g}, {band[1]:g}]")
+        ax.axvspan(
+            *band, color="0.9", zorder=0, label=f"Fig. 12 range, c in [{band[0]:g}, {band[1]:g}]"
+        )
     markers = iter("os^Dv<>")
     for label, curve in scores.items():
         if "probability" in getattr(curve, "data_vars", {}):
@@ -342,6 +358,10 @@ def plot_integrated(
         ax.plot(curve["center"], curve, marker=next(markers, "o"), ms=4, label=label)
     ax.set_xlabel(r"approach center $c$ on the principal axis ($\sqrt{\lambda_1}$)")
     ax.set_ylabel("mean P(force closure) over directions")
+    for x, text, ha in ((0.01, "<- wide end (key head, bottle base)", "left"),
+                        (0.99, "thin end (teeth, neck) ->", "right")):  # fmt: skip
+        ax.text(x, 0.02, text, transform=ax.transAxes, ha=ha, va="bottom", fontsize="x-small",
+                color="0.35")  # fmt: skip
     ax.legend(fontsize="small")
     ax.grid(alpha=0.3)
     return ax
@@ -370,8 +390,8 @@ def plot_partners(
     ax.plot(good[:, 0], good[:, 1], "^", color="tab:orange", mec="k", ms=7,
             label=f"force-closure partners ({int(closes.sum())})")  # fmt: skip
     ax.plot(*first.point, "s", color="tab:red", mec="k", ms=9, label="first finger")
-    ax.plot(*center, "*", color="k", ms=8)
-    ax.legend(fontsize="x-small", loc="lower left")
+    ax.plot(*center, "*", color="k", ms=8, label="approach center")
+    _legend_below(ax, offset=-0.08, ncol=4)
     return ax
 
 
@@ -446,8 +466,8 @@ def figure_partners(
             raise InputError("no first-finger direction has a force-closure partner", source="mu")
         theta1 = (theta[feasible[np.argmax(counts[feasible])]],
                   theta[feasible[np.argmin(counts[feasible])]])  # fmt: skip
-    fig = _figure(fig, (3.6 * len(theta1), 4.2))
-    axes = fig.subplots(1, len(theta1), squeeze=False)[0]
+    fig = _figure(fig, (6.0, 2.9 * len(theta1)))
+    axes = fig.subplots(len(theta1), 1, squeeze=False)[:, 0]
     for k, (ax, t) in enumerate(zip(axes, theta1, strict=True)):
         plot_partners(spline, center, t, theta, mu=mu, ax=ax)
         ax.set_title(f"case {'I' * (k + 1)}: " + r"$\theta_1$" + f" = {t:.2f} rad",
