@@ -120,7 +120,8 @@ def test_claim_thresholds():
 
 @pytest.mark.slow
 def test_reproduce_mpeg7_claims(mpeg7_dir, tmp_path):
-    results = reproduce(mpeg7_dir, out=tmp_path, netcdf=False)
+    # The claims' centers and the span of (i); the full default set is run for docs/.
+    results = reproduce(mpeg7_dir, out=tmp_path, centers=[-0.25, 0.25], netcdf=False)
     claims = {c["id"]: c for c in results["claims"]}
     for cid in ("i", "ii", "iii", "iv"):
         assert claims[cid]["holds"], claims[cid]

@@ -194,13 +194,13 @@ def plot_fit(
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     p = _outline(spline, 4 * spline.n_ctrl)
-    ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=2.2, alpha=0.8,
+    ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=2.6, alpha=0.55,
             label=f"spline ({spline.n_ctrl} control points)")  # fmt: skip
     ax.plot(closed[:, 0], closed[:, 1], "--", color="tab:blue", lw=0.9, label="boundary chain")
     ax.set_aspect("equal")
     ax.set_xlabel("x (pixels)" if pixel_size == 1 else "x")
     ax.set_ylabel("y (pixels)" if pixel_size == 1 else "y")
-    _legend_below(ax, offset=-0.14, ncol=2)
+    _legend_below(ax, offset=-0.2, ncol=2)
     return ax
 
 
@@ -358,10 +358,10 @@ def plot_integrated(
         ax.plot(curve["center"], curve, marker=next(markers, "o"), ms=4, label=label)
     ax.set_xlabel(r"approach center $c$ on the principal axis ($\sqrt{\lambda_1}$)")
     ax.set_ylabel("mean P(force closure) over directions")
-    for x, text, ha in ((0.01, "<- wide end (key head, bottle base)", "left"),
-                        (0.99, "thin end (teeth, neck) ->", "right")):  # fmt: skip
-        ax.text(x, 0.02, text, transform=ax.transAxes, ha=ha, va="bottom", fontsize="x-small",
-                color="0.35")  # fmt: skip
+    ax.text(0.0, -0.2, "← wide end (key head, bottle base)", transform=ax.transAxes,
+            ha="left", va="top", fontsize="x-small", color="0.35")  # fmt: skip
+    ax.text(1.0, -0.2, "thin end (key teeth, bottle neck) →", transform=ax.transAxes,
+            ha="right", va="top", fontsize="x-small", color="0.35")  # fmt: skip
     ax.legend(fontsize="small")
     ax.grid(alpha=0.3)
     return ax
@@ -466,7 +466,8 @@ def figure_partners(
             raise InputError("no first-finger direction has a force-closure partner", source="mu")
         theta1 = (theta[feasible[np.argmax(counts[feasible])]],
                   theta[feasible[np.argmin(counts[feasible])]])  # fmt: skip
-    fig = _figure(fig, (6.0, 2.9 * len(theta1)))
+    box = np.ptp(spline.sample(200), axis=0)
+    fig = _figure(fig, (6.0, len(theta1) * (0.9 + 5.2 * float(box[1] / box[0]))))
     axes = fig.subplots(len(theta1), 1, squeeze=False)[:, 0]
     for k, (ax, t) in enumerate(zip(axes, theta1, strict=True)):
         plot_partners(spline, center, t, theta, mu=mu, ax=ax)

@@ -20,9 +20,13 @@ Claims and thresholds (``S(c)`` is the integrated score, the mean of the map at 
     and the head beats the center of mass (``max P_par(-0.5) - max P_par(0) > DELTA``).
 
 ``DELTA`` is 5 percentage points of probability: one shape in 20 moving from always to never
-closing over the whole direction space, about 20 times the grid estimator's discretization error
-and several times the shape-sampling standard error of ``S`` (both are reported). 0.95 allows
-one shape in 20 to fail; 0.99 is "1" up to 1% failures.
+closing over the whole direction space. On the MPEG-7 classes it is about 30 times the
+discretization error of ``S`` (its change from 180 to 90 directions, at most 0.002) and 6 to 50
+times the standard error of ``S`` over the 20 shapes (0.001 to 0.008); both are measured and
+reported. 0.95
+("about 1") allows one shape in 20 to fail; 0.99 is "1" up to 1% failures; 0.5 ("low") fails at
+least as often as it holds. (i) uses the centers within half a ``sqrt(lambda1)`` of the center
+of mass, the span of Figs. 9-11, and (ii) the Fig. 9 points on the head and teeth sides.
 """
 
 from __future__ import annotations
@@ -174,6 +178,36 @@ def check_claims(results: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     return sorted(claims, key=lambda c: ["i", "ii", "iii", "iv"].index(c["id"]))
 
 
+def _checks(
+    shapes: list[Any],
+    axis: ClassAxis,
+    ind: xr.Dataset,
+    *,
+    mu: float,
+    variance: float,
+    resolution: int,
+    rng: np.random.Generator,
+) -> dict[str, Any]:
+    """Accuracy checks: ``S`` on half the directions, and Monte Carlo (the paper's 21 x 21
+    plans, 100 samples per shape) against the grid map at the center of mass."""
+    half = probability_maps(shapes, _REQUIRED, mu=mu, variance=variance, resolution=resolution // 2,
+                            axis=axis, error_estimate=False)  # fmt: skip
+    s_full = integrated_score(ind).sel(center=_REQUIRED, method="nearest").values
+    mc = probability_maps(shapes, [0.0], mu=mu, variance=variance, estimator="mc",
+                          resolution=21, n_samples=100, rng=rng, axis=axis)  # fmt: skip
+    theta = mc["theta1"].values  # 2 pi k / 21 <= 2 pi 20/21: inside the grid's range
+    grid = ind["probability"].sel(center=0.0, method="nearest").interp(theta1=theta, theta2=theta)
+    diff = mc["probability"].values[0] - grid.values
+    return {
+        "integrated_half_resolution_diff": float(np.max(np.abs(s_full - integrated_score(half)))),
+        "mc_vs_grid_max_abs_diff": float(np.max(np.abs(diff))),
+        "mc_vs_grid_rms_diff": float(np.sqrt(np.mean(diff**2))),
+        "mc_max_std_error": float(mc["std_error"].max()),
+        "mc_plans": int(diff.size),
+        "mc_samples_per_shape": 100,
+    }
+
+
 def _class_results(
     ind: xr.Dataset, par: xr.Dataset, scores: np.ndarray, weights: np.ndarray
 ) -> dict[str, Any]:
@@ -284,14 +318,14 @@ def reproduce(
         raise InputError(f"expected finite offsets, got {centers!r}", source="centers")
     offsets = np.unique(np.round(np.concatenate([extra, _REQUIRED]), 10))
     seeds = np.random.default_rng(rng).spawn(len(classes))
-    steps = _Progress(progress, len(classes) * (1 + 2 * offsets.size) + 1)
+    steps = _Progress(progress, len(classes) * (2 + 2 * offsets.size) + 1)
     per_class: dict[str, dict[str, Any]] = {}
     loaded: dict[str, tuple[list[Any], ClassAxis, xr.Dataset, xr.Dataset, int]] = {}
     files: list[str] = []
     try:
         with tempfile.TemporaryDirectory(prefix="planargrasp-") as tmp:
             for name, seed in zip(classes, seeds, strict=True):
-                shape_rng, ind_rng, par_rng = seed.spawn(3)
+                shape_rng, ind_rng, par_rng, mc_rng = seed.spawn(4)
                 shapes = _load(None if data is None else Path(data), name, Path(tmp), shape_rng)
                 steps.step(f"{name}: {len(shapes)} shapes")
                 axis = class_axis(shapes)
@@ -312,6 +346,11 @@ def reproduce(
                 per_class[name] = _class_results(
                     maps["independent"], maps["parallel"], scores, weights
                 )
+                per_class[name]["checks"] = _checks(
+                    shapes, axis, maps["independent"], mu=mu, variance=variance,
+                    resolution=resolution, rng=mc_rng,
+                )  # fmt: skip
+                steps.step(f"{name}: checks")
                 loaded[name] = (shapes, axis, maps["independent"], maps["parallel"],
                                 typical_shape(shapes))  # fmt: skip
                 per_class[name]["typical_shape"] = Path(shapes[loaded[name][4]].source).name
@@ -454,6 +493,13 @@ def _notes(per: dict[str, Any]) -> list[str]:
         text = "; ".join(f"{n}: S(-0.2) - S(+0.2) = {d:.3f} (max - min {r:.3f})"
                          for n, (d, r) in spreads.items())  # fmt: skip
         notes.append(f"Over the Fig. 12 range c in [-0.2, 0.2] (our reading): {text}.")
+        if "bottle" in spreads and "key" in spreads and spreads["bottle"][1] > 0:
+            ratio = spreads["key"][1] / spreads["bottle"][1]
+            notes.append(
+                f"In that narrow range the key's curve changes {ratio:.0f} times as much as the "
+                "bottle's, the same picture as Fig. 12; claims (i) and (ii) are evaluated over "
+                "the wider span c = -0.5 .. 0.5 of Figs. 9-11."
+            )
     if "bottle" in per:
         along = per["bottle"]["parallel_at"]["0"]["along"]
         notes.append(
@@ -473,9 +519,21 @@ def _notes(per: dict[str, Any]) -> list[str]:
              if r.get("max_discretization_error") is not None]  # fmt: skip
     if discs:
         notes.append(
-            "Grid discretization error (max over a map of the difference from the map on half "
-            f"the directions; an over-estimate): {', '.join(discs)}."
+            "Grid discretization error of the maps (max over a map of the difference from the "
+            f"map on half the directions; an over-estimate): {', '.join(discs)}. Of the "
+            "integrated score (max over c = -0.5, 0, 0.5 of the change on half the directions): "
+            + ", ".join(
+                f"{n} {r['checks']['integrated_half_resolution_diff']:.4f}" for n, r in per.items()
+            )  # fmt: skip
+            + "."
         )
+    checks = [f"{n}: max {r['checks']['mc_vs_grid_max_abs_diff']:.3f}, RMS "
+              f"{r['checks']['mc_vs_grid_rms_diff']:.3f} (MC standard error up to "
+              f"{r['checks']['mc_max_std_error']:.3f})" for n, r in per.items()]  # fmt: skip
+    notes.append(
+        "Monte Carlo cross-check at c = 0 (the paper's 21 x 21 plans, 0.3 rad apart, 100 noise "
+        "samples per shape and plan) against the grid map: " + "; ".join(checks) + "."
+    )
     return notes
 
 
