@@ -613,7 +613,16 @@ def _markdown(results: dict[str, Any]) -> str:
             cells += [f"{per[n]['integrated'][i]:.3f} ± {per[n]['integrated_se'][i]:.3f}",
                       f"{per[n]['parallel_best'][i]:.3f}"]  # fmt: skip
         lines.append(f"| {c:+.2f} | " + " | ".join(cells) + " |")
-    lines += ["", "± is the standard error over the shapes of the class.", "", "## Figures", ""]
+    lines += [
+        "",
+        "± is the standard error over the shapes, treating the class as a sample of its shapes. "
+        "The grid estimator enumerates the shapes as the whole shape distribution, so the "
+        "`lower`/`upper` bounds of its maps (and of the best plans in `results.json`) have zero "
+        "width: they carry no shape-sampling uncertainty.",
+        "",
+        "## Figures",
+        "",
+    ]
     for pattern, caption in _FIGURES:
         for name in names if "{}" in pattern else [None]:
             file = pattern.format(name)
