@@ -385,3 +385,13 @@ def test_bad_plans_raise(circle):
         estimate_grid(circle, [0, 0, 0], 0.0, 1.0)
     with pytest.raises(InputError, match=r"confidence: expected a number in \(0, 1\)"):
         estimate_grid(circle, [0, 0], 0.0, 1.0, confidence=1.5)
+
+
+def test_threaded_kernel_matches_serial(blobs, monkeypatch):
+    import planargrasp.grid as grid
+
+    serial = probability_map(blobs, [0.1, 0.0], resolution=100)
+    monkeypatch.setattr(grid, "_THREADED_PAIRS", 0)
+    threaded = probability_map(blobs, [0.1, 0.0], resolution=100)
+    np.testing.assert_array_equal(threaded.probability, serial.probability)
+    np.testing.assert_array_equal(threaded.raw, serial.raw)

@@ -27,7 +27,14 @@ from numba import njit
 from planargrasp.contacts import contacts_from_rays
 from planargrasp.spline import ClosedBSpline
 
-__all__ = ["GridContacts", "grid_contacts", "stacked", "tangency_angles", "turning_profile"]
+__all__ = [
+    "GridContacts",
+    "grid_contacts",
+    "shape_profile",
+    "stacked",
+    "tangency_angles",
+    "turning_profile",
+]
 
 TURN = 2.0  # most turning of the contact normal across one sub-interval, in grid steps h
 MAX_SPLIT = 64  # most sub-intervals per interval
@@ -230,11 +237,17 @@ def _fill(point, normal, nsub, start, n_nodes, inner_point, inner_normal, offset
     return node_point, node_normal
 
 
+def shape_profile(spline: ClosedBSpline) -> np.ndarray:
+    """The `turning_profile` `grid_contacts` uses (it depends on the shape only)."""
+    return turning_profile(spline.polys, _TURNING_SAMPLES)
+
+
 def grid_contacts(
     spline: ClosedBSpline,
     center: np.ndarray,
     resolutions: tuple[int, ...],
     parallel: bool,
+    profile: np.ndarray | None = None,
 ) -> list[GridContacts]:
     """`GridContacts` of one shape for each resolution (finest traced, divisors reused).
 
@@ -244,13 +257,15 @@ def grid_contacts(
     center : (2,) approach center.
     resolutions : numbers of directions ``K`` (even for a parallel jaw).
     parallel : give antipodal intervals the same nodes (parallel-jaw maps).
+    profile : the shape's `turning_profile` (``_TURNING_SAMPLES`` per span), if known.
     """
     finest = max(resolutions)
     theta = (2 * np.pi / finest) * np.arange(finest)
     hit = contacts_from_rays(spline, center, theta)
     traced = {finest: (hit.point, _unit(hit.normal), hit.s)}
     tangents = tangency_angles(spline.polys, center[0], center[1], _TANGENT_BRACKETS)
-    profile = turning_profile(spline.polys, _TURNING_SAMPLES)
+    if profile is None:
+        profile = shape_profile(spline)
     plans, angles = [], []
     for k in resolutions:
         if k not in traced:

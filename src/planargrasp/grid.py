@@ -5,38 +5,38 @@ theta2)`` on the torus, and Gaussian execution noise on the finger directions ma
 ``P(FC | plan)`` the shape average of ``F`` convolved with a wrapped Gaussian. On ``K`` directions
 ``theta_k = 2 pi k / K`` (cell width ``h = 2 pi / K``) the estimator
 
-1. traces the exact outermost contacts of each shape at every ``theta_k`` (and at ``S = 16``
-   sub-directions inside the few intervals where the contacts jump, see below);
+1. traces the exact outermost contacts of each shape at every ``theta_k``, and at the nodes of
+   the intervals ``[theta_i, theta_i+1]`` that need refining: where the contacts jump (a ray
+   tangent to the curve, a finger starting to miss) and where the contact normal turns by more
+   than ``2 h`` (`planargrasp._grid_nodes`);
 2. tests all ``K x K`` finger pairs (a Numba kernel, upper triangle only: ``F`` is exactly
    symmetric) and forms two maps, averaged over the shapes with their weights: ``raw``, the
    indicator at the grid points (point samples, bit-identical to
-   `planargrasp.closure.force_closure`), and the cell averages ``A``: the exact area fraction of
-   each cell ``[theta_i, theta_i+1] x [theta_j, theta_j+1]`` where the grasp closes, for the
-   closure margin interpolated linearly over the cell (``O(h**2)`` error where the closure
-   boundary is smooth, instead of the ``O(h)`` of point samples);
-3. convolves ``A`` on the torus with the execution noise by FFT. The kernel is the wrapped normal
-   integrated over each cell (differences of `planargrasp.noise.wrapped_normal_cdf`), so the
-   result is the exact noise integral of the piecewise-constant map: a positive kernel (values
-   stay in [0, 1]) that is right for any ``sigma``, also ``sigma < h`` where a sampled Gaussian
-   or its Fourier coefficients ``exp(-sigma**2 k**2 / 2)`` would alias or ring. Independent
-   fingers (Eq. 15): the separable 2-D kernel, variance ``noise.variance`` per finger. Parallel
-   jaw (Eq. 16): the 1-D map along ``theta2 = theta1 + pi`` (``K`` even), convolved in 1-D.
-   Variance 0: no convolution, the map is ``raw``.
-
-The contacts jump where the outermost hit switches branch at a ray tangent to the curve, or
-where a finger starts to miss (a center outside the shape). Those directions are found exactly
-(sign changes of ``(P - x0) x P'`` on each spline span) and the intervals holding them are refined
-with exact contacts at sub-directions; elsewhere the contacts are continuous in ``theta``.
+   `planargrasp.closure.force_closure`), and the cell averages: the area fraction of each cell
+   ``[theta_i, theta_i+1] x [theta_j, theta_j+1]`` where the grasp closes, with the closure
+   margin interpolated linearly over each cell or sub-cell (`planargrasp._grid_kernels`). Point
+   samples would make the error ``O(h)`` at every discontinuity of ``F`` (1e-2 at K = 360);
+   the cell averages make it ``O(h**2)``;
+3. convolves the cell averages on the torus with the execution noise by FFT. The kernel is the
+   wrapped normal integrated over each cell (differences of
+   `planargrasp.noise.wrapped_normal_cdf`), so the result is the exact noise integral of the
+   piecewise-constant map: a positive kernel (values stay in [0, 1]) that is right for any
+   ``sigma``, also ``sigma < h`` where a sampled Gaussian or the Fourier coefficients
+   ``exp(-sigma**2 k**2 / 2)`` would alias or ring. Independent fingers (Eq. 15): the separable
+   2-D kernel, variance ``noise.variance`` per finger. Parallel jaw (Eq. 16): the 1-D map along
+   ``theta2 = theta1 + pi`` (``K`` even), convolved in 1-D. Variance 0: no convolution, the map
+   is ``raw`` (exact at the grid points).
 
 Values between grid points are interpolated bilinearly on the torus (linearly in ``theta1`` for
 the parallel jaw); the smoothed map varies on the scale ``sigma``, so this adds about
-``h**2 / (8 sigma**2)`` times its local relative curvature. The discretization error of a map is
-estimated by recomputing it on ``K/2`` directions with the same shapes and comparing the two at
-the coarse grid points (``discretization_error`` max, ``discretization_rms``): that is the error
-of the coarse map, an over-estimate of the fine map's (about 4 times at ``O(h**2)``).
+``h**2 / (8 sigma**2)`` times its local relative curvature (at variance 0 it interpolates the
+indicator). The discretization error of a map is estimated by recomputing it on ``K/2``
+directions with the same shapes and comparing the two at the coarse grid points
+(``discretization_error`` max, ``discretization_rms``): that is about the error of the coarse
+map, an over-estimate of the fine map's (about 4 times at ``O(h**2)``).
 
-Memory: the per-shape work is a ``(block + 1) x (K + 1)`` byte buffer per thread; the maps
-themselves are a few ``(K, K)`` float arrays (8 MB each at ``K = 1024``).
+Memory: the per-shape work is a few ``(block + 1) x (K + 1)`` byte buffers per thread; the maps
+are a few ``(K, K)`` float arrays (8 MB each at ``K = 1024``).
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ from scipy import fft
 from scipy.stats import norm
 
 from planargrasp._grid_kernels import accumulate_independent, accumulate_parallel
-from planargrasp._grid_nodes import GridContacts, grid_contacts, stacked
+from planargrasp._grid_nodes import GridContacts, grid_contacts, shape_profile, stacked
 from planargrasp.errors import InputError
 from planargrasp.noise import ExecutionNoise, wrapped_normal_cdf
 from planargrasp.result import Estimate
@@ -351,6 +351,7 @@ def _coarse_resolution(k: int, parallel: bool) -> int:
 
 def _grid_map(
     drawn: tuple[list[ClosedBSpline], np.ndarray, int, bool],
+    profiles: list[np.ndarray],
     center: np.ndarray,
     k: int,
     mu: float,
@@ -363,7 +364,10 @@ def _grid_map(
     weights = weights[weights > 0]
     k2 = _coarse_resolution(k, parallel)
     resolutions = (k, k2) if error_estimate else (k,)
-    parts = [grid_contacts(s, center, resolutions, parallel) for s in used]
+    parts = [
+        grid_contacts(s, center, resolutions, parallel, profile)
+        for s, profile in zip(used, profiles, strict=True)
+    ]
     probability, raw, std_error = _maps(weights, n, sampled, mu, noise, [p[0] for p in parts])
     max_error = rms_error = math.nan
     if error_estimate:
@@ -429,7 +433,8 @@ def probability_maps(
     noise = _noise(noise)
     k = _resolution(resolution, noise.gripper)
     drawn = _draw(shapes, n_shapes, rng)
-    return tuple(_grid_map(drawn, x0, k, mu, noise, bool(error_estimate)) for x0 in c)
+    profiles = [shape_profile(s) for s, w in zip(drawn[0], drawn[1], strict=True) if w > 0]
+    return tuple(_grid_map(drawn, profiles, x0, k, mu, noise, bool(error_estimate)) for x0 in c)
 
 
 def probability_map(
