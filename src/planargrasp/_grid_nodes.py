@@ -21,10 +21,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba import njit
 
-from planargrasp.contacts import contacts_from_rays
+from planargrasp.contacts import Contacts, contacts_from_rays
 from planargrasp.spline import ClosedBSpline
 
 __all__ = [
@@ -41,6 +42,7 @@ MAX_SPLIT = 64  # most sub-intervals per interval
 JUMP_SPLIT = 16  # sub-intervals of an interval where the contacts may jump
 _TANGENT_BRACKETS = 8  # brackets per span when locating tangent rays
 _TURNING_SAMPLES = 16  # tangent samples per span for the turning profile
+_THREADED_RAYS = 20_000  # rays per call from which contacts are traced on Numba's threads
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,6 +155,23 @@ def turning_profile(polys: np.ndarray, samples: int) -> np.ndarray:
     return out
 
 
+def _trace(spline: ClosedBSpline, center: np.ndarray, theta: np.ndarray) -> Contacts:
+    """`contacts_from_rays`, on one Numba thread for small batches.
+
+    A parallel launch for a few hundred rays costs more than it saves, and when another process
+    holds a core it waits for a scheduler time slice: 8 ms instead of 0.12 ms for 360 rays on
+    the 2-core development machine. The thread count is restored afterwards.
+    """
+    if theta.size >= _THREADED_RAYS:
+        return contacts_from_rays(spline, center, theta)
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return contacts_from_rays(spline, center, theta)
+    finally:
+        numba.set_num_threads(threads)
+
+
 def _unit(normal: np.ndarray) -> np.ndarray:
     # Normalized exactly as force_closure does, so the decisions are bit-identical.
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -261,7 +280,7 @@ def grid_contacts(
     """
     finest = max(resolutions)
     theta = (2 * np.pi / finest) * np.arange(finest)
-    hit = contacts_from_rays(spline, center, theta)
+    hit = _trace(spline, center, theta)
     traced = {finest: (hit.point, _unit(hit.normal), hit.s)}
     tangents = tangency_angles(spline.polys, center[0], center[1], _TANGENT_BRACKETS)
     if profile is None:
@@ -273,7 +292,7 @@ def grid_contacts(
                 step = finest // k
                 traced[k] = tuple(a[::step] for a in traced[finest])
             else:
-                more = contacts_from_rays(spline, center, (2 * np.pi / k) * np.arange(k))
+                more = _trace(spline, center, (2 * np.pi / k) * np.arange(k))
                 traced[k] = (more.point, _unit(more.normal), more.s)
         plan = _plan(
             k, traced[k][2], tangents, profile, _TURNING_SAMPLES, spline.knot_spacing, parallel,
@@ -285,7 +304,7 @@ def grid_contacts(
     inner_point = inner_normal = np.empty((0, 2))
     if angles.size:
         # The contact normals are unit to rounding already (normalizing tangents).
-        inner = contacts_from_rays(spline, center, angles)
+        inner = _trace(spline, center, angles)
         inner_point, inner_normal = inner.point, inner.normal
     out, offset = [], 0
     for k, (nsub, start, inner_angles, n_nodes) in zip(resolutions, plans, strict=True):
