@@ -87,3 +87,97 @@ def test_fit_point_lists_and_their_errors(capsys, tmp_path):
     for path, needle in [(bad, "row"), (bow, "intersect"), (few, "3")]:
         code, _, err = run(capsys, "fit", path)
         assert code == 2 and path.name in err and needle in err, err
+
+
+@pytest.mark.parametrize("estimator", ["grid", "mc"])
+def test_map_writes_netcdf_and_plot(capsys, bottles, tmp_path, estimator):
+    from planargrasp.maps import load_maps
+
+    files = sorted(bottles.glob("bottle-*.png"))
+    nc, png = tmp_path / "maps.nc", tmp_path / "maps.png"
+    code, out, err = run(
+        capsys, "map", *files, "--center", "-0.5,0", "--resolution", "12",
+        "--estimator", estimator, "--n-samples", "20", "--out", nc, "--plot", png,
+    )  # fmt: skip
+    assert code == 0, err
+    assert out.count("integrated P(force closure)") == 2
+    ds = load_maps(nc)
+    assert ds["probability"].shape == (2, 12, 12)
+    assert ds.attrs["estimator"] == estimator and ds.attrs["mu"] == 1.0
+    assert float(ds["probability"].min()) >= 0 and float(ds["probability"].max()) <= 1
+    assert png.stat().st_size > 5000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["maps.nc", "maps.png"]
+
+
+def test_best_json_lists_plans_with_intervals(capsys, bottles):
+    files = sorted(bottles.glob("key-*.png"))
+    code, out, err = run(
+        capsys, "best", *files, "--gripper", "parallel", "--resolution", "16",
+        "--top", "2", "--json", "--center", "-0.5,0.5",
+    )  # fmt: skip
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["settings"]["gripper"] == "parallel"
+    plans = result["plans"]
+    assert len(plans) == 4
+    for plan in plans:
+        assert 0 <= plan["lower"] <= plan["probability"] <= plan["upper"] <= 1
+    first = [p["probability"] for p in plans if p["center"] == -0.5]
+    assert first == sorted(first, reverse=True)
+
+
+def test_map_and_best_bad_numbers(capsys, bottles, tmp_path):
+    files = sorted(bottles.glob("bottle-*.png"))
+    cases = [
+        (["--mu", "0"], "--mu"),
+        (["--mu", "abc"], "--mu"),
+        (["--variance", "-1"], "--variance"),
+        (["--resolution", "3"], "--resolution"),
+        (["--center", "x"], "--center"),
+        (["--gripper", "three"], "--gripper"),
+        (["--out", tmp_path / "nope" / "m.nc"], "folder"),
+    ]
+    for extra, needle in cases:
+        code, _, err = run(capsys, "map", *files, *extra)
+        assert code == 2, extra
+        assert needle in err and "Traceback" not in err, err
+    code, _, err = run(capsys, "best", tmp_path / "none.png")
+    assert code == 2 and "none.png" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_reproduce_on_builtin_classes(capsys, tmp_path):
+    out = tmp_path / "run"
+    code, stdout, err = run(
+        capsys, "reproduce", "--out", out, "--resolution", "24", "--centers", "0",
+        "--no-progress", "--no-netcdf",
+    )  # fmt: skip
+    assert code == 0, err
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["classes"]) == {"bottle", "key"}
+    assert (out / "report.md").stat().st_size > 1000
+    assert stdout.count("claim (") == 4
+    # Nothing but the output folder was created beside it.
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]
+
+
+def test_reproduce_bad_input(capsys, tmp_path):
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    cases = [
+        (["--data", empty], "found none"),
+        (["--data", tmp_path / "missing"], "not a folder"),
+        (["--classes", "spoon"], "spoon"),
+        (["--resolution", "ten"], "--resolution"),
+        (["--centers", "0,nan"], "--centers"),
+        (["--out", tmp_path / "no" / "such"], "folder"),
+    ]
+    for extra, needle in cases:
+        target = [] if "--out" in extra else ["--out", tmp_path / "o"]
+        code, _, err = run(
+            capsys, "reproduce", "--no-progress", "--resolution", "16", *target, *extra
+        )
+        assert code == 2, extra
+        assert needle in err and "Traceback" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]
+    assert list(empty.iterdir()) == []

@@ -248,9 +248,13 @@ def test_best_plans_independent():
 def test_best_plans_parallel():
     ds = stub_dataset(parallel=True, k=8)
     ds["probability"][:] = np.linspace(0, 1, 24).reshape(3, 8)
-    best = best_plans(ds, k=3)
+    best = best_plans(ds, k=3, exchangeable=False)
     np.testing.assert_allclose(best["theta1"][0], plan_grid(8)[[7, 6, 5]])
     np.testing.assert_allclose(best["theta2"], np.mod(best["theta1"] + np.pi, 2 * np.pi))
+    # A jaw pair and its swap (theta1 + pi) are one grasp: only theta1 < pi is ranked.
+    swapped = best_plans(ds, k=10)
+    assert swapped.sizes["rank"] == 4
+    np.testing.assert_allclose(swapped["theta1"][0], plan_grid(8)[[3, 2, 1, 0]])
     with pytest.raises(InputError, match="k: expected an integer >= 1"):
         best_plans(ds, k=0)
 

@@ -215,6 +215,282 @@ def _nonneg_int(name: str) -> Callable:
     return _pos_int(name, minimum=0)
 
 
+# ---------------------------------------------------------------------- map and best
+def _load_images_as_class(args: argparse.Namespace) -> list:
+    from planargrasp.classes import load_class
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ShapeWarning)
+        return load_class(
+            None,
+            "",
+            files=args.images,
+            blur_order=args.blur,
+            n_ctrl=args.n_ctrl,
+            smoothing=args.smoothing,
+            pixel_size=args.pixel_size,
+            allow_border=args.allow_border,
+        )
+
+
+def _maps(args: argparse.Namespace, shapes: list):
+    from planargrasp.maps import probability_maps
+
+    progress = _progress_bar(len(args.center), "centers") if args.progress else None
+    try:
+        return probability_maps(
+            shapes,
+            args.center,
+            mu=args.mu,
+            variance=args.variance,
+            gripper=args.gripper,
+            estimator=args.estimator,
+            resolution=args.resolution,
+            n_samples=args.n_samples,
+            rng=args.seed,
+            attrs={"images": ", ".join(str(p) for p in args.images)},
+            progress=progress,
+        )
+    finally:
+        if progress is not None:
+            progress.close()
+
+
+class _progress_bar:
+    """A tqdm bar on stderr driven by ``progress(done, total)`` callbacks."""
+
+    def __init__(self, total: int, unit: str) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(total=total, unit=unit, file=sys.stderr, leave=False)
+
+    def __call__(self, done: int, total: int) -> None:
+        self._bar.total = total
+        self._bar.n = done
+        self._bar.refresh()
+
+    def close(self) -> None:
+        self._bar.close()
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    from planargrasp.maps import integrated_score, save_maps
+
+    for target in (args.out, args.plot):
+        if target:  # fail before the work if the output cannot be written
+            with atomic_output(target):
+                pass
+    shapes = _load_images_as_class(args)
+    ds = _maps(args, shapes)
+    if args.out:
+        with atomic_output(args.out) as tmp:
+            save_maps(ds, tmp)
+    if args.plot:
+        from planargrasp.plot import figure_maps, figure_parallel
+
+        with atomic_output(args.plot) as tmp:
+            c = list(ds["center"].values)
+            spline = shapes[0].spline
+            if args.gripper == "parallel":
+                fig = figure_parallel(ds, spline, c=c[: min(len(c), 5)])
+            else:
+                fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
+            fig.savefig(tmp, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=100)
+    score = integrated_score(ds)
+    for c, value in zip(ds["center"].values, score.values, strict=True):
+        print(f"center c={c:+.3f}: integrated P(force closure) = {value:.4f}")
+    return 0
+
+
+def _cmd_best(args: argparse.Namespace) -> int:
+    from planargrasp.maps import best_plans
+
+    shapes = _load_images_as_class(args)
+    ds = _maps(args, shapes)
+    best = best_plans(ds, k=args.top)
+    rows = []
+    for i, c in enumerate(best["center"].values):
+        for r in range(best.sizes["rank"]):
+            rows.append(
+                {
+                    "center": float(c),
+                    "center_xy": [float(best["center_x"][i]), float(best["center_y"][i])],
+                    "rank": r + 1,
+                    "theta1": float(best["theta1"][i, r]),
+                    "theta2": float(best["theta2"][i, r]),
+                    "probability": float(best["probability"][i, r]),
+                    "lower": float(best["lower"][i, r]),
+                    "upper": float(best["upper"][i, r]),
+                }
+            )
+    if args.json:
+        meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
+        print(json.dumps({"settings": _jsonable(meta), "plans": rows}, indent=2))
+    else:
+        for row in rows:
+            print(
+                f"c={row['center']:+.3f} #{row['rank']}: theta1={row['theta1']:.3f} "
+                f"theta2={row['theta2']:.3f} rad  P={row['probability']:.4f} "
+                f"[{row['lower']:.4f}, {row['upper']:.4f}]"
+            )
+    return 0
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _float_list(name: str) -> Callable:
+    one = _float(name)
+
+    def parse(text: str) -> list[float]:
+        parts = [p for p in text.replace(",", " ").split() if p]
+        if not parts:
+            raise argparse.ArgumentTypeError(f"{name}: expected numbers, got {text!r}")
+        return [one(p) for p in parts]
+
+    return parse
+
+
+def _add_estimation_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--center",
+        type=_float_list("--center"),
+        default=[0.0],
+        help="approach centers on the class's principal axis, in units of sqrt(lambda1) "
+        "(comma-separated; default 0 = center of mass; + toward the thin end)",
+    )
+    p.add_argument("--gripper", choices=("independent", "parallel"), default="independent")
+    p.add_argument(
+        "--mu",
+        type=_float("--mu", minimum=0.0, strict=True),
+        default=1.0,
+        help="friction coefficient (default 1)",
+    )
+    p.add_argument(
+        "--variance",
+        type=_float("--variance", minimum=0.0),
+        default=0.05,
+        help="finger-direction noise variance, rad^2 (default 0.05)",
+    )
+    p.add_argument(
+        "--resolution",
+        type=_pos_int("--resolution", minimum=8),
+        default=None,
+        help="finger directions per axis (default 180 grid, 21 mc)",
+    )
+    p.add_argument("--estimator", choices=("grid", "mc"), default="grid")
+    p.add_argument(
+        "--n-samples",
+        type=_pos_int("--n-samples"),
+        default=100,
+        help="noise samples per shape and plan (mc)",
+    )
+    p.add_argument("--seed", type=_nonneg_int("--seed"), default=0)
+    p.add_argument("--progress", action="store_true", help="show a progress bar")
+    _add_fit_options(p)
+
+
+def _add_map(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("map", help="probability maps of force closure over finger directions")
+    p.add_argument("images", nargs="+", help="silhouettes of one shape class")
+    _add_estimation_options(p)
+    p.add_argument("--out", metavar="FILE.nc", help="write the maps as NetCDF")
+    p.add_argument("--plot", metavar="FILE", help="draw the maps into FILE (PNG, PDF, SVG)")
+    p.set_defaults(func=_cmd_map)
+
+
+def _add_best(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("best", help="the best approaches with probability and interval")
+    p.add_argument("images", nargs="+", help="silhouettes of one shape class")
+    _add_estimation_options(p)
+    p.add_argument("--top", type=_pos_int("--top"), default=3, help="plans per center")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=_cmd_best)
+
+
+# ---------------------------------------------------------------------- reproduce
+@contextlib.contextmanager
+def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary folder beside ``path``; move its files into ``path`` only on success."""
+    import shutil
+
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    if target.exists() and not target.is_dir():
+        raise InputError("expected a folder for the output, got a file", source=str(path))
+    if not parent.is_dir():
+        raise InputError(
+            f"expected an existing folder for the output, got {parent}", source=str(path)
+        )
+    if not os.access(parent, os.W_OK) or (target.is_dir() and not os.access(target, os.W_OK)):
+        raise InputError("cannot write there (permission denied)", source=str(path))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=parent))
+    try:
+        yield tmp
+        target.mkdir(exist_ok=True)
+        for item in tmp.iterdir():
+            os.replace(item, target / item.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from planargrasp.report import reproduce
+
+    classes = [c for c in args.classes.split(",") if c]
+    with atomic_folder(args.out) as tmp:
+        results = reproduce(
+            args.data,
+            out=tmp,
+            classes=classes,
+            centers=args.centers,
+            mu=args.mu,
+            variance=args.variance,
+            resolution=args.resolution,
+            rng=args.seed,
+            progress=not args.no_progress,
+            netcdf=not args.no_netcdf,
+        )
+    source = args.data if args.data else "built-in synthetic classes"
+    print(f"reproduce on {source}: report in {Path(args.out) / 'report.md'}")
+    for claim in results["claims"]:
+        mark = "holds" if claim["holds"] else "does not hold"
+        print(f"  claim ({claim['id']}) {claim['class']}: {claim['claim']}: {mark}")
+    return 0
+
+
+def _add_reproduce(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("reproduce", help="the paper's experiments end to end, with a report")
+    p.add_argument(
+        "--data",
+        type=Path,
+        default=None,
+        help="folder of MPEG-7 silhouettes (default: the built-in synthetic classes)",
+    )
+    p.add_argument("--classes", default="bottle,key", help="comma-separated class names")
+    p.add_argument(
+        "--centers",
+        type=_float_list("--centers"),
+        default=None,
+        help="approach centers along the principal axis, units of sqrt(lambda1)",
+    )
+    p.add_argument("--out", type=Path, default=Path("reproduce-out"), help="output folder")
+    p.add_argument("--mu", type=_float("--mu", minimum=0.0, strict=True), default=1.0)
+    p.add_argument("--variance", type=_float("--variance", minimum=0.0), default=0.05)
+    p.add_argument("--resolution", type=_pos_int("--resolution", minimum=8), default=180)
+    p.add_argument("--seed", type=_nonneg_int("--seed"), default=0)
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-netcdf", action="store_true", help="do not write the maps as NetCDF")
+    p.set_defaults(func=_cmd_reproduce)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``planargrasp`` command."""
     parser = _Parser(
@@ -225,12 +501,32 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"planargrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _add_fit(sub)
+    _add_map(sub)
+    _add_best(sub)
+    _add_reproduce(sub)
     return parser
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--center -0.5,0`` -> ``--center=-0.5,0`` (argparse reads ``-0.5,0`` as an option)."""
+    out: list[str] = []
+    it = iter(range(len(argv)))
+    for i in it:
+        arg = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if arg.startswith("--") and "=" not in arg and len(nxt) > 1 and nxt[0] == "-":
+            if nxt[1].isdigit() or nxt[1] == ".":
+                out.append(f"{arg}={nxt}")
+                next(it, None)
+                continue
+        out.append(arg)
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 success, 2 bad input)."""
     parser = build_parser()
+    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error (status 2)

@@ -492,8 +492,9 @@ def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.D
     k : int
         Plans per center, >= 1.
     exchangeable : bool
-        For independent fingers, count ``(theta1, theta2)`` and ``(theta2, theta1)`` as one plan
-        (the fingers are interchangeable): rank only ``theta1 < theta2``.
+        Count ``(theta1, theta2)`` and ``(theta2, theta1)`` as one plan (the fingers are
+        interchangeable): rank only ``theta1 < theta2`` for independent fingers and only
+        ``theta1 < pi`` for parallel jaws.
 
     Returns
     -------
@@ -510,7 +511,8 @@ def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.D
     if parallel:
         t1 = theta1
         t2 = np.mod(theta1 + np.pi, 2 * np.pi)
-        allowed = np.ones(t1.size, bool)
+        # Jaws at theta1 and theta1 + pi are the same grasp with the fingers swapped.
+        allowed = (t1 < np.pi) if exchangeable else np.ones(t1.size, bool)
     else:
         g1, g2 = np.meshgrid(theta1, ds["theta2"].values, indexing="ij")
         t1, t2 = g1.ravel(), g2.ravel()
