@@ -41,7 +41,7 @@ TURN = 2.0  # most turning of the contact normal across one sub-interval, in gri
 MAX_SPLIT = 64  # most sub-intervals per interval
 JUMP_SPLIT = 16  # sub-intervals of an interval where the contacts may jump
 _TANGENT_BRACKETS = 8  # brackets per span when locating tangent rays
-_TURNING_SAMPLES = 16  # tangent samples per span for the turning profile
+_TURNING_SAMPLES = 8  # tangent samples per span for the turning profile
 _THREADED_RAYS = 20_000  # rays per call from which contacts are traced on Numba's threads
 
 
@@ -180,7 +180,7 @@ def _unit(normal: np.ndarray) -> np.ndarray:
 
 @njit(cache=True)
 def _plan(k, s, tangents, profile, samples, knot_spacing, parallel, turn, max_split, jump_split):
-    """Sub-intervals ``nsub`` (K,), node rows ``start`` (K,) and the inner node angles (T',)."""
+    """Sub-intervals ``nsub`` (K,), jumps (K,), node rows ``start`` (K,), node count."""
     two_pi = 2.0 * np.pi
     n_profile = profile.size - 1
     total = profile[-1]
@@ -191,6 +191,7 @@ def _plan(k, s, tangents, profile, samples, knot_spacing, parallel, turn, max_sp
             q = min(int(x), n_profile - 1)
             at[i] = profile[q] + (x - q) * (profile[q + 1] - profile[q])
     nsub = np.ones(k, dtype=np.int64)
+    jump = np.zeros(k, dtype=np.bool_)
     for i in range(k):
         i1 = i + 1 if i + 1 < k else 0
         hit0 = np.isfinite(s[i])
@@ -200,11 +201,13 @@ def _plan(k, s, tangents, profile, samples, knot_spacing, parallel, turn, max_sp
             turning = at[i1] - at[i] + (total if s[i1] < s[i] else 0.0)
             nsub[i] = min(max(int(np.ceil(turning * k / (two_pi * turn))), 1), max_split)
         elif hit0 != hit1:
-            nsub[i] = max(nsub[i], jump_split)
+            jump[i] = True
     for t in range(tangents.size):
         x = tangents[t] * k / two_pi
         for guard in (-1e-9, 0.0, 1e-9):
-            i = int(np.floor(x + guard)) % k
+            jump[int(np.floor(x + guard)) % k] = True
+    for i in range(k):
+        if jump[i]:
             nsub[i] = max(nsub[i], jump_split)
     if parallel:
         half = k // 2
@@ -220,40 +223,104 @@ def _plan(k, s, tangents, profile, samples, knot_spacing, parallel, turn, max_sp
             start[i] = n_nodes
             n_nodes += nsub[i] + 1
             n_inner += nsub[i] - 1
-    angles = np.empty(n_inner)
-    q = 0
-    h = two_pi / k
-    for i in range(k):
-        for a in range(1, nsub[i]):
-            angles[q] = h * (i + a / nsub[i])
-            q += 1
-    return nsub, start, angles, n_nodes
+    return nsub, jump, start, n_nodes
+
+
+@njit(cache=True, inline="always")
+def _ray_offset(polys, n, knot_spacing, s, cx, cy, ux, uy):
+    """``g = (P(s) - c) x u`` (positive before the ray) and ``dg/ds``."""
+    v = s / knot_spacing
+    f = np.floor(v)
+    i = int(f) % n
+    t = v - f
+    x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
+    y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
+    dx = polys[i, 1, 0] + t * (2.0 * polys[i, 2, 0] + 3.0 * t * polys[i, 3, 0])
+    dy = polys[i, 1, 1] + t * (2.0 * polys[i, 2, 1] + 3.0 * t * polys[i, 3, 1])
+    return (x - cx) * uy - (y - cy) * ux, (dx * uy - dy * ux) / knot_spacing
 
 
 @njit(cache=True)
-def _fill(point, normal, nsub, start, n_nodes, inner_point, inner_normal, offset):
-    """Node contacts (T, 2): grid contacts at both ends, the traced inner ones between."""
+def _fill(polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes):
+    """Node contacts (T, 2), and the node rows a ray must still be traced for.
+
+    Both ends of an interval are its grid contacts. Inside an interval without a jump the
+    contact moves along the curve from ``s_i`` to ``s_i+1`` (forward), crossing each ray once:
+    the node is the root of ``(P(s) - x0) x u(theta)`` on that arc (safeguarded Newton),
+    far cheaper than a ray trace. Nodes of jump intervals are left to `contacts_from_rays`.
+    """
     k = point.shape[0]
-    node_point = np.empty((n_nodes, 2))
-    node_normal = np.empty((n_nodes, 2))
-    q = offset
+    n = polys.shape[0]
+    knot_spacing = period / n
+    h = 2.0 * np.pi / k
+    node_point = np.full((n_nodes, 2), np.nan)
+    node_normal = np.full((n_nodes, 2), np.nan)
+    pending = np.zeros(n_nodes, dtype=np.bool_)
     for i in range(k):
         r = start[i]
         if r < 0:
             continue
-        n = nsub[i]
+        m = nsub[i]
         i1 = i + 1 if i + 1 < k else 0
         for c in range(2):
             node_point[r, c] = point[i, c]
             node_normal[r, c] = normal[i, c]
-            node_point[r + n, c] = point[i1, c]
-            node_normal[r + n, c] = normal[i1, c]
-        for a in range(1, n):
-            for c in range(2):
-                node_point[r + a, c] = inner_point[q, c]
-                node_normal[r + a, c] = inner_normal[q, c]
-            q += 1
-    return node_point, node_normal
+            node_point[r + m, c] = point[i1, c]
+            node_normal[r + m, c] = normal[i1, c]
+        if jump[i] or not (np.isfinite(s[i]) and np.isfinite(s[i1])):
+            for a in range(1, m):
+                pending[r + a] = True
+            continue
+        lo0 = s[i]
+        hi0 = s[i1] if s[i1] >= s[i] else s[i1] + period
+        ax, ay = point[i, 0] - cx, point[i, 1] - cy
+        bx, by = point[i1, 0] - cx, point[i1, 1] - cy
+        step_c, step_s = np.cos(h / m), np.sin(h / m)
+        ux, uy = np.cos(h * i), np.sin(h * i)
+        for a in range(1, m):
+            ux, uy = ux * step_c - uy * step_s, ux * step_s + uy * step_c  # theta_i + a h / m
+            lo, hi = lo0, hi0
+            glo = ax * uy - ay * ux
+            ghi = bx * uy - by * ux
+            if not (glo > 0.0 and ghi < 0.0):
+                pending[r + a] = True
+                continue
+            # Newton from the secant point, kept inside the bracket (bisection otherwise).
+            x = lo + (hi - lo) * glo / (glo - ghi)
+            tol = 1e-13 * (knot_spacing + abs(x))
+            for _ in range(60):
+                g, dg = _ray_offset(polys, n, knot_spacing, x, cx, cy, ux, uy)
+                if g > 0.0:
+                    lo = x
+                elif g < 0.0:
+                    hi = x
+                else:
+                    break
+                new = x - g / dg if dg != 0.0 else 0.5 * (lo + hi)
+                if not (lo <= new <= hi):
+                    new = 0.5 * (lo + hi)
+                done = abs(new - x) <= tol or hi - lo <= tol
+                x = new
+                if done:
+                    break
+            v = x / knot_spacing
+            f = np.floor(v)
+            span = int(f) % n
+            t = v - f
+            px = polys[span, 0, 0] + t * (
+                polys[span, 1, 0] + t * (polys[span, 2, 0] + t * polys[span, 3, 0])
+            )
+            py = polys[span, 0, 1] + t * (
+                polys[span, 1, 1] + t * (polys[span, 2, 1] + t * polys[span, 3, 1])
+            )
+            dx = polys[span, 1, 0] + t * (2.0 * polys[span, 2, 0] + 3.0 * t * polys[span, 3, 0])
+            dy = polys[span, 1, 1] + t * (2.0 * polys[span, 2, 1] + 3.0 * t * polys[span, 3, 1])
+            norm = np.sqrt(dx * dx + dy * dy)
+            node_point[r + a, 0] = px
+            node_point[r + a, 1] = py
+            node_normal[r + a, 0] = -dy / norm
+            node_normal[r + a, 1] = dx / norm
+    return node_point, node_normal, pending
 
 
 def shape_profile(spline: ClosedBSpline) -> np.ndarray:
@@ -285,7 +352,7 @@ def grid_contacts(
     tangents = tangency_angles(spline.polys, center[0], center[1], _TANGENT_BRACKETS)
     if profile is None:
         profile = shape_profile(spline)
-    plans, angles = [], []
+    out, pending_rows, pending_angles = [], [], []
     for k in resolutions:
         if k not in traced:
             if finest % k == 0:
@@ -294,26 +361,31 @@ def grid_contacts(
             else:
                 more = _trace(spline, center, (2 * np.pi / k) * np.arange(k))
                 traced[k] = (more.point, _unit(more.normal), more.s)
-        plan = _plan(
-            k, traced[k][2], tangents, profile, _TURNING_SAMPLES, spline.knot_spacing, parallel,
+        point, normal, s = traced[k]
+        nsub, jump, start, n_nodes = _plan(
+            k, s, tangents, profile, _TURNING_SAMPLES, spline.knot_spacing, parallel,
             TURN, MAX_SPLIT, JUMP_SPLIT,
         )  # fmt: skip
-        plans.append(plan)
-        angles.append(plan[2])
-    angles = np.concatenate(angles)
-    inner_point = inner_normal = np.empty((0, 2))
-    if angles.size:
-        # The contact normals are unit to rounding already (normalizing tangents).
-        inner = _trace(spline, center, angles)
-        inner_point, inner_normal = inner.point, inner.normal
-    out, offset = [], 0
-    for k, (nsub, start, inner_angles, n_nodes) in zip(resolutions, plans, strict=True):
-        point, normal, _ = traced[k]
-        node_point, node_normal = _fill(
-            point, normal, nsub, start, n_nodes, inner_point, inner_normal, offset
-        )
-        offset += inner_angles.size
+        node_point, node_normal, pending = _fill(
+            spline.polys, spline.period, center[0], center[1], point, normal, s, nsub, jump,
+            start, n_nodes,
+        )  # fmt: skip
+        rows = np.flatnonzero(pending)
+        if rows.size:  # node angles: theta_i + a h / S_i for the row r = start[i] + a
+            refined = np.flatnonzero(start >= 0)  # their node rows ascend with i
+            owner = refined[np.searchsorted(start[refined], rows, "right") - 1]
+            a = rows - start[owner]
+            pending_angles.append((2 * np.pi / k) * (owner + a / nsub[owner]))
+            pending_rows.append((len(out), rows))
         out.append(GridContacts(point, normal, nsub, start, node_point, node_normal))
+    if pending_rows:
+        # The contact normals are unit to rounding already (normalizing tangents).
+        hit = _trace(spline, center, np.concatenate(pending_angles))
+        used = 0
+        for index, rows in pending_rows:
+            out[index].node_point[rows] = hit.point[used : used + rows.size]
+            out[index].node_normal[rows] = hit.normal[used : used + rows.size]
+            used += rows.size
     return out
 
 

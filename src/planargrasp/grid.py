@@ -67,6 +67,7 @@ MIN_RESOLUTION = 8
 _BLOCK = 16  # theta1 rows per kernel block
 _THREADED_PAIRS = 1 << 23  # pair tests per call from which the kernel uses Numba's threads
 _DEFAULT_SHAPES = 100  # shapes drawn from a continuous distribution when n_shapes is None
+_SHAPE_CHUNK = 16  # shapes traced and accumulated together
 
 
 def _frozen(value: ArrayLike) -> NDArray[np.float64]:
@@ -298,47 +299,69 @@ def _mirror(upper: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- maps
 
 
+def _accumulate(
+    parts: list[GridContacts], weights: np.ndarray, mu: float, raw: np.ndarray, cell: np.ndarray
+) -> None:
+    """Add the weighted indicator and cell-average maps of some shapes (upper triangle for
+    independent fingers, see `_finish`)."""
+    if raw.ndim == 1:
+        accumulate_parallel(*stacked(parts), mu, weights, raw, cell)
+        return
+    k = raw.shape[0]
+    threads = len(parts) * k * k // 2 >= _THREADED_PAIRS and numba.get_num_threads() > 1
+    accumulate_independent(*stacked(parts), mu, weights, raw, cell, block=_BLOCK, threads=threads)
+
+
+def _finish(raw: np.ndarray, cell: np.ndarray, variance: float) -> tuple[np.ndarray, np.ndarray]:
+    """Probability and raw indicator map from the accumulated maps."""
+    if raw.ndim == 2:
+        raw, cell = _mirror(raw), _mirror(cell)
+    probability = _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+    return probability, raw
+
+
 def _maps(
-    weights: np.ndarray,
+    shapes: list[tuple[ClosedBSpline, float, np.ndarray]],
     n: int,
     sampled: bool,
+    center: np.ndarray,
+    resolutions: tuple[int, ...],
     mu: float,
     noise: ExecutionNoise,
-    parts: list[GridContacts],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Probability, raw indicator average and shape-sampling standard error on ``K`` directions.
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Probability, raw indicator average and shape-sampling standard error per resolution.
 
-    ``weights`` and ``parts`` (the `grid_contacts`) of the shapes with a positive weight.
+    ``shapes``: (spline, weight > 0, turning profile). The shapes are processed in chunks of
+    ``_SHAPE_CHUNK``, so memory does not grow with their number.
     """
-    k = parts[0].point.shape[0]
     parallel = noise.gripper == "parallel"
-    shape = (k,) if parallel else (k, k)
-    smooth = noise.variance > 0
-
-    def accumulate(chunk: list[GridContacts], w: np.ndarray):
-        raw, cell = np.zeros(shape), np.zeros(shape)
-        if parallel:
-            accumulate_parallel(*stacked(chunk), mu, w, raw, cell)
-            return raw, cell
-        threads = len(chunk) * k * k // 2 >= _THREADED_PAIRS and numba.get_num_threads() > 1
-        accumulate_independent(*stacked(chunk), mu, w, raw, cell, block=_BLOCK, threads=threads)
-        return _mirror(raw), _mirror(cell)
-
+    shapes_of = [(k,) if parallel else (k, k) for k in resolutions]
     if not sampled:
-        raw, cell = accumulate(parts, weights)
-        probability = _smooth(cell, noise.variance) if smooth else np.clip(raw, 0.0, 1.0)
-        return probability, raw, np.zeros(shape)
+        sums = [(np.zeros(shape), np.zeros(shape)) for shape in shapes_of]
+        for lo in range(0, len(shapes), _SHAPE_CHUNK):
+            chunk = shapes[lo : lo + _SHAPE_CHUNK]
+            parts = [grid_contacts(s, center, resolutions, parallel, prof) for s, _, prof in chunk]
+            weights = np.array([w for _, w, _ in chunk])
+            for r, (raw, cell) in enumerate(sums):
+                _accumulate([p[r] for p in parts], weights, mu, raw, cell)
+        return [(*_finish(raw, cell, noise.variance), np.zeros(raw.shape)) for raw, cell in sums]
     # Drawn shapes: per-shape maps, for the spread of the shape average.
-    raw_sum, p_sum, p_sq = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    for part, weight in zip(parts, weights, strict=True):
-        raw, cell = accumulate([part], np.ones(1))
-        p_s = _smooth(cell, noise.variance) if smooth else raw
-        raw_sum += weight * raw
-        p_sum += weight * p_s
-        p_sq += weight * p_s**2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        variance = np.clip(p_sq - p_sum**2, 0.0, None) * (n / (n - 1) if n > 1 else np.nan)
-    return np.clip(p_sum, 0.0, 1.0), raw_sum, np.sqrt(variance / n)
+    sums = [(np.zeros(shape), np.zeros(shape), np.zeros(shape)) for shape in shapes_of]
+    for spline, weight, profile in shapes:
+        parts = grid_contacts(spline, center, resolutions, parallel, profile)
+        for part, (raw_sum, p_sum, p_sq), shape in zip(parts, sums, shapes_of, strict=True):
+            raw, cell = np.zeros(shape), np.zeros(shape)
+            _accumulate([part], np.ones(1), mu, raw, cell)
+            p_s, raw = _finish(raw, cell, noise.variance)
+            raw_sum += weight * raw
+            p_sum += weight * p_s
+            p_sq += weight * p_s**2
+    out = []
+    for raw_sum, p_sum, p_sq in sums:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            variance = np.clip(p_sq - p_sum**2, 0.0, None) * (n / (n - 1) if n > 1 else np.nan)
+        out.append((np.clip(p_sum, 0.0, 1.0), raw_sum, np.sqrt(variance / n)))
+    return out
 
 
 def _coarse_resolution(k: int, parallel: bool) -> int:
@@ -360,18 +383,15 @@ def _grid_map(
 ) -> GridMap:
     splines, weights, n, sampled = drawn
     parallel = noise.gripper == "parallel"
-    used = [s for s, w in zip(splines, weights, strict=True) if w > 0]
-    weights = weights[weights > 0]
+    used = [(s, w) for s, w in zip(splines, weights, strict=True) if w > 0]
+    shapes = [(s, w, prof) for (s, w), prof in zip(used, profiles, strict=True)]
     k2 = _coarse_resolution(k, parallel)
     resolutions = (k, k2) if error_estimate else (k,)
-    parts = [
-        grid_contacts(s, center, resolutions, parallel, profile)
-        for s, profile in zip(used, profiles, strict=True)
-    ]
-    probability, raw, std_error = _maps(weights, n, sampled, mu, noise, [p[0] for p in parts])
+    maps = _maps(shapes, n, sampled, center, resolutions, mu, noise)
+    probability, raw, std_error = maps[0]
     max_error = rms_error = math.nan
     if error_estimate:
-        other = _maps(weights, n, sampled, mu, noise, [p[1] for p in parts])[0]
+        other = maps[1][0]
         coarse, fine = (other, probability) if k2 < k else (probability, other)
         t = 2 * np.pi * np.arange(coarse.shape[0]) / coarse.shape[0]
         if fine.shape[0] == 2 * coarse.shape[0]:
