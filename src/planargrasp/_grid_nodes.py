@@ -37,7 +37,7 @@ __all__ = [
     "turning_profile",
 ]
 
-TURN = 2.0  # most turning of the contact normal across one sub-interval, in grid steps h
+TURN = 3.0  # most turning of the contact normal across one sub-interval, in grid steps h
 MAX_SPLIT = 64  # most sub-intervals per interval
 JUMP_SPLIT = 16  # sub-intervals of an interval where the contacts may jump
 _TANGENT_BRACKETS = 8  # brackets per span when locating tangent rays

@@ -8,7 +8,7 @@ theta2)`` on the torus, and Gaussian execution noise on the finger directions ma
 1. traces the exact outermost contacts of each shape at every ``theta_k``, and at the nodes of
    the intervals ``[theta_i, theta_i+1]`` that need refining: where the contacts jump (a ray
    tangent to the curve, a finger starting to miss) and where the contact normal turns by more
-   than ``2 h`` (`planargrasp._grid_nodes`);
+   than ``3 h`` (`planargrasp._grid_nodes`);
 2. tests all ``K x K`` finger pairs (a Numba kernel, upper triangle only: ``F`` is exactly
    symmetric) and forms two maps, averaged over the shapes with their weights: ``raw``, the
    indicator at the grid points (point samples, bit-identical to
