@@ -157,9 +157,34 @@ def _span_may_cross(ctrl: np.ndarray, i: int, px: float, py: float, ux: float, u
 
 
 @njit(cache=True, inline="always")
+def _point(polys: np.ndarray, i: int, t: float) -> tuple[float, float]:
+    x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
+    y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
+    return x, y
+
+
+@njit(cache=True, inline="always")
+def _farthest_on_span(polys, ctrl, i, px, py, ux, uy) -> tuple[float, float]:
+    """Largest ``lam`` of the hits of the line on span ``i`` (-inf if none) and its ``t``."""
+    best = -np.inf
+    best_t = 0.0
+    ok, tol = _span_may_cross(ctrl, i, px, py, ux, uy)
+    if ok:
+        c0, c1, c2, c3 = _line_coeffs(polys, i, px, py, ux, uy)
+        m, r0, r1, r2 = _span_roots(c0, c1, c2, c3, tol)
+        for k in range(m):
+            t = r0 if k == 0 else (r1 if k == 1 else r2)
+            x, y = _point(polys, i, t)
+            lam = ux * (x - px) + uy * (y - py)
+            if lam > best:
+                best = lam
+                best_t = t
+    return best, best_t
+
+
+@njit(cache=True, inline="always")
 def _write_contact(polys, i, t, j, pt_out, tan_out):
-    pt_out[j, 0] = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
-    pt_out[j, 1] = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
+    pt_out[j, 0], pt_out[j, 1] = _point(polys, i, t)
     dx = polys[i, 1, 0] + t * (2.0 * polys[i, 2, 0] + 3.0 * t * polys[i, 3, 0])
     dy = polys[i, 1, 1] + t * (2.0 * polys[i, 2, 1] + 3.0 * t * polys[i, 3, 1])
     norm = np.sqrt(dx * dx + dy * dy)
@@ -208,24 +233,11 @@ def outermost_hits(
             rad = circles[i, 2] * (1.0 + 1e-9) + 1e-300
             if abs(ux * dy - uy * dx) > rad or ux * dx + uy * dy + rad <= best:
                 continue
-            ok, tol = _span_may_cross(ctrl, i, px, py, ux, uy)
-            if not ok:
-                continue
-            c0, c1, c2, c3 = _line_coeffs(polys, i, px, py, ux, uy)
-            m, r0, r1, r2 = _span_roots(c0, c1, c2, c3, tol)
-            for k in range(m):
-                t = r0 if k == 0 else (r1 if k == 1 else r2)
-                x = polys[i, 0, 0] + t * (
-                    polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0])
-                )
-                y = polys[i, 0, 1] + t * (
-                    polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1])
-                )
-                lam = ux * (x - px) + uy * (y - py)
-                if lam > best:
-                    best = lam
-                    best_i = i
-                    best_t = t
+            lam, t = _farthest_on_span(polys, ctrl, i, px, py, ux, uy)
+            if lam > best:
+                best = lam
+                best_i = i
+                best_t = t
         if best > 0.0:
             lam_out[j] = best
             s_out[j] = best_i + best_t
@@ -262,12 +274,7 @@ def all_hits(
                 if count[j] >= cap:
                     break
                 t = r0 if k == 0 else (r1 if k == 1 else r2)
-                x = polys[i, 0, 0] + t * (
-                    polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0])
-                )
-                y = polys[i, 0, 1] + t * (
-                    polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1])
-                )
+                x, y = _point(polys, i, t)
                 lam_out[j, count[j]] = ux * (x - px) + uy * (y - py)
                 s_out[j, count[j]] = i + t
                 count[j] += 1
@@ -365,24 +372,11 @@ def outermost_hits_from_center(
             i = spans[q]
             if reach[i] * (1.0 + 1e-12) < best:
                 break  # spans are sorted by reach: none further on can be hit farther out
-            ok, tol = _span_may_cross(ctrl, i, cx, cy, ux, uy)
-            if not ok:
-                continue
-            c0, c1, c2, c3 = _line_coeffs(polys, i, cx, cy, ux, uy)
-            m, r0, r1, r2 = _span_roots(c0, c1, c2, c3, tol)
-            for k in range(m):
-                t = r0 if k == 0 else (r1 if k == 1 else r2)
-                x = polys[i, 0, 0] + t * (
-                    polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0])
-                )
-                y = polys[i, 0, 1] + t * (
-                    polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1])
-                )
-                lam = ux * (x - cx) + uy * (y - cy)
-                if lam > best:
-                    best = lam
-                    best_i = i
-                    best_t = t
+            lam, t = _farthest_on_span(polys, ctrl, i, cx, cy, ux, uy)
+            if lam > best:
+                best = lam
+                best_i = i
+                best_t = t
         if best > 0.0:
             lam_out[j] = best
             s_out[j] = best_i + best_t

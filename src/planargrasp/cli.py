@@ -34,17 +34,26 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"planargrasp: error: {message}\n")
 
 
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it to ``path`` only on success."""
+def _writable_target(path: str | os.PathLike[str], *, folder: bool = False) -> tuple[Path, Path]:
+    """The output path and its parent folder, checked to exist and be writable."""
     target = Path(path)
     parent = target.parent if str(target.parent) else Path(".")
+    if target.exists() and target.is_dir() != folder:
+        kind = ("a folder", "a file") if folder else ("a file", "a folder")
+        raise InputError(f"expected {kind[0]} for the output, got {kind[1]}", source=str(path))
     if not parent.is_dir():
         raise InputError(
             f"expected an existing folder for the output, got {parent}", source=str(path)
         )
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"cannot write to folder {parent} (permission denied)", source=str(path))
+    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
+        raise InputError("cannot write there (permission denied)", source=str(path))
+    return target, parent
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it to ``path`` only on success."""
+    target, parent = _writable_target(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}-", suffix=target.suffix, dir=parent)
     os.close(fd)
     try:
@@ -421,16 +430,7 @@ def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary folder beside ``path``; move its files into ``path`` only on success."""
     import shutil
 
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if target.exists() and not target.is_dir():
-        raise InputError("expected a folder for the output, got a file", source=str(path))
-    if not parent.is_dir():
-        raise InputError(
-            f"expected an existing folder for the output, got {parent}", source=str(path)
-        )
-    if not os.access(parent, os.W_OK) or (target.is_dir() and not os.access(target, os.W_OK)):
-        raise InputError("cannot write there (permission denied)", source=str(path))
+    target, parent = _writable_target(path, folder=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=parent))
     try:
         yield tmp
