@@ -122,6 +122,10 @@ def test_best_json_lists_plans_with_intervals(capsys, bottles):
     assert len(plans) == 4
     for plan in plans:
         assert 0 <= plan["lower"] <= plan["probability"] <= plan["upper"] <= 1
+        # Grid plans are re-estimated by Monte Carlo: a real interval, and close to the grid.
+        assert plan["upper"] > plan["lower"] or plan["probability"] in (0.0, 1.0)
+        assert abs(plan["grid_probability"] - plan["probability"]) < 0.1
+        assert plan["interval_from"].startswith("Monte Carlo")
     first = [p["probability"] for p in plans if p["center"] == -0.5]
     assert first == sorted(first, reverse=True)
 

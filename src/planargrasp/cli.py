@@ -317,6 +317,8 @@ def _cmd_best(args: argparse.Namespace) -> int:
     shapes = _load_images_as_class(args)
     ds = _maps(args, shapes)
     best = best_plans(ds, k=args.top)
+    if args.estimator == "grid" and args.check_samples:
+        best = _check_with_monte_carlo(best, shapes, args)
     rows = []
     for i, c in enumerate(best["center"].values):
         for r in range(best.sizes["rank"]):
@@ -330,19 +332,58 @@ def _cmd_best(args: argparse.Namespace) -> int:
                     "probability": float(best["probability"][i, r]),
                     "lower": float(best["lower"][i, r]),
                     "upper": float(best["upper"][i, r]),
+                    "interval_from": best.attrs.get("interval_from", args.estimator),
                 }
             )
+            if "grid_probability" in best:
+                rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
     if args.json:
         meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
         print(json.dumps({"settings": _jsonable(meta), "plans": rows}, indent=2))
     else:
+        level = int(round(100 * float(ds.attrs.get("confidence", 0.95))))
+        print(f"best plans ({args.gripper} fingers, mu={args.mu:g}, variance={args.variance:g}); "
+              f"P and {level}% interval from {rows[0]['interval_from']}")  # fmt: skip
         for row in rows:
+            grid = f" (grid {row['grid_probability']:.4f})" if "grid_probability" in row else ""
             print(
                 f"c={row['center']:+.3f} #{row['rank']}: theta1={row['theta1']:.3f} "
                 f"theta2={row['theta2']:.3f} rad  P={row['probability']:.4f} "
-                f"[{row['lower']:.4f}, {row['upper']:.4f}]"
+                f"[{row['lower']:.4f}, {row['upper']:.4f}]{grid}"
             )
     return 0
+
+
+def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
+    """Re-estimate the grid's best plans by Monte Carlo: an independent P and a Wilson interval.
+
+    The grid estimator is exact over the class's shapes, so its own interval has zero width;
+    the Monte Carlo check at ``--check-samples`` noise draws per shape states how well the
+    probability is pinned down by sampling and catches discretization error at the best plans.
+    """
+    from planargrasp.estimate import estimate_mc
+    from planargrasp.noise import ExecutionNoise
+    from planargrasp.shapes import ShapeSet
+
+    centers = np.stack([best["center_x"].values, best["center_y"].values], axis=-1)
+    est = estimate_mc(
+        ShapeSet.from_aligned(shapes),
+        centers[:, None, :],
+        best["theta1"].values,
+        best["theta2"].values,
+        mu=args.mu,
+        noise=ExecutionNoise(variance=args.variance, gripper=args.gripper),
+        n_samples=args.check_samples,
+        rng=args.seed,
+    )
+    out = best.copy()
+    out["grid_probability"] = best["probability"]
+    for name in ("probability", "lower", "upper", "std_error"):
+        out[name] = (best["probability"].dims, getattr(est, name))
+    out.attrs["interval_from"] = (
+        f"Monte Carlo check, {args.check_samples} noise samples x {len(shapes)} shapes per plan"
+    )
+    return out
 
 
 def _jsonable(value):
@@ -420,6 +461,13 @@ def _add_best(sub: argparse._SubParsersAction) -> None:
     p.add_argument("images", nargs="+", help="silhouettes of one shape class")
     _add_estimation_options(p)
     p.add_argument("--top", type=_pos_int("--top"), default=3, help="plans per center")
+    p.add_argument(
+        "--check-samples",
+        type=_nonneg_int("--check-samples"),
+        default=1000,
+        help="grid estimator: re-estimate the best plans by Monte Carlo with this many noise "
+        "samples per shape, for an independent probability and interval (0: off)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_best)
 
