@@ -12,6 +12,10 @@ of B-splines they cannot meet it.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -192,7 +196,6 @@ def _write_contact(polys, i, t, j, pt_out, tan_out):
     tan_out[j, 1] = dy / norm
 
 
-@njit(cache=True, parallel=True)
 def outermost_hits(
     polys: np.ndarray, ctrl: np.ndarray, circles: np.ndarray, p: np.ndarray, u: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -213,35 +216,42 @@ def outermost_hits(
     point : (R, 2) contact points, NaN on a miss.
     tangent : (R, 2) unit tangents at the contacts, NaN on a miss.
     """
-    n = polys.shape[0]
+    with _threads_for(p.shape[0]):
+        return _general_loop(polys, ctrl, circles, p, u)
+
+
+@njit(cache=True, inline="always")
+def _general_ray(polys, ctrl, circles, px, py, ux, uy):
+    best = 0.0
+    best_i = 0
+    best_t = 0.0
+    for i in range(polys.shape[0]):
+        dx = circles[i, 0] - px
+        dy = circles[i, 1] - py
+        rad = circles[i, 2] * (1.0 + 1e-9) + 1e-300
+        if abs(ux * dy - uy * dx) > rad or ux * dx + uy * dy + rad <= best:
+            continue
+        lam, t = _farthest_on_span(polys, ctrl, i, px, py, ux, uy)
+        if lam > best:
+            best = lam
+            best_i = i
+            best_t = t
+    return best, best_i, best_t
+
+
+@njit(cache=True, parallel=True)
+def _general_loop(polys, ctrl, circles, p, u):
     r = p.shape[0]
     lam_out = np.full(r, np.nan)
     s_out = np.full(r, np.nan)
     pt_out = np.full((r, 2), np.nan)
     tan_out = np.full((r, 2), np.nan)
     for j in prange(r):
-        px = p[j, 0]
-        py = p[j, 1]
-        ux = u[j, 0]
-        uy = u[j, 1]
-        best = 0.0
-        best_i = 0
-        best_t = 0.0
-        for i in range(n):
-            dx = circles[i, 0] - px
-            dy = circles[i, 1] - py
-            rad = circles[i, 2] * (1.0 + 1e-9) + 1e-300
-            if abs(ux * dy - uy * dx) > rad or ux * dx + uy * dy + rad <= best:
-                continue
-            lam, t = _farthest_on_span(polys, ctrl, i, px, py, ux, uy)
-            if lam > best:
-                best = lam
-                best_i = i
-                best_t = t
+        best, i, t = _general_ray(polys, ctrl, circles, p[j, 0], p[j, 1], u[j, 0], u[j, 1])
         if best > 0.0:
             lam_out[j] = best
-            s_out[j] = best_i + best_t
-            _write_contact(polys, best_i, best_t, j, pt_out, tan_out)
+            s_out[j] = i + t
+            _write_contact(polys, i, t, j, pt_out, tan_out)
     return lam_out, s_out, pt_out, tan_out
 
 
@@ -337,7 +347,6 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     return counts, spans, reach
 
 
-@njit(cache=True, parallel=True)
 def outermost_hits_from_center(
     polys: np.ndarray, ctrl: np.ndarray, center: np.ndarray, theta: np.ndarray, n_bins: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -350,9 +359,30 @@ def outermost_hits_from_center(
     theta : (R,) ray directions in radians.
     n_bins : number of angle bins.
     """
-    cx = center[0]
-    cy = center[1]
-    counts, spans, reach = _span_bins(ctrl, cx, cy, n_bins)
+    counts, spans, reach = _span_bins(ctrl, center[0], center[1], n_bins)
+    with _threads_for(theta.shape[0]):
+        return _center_loop(polys, ctrl, counts, spans, reach, center[0], center[1], theta, n_bins)
+
+
+@njit(cache=True, inline="always")
+def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
+    best = 0.0
+    best_i = 0
+    best_t = 0.0
+    for q in range(counts[b], counts[b + 1]):
+        i = spans[q]
+        if reach[i] * (1.0 + 1e-12) < best:
+            break  # spans are sorted by reach: none further on can be hit farther out
+        lam, t = _farthest_on_span(polys, ctrl, i, cx, cy, ux, uy)
+        if lam > best:
+            best = lam
+            best_i = i
+            best_t = t
+    return best, best_i, best_t
+
+
+@njit(cache=True, parallel=True)
+def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     r = theta.shape[0]
     lam_out = np.full(r, np.nan)
     s_out = np.full(r, np.nan)
@@ -361,24 +391,31 @@ def outermost_hits_from_center(
     two_pi = 2.0 * np.pi
     for j in prange(r):
         th = theta[j]
-        ux = np.cos(th)
-        uy = np.sin(th)
         w = th - two_pi * np.floor(th / two_pi)
         b = int(w / two_pi * n_bins) % n_bins
-        best = 0.0
-        best_i = 0
-        best_t = 0.0
-        for q in range(counts[b], counts[b + 1]):
-            i = spans[q]
-            if reach[i] * (1.0 + 1e-12) < best:
-                break  # spans are sorted by reach: none further on can be hit farther out
-            lam, t = _farthest_on_span(polys, ctrl, i, cx, cy, ux, uy)
-            if lam > best:
-                best = lam
-                best_i = i
-                best_t = t
+        best, i, t = _center_ray(
+            polys, ctrl, counts, spans, reach, cx, cy, np.cos(th), np.sin(th), b
+        )
         if best > 0.0:
             lam_out[j] = best
-            s_out[j] = best_i + best_t
-            _write_contact(polys, best_i, best_t, j, pt_out, tan_out)
+            s_out[j] = i + t
+            _write_contact(polys, i, t, j, pt_out, tan_out)
     return lam_out, s_out, pt_out, tan_out
+
+
+# Below this many rays one thread does the work: launching threads costs more than it saves,
+# and on a 2-core machine a launch stalls while the other core is busy.
+PARALLEL_MIN_RAYS = 20_000
+
+
+@contextlib.contextmanager
+def _threads_for(n_rays: int) -> Iterator[None]:
+    if n_rays >= PARALLEL_MIN_RAYS:
+        yield
+        return
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
