@@ -26,6 +26,7 @@ from planargrasp.closure import force_closure
 from planargrasp.contacts import contacts_from_rays
 from planargrasp.errors import InputError
 from planargrasp.noise import ExecutionNoise
+from planargrasp.plans import check_plans
 from planargrasp.result import (
     Estimate,
     effective_sample_size,
@@ -85,33 +86,6 @@ def _draw_shapes(
     if len(drawn) != n:
         raise InputError(f"expected {n} sampled shapes, got {len(drawn)}", source="shapes")
     return drawn, np.full(n, 1.0 / n)
-
-
-def _plans(
-    center: ArrayLike, theta1: ArrayLike, theta2: ArrayLike
-) -> tuple[np.ndarray | None, np.ndarray, np.ndarray, np.ndarray, tuple[int, ...]]:
-    """Validated, flattened plans: shared center or per-plan centers (P, 2), thetas (P,)."""
-    c = np.asarray(center, dtype=float)
-    t1 = np.asarray(theta1, dtype=float)
-    t2 = np.asarray(theta2, dtype=float)
-    if c.ndim == 0 or c.shape[-1] != 2:
-        raise InputError(f"expected shape (2,) or (..., 2), got {c.shape}", source="center")
-    for name, value in (("center", c), ("theta1", t1), ("theta2", t2)):
-        if not np.all(np.isfinite(value)):
-            raise InputError("expected finite values, got NaN or infinity", source=name)
-    try:
-        shape = np.broadcast_shapes(c.shape[:-1], t1.shape, t2.shape)
-    except ValueError:
-        raise InputError(
-            f"expected broadcastable plan shapes, got center {c.shape}, theta1 {t1.shape} and "
-            f"theta2 {t2.shape}",
-            source="center, theta1, theta2",
-        ) from None
-    t1 = np.broadcast_to(t1, shape).reshape(-1)
-    t2 = np.broadcast_to(t2, shape).reshape(-1)
-    shared = c.reshape(2) if c.ndim == 1 else None
-    per_plan = np.broadcast_to(c, (*shape, 2)).reshape(-1, 2)
-    return shared, per_plan, t1, t2, shape
 
 
 def _finger_contacts(
@@ -238,7 +212,7 @@ def estimate_mc(
     noise = ExecutionNoise() if noise is None else noise
     if not isinstance(noise, ExecutionNoise):
         raise InputError(f"expected an ExecutionNoise, got {type(noise).__name__}", source="noise")
-    shared, centers, t1, t2, plan_shape = _plans(center, theta1, theta2)
+    shared, centers, t1, t2, plan_shape = check_plans(center, theta1, theta2)
     shape_rng, noise_rng = np.random.default_rng(rng).spawn(2)
     drawn, weights = _draw_shapes(shapes, n_shapes, shape_rng)
 

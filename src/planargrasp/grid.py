@@ -57,6 +57,7 @@ from planargrasp._grid_kernels import accumulate_independent, accumulate_paralle
 from planargrasp._grid_nodes import GridContacts, grid_contacts, shape_profile, stacked
 from planargrasp.errors import InputError
 from planargrasp.noise import ExecutionNoise, wrapped_normal_cdf
+from planargrasp.plans import check_plans
 from planargrasp.result import Estimate
 from planargrasp.shapes import ShapeDistribution, ShapeSet
 from planargrasp.spline import ClosedBSpline
@@ -526,29 +527,6 @@ def _estimate(
     return Estimate(p, se, lower, upper, int(n), "grid", confidence, extra)
 
 
-def _plans(
-    center: ArrayLike, theta1: ArrayLike, theta2: ArrayLike
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, ...]]:
-    c = np.asarray(center, dtype=np.float64)
-    t1 = np.asarray(theta1, dtype=np.float64)
-    t2 = np.asarray(theta2, dtype=np.float64)
-    if c.ndim == 0 or c.shape[-1] != 2:
-        raise InputError(f"expected shape (2,) or (..., 2), got {c.shape}", source="center")
-    for name, value in (("center", c), ("theta1", t1), ("theta2", t2)):
-        if not np.all(np.isfinite(value)):
-            raise InputError("expected finite values, got NaN or infinity", source=name)
-    try:
-        shape = np.broadcast_shapes(c.shape[:-1], t1.shape, t2.shape)
-    except ValueError:
-        raise InputError(
-            f"expected broadcastable plan shapes, got center {c.shape}, theta1 {t1.shape} and "
-            f"theta2 {t2.shape}",
-            source="center, theta1, theta2",
-        ) from None
-    centers = np.broadcast_to(c, (*shape, 2)).reshape(-1, 2)
-    return centers, np.broadcast_to(t1, shape).ravel(), np.broadcast_to(t2, shape).ravel(), shape
-
-
 def estimate_grid(
     shapes: ShapeDistribution | ClosedBSpline | Sequence[ClosedBSpline],
     center: ArrayLike,
@@ -597,7 +575,7 @@ def estimate_grid(
     >>> est.probability.shape, bool(est.probability[0] > est.probability[1])
     ((2,), True)
     """
-    centers, t1, t2, plan_shape = _plans(center, theta1, theta2)
+    _, centers, t1, t2, plan_shape = check_plans(center, theta1, theta2)
     confidence = _confidence(confidence)
     unique, group = np.unique(centers, axis=0, return_inverse=True)
     maps = probability_maps(
