@@ -185,3 +185,16 @@ def test_reproduce_bad_input(capsys, tmp_path):
         assert needle in err and "Traceback" not in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty"]
     assert list(empty.iterdir()) == []
+
+
+def test_reproduce_other_mpeg7_classes_with_allow_border(capsys, mpeg7_dir, tmp_path):
+    argv = ["reproduce", "--data", mpeg7_dir, "--classes", "Bone", "--resolution", "24",
+            "--centers", "0", "--no-progress", "--no-netcdf",
+            "--out", tmp_path / "bone"]  # fmt: skip
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and "touches the image border" in err
+    assert not (tmp_path / "bone").exists()
+    code, _, err = run(capsys, *argv, "--allow-border")
+    assert code == 0, err
+    results = json.loads((tmp_path / "bone" / "results.json").read_text())
+    assert list(results["classes"]) == ["Bone"]

@@ -505,6 +505,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             rng=args.seed,
             progress=not args.no_progress,
             netcdf=not args.no_netcdf,
+            allow_border=args.allow_border,
         )
     source = args.data if args.data else "built-in synthetic classes"
     print(f"reproduce on {source}: report in {Path(args.out) / 'report.md'}")
@@ -536,6 +537,11 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=_nonneg_int("--seed"), default=0)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-netcdf", action="store_true", help="do not write the maps as NetCDF")
+    p.add_argument(
+        "--allow-border",
+        action="store_true",
+        help="accept objects touching the image border (outside = background)",
+    )
     p.set_defaults(func=_cmd_reproduce)
 
 

@@ -92,7 +92,14 @@ class _Progress:
             self.bar.close()
 
 
-def _load(data: Path | None, name: str, workdir: Path, rng: np.random.Generator) -> list[Any]:
+def _load(
+    data: Path | None,
+    name: str,
+    workdir: Path,
+    rng: np.random.Generator,
+    *,
+    allow_border: bool = False,
+) -> list[Any]:
     import warnings
 
     from planargrasp.classes import load_class
@@ -106,7 +113,7 @@ def _load(data: Path | None, name: str, workdir: Path, rng: np.random.Generator)
         folder = Path(data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)  # holes filled, specks dropped: expected
-        return load_class(folder, name)
+        return load_class(folder, name, allow_border=allow_border)
 
 
 def _nearest(values: np.ndarray, target: float) -> int:
@@ -269,6 +276,7 @@ def reproduce(
     progress: ProgressCallback | bool | None = None,
     dpi: int = 80,
     netcdf: bool = True,
+    allow_border: bool = False,
 ) -> dict[str, Any]:
     """Run the paper's experiments and write ``report.md``, figures, maps and ``results.json``.
 
@@ -297,6 +305,9 @@ def reproduce(
         ``progress(stage, done, total)`` after each step, or True for a tqdm bar (stderr).
     dpi : int
         Resolution of the PNG figures.
+    allow_border : bool
+        Accept silhouettes that touch the image border (MPEG-7 ``Bone``), the outside taken
+        as background.
     netcdf : bool
         Write the maps as NetCDF (about 15 MB per class at ``resolution=180``).
 
@@ -326,7 +337,13 @@ def reproduce(
         with tempfile.TemporaryDirectory(prefix="planargrasp-") as tmp:
             for name, seed in zip(classes, seeds, strict=True):
                 shape_rng, ind_rng, par_rng, mc_rng = seed.spawn(4)
-                shapes = _load(None if data is None else Path(data), name, Path(tmp), shape_rng)
+                shapes = _load(
+                    None if data is None else Path(data),
+                    name,
+                    Path(tmp),
+                    shape_rng,
+                    allow_border=allow_border,
+                )
                 steps.step(f"{name}: {len(shapes)} shapes")
                 axis = class_axis(shapes)
                 attrs = {"class_name": name, "data": "synthetic" if data is None else str(data)}
@@ -394,10 +411,11 @@ def _fit_panel(shape: Any, ax: Any) -> None:
     from planargrasp.images import clean_mask, read_mask
     from planargrasp.plot import plot_fit
 
+    # The shape loaded already: its image passed the border check or the caller allowed it.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)
-        mask = clean_mask(read_mask(shape.source), source=shape.source)
-        contour = contour_from_file(shape.source, pixel_size=shape.pixel_size)
+        mask = clean_mask(read_mask(shape.source), source=shape.source, allow_border=True)
+        contour = contour_from_file(shape.source, pixel_size=shape.pixel_size, allow_border=True)
     spline = shape.spline.transformed(shape.matrix, shape.offset)
     plot_fit(mask, contour, spline, pixel_size=shape.pixel_size, ax=ax)
     ax.set_title(
