@@ -176,8 +176,9 @@ def clean_mask(
     if sides and not allow_border:
         raise InputError(
             f"object touches the image border ({', '.join(sides)}), so its boundary would be cut;"
-            " expected background all around: pad the image, or pass allow_border=True to treat"
-            " the outside as background (a dark object on a bright background must be inverted)",
+            " expected background all around: pad the image, or pass allow_border=True"
+            " (CLI: --allow-border) to treat the outside as background (a dark object on a"
+            " bright background must be inverted)",
             source=source,
         )
     return keep
