@@ -10,19 +10,18 @@ nothing half-written.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import os
 import sys
-import tempfile
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from planargrasp import __version__
+from planargrasp._cli_args import float_arg, float_list_arg, int_arg
 from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.outputs import atomic_folder, atomic_output
 
 __all__ = ["main"]
 
@@ -32,36 +31,6 @@ POINT_SUFFIXES = (".csv", ".npy", ".json")
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own errors: status 2, no traceback
         self.exit(2, f"planargrasp: error: {message}\n")
-
-
-def _writable_target(path: str | os.PathLike[str], *, folder: bool = False) -> tuple[Path, Path]:
-    """The output path and its parent folder, checked to exist and be writable."""
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if target.exists() and target.is_dir() != folder:
-        kind = ("a folder", "a file") if folder else ("a file", "a folder")
-        raise InputError(f"expected {kind[0]} for the output, got {kind[1]}", source=str(path))
-    if not parent.is_dir():
-        raise InputError(
-            f"expected an existing folder for the output, got {parent}", source=str(path)
-        )
-    if not os.access(parent, os.W_OK) or (target.exists() and not os.access(target, os.W_OK)):
-        raise InputError("cannot write there (permission denied)", source=str(path))
-    return target, parent
-
-
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it to ``path`` only on success."""
-    target, parent = _writable_target(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.stem}-", suffix=target.suffix, dir=parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, target)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
 
 
 def _fit_one(path: str, args: argparse.Namespace) -> dict:
@@ -166,17 +135,19 @@ def _add_fit(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_fit_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--blur", type=_nonneg_int("--blur"), default=4, help="binomial blur order")
+    p.add_argument(
+        "--blur", type=int_arg("--blur", minimum=0), default=4, help="binomial blur order"
+    )
     p.add_argument(
         "--n-ctrl",
-        type=_pos_int("--n-ctrl", minimum=4),
+        type=int_arg("--n-ctrl", minimum=4),
         default=None,
         help="control points (default: one per 4 boundary points)",
     )
-    p.add_argument("--smoothing", type=_float("--smoothing", minimum=0.0), default=1e-3)
+    p.add_argument("--smoothing", type=float_arg("--smoothing", minimum=0.0), default=1e-3)
     p.add_argument(
         "--pixel-size",
-        type=_float("--pixel-size", minimum=0.0, strict=True),
+        type=float_arg("--pixel-size", minimum=0.0, strict=True),
         default=1.0,
         help="length of one pixel in your units",
     )
@@ -187,44 +158,6 @@ def _add_fit_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _float(name: str, *, minimum: float | None = None, strict: bool = False) -> Callable:
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected a number, got {text!r}") from None
-        if not np.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name}: expected a finite number, got {text!r}")
-        if minimum is not None and (value <= minimum if strict else value < minimum):
-            op = ">" if strict else ">="
-            raise argparse.ArgumentTypeError(
-                f"{name}: expected a number {op} {minimum}, got {text}"
-            )
-        return value
-
-    return parse
-
-
-def _pos_int(name: str, *, minimum: int = 1) -> Callable:
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected an integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(
-                f"{name}: expected an integer >= {minimum}, got {text}"
-            )
-        return value
-
-    return parse
-
-
-def _nonneg_int(name: str) -> Callable:
-    return _pos_int(name, minimum=0)
-
-
-# ---------------------------------------------------------------------- map and best
 def _load_images_as_class(args: argparse.Namespace) -> list:
     from planargrasp.classes import load_class
 
@@ -396,22 +329,10 @@ def _jsonable(value):
     return value
 
 
-def _float_list(name: str) -> Callable:
-    one = _float(name)
-
-    def parse(text: str) -> list[float]:
-        parts = [p for p in text.replace(",", " ").split() if p]
-        if not parts:
-            raise argparse.ArgumentTypeError(f"{name}: expected numbers, got {text!r}")
-        return [one(p) for p in parts]
-
-    return parse
-
-
 def _add_estimation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--center",
-        type=_float_list("--center"),
+        type=float_list_arg("--center"),
         default=[0.0],
         help="approach centers on the class's principal axis, in units of sqrt(lambda1) "
         "(comma-separated; default 0 = center of mass; + toward the thin end)",
@@ -419,30 +340,30 @@ def _add_estimation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gripper", choices=("independent", "parallel"), default="independent")
     p.add_argument(
         "--mu",
-        type=_float("--mu", minimum=0.0, strict=True),
+        type=float_arg("--mu", minimum=0.0, strict=True),
         default=1.0,
         help="friction coefficient (default 1)",
     )
     p.add_argument(
         "--variance",
-        type=_float("--variance", minimum=0.0),
+        type=float_arg("--variance", minimum=0.0),
         default=0.05,
         help="finger-direction noise variance, rad^2 (default 0.05)",
     )
     p.add_argument(
         "--resolution",
-        type=_pos_int("--resolution", minimum=8),
+        type=int_arg("--resolution", minimum=8),
         default=None,
         help="finger directions per axis (default 180 grid, 21 mc)",
     )
     p.add_argument("--estimator", choices=("grid", "mc"), default="grid")
     p.add_argument(
         "--n-samples",
-        type=_pos_int("--n-samples"),
+        type=int_arg("--n-samples"),
         default=100,
         help="noise samples per shape and plan (mc)",
     )
-    p.add_argument("--seed", type=_nonneg_int("--seed"), default=0)
+    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
     p.add_argument("--progress", action="store_true", help="show a progress bar")
     _add_fit_options(p)
 
@@ -460,10 +381,10 @@ def _add_best(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("best", help="the best approaches with probability and interval")
     p.add_argument("images", nargs="+", help="silhouettes of one shape class")
     _add_estimation_options(p)
-    p.add_argument("--top", type=_pos_int("--top"), default=3, help="plans per center")
+    p.add_argument("--top", type=int_arg("--top"), default=3, help="plans per center")
     p.add_argument(
         "--check-samples",
-        type=_nonneg_int("--check-samples"),
+        type=int_arg("--check-samples", minimum=0),
         default=1000,
         help="grid estimator: re-estimate the best plans by Monte Carlo with this many noise "
         "samples per shape, for an independent probability and interval (0: off)",
@@ -473,22 +394,6 @@ def _add_best(sub: argparse._SubParsersAction) -> None:
 
 
 # ---------------------------------------------------------------------- reproduce
-@contextlib.contextmanager
-def atomic_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary folder beside ``path``; move its files into ``path`` only on success."""
-    import shutil
-
-    target, parent = _writable_target(path, folder=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}-", dir=parent))
-    try:
-        yield tmp
-        target.mkdir(exist_ok=True)
-        for item in tmp.iterdir():
-            os.replace(item, target / item.name)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-
-
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from planargrasp.report import reproduce
 
@@ -526,15 +431,15 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--classes", default="bottle,key", help="comma-separated class names")
     p.add_argument(
         "--centers",
-        type=_float_list("--centers"),
+        type=float_list_arg("--centers"),
         default=None,
         help="approach centers along the principal axis, units of sqrt(lambda1)",
     )
     p.add_argument("--out", type=Path, default=Path("reproduce-out"), help="output folder")
-    p.add_argument("--mu", type=_float("--mu", minimum=0.0, strict=True), default=1.0)
-    p.add_argument("--variance", type=_float("--variance", minimum=0.0), default=0.05)
-    p.add_argument("--resolution", type=_pos_int("--resolution", minimum=8), default=180)
-    p.add_argument("--seed", type=_nonneg_int("--seed"), default=0)
+    p.add_argument("--mu", type=float_arg("--mu", minimum=0.0, strict=True), default=1.0)
+    p.add_argument("--variance", type=float_arg("--variance", minimum=0.0), default=0.05)
+    p.add_argument("--resolution", type=int_arg("--resolution", minimum=8), default=180)
+    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-netcdf", action="store_true", help="do not write the maps as NetCDF")
     p.add_argument(

@@ -1,0 +1,55 @@
+"""Argument types for the CLI: numbers checked at parse time, with messages naming the option."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = ["float_list_arg", "float_arg", "int_arg"]
+
+
+def float_arg(name: str, *, minimum: float | None = None, strict: bool = False) -> Callable:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: expected a number, got {text!r}") from None
+        if not np.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{name}: expected a finite number, got {text!r}")
+        if minimum is not None and (value <= minimum if strict else value < minimum):
+            op = ">" if strict else ">="
+            raise argparse.ArgumentTypeError(
+                f"{name}: expected a number {op} {minimum}, got {text}"
+            )
+        return value
+
+    return parse
+
+
+def int_arg(name: str, *, minimum: int = 1) -> Callable:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: expected an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(
+                f"{name}: expected an integer >= {minimum}, got {text}"
+            )
+        return value
+
+    return parse
+
+
+def float_list_arg(name: str) -> Callable:
+    one = float_arg(name)
+
+    def parse(text: str) -> list[float]:
+        parts = [p for p in text.replace(",", " ").split() if p]
+        if not parts:
+            raise argparse.ArgumentTypeError(f"{name}: expected numbers, got {text!r}")
+        return [one(p) for p in parts]
+
+    return parse
