@@ -11,6 +11,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from planargrasp.contour import contour_from_image  # noqa: E402
 from planargrasp.errors import InputError  # noqa: E402
+from planargrasp.figures import figure_maps, figure_parallel, figure_partners  # noqa: E402
 from planargrasp.maps import (  # noqa: E402
     approach_centers,
     integrated_score,
@@ -19,9 +20,6 @@ from planargrasp.maps import (  # noqa: E402
 )
 from planargrasp.outlines import ellipse_points  # noqa: E402
 from planargrasp.plot import (  # noqa: E402
-    figure_maps,
-    figure_parallel,
-    figure_partners,
     plot_class,
     plot_contacts,
     plot_fit,

@@ -228,7 +228,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
         with atomic_output(args.out) as tmp:
             save_maps(ds, tmp)
     if args.plot:
-        from planargrasp.plot import figure_maps, figure_parallel
+        from planargrasp.figures import figure_maps, figure_parallel
 
         with atomic_output(args.plot) as tmp:
             c = list(ds["center"].values)

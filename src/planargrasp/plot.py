@@ -4,8 +4,7 @@ Matplotlib is imported inside the functions (``pip install matplotlib``); with `
 figure is made with `matplotlib.pyplot.subplots`, nothing is shown or saved. Angles are in
 radians, CCW from +x; shapes are drawn in their own (aligned) frame with equal axis scales.
 
-The composite ``figure_*`` functions live in `planargrasp.figures` (built on these panels) and
-are re-exported here, imported on first access so that neither module imports the other at load.
+The composite ``figure_*`` functions, built on these panels, live in `planargrasp.figures`.
 """
 
 from __future__ import annotations
@@ -29,12 +28,7 @@ if TYPE_CHECKING:
     from matplotlib.collections import QuadMesh
     from matplotlib.image import AxesImage
 
-    from planargrasp.figures import figure_maps, figure_parallel, figure_partners
-
 __all__ = [
-    "figure_maps",
-    "figure_parallel",
-    "figure_partners",
     "plot_class",
     "plot_contacts",
     "plot_fit",
@@ -46,7 +40,6 @@ __all__ = [
     "plot_shape",
 ]
 
-_FIGURES = ("figure_maps", "figure_parallel", "figure_partners")  # re-exported from figures
 _PI_TICKS = (np.arange(5) * np.pi / 2, ["0", r"$\pi/2$", r"$\pi$", r"$3\pi/2$", r"$2\pi$"])
 _CMAP = "turbo"  # red = likely force closure, blue = unlikely, as in the paper's maps
 
@@ -401,16 +394,3 @@ def plot_partners(
     ax.plot(*center, "*", color="k", ms=8, label="approach center")
     _legend_below(ax, offset=-0.08, ncol=4)
     return ax
-
-
-def __getattr__(name: str) -> Any:
-    """The composite figures of `planargrasp.figures`, imported on first access."""
-    if name in _FIGURES:
-        from planargrasp import figures
-
-        return getattr(figures, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_FIGURES})

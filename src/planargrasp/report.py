@@ -349,13 +349,8 @@ def _write_figures(
     """Figures 3/9, 4, 10/11, 12, 8/13 and 14 as PNG files in ``out``; returns their names."""
     from matplotlib.figure import Figure
 
-    from planargrasp.plot import (
-        figure_maps,
-        figure_parallel,
-        figure_partners,
-        plot_class,
-        plot_integrated,
-    )
+    from planargrasp.figures import figure_maps, figure_parallel, figure_partners
+    from planargrasp.plot import plot_class, plot_integrated
 
     names = list(loaded)
     files = []
