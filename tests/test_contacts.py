@@ -129,3 +129,28 @@ def test_contacts_follow_rigid_motion_and_scale(spline, angle, scale, dx, dy, sh
         b.point, a.point @ (scale * rot).T + (dx, dy), atol=1e-8 * (1 + scale + abs(dx) + abs(dy))
     )
     np.testing.assert_allclose(b.normal, a.normal @ rot.T, atol=1e-8)
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    coeffs=st.lists(st.floats(-0.12, 0.12), min_size=6, max_size=6),
+    aspect=st.floats(0.3, 1.0),
+    n_ctrl=st.integers(12, 120),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_outermost_hits_match_brute_force_on_random_shapes(coeffs, aspect, n_ctrl, seed):
+    """Property: on random star-shaped, non-convex contours (r > 0.28), for random rays from inside
+    and outside, the exact hits equal a dense polyline brute force (away from grazing)."""
+    t = np.linspace(0, 2 * np.pi, 1500, endpoint=False)
+    r = 1.0 + sum(c * np.cos((k + 2) * t + k) for k, c in enumerate(coeffs))
+    spline = fit_closed_spline(np.c_[r * np.cos(t), aspect * r * np.sin(t)], n_ctrl=n_ctrl)[0]
+    rng = np.random.default_rng(seed)
+    origin = rng.uniform(-2.0, 2.0, size=(300, 2))
+    theta = rng.uniform(0, 2 * np.pi, size=300)
+    poly = spline.evaluate(np.linspace(0, spline.period, 20_000, endpoint=False))
+    lam, _ = outermost_hit(spline, origin, theta)
+    ref, line_dist = brute_outermost(poly, origin, theta)
+    both = np.isfinite(lam) & np.isfinite(ref)
+    assert np.all(np.abs(lam[both] - ref[both]) < 1e-4)
+    disagree = np.isfinite(lam) != np.isfinite(ref)
+    assert np.all(line_dist[disagree].min(axis=1) < 1e-3)
