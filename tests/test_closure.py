@@ -294,3 +294,23 @@ def test_margin_sign_agrees_with_closure(seed, mu):
     closes = force_closure(p1, n1, p2, n2, mu=mu)
     judged = np.abs(margin) > 1e-12
     np.testing.assert_array_equal(closes[judged], (margin > 0)[judged])
+
+
+def test_force_closure_unit_equals_force_closure_on_unit_normals():
+    rng = np.random.default_rng(5)
+    n = 20_000
+    p1, p2 = rng.normal(size=(2, n, 2))
+    a1, a2 = rng.uniform(0, 2 * np.pi, size=(2, n))
+    n1 = np.stack([np.cos(a1), np.sin(a1)], -1)
+    n2 = np.stack([np.cos(a2), np.sin(a2)], -1)
+    p1[::97] = np.nan  # missed fingers
+    p2[::89] = p1[::89]  # coincident contacts
+    from planargrasp.closure import force_closure_unit
+
+    for mu in (0.3, 1.0, 2.5):
+        fast = force_closure_unit(p1, n1, p2, n2, mu)
+        ref = force_closure(p1, n1, p2, n2, mu=mu)
+        # Identical but for pairs on the cone edge to rounding (normalization in the checked
+        # version): none expected in random data.
+        assert np.count_nonzero(fast != ref) == 0
+        assert 50 < np.count_nonzero(fast) < n // 2

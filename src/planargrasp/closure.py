@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planargrasp.errors import InputError
 
-__all__ = ["closure_margin", "force_closure"]
+__all__ = ["closure_margin", "force_closure", "force_closure_unit"]
 
 
 def _vectors(name: str, value: ArrayLike) -> NDArray[np.float64]:
@@ -117,6 +117,25 @@ def force_closure(
     with np.errstate(invalid="ignore", over="ignore"):
         inside = (mu * normal1 >= tangent1) & (mu * normal2 >= tangent2)
     return np.asarray(inside & valid & (normal1 > 0) & (normal2 > 0))
+
+
+def force_closure_unit(
+    p1: np.ndarray, n1: np.ndarray, p2: np.ndarray, n2: np.ndarray, mu: float
+) -> NDArray[np.bool_]:
+    """`force_closure` for trusted inputs, without checks: the estimators' inner loop.
+
+    The normals must already be unit length (contacts from `planargrasp.contacts` are), the
+    arrays of one broadcastable shape ``(..., 2)`` and ``mu`` a finite float > 0. NaN contacts
+    (missed fingers) and coincident contacts give False, as in `force_closure`.
+    """
+    dx = p2[..., 0] - p1[..., 0]
+    dy = p2[..., 1] - p1[..., 1]
+    with np.errstate(invalid="ignore"):
+        normal1 = n1[..., 0] * dx + n1[..., 1] * dy
+        normal2 = -(n2[..., 0] * dx + n2[..., 1] * dy)
+        inside1 = mu * normal1 >= np.abs(n1[..., 1] * dx - n1[..., 0] * dy)
+        inside2 = mu * normal2 >= np.abs(n2[..., 1] * dx - n2[..., 0] * dy)
+        return inside1 & inside2 & (normal1 > 0) & (normal2 > 0)
 
 
 def closure_margin(

@@ -22,7 +22,7 @@ from numbers import Integral, Real
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planargrasp.closure import force_closure
+from planargrasp.closure import force_closure_unit
 from planargrasp.contacts import contacts_from_rays
 from planargrasp.errors import InputError
 from planargrasp.noise import ExecutionNoise
@@ -230,7 +230,7 @@ def estimate_mc(
             bases = [t1[rows], t1[rows] if parallel else t2[rows]]
             where = centers[rows] if shared is None else np.broadcast_to(shared, (len(bases[0]), 2))
             (p1, n1), (p2, n2) = _finger_contacts(spline, where, bases, [e1, e2], c_off)
-            fc = force_closure(p1, n1, p2, n2, mu=mu)
+            fc = force_closure_unit(p1, n1, p2, n2, float(mu))
             closes[i, rows] = fc.sum(axis=-1)
             missed = ~(np.isfinite(p1[..., 0]) & np.isfinite(p2[..., 0]))
             misses[i, rows] = missed.sum(axis=-1)
