@@ -23,7 +23,7 @@ def _ruff() -> list[str]:
 @pytest.mark.parametrize("args", [["check"], ["format", "--check"]])
 def test_ruff(args):
     result = subprocess.run(
-        [*_ruff(), *args, "src", "tests", "benchmarks"],
+        [*_ruff(), *args, "src", "tests", "benchmarks", "examples"],
         cwd=REPO,
         capture_output=True,
         text=True,
