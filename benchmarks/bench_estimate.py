@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 import warnings
 from pathlib import Path
 
 import numba
 import numpy as np
 
+from _common import default_data_dir, median_time
 from planargrasp.classes import load_class
 from planargrasp.closure import force_closure
 from planargrasp.errors import ShapeWarning
@@ -32,17 +31,7 @@ from planargrasp.estimate import estimate_mc
 from planargrasp.noise import ExecutionNoise
 from planargrasp.shapes import ShapeSet
 
-REPO = Path(__file__).resolve().parents[1]
 NOISE = ExecutionNoise(variance=0.05)
-
-
-def _time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def polyline_contacts(poly: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -77,8 +66,7 @@ def numpy_mc(splines, t1, t2, n_samples: int, rng) -> np.ndarray:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    default = os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7"
-    parser.add_argument("--data", type=Path, default=Path(default))
+    parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
 
@@ -97,17 +85,17 @@ def main() -> None:
             return estimate_mc(shapes, [0.0, 0.0], a, b, mu=1.0, noise=NOISE, rng=0)
 
         run()  # warm up numba
-        t_grid = _time(run, args.repeat)
-        t_random = _time(lambda a=random_t1, b=random_t2: run(a, b), args.repeat)
+        t_grid = median_time(run, args.repeat)
+        t_random = median_time(lambda a=random_t1, b=random_t2: run(a, b), args.repeat)
         threads = numba.get_num_threads()
         numba.set_num_threads(1)
         try:
-            t_single = _time(run, args.repeat)
+            t_single = median_time(run, args.repeat)
         finally:
             numba.set_num_threads(threads)
         k_plans, k_shapes = 6, 2  # NumPy baseline on a subset, scaled per contact
         subset = (shapes.shapes[:k_shapes], random_t1.flat[:k_plans], random_t2.flat[:k_plans])
-        t_np = _time(
+        t_np = median_time(
             lambda subset=subset: numpy_mc(*subset, 100, np.random.default_rng(0)),
             max(1, args.repeat // 2),
         ) * (contacts / (2 * k_plans * k_shapes * 100))

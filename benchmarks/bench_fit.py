@@ -9,28 +9,15 @@ as a dense polyline (the brute force the tests check against); the figure of mer
 from __future__ import annotations
 
 import argparse
-import os
-import statistics
-import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from _common import default_data_dir, median_time
 from planargrasp.classes import load_class
 from planargrasp.contacts import contacts_from_rays, outermost_hit
 from planargrasp.errors import ShapeWarning
-
-REPO = Path(__file__).resolve().parents[1]
-
-
-def _time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def brute_outermost(poly: np.ndarray, origin: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -48,8 +35,7 @@ def brute_outermost(poly: np.ndarray, origin: np.ndarray, theta: np.ndarray) -> 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    default = os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7"
-    parser.add_argument("--data", type=Path, default=Path(default))
+    parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
@@ -58,7 +44,7 @@ def main() -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ShapeWarning)
             load_class(args.data, name)  # warm caches (numba, imports)
-            t = _time(lambda n=name: load_class(args.data, n), args.repeat)
+            t = median_time(lambda n=name: load_class(args.data, n), args.repeat)
         rows.append((f"load + fit + align 20 {name}s", f"{t:.2f} s", f"{20 / t:.1f} images/s"))
 
     spline = load_class(args.data, "bottle")[0].spline
@@ -67,13 +53,13 @@ def main() -> None:
     theta = rng.uniform(0, 2 * np.pi, n)
     center = np.zeros(2)
     contacts_from_rays(spline, center, theta[:10])
-    t_shared = _time(lambda: contacts_from_rays(spline, center, theta), args.repeat)
+    t_shared = median_time(lambda: contacts_from_rays(spline, center, theta), args.repeat)
     origins = rng.normal(scale=0.05, size=(n, 2))
     outermost_hit(spline, origins[:10], theta[:10])
-    t_general = _time(lambda: outermost_hit(spline, origins, theta), args.repeat)
+    t_general = median_time(lambda: outermost_hit(spline, origins, theta), args.repeat)
     poly = spline.sample(20 * spline.n_ctrl)  # 20 segments per span: chord error ~1e-4
     m = 2000
-    t_brute = _time(lambda: brute_outermost(poly, center, theta[:m]), args.repeat) * n / m
+    t_brute = median_time(lambda: brute_outermost(poly, center, theta[:m]), args.repeat) * n / m
     rows += [
         (
             "contacts, shared center (fast path)",

@@ -18,16 +18,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import subprocess
 import sys
-import time
 import warnings
 from pathlib import Path
 
 import numba
 import numpy as np
 
+from _common import default_data_dir, median_time
 from planargrasp._grid_kernels import _closes, accumulate_independent
 from planargrasp._grid_nodes import grid_contacts, stacked
 from planargrasp.classes import load_class
@@ -37,7 +36,6 @@ from planargrasp.grid import probability_map
 from planargrasp.noise import ExecutionNoise
 from planargrasp.shapes import ShapeSet
 
-REPO = Path(__file__).resolve().parents[1]
 INDEPENDENT = ExecutionNoise(variance=0.05)
 PARALLEL = ExecutionNoise(variance=0.05, gripper="parallel")
 CENTER = np.zeros(2)  # the aligned centroid
@@ -59,15 +57,6 @@ peak = tracemalloc.get_traced_memory()[1]
 after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(peak / 2**20, (after - before) / 2**10, after / 2**10)
 """
-
-
-def _time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 @numba.njit(cache=True)
@@ -93,12 +82,12 @@ def _maps(shapes: ShapeSet, repeat: int, resolution: int = 360) -> dict[str, flo
             run = lambda noise=noise, check=check: probability_map(  # noqa: E731
                 shapes, CENTER, noise=noise, resolution=resolution, error_estimate=check
             )
-            out[label, check] = _time(run, repeat)
+            out[label, check] = median_time(run, repeat)
         both = lambda check=check: [  # noqa: E731
             probability_map(shapes, CENTER, noise=n, resolution=resolution, error_estimate=check)
             for n in (INDEPENDENT, PARALLEL)
         ]
-        out["both", check] = _time(both, repeat)
+        out["both", check] = median_time(both, repeat)
     return out
 
 
@@ -135,7 +124,7 @@ def _class_rows(name: str, shapes: ShapeSet, repeat: int, k: int = 360) -> list[
         return estimate_mc(shapes, CENTER, t1, t2, noise=INDEPENDENT, n_samples=500, rng=0)
 
     mc()
-    t_mc = _time(mc, max(3, repeat // 2))
+    t_mc = median_time(mc, max(3, repeat // 2))
     est = mc()
     per_cell_mc = t_mc / t1.size
     per_cell_grid = default["independent", True] / k**2
@@ -167,9 +156,9 @@ def _class_rows(name: str, shapes: ShapeSet, repeat: int, k: int = 360) -> list[
     bare_pairs(pt, nr, 1.0, out)
     numba.set_num_threads(1)
     try:
-        t_bare = _time(lambda: bare_pairs(pt, nr, 1.0, out), repeat)
-        t_plain = _time(lambda: accumulate_independent(*plain, raw, cell), repeat)
-        t_full = _time(lambda: accumulate_independent(*full, raw, cell), repeat)
+        t_bare = median_time(lambda: bare_pairs(pt, nr, 1.0, out), repeat)
+        t_plain = median_time(lambda: accumulate_independent(*plain, raw, cell), repeat)
+        t_full = median_time(lambda: accumulate_independent(*full, raw, cell), repeat)
     finally:
         numba.set_num_threads(threads)
     pairs = len(parts) * k * (k + 1) / 2
@@ -196,8 +185,7 @@ def _class_rows(name: str, shapes: ShapeSet, repeat: int, k: int = 360) -> list[
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    default = os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7"
-    parser.add_argument("--data", type=Path, default=Path(default))
+    parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
 
