@@ -23,3 +23,12 @@ def mpeg7_dir() -> Path:
             pytest.fail(message)
         pytest.skip(message)
     return folder
+
+
+# Hypothesis: on CI the examples are derived from each test (derandomize), so a run is
+# repeatable; locally they are random, which keeps finding new cases.
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI") == "true":
+    settings.load_profile("ci")
