@@ -24,12 +24,12 @@ import numba
 import numpy as np
 
 from _common import default_data_dir, median_time
-from planargrasp.classes import load_class
-from planargrasp.closure import force_closure
 from planargrasp.errors import ShapeWarning
-from planargrasp.estimate import estimate_mc
-from planargrasp.noise import ExecutionNoise
-from planargrasp.shapes import ShapeSet
+from planargrasp.estimators.mc import estimate_mc
+from planargrasp.grasp.closure import force_closure
+from planargrasp.shape.classes import load_class
+from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeSet
 
 NOISE = ExecutionNoise(variance=0.05)
 

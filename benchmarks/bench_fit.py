@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from _common import default_data_dir, median_time
-from planargrasp.classes import load_class
-from planargrasp.contacts import contacts_from_rays, outermost_hit
 from planargrasp.errors import ShapeWarning
+from planargrasp.grasp.contacts import contacts_from_rays, outermost_hit
+from planargrasp.shape.classes import load_class
 
 
 def brute_outermost(poly: np.ndarray, origin: np.ndarray, theta: np.ndarray) -> np.ndarray:

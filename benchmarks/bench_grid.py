@@ -27,14 +27,14 @@ import numba
 import numpy as np
 
 from _common import default_data_dir, median_time
-from planargrasp._grid_kernels import _closes, accumulate_independent
-from planargrasp._grid_nodes import grid_contacts, stacked
-from planargrasp.classes import load_class
 from planargrasp.errors import ShapeWarning
-from planargrasp.estimate import estimate_mc
-from planargrasp.grid import probability_map
-from planargrasp.noise import ExecutionNoise
-from planargrasp.shapes import ShapeSet
+from planargrasp.estimators._grid_kernels import _closes, accumulate_independent
+from planargrasp.estimators._grid_nodes import grid_contacts, stacked
+from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.mc import estimate_mc
+from planargrasp.shape.classes import load_class
+from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeSet
 
 INDEPENDENT = ExecutionNoise(variance=0.05)
 PARALLEL = ExecutionNoise(variance=0.05, gripper="parallel")
@@ -43,9 +43,9 @@ CENTER = np.zeros(2)  # the aligned centroid
 MEMORY_SCRIPT = """
 import resource, sys, tracemalloc, warnings
 import numpy as np
-from planargrasp.classes import load_class
-from planargrasp.grid import probability_map
-from planargrasp.shapes import ShapeSet
+from planargrasp.shape.classes import load_class
+from planargrasp.estimators.grid import probability_map
+from planargrasp.uncertainty.shapes import ShapeSet
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     shapes = ShapeSet.from_aligned(load_class(sys.argv[1], "bottle"))

@@ -19,15 +19,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from planargrasp.centers import typical_shape
-from planargrasp.classes import load_class
-from planargrasp.contacts import contacts_from_rays
-from planargrasp.estimate import estimate_mc
-from planargrasp.maps import best_plans, probability_maps
-from planargrasp.noise import ExecutionNoise
-from planargrasp.plot import plot_contacts, plot_parallel
-from planargrasp.shapes import ShapeSet
-from planargrasp.synthetic import write_class
+from planargrasp.estimators.mc import estimate_mc
+from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.planning.centers import typical_shape
+from planargrasp.planning.maps import best_plans, probability_maps
+from planargrasp.report.plot import plot_contacts, plot_parallel
+from planargrasp.shape.classes import load_class
+from planargrasp.shape.synthetic import write_class
+from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeSet
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
 REPO = Path(__file__).resolve().parents[1]

@@ -21,12 +21,12 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Wedge
 
-from planargrasp.centers import typical_shape
-from planargrasp.classes import load_class
-from planargrasp.closure import force_closure
-from planargrasp.contacts import contacts_from_rays
-from planargrasp.plot import plot_shape
-from planargrasp.synthetic import write_class
+from planargrasp.grasp.closure import force_closure
+from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.planning.centers import typical_shape
+from planargrasp.report.plot import plot_shape
+from planargrasp.shape.classes import load_class
+from planargrasp.shape.synthetic import write_class
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
 REPO = Path(__file__).resolve().parents[1]

@@ -17,11 +17,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from planargrasp.contour import contour_from_image
-from planargrasp.images import blur_mask, clean_mask, read_mask
-from planargrasp.plot import plot_fit
-from planargrasp.spline import fit_closed_spline
-from planargrasp.synthetic import write_class
+from planargrasp.report.plot import plot_fit
+from planargrasp.shape.contour import contour_from_image
+from planargrasp.shape.images import blur_mask, clean_mask, read_mask
+from planargrasp.shape.spline import fit_closed_spline
+from planargrasp.shape.synthetic import write_class
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
 REPO = Path(__file__).resolve().parents[1]

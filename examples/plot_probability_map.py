@@ -19,13 +19,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from planargrasp.classes import load_class
-from planargrasp.estimate import estimate_mc
-from planargrasp.maps import probability_maps
-from planargrasp.noise import ExecutionNoise
-from planargrasp.plot import plot_map
-from planargrasp.shapes import ShapeSet
-from planargrasp.synthetic import write_class
+from planargrasp.estimators.mc import estimate_mc
+from planargrasp.planning.maps import probability_maps
+from planargrasp.report.plot import plot_map
+from planargrasp.shape.classes import load_class
+from planargrasp.shape.synthetic import write_class
+from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeSet
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
 REPO = Path(__file__).resolve().parents[1]

@@ -23,11 +23,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from planargrasp.centers import typical_shape
-from planargrasp.classes import load_class
-from planargrasp.plot import plot_shape
-from planargrasp.shape_models import IDENTITY_Q, AffineShapeSpace, MatchingErrorModel, PCAShapeModel
-from planargrasp.synthetic import write_class
+from planargrasp.planning.centers import typical_shape
+from planargrasp.report.plot import plot_shape
+from planargrasp.shape.classes import load_class
+from planargrasp.shape.synthetic import write_class
+from planargrasp.uncertainty.affine_space import IDENTITY_Q, AffineShapeSpace
+from planargrasp.uncertainty.matching import MatchingErrorModel
+from planargrasp.uncertainty.pca import PCAShapeModel
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
 REPO = Path(__file__).resolve().parents[1]

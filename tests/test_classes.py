@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from planargrasp.classes import align_spline, class_files, load_class
 from planargrasp.errors import InputError
-from planargrasp.shapes import ShapeSet
-from planargrasp.spline import fit_closed_spline
-from planargrasp.synthetic import write_class
+from planargrasp.shape.classes import align_spline, class_files, load_class
+from planargrasp.shape.spline import fit_closed_spline
+from planargrasp.shape.synthetic import write_class
+from planargrasp.uncertainty.shapes import ShapeSet
 
 
 def bottle_points(angle=0.0, scale=1.0, shift=(0.0, 0.0), n=2000):

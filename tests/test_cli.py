@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from planargrasp.cli import main
-from planargrasp.synthetic import write_class
+from planargrasp.cli.main import main
+from planargrasp.shape.synthetic import write_class
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +91,7 @@ def test_fit_point_lists_and_their_errors(capsys, tmp_path):
 
 @pytest.mark.parametrize("estimator", ["grid", "mc"])
 def test_map_writes_netcdf_and_plot(capsys, bottles, tmp_path, estimator):
-    from planargrasp.maps import load_maps
+    from planargrasp.planning.maps import load_maps
 
     files = sorted(bottles.glob("bottle-*.png"))
     nc, png = tmp_path / "maps.nc", tmp_path / "maps.png"

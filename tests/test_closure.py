@@ -1,4 +1,4 @@
-"""Tests for planargrasp.closure: analytic cases, NaN handling, validation and axioms."""
+"""Tests for planargrasp.grasp.closure: analytic cases, NaN handling, validation and axioms."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from planargrasp.closure import closure_margin, force_closure
 from planargrasp.errors import InputError
+from planargrasp.grasp.closure import closure_margin, force_closure
 
 MUS = [0.1, 0.5, 1.0, 2.0, 10.0]
 EDGE = 1e-7  # cases this close to the closure boundary (in margin or angle) are not judged
@@ -305,7 +305,7 @@ def test_force_closure_unit_equals_force_closure_on_unit_normals():
     n2 = np.stack([np.cos(a2), np.sin(a2)], -1)
     p1[::97] = np.nan  # missed fingers
     p2[::89] = p1[::89]  # coincident contacts
-    from planargrasp.closure import force_closure_unit
+    from planargrasp.grasp.closure import force_closure_unit
 
     for mu in (0.3, 1.0, 2.5):
         fast = force_closure_unit(p1, n1, p2, n2, mu)

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planargrasp.contacts import contacts_from_rays, outermost_hit
-from planargrasp.spline import fit_closed_spline
+from planargrasp.grasp.contacts import contacts_from_rays, outermost_hit
+from planargrasp.shape.spline import fit_closed_spline
 
 
 def wobbly(n: int = 3000) -> np.ndarray:

@@ -7,16 +7,16 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 from PIL import Image
 
-from planargrasp.contour import (
+from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.shape.contour import (
     Contour,
     contour_from_file,
     contour_from_image,
     image_coords_from_points,
     points_from_image_coords,
 )
-from planargrasp.errors import InputError, ShapeWarning
-from planargrasp.images import blur_mask, clean_mask, read_mask
-from planargrasp.outlines import ellipse_area, ellipse_perimeter, render_ellipse
+from planargrasp.shape.images import blur_mask, clean_mask, read_mask
+from planargrasp.shape.outlines import ellipse_area, ellipse_perimeter, render_ellipse
 
 SQUARE = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
 

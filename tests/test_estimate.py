@@ -5,14 +5,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import planargrasp.estimate as estimate_module
-from planargrasp.classes import load_class
+import planargrasp.estimators.mc as estimate_module
 from planargrasp.errors import InputError
-from planargrasp.estimate import estimate_mc
-from planargrasp.noise import ExecutionNoise, wrapped_normal_cdf
-from planargrasp.shape_models import IDENTITY_Q, AffineShapeSpace
-from planargrasp.shapes import ShapeSet
-from planargrasp.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.estimators.mc import estimate_mc
+from planargrasp.shape.classes import load_class
+from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.uncertainty.affine_space import IDENTITY_Q, AffineShapeSpace
+from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
+from planargrasp.uncertainty.shapes import ShapeSet
 
 SIGMA2 = 0.05
 

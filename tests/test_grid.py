@@ -1,4 +1,4 @@
-"""Tests for planargrasp.grid: closed-form circle, Monte Carlo agreement on MPEG-7, axioms."""
+"""Tests for planargrasp.estimators.grid: closed-form circle, MC agreement on MPEG-7, axioms."""
 
 from __future__ import annotations
 
@@ -9,17 +9,17 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from planargrasp.closure import force_closure
-from planargrasp.contacts import contacts_from_rays
 from planargrasp.errors import InputError
-from planargrasp.grid import GridMap, estimate_grid, probability_map, probability_maps
-from planargrasp.noise import ExecutionNoise, wrapped_normal_cdf
-from planargrasp.result import Estimate
-from planargrasp.shapes import ShapeSet
-from planargrasp.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.estimators.grid import GridMap, estimate_grid, probability_map, probability_maps
+from planargrasp.estimators.result import Estimate
+from planargrasp.grasp.closure import force_closure
+from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
+from planargrasp.uncertainty.shapes import ShapeSet
 
 try:  # the Monte Carlo estimator; a brute-force stand-in below if it is missing
-    from planargrasp.estimate import estimate_mc
+    from planargrasp.estimators.mc import estimate_mc
 except ImportError:  # pragma: no cover - depends on the checkout
     estimate_mc = None
 
@@ -99,7 +99,7 @@ def test_parallel_jaw_on_centered_circle_always_closes(circle):
 
 @pytest.fixture(scope="module")
 def mpeg7_classes(mpeg7_dir):
-    from planargrasp.classes import load_class
+    from planargrasp.shape.classes import load_class
 
     return {name: ShapeSet.from_aligned(load_class(mpeg7_dir, name)) for name in ("bottle", "key")}
 
@@ -389,7 +389,7 @@ def test_bad_plans_raise(circle):
 
 
 def test_threaded_kernel_matches_serial(blobs, monkeypatch):
-    import planargrasp.grid as grid
+    import planargrasp.estimators.grid as grid
 
     serial = probability_map(blobs, [0.1, 0.0], resolution=100)
     monkeypatch.setattr(grid, "_THREADED_PAIRS", 0)

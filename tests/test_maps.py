@@ -8,26 +8,27 @@ from hypothesis import strategies as st
 
 import planargrasp
 from planargrasp.errors import InputError
-from planargrasp.maps import (
+from planargrasp.estimators.result import estimate_from_counts
+from planargrasp.planning.centers import (
     PAPER_OFFSETS,
     WIDE_OFFSETS,
     approach_centers,
-    best_plans,
     class_axis,
-    closure_partners,
+    plan_grid,
+    typical_shape,
+)
+from planargrasp.planning.maps import (
+    best_plans,
     integrated_score,
     load_maps,
     maps_from_estimates,
-    plan_grid,
     probability_maps,
     save_maps,
-    shape_scores,
-    typical_shape,
 )
-from planargrasp.outlines import ellipse_points
-from planargrasp.result import estimate_from_counts
-from planargrasp.shapes import ShapeSet
-from planargrasp.spline import fit_closed_spline
+from planargrasp.planning.partners import closure_partners, shape_scores
+from planargrasp.shape.outlines import ellipse_points
+from planargrasp.shape.spline import fit_closed_spline
+from planargrasp.uncertainty.shapes import ShapeSet
 
 
 def ellipse(a=2.0, b=1.0, *, angle=0.0, center=(0.0, 0.0), n_ctrl=48):
@@ -279,7 +280,7 @@ def test_probability_maps_mc(ellipses):
 
 
 def test_probability_maps_grid_mean_is_noise_free(ellipses):
-    pytest.importorskip("planargrasp.grid")
+    pytest.importorskip("planargrasp.estimators.grid")
     ticks = []
     ds = probability_maps(ellipses, [0.0, 0.5], resolution=32,
                           progress=lambda i, n: ticks.append((i, n)))  # fmt: skip

@@ -1,4 +1,4 @@
-"""Tests for planargrasp.noise: statistical checks of the samplers, shapes, validation."""
+"""Tests for planargrasp.uncertainty.noise: statistical checks of the samplers, validation."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from scipy.stats import chi2, norm
 
 from planargrasp.errors import InputError
-from planargrasp.noise import ExecutionNoise, wrapped_normal_cdf
+from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
 
 ALPHA = 1e-6  # false-failure probability of each statistical check
 Z = norm.isf(ALPHA / 2)

@@ -5,10 +5,10 @@ import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
 
-from planargrasp import outlines
-from planargrasp.contour import Contour
 from planargrasp.errors import InputError, ShapeWarning
-from planargrasp.outlines import (
+from planargrasp.shape import outlines
+from planargrasp.shape.contour import Contour
+from planargrasp.shape.outlines import (
     circle_points,
     contour_from_points,
     ellipse_area,

@@ -5,11 +5,11 @@ import pytest
 from scipy.spatial import cKDTree
 from skimage.transform import rescale, rotate
 
-from planargrasp.classes import align_spline, fit_contour
-from planargrasp.contour import contour_from_image
-from planargrasp.images import blur_mask, clean_mask
-from planargrasp.outlines import render_ellipse
-from planargrasp.synthetic import bottle_mask
+from planargrasp.shape.classes import align_spline, fit_contour
+from planargrasp.shape.contour import contour_from_image
+from planargrasp.shape.images import blur_mask, clean_mask
+from planargrasp.shape.outlines import render_ellipse
+from planargrasp.shape.synthetic import bottle_mask
 
 
 def spline_from_mask(mask: np.ndarray, order: int = 4):
@@ -59,7 +59,7 @@ def test_alignment_invariant_under_image_rotation_translation_scale(seed):
         np.testing.assert_allclose(aligned.second_moment, ref.second_moment, atol=0.01)
         assert aligned.central_moment_along([1.0, 0.0], 3) > 0
         # The aligned outlines coincide: compare radii from the centroid on 90 rays.
-        from planargrasp.contacts import outermost_hit
+        from planargrasp.grasp.contacts import outermost_hit
 
         r_ref, _ = outermost_hit(ref, np.zeros(2), theta)
         r_var, _ = outermost_hit(aligned, np.zeros(2), theta)

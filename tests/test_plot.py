@@ -9,17 +9,12 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from planargrasp.contour import contour_from_image  # noqa: E402
 from planargrasp.errors import InputError  # noqa: E402
-from planargrasp.figures import figure_maps, figure_parallel, figure_partners  # noqa: E402
-from planargrasp.maps import (  # noqa: E402
-    approach_centers,
-    integrated_score,
-    maps_from_estimates,
-    plan_grid,
-)
-from planargrasp.outlines import ellipse_points  # noqa: E402
-from planargrasp.plot import (  # noqa: E402
+from planargrasp.estimators.result import estimate_from_counts  # noqa: E402
+from planargrasp.planning.centers import approach_centers, plan_grid
+from planargrasp.planning.maps import integrated_score, maps_from_estimates
+from planargrasp.report.figures import figure_maps, figure_parallel, figure_partners  # noqa: E402
+from planargrasp.report.plot import (
     plot_class,
     plot_contacts,
     plot_fit,
@@ -29,9 +24,10 @@ from planargrasp.plot import (  # noqa: E402
     plot_parallel_map,
     plot_partners,
 )
-from planargrasp.result import estimate_from_counts  # noqa: E402
-from planargrasp.spline import fit_closed_spline  # noqa: E402
-from planargrasp.synthetic import bottle_mask  # noqa: E402
+from planargrasp.shape.contour import contour_from_image  # noqa: E402
+from planargrasp.shape.outlines import ellipse_points  # noqa: E402
+from planargrasp.shape.spline import fit_closed_spline  # noqa: E402
+from planargrasp.shape.synthetic import bottle_mask  # noqa: E402
 
 C = np.array([-0.5, 0.0, 0.5])
 

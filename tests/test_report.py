@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from planargrasp.errors import InputError
-from planargrasp.maps import load_maps
-from planargrasp.report import DEFAULT_OFFSETS, DELTA, check_claims, reproduce
+from planargrasp.planning.maps import load_maps
+from planargrasp.report.claims import DELTA, check_claims
+from planargrasp.report.reproduce import DEFAULT_OFFSETS, reproduce
 
 FIGURES = ["fig-classes.png", "fig-fit.png", "fig-integrated.png"] + [
     f"fig-{kind}-{name}.png"

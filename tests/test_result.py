@@ -1,4 +1,4 @@
-"""Tests for planargrasp.result: Wilson intervals, their coverage, and the Estimate value."""
+"""Tests for planargrasp.estimators.result: Wilson intervals, coverage, the Estimate value."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from scipy.stats import binom, binomtest, norm
 
 from planargrasp.errors import InputError
-from planargrasp.result import (
+from planargrasp.estimators.result import (
     Estimate,
     effective_sample_size,
     estimate_from_counts,

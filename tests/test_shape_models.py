@@ -3,16 +3,13 @@
 import numpy as np
 import pytest
 
-from planargrasp.classes import load_class
 from planargrasp.errors import InputError
-from planargrasp.shape_models import (
-    IDENTITY_Q,
-    AffineShapeSpace,
-    MatchingErrorModel,
-    PCAShapeModel,
-)
-from planargrasp.shapes import ShapeDistribution
-from planargrasp.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.shape.classes import load_class
+from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.uncertainty.affine_space import IDENTITY_Q, AffineShapeSpace
+from planargrasp.uncertainty.matching import MatchingErrorModel
+from planargrasp.uncertainty.pca import PCAShapeModel
+from planargrasp.uncertainty.shapes import ShapeDistribution
 
 
 def ellipse(a: float = 2.0, b: float = 1.0, n_ctrl: int = 48, phase: float = 0.0) -> ClosedBSpline:

@@ -6,7 +6,7 @@ from PIL import Image
 from scipy import ndimage
 
 from planargrasp.errors import InputError
-from planargrasp.synthetic import CLASS_NAMES, bottle_mask, key_mask, shape_class, write_class
+from planargrasp.shape.synthetic import CLASS_NAMES, bottle_mask, key_mask, shape_class, write_class
 
 EIGHT = np.ones((3, 3), dtype=bool)
 

@@ -1,0 +1,117 @@
+"""``planargrasp fit``: silhouettes or point lists to closed splines, with a summary per file."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options
+from planargrasp.cli.outputs import atomic_output
+from planargrasp.errors import InputError, ShapeWarning
+
+__all__ = ["add_parser"]
+
+
+def _fit_one(path: str, args: argparse.Namespace) -> dict:
+    from planargrasp.shape.classes import align_transform, fit_contour
+    from planargrasp.shape.contour import contour_from_file
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ShapeWarning)
+        if Path(path).suffix.lower() in POINT_SUFFIXES:
+            from planargrasp.shape.outlines import contour_from_points, read_points
+
+            contour = contour_from_points(read_points(path), source=path)
+        else:
+            contour = contour_from_file(
+                path,
+                blur_order=args.blur,
+                pixel_size=args.pixel_size,
+                allow_border=args.allow_border,
+            )
+    spline, report = fit_contour(contour, n_ctrl=args.n_ctrl, smoothing=args.smoothing)
+    evals, evecs = np.linalg.eigh(spline.second_moment)
+    matrix, _ = align_transform(spline, scale="none")
+    axis = matrix[0]
+    return {
+        "file": path,
+        "n_ctrl": spline.n_ctrl,
+        "max_error": report.max_error,
+        "rms_error": report.rms_error,
+        "area": spline.area,
+        "perimeter": spline.length,
+        "centroid": spline.centroid.tolist(),
+        "principal_axis": axis.tolist(),
+        "axis_angle": float(np.arctan2(axis[1], axis[0])),
+        "second_moment_eigenvalues": evals[::-1].tolist(),
+        "warnings": [str(w.message) for w in caught if issubclass(w.category, ShapeWarning)],
+        "_contour": contour,
+        "_spline": spline,
+    }
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    results = [_fit_one(path, args) for path in args.images]
+    if args.plot and any(Path(r["file"]).suffix.lower() in POINT_SUFFIXES for r in results):
+        raise InputError(
+            "--plot draws fits over images; point lists cannot be drawn", source="--plot"
+        )
+    if args.plot:
+        from planargrasp.report.plot import plot_fit
+        from planargrasp.shape.images import clean_mask, read_mask
+
+        with atomic_output(args.plot) as tmp:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            import matplotlib.pyplot as plt
+
+            n = len(results)
+            cols = min(n, 4)
+            rows = -(-n // cols)
+            fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4 * rows), squeeze=False)
+            for ax, res in zip(axes.flat, results, strict=False):
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", ShapeWarning)
+                    mask = clean_mask(
+                        read_mask(res["file"]), source=res["file"], allow_border=args.allow_border
+                    )
+                plot_fit(mask, res["_contour"], res["_spline"], ax=ax, pixel_size=args.pixel_size)
+                ax.set_title(Path(res["file"]).name)
+            for ax in axes.flat[n:]:
+                ax.set_axis_off()
+            fig.tight_layout()
+            fig.savefig(tmp, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=100)
+            plt.close(fig)
+    public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
+    if args.json:
+        print(json.dumps(public, indent=2))
+    else:
+        for r in public:
+            cx, cy = r["centroid"]
+            ax_, ay = r["principal_axis"]
+            print(
+                f"{r['file']}: n_ctrl={r['n_ctrl']} fit max={r['max_error']:.3f} "
+                f"rms={r['rms_error']:.3f} area={r['area']:.1f} centroid=({cx:.2f}, {cy:.2f}) "
+                f"axis=({ax_:.3f}, {ay:.3f})"
+            )
+            for w in r["warnings"]:
+                print(f"  warning: {w}")
+    return 0
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("fit", help="fit closed cubic B-splines to silhouette images")
+    p.add_argument(
+        "images",
+        nargs="+",
+        help="silhouette images (PNG, GIF, BMP, TIFF, JPEG) or closed point lists (CSV, NPY, JSON)",
+    )
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--plot", metavar="FILE", help="draw the fits over the images into FILE")
+    add_fit_options(p)
+    p.set_defaults(func=_cmd_fit)

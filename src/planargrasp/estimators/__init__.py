@@ -1,0 +1,4 @@
+"""Estimators of P(force closure | plan) and their result type.
+
+Modules: mc (Monte Carlo), grid (exact grid), result (Estimate, intervals).
+"""

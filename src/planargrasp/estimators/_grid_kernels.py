@@ -1,0 +1,440 @@
+"""Numba kernels of the exact-grid estimator (`planargrasp.estimators.grid`).
+
+For one shape and approach center the finger contacts are known at ``K`` directions
+``theta_k = 2 pi k / K`` (point ``p_k``, unit inward normal ``n_k``; NaN on a miss). The kernels
+accumulate, weighted by the shape's weight ``w``:
+
+* ``raw[i, j] += w F(theta_i, theta_j)``: the force-closure indicator at the grid points, with the
+  same arithmetic as `planargrasp.grasp.closure.force_closure` (bit-identical decisions);
+* ``cell[i, j] += w A_ij``: the area fraction of the cell ``[theta_i, theta_i+1] x
+  [theta_j, theta_j+1]`` where the grasp closes.
+
+``F`` is exactly symmetric (swapping the fingers negates ``d = p2 - p1``, which rounds the same),
+so only cells with ``j >= i`` are computed; the caller mirrors the upper triangle.
+
+Cell averages. Interval ``i`` (``[theta_i, theta_i+1]``) is split into ``S_i >= 1`` equal
+sub-intervals, with exact contacts at their ends (the caller picks ``S_i`` from the turning of
+the contact normal, and the largest ``S`` where the contacts jump). On each sub-cell the closure
+margin ``m`` (`~planargrasp.grasp.closure.closure_margin`:
+continuous where the contacts are, ``m >= 0``
+iff closure, -1 for coincident contacts, its tangential limit) is interpolated linearly on the two
+triangles of each diagonal split and the positive area taken exactly (mean of both splits): exact
+for a linear margin. Only cells that are "mixed" are refined: their four corners disagree, or an
+edge sub-point disagrees with them (`edge_flags`); an island of closure that touches no edge of a
+cell is not seen.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+__all__ = ["accumulate_independent", "accumulate_parallel", "edge_flags"]
+
+
+@njit(cache=True, inline="always")
+def _closes(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+    # Same operations, in the same order, as planargrasp.grasp.closure.force_closure.
+    dx = p2x - p1x
+    dy = p2y - p1y
+    normal1 = n1x * dx + n1y * dy
+    tangent1 = abs(n1y * dx - n1x * dy)
+    normal2 = -(n2x * dx + n2y * dy)
+    tangent2 = abs(n2y * dx - n2x * dy)
+    return (mu * normal1 >= tangent1) & (mu * normal2 >= tangent2) & (normal1 > 0) & (normal2 > 0)
+
+
+@njit(cache=True, inline="always")
+def _one(flag):
+    return 1.0 if flag else 0.0
+
+
+@njit(cache=True, inline="always")
+def _margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+    """Scale-free closure margin; -1 (its tangential limit) for coincident contacts, NaN for
+    missing ones (a miss makes every coordinate NaN)."""
+    dx = p2x - p1x
+    dy = p2y - p1y
+    length = np.sqrt(dx * dx + dy * dy)
+    a = mu * (n1x * dx + n1y * dy) - abs(n1y * dx - n1x * dy)
+    b = mu * (-(n2x * dx + n2y * dy)) - abs(n2y * dx - n2x * dy)
+    lo = a if a < b else b
+    return lo / length if length > 0.0 else (-1.0 if length == 0.0 else np.nan)
+
+
+@njit(cache=True, inline="always")
+def _triangle(a, b, c):
+    """Area fraction of a triangle where the linear interpolant of its vertex values is >= 0."""
+    pa = a >= 0.0
+    pb = b >= 0.0
+    pc = c >= 0.0
+    n = int(pa) + int(pb) + int(pc)
+    if n == 3:
+        return 1.0
+    if n == 0:
+        return 0.0
+    if n == 1:
+        if pa:
+            return a * a / ((a - b) * (a - c))
+        if pb:
+            return b * b / ((b - a) * (b - c))
+        return c * c / ((c - a) * (c - b))
+    if not pa:
+        return 1.0 - a * a / ((a - b) * (a - c))
+    if not pb:
+        return 1.0 - b * b / ((b - a) * (b - c))
+    return 1.0 - c * c / ((c - a) * (c - b))
+
+
+@njit(cache=True, inline="always")
+def _square(m00, m10, m01, m11):
+    """Positive area fraction of a cell from its corner margins (NaN: mean corner indicator)."""
+    if not (np.isfinite(m00) and np.isfinite(m10) and np.isfinite(m01) and np.isfinite(m11)):
+        return 0.25 * (_one(m00 >= 0) + _one(m10 >= 0) + _one(m01 >= 0) + _one(m11 >= 0))
+    if m00 >= 0.0 and m10 >= 0.0 and m01 >= 0.0 and m11 >= 0.0:
+        return 1.0
+    if m00 < 0.0 and m10 < 0.0 and m01 < 0.0 and m11 < 0.0:
+        return 0.0
+    return 0.25 * (
+        _triangle(m00, m10, m11)
+        + _triangle(m00, m01, m11)
+        + _triangle(m00, m10, m01)
+        + _triangle(m10, m01, m11)
+    )
+
+
+@njit(cache=True, inline="always")
+def _segment(m0, m1):
+    """Positive length fraction of a segment from its end margins (linear interpolation)."""
+    if not (np.isfinite(m0) and np.isfinite(m1)):
+        return 0.5 * (_one(m0 >= 0.0) + _one(m1 >= 0.0))
+    if m0 >= 0.0 and m1 >= 0.0:
+        return 1.0
+    if m0 < 0.0 and m1 < 0.0:
+        return 0.0
+    if m0 >= 0.0:
+        return m0 / (m0 - m1)
+    return m1 / (m1 - m0)
+
+
+@njit(cache=True, inline="always")
+def _nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
+    """Contacts at ``theta_i + a h / S_i``, ``a = 0 .. S_i``, of shape ``m`` into ``out[side]``."""
+    s = start[m, i]
+    n = nsub[m, i]
+    if s < 0:
+        i1 = i + 1 if i + 1 < pt.shape[1] else 0
+        out[side, 0, 0] = pt[m, i, 0]
+        out[side, 0, 1] = pt[m, i, 1]
+        out[side, 0, 2] = nr[m, i, 0]
+        out[side, 0, 3] = nr[m, i, 1]
+        out[side, 1, 0] = pt[m, i1, 0]
+        out[side, 1, 1] = pt[m, i1, 1]
+        out[side, 1, 2] = nr[m, i1, 0]
+        out[side, 1, 3] = nr[m, i1, 1]
+    else:
+        for a in range(n + 1):
+            out[side, a, 0] = qp[s + a, 0]
+            out[side, a, 1] = qp[s + a, 1]
+            out[side, a, 2] = qn[s + a, 0]
+            out[side, a, 3] = qn[s + a, 1]
+
+
+@njit(cache=True, inline="always")
+def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, scratch, nodes):
+    """Closing area fraction of the mixed cell (i, j) of shape ``m``.
+
+    ``scratch``: ((S + 1) * (S + 1),) margins; ``nodes``: (2, S + 1, 4) node contacts.
+    """
+    si = nsub[m, i]
+    sj = nsub[m, j]
+    _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
+    _nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+    stride = sj + 1
+    for a in range(si + 1):
+        ax, ay, anx, any_ = nodes[0, a, 0], nodes[0, a, 1], nodes[0, a, 2], nodes[0, a, 3]
+        for b in range(sj + 1):
+            scratch[a * stride + b] = _margin(
+                ax, ay, anx, any_, nodes[1, b, 0], nodes[1, b, 1], nodes[1, b, 2], nodes[1, b, 3],
+                mu,
+            )  # fmt: skip
+    total = 0.0
+    for a in range(si):
+        row = a * stride
+        for b in range(sj):
+            m00 = scratch[row + b]
+            m01 = scratch[row + b + 1]
+            m10 = scratch[row + stride + b]
+            m11 = scratch[row + stride + b + 1]
+            if m00 >= 0.0 and m10 >= 0.0 and m01 >= 0.0 and m11 >= 0.0:
+                total += 1.0
+            elif m00 < 0.0 and m10 < 0.0 and m01 < 0.0 and m11 < 0.0:
+                continue
+            else:  # mixed or NaN
+                total += _square(m00, m10, m01, m11)
+    return total / (si * sj)
+
+
+@njit(cache=True)
+def edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu):
+    """For each refined interval ``t``: does any / every interior node close with ``p_r``?
+
+    Parameters
+    ----------
+    pt, nr : (M, K, 2) grid contacts.
+    nsub, start : (M, K) sub-intervals per interval and row of its first node in ``qp``/``qn``
+        (-1 when ``nsub == 1``).
+    qp, qn : (T, 2) node contacts, ``nsub + 1`` rows per refined interval.
+    eidx : (M, K) row of each refined interval in the outputs, ``R`` (the neutral last row)
+        for the others.
+    mu : friction coefficient.
+
+    Returns
+    -------
+    e_any, e_all : (R + 1, K + 1) uint8
+        OR and AND over the interior nodes ``a = 1 .. S - 1`` of ``F(node a, p_r)``; column
+        ``K`` repeats column 0; the last row is 0 (``e_any``) and 1 (``e_all``).
+    """
+    n_shapes, k = pt.shape[0], pt.shape[1]
+    n_rows = 0
+    for m in range(n_shapes):
+        for i in range(k):
+            if nsub[m, i] > 1:
+                n_rows += 1
+    e_any = np.zeros((n_rows + 1, k + 1), dtype=np.uint8)
+    e_all = np.ones((n_rows + 1, k + 1), dtype=np.uint8)
+    px = np.empty(k + 1)
+    py = np.empty(k + 1)
+    nx = np.empty(k + 1)
+    ny = np.empty(k + 1)
+    for m in range(n_shapes):
+        for r in range(k + 1):
+            px[r] = pt[m, r % k, 0]
+            py[r] = pt[m, r % k, 1]
+            nx[r] = nr[m, r % k, 0]
+            ny[r] = nr[m, r % k, 1]
+        for i in range(k):
+            if nsub[m, i] == 1:
+                continue
+            s = start[m, i]
+            some = e_any[eidx[m, i]]
+            every = e_all[eidx[m, i]]
+            for a in range(1, nsub[m, i]):
+                ax, ay, anx, any_ = qp[s + a, 0], qp[s + a, 1], qn[s + a, 0], qn[s + a, 1]
+                for r in range(k + 1):
+                    f = _closes(ax, ay, anx, any_, px[r], py[r], nx[r], ny[r], mu)
+                    some[r] |= f
+                    every[r] &= f
+    return e_any, e_all
+
+
+@njit(cache=True, inline="always")
+def _corners(px, py, nx, ny, i, j, mu):
+    """Closing area fraction of cell (i, j) from its four corner margins (indices < K + 1)."""
+    return _square(
+        _margin(px[i], py[i], nx[i], ny[i], px[j], py[j], nx[j], ny[j], mu),
+        _margin(px[i + 1], py[i + 1], nx[i + 1], ny[i + 1], px[j], py[j], nx[j], ny[j], mu),
+        _margin(px[i], py[i], nx[i], ny[i], px[j + 1], py[j + 1], nx[j + 1], ny[j + 1], mu),
+        _margin(
+            px[i + 1], py[i + 1], nx[i + 1], ny[i + 1], px[j + 1], py[j + 1], nx[j + 1],
+            ny[j + 1], mu,
+        ),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1):
+    """Rows ``r0 <= i < r1`` of `accumulate_independent`, for all shapes."""
+    n_shapes = pt.shape[0]
+    k = pt.shape[1]
+    rows = r1 - r0 + 1
+    s_max = 1
+    for m in range(n_shapes):
+        for i in range(k):
+            s_max = max(s_max, nsub[m, i])
+    scratch = np.empty((s_max + 1) * (s_max + 1))
+    nodes = np.empty((2, s_max + 1, 4))
+    f = np.zeros((rows, k + 1), dtype=np.uint8)
+    # Edge flags of the refined column intervals j >= r0 against block row r (transposed).
+    col_any = np.zeros((rows, k), dtype=np.uint8)
+    col_all = np.ones((rows, k), dtype=np.uint8)
+    mixed = np.zeros(k, dtype=np.uint8)
+    px = np.empty(k + 1)
+    py = np.empty(k + 1)
+    nx = np.empty(k + 1)
+    ny = np.empty(k + 1)
+    neutral = e_any.shape[0] - 1
+    for m in range(n_shapes):
+        w = weight[m]
+        if w == 0.0:
+            continue
+        for j in range(k + 1):
+            px[j] = pt[m, j % k, 0]
+            py[j] = pt[m, j % k, 1]
+            nx[j] = nr[m, j % k, 0]
+            ny[j] = nr[m, j % k, 1]
+        # Indicator rows r0 .. r1 at columns r0 .. K (K: column 0 again), vectorized.
+        qx = px[r0:]
+        qy = py[r0:]
+        mx = nx[r0:]
+        my = ny[r0:]
+        width = k + 1 - r0
+        for r in range(r0, r1 + 1):
+            ax, ay, anx, any_ = px[r], py[r], nx[r], ny[r]
+            row = f[r - r0, r0:]
+            for j in range(width):
+                row[j] = _closes(ax, ay, anx, any_, qx[j], qy[j], mx[j], my[j], mu)
+        refined = False
+        for j in range(k):
+            if eidx[m, j] != neutral:
+                refined = True
+                break
+        if refined:
+            for r in range(rows):
+                rk = (r0 + r) % k
+                for j in range(r0, k):
+                    col_any[r, j] = e_any[eidx[m, j], rk]
+                    col_all[r, j] = e_all[eidx[m, j], rk]
+        for i in range(r0, r1):
+            n = k - i
+            t0 = f[i - r0, i:k]
+            t1 = f[i - r0, i + 1 :]
+            b0 = f[i - r0 + 1, i:k]
+            b1 = f[i - r0 + 1, i + 1 :]
+            raw_row = raw[i, i:]
+            cell_row = cell[i, i:]
+            for j in range(n):
+                raw_row[j] += w * t0[j]
+                cell_row[j] += w * (t0[j] & t1[j] & b0[j] & b1[j])
+            if refined:
+                ri = eidx[m, i]
+                ra0 = e_any[ri, i:k]
+                ra1 = e_any[ri, i + 1 :]
+                rl0 = e_all[ri, i:k]
+                rl1 = e_all[ri, i + 1 :]
+                ca0 = col_any[i - r0, i:k]
+                ca1 = col_any[i - r0 + 1, i:k]
+                cl0 = col_all[i - r0, i:k]
+                cl1 = col_all[i - r0 + 1, i:k]
+                for j in range(n):
+                    some = t0[j] | t1[j] | b0[j] | b1[j] | ra0[j] | ra1[j] | ca0[j] | ca1[j]
+                    every = t0[j] & t1[j] & b0[j] & b1[j] & rl0[j] & rl1[j] & cl0[j] & cl1[j]
+                    mixed[j] = some ^ every
+            else:
+                for j in range(n):
+                    mixed[j] = (t0[j] | t1[j] | b0[j] | b1[j]) ^ (t0[j] & t1[j] & b0[j] & b1[j])
+            simple_row = nsub[m, i] == 1
+            for j in range(n):
+                if mixed[j]:
+                    jj = i + j
+                    if simple_row and nsub[m, jj] == 1:
+                        area = _corners(px, py, nx, ny, i, jj, mu)
+                    else:
+                        area = _cell(i, jj, m, pt, nr, nsub, start, qp, qn, mu, scratch, nodes)
+                    cell_row[j] += w * (area - (t0[j] & t1[j] & b0[j] & b1[j]))
+
+
+@njit(cache=True, parallel=True)
+def _accumulate_threads(
+    pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, block
+):
+    k = pt.shape[1]
+    n_blocks = (k + block - 1) // block
+    for q in prange(n_blocks):
+        # Blocks 0, last, 1, last - 1, ...: contiguous chunks of q get equal triangular work.
+        b = q // 2 if q % 2 == 0 else n_blocks - 1 - q // 2
+        r0 = b * block
+        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0,
+               min(k, r0 + block))  # fmt: skip
+
+
+@njit(cache=True)
+def _accumulate_serial(
+    pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, block
+):
+    k = pt.shape[1]
+    for r0 in range(0, k, block):
+        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0,
+               min(k, r0 + block))  # fmt: skip
+
+
+def accumulate_independent(
+    pt: np.ndarray,
+    nr: np.ndarray,
+    nsub: np.ndarray,
+    start: np.ndarray,
+    qp: np.ndarray,
+    qn: np.ndarray,
+    mu: float,
+    weight: np.ndarray,
+    raw: np.ndarray,
+    cell: np.ndarray,
+    *,
+    block: int = 16,
+    threads: bool = False,
+) -> None:
+    """Add the weighted indicator and cell-average maps of ``M`` shapes (upper triangle).
+
+    Rows are processed in blocks of ``block`` directions (``(block + 1) x (K + 1)`` bytes of
+    scratch each); each block runs through all shapes, so its slice of the accumulators stays in
+    cache. The inner loops run over slices from index 0, which lets LLVM vectorize them.
+
+    Parameters
+    ----------
+    pt, nr : (M, K, 2) contact points and unit inward normals at ``theta_k``, NaN on a miss.
+    nsub : (M, K) int, sub-intervals ``S_i >= 1`` of each interval ``[theta_i, theta_i+1]``.
+    start : (M, K) int, row in ``qp``/``qn`` of the first of the ``S_i + 1`` nodes
+        ``theta_i + a h / S_i`` of a refined interval, -1 where ``S_i == 1``.
+    qp, qn : (T, 2) contacts at those nodes.
+    mu : friction coefficient.
+    weight : (M,) weights of the shapes.
+    raw, cell : (K, K) accumulators; only ``j >= i`` is written.
+    block : rows per block.
+    threads : spread the blocks over Numba's threads (worth it for large work only: a parallel
+        launch can cost milliseconds when the cores are busy with other processes).
+    """
+    refined = nsub > 1
+    eidx = np.full(nsub.shape, np.count_nonzero(refined), dtype=np.int64)
+    eidx[refined] = np.arange(np.count_nonzero(refined))
+    e_any, e_all = edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu)
+    run = _accumulate_threads if threads else _accumulate_serial
+    run(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, block)
+
+
+@njit(cache=True)
+def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> None:
+    """Parallel jaw: the same maps along ``theta2 = theta1 + pi`` (``K`` even), shape (K,).
+
+    Arguments as in `accumulate_independent`; ``nsub`` must be equal on intervals ``k`` and
+    ``k + K/2`` (antipodal nodes). ``cell[k]`` is the closing fraction of ``theta1`` in
+    ``[theta_k, theta_k+1]``: linear margin interpolation between consecutive nodes.
+    """
+    n_shapes = pt.shape[0]
+    k = pt.shape[1]
+    half = k // 2
+    s_max = 1
+    for m in range(n_shapes):
+        for i in range(k):
+            s_max = max(s_max, nsub[m, i])
+    nodes = np.empty((2, s_max + 1, 4))
+    for m in range(n_shapes):
+        w = weight[m]
+        if w == 0.0:
+            continue
+        for i in range(k):
+            j = (i + half) % k
+            s = nsub[m, i]
+            _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
+            _nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+            a0 = nodes[0, 0]
+            b0 = nodes[1, 0]
+            raw[i] += w * _closes(a0[0], a0[1], a0[2], a0[3], b0[0], b0[1], b0[2], b0[3], mu)
+            m0 = _margin(a0[0], a0[1], a0[2], a0[3], b0[0], b0[1], b0[2], b0[3], mu)
+            total = 0.0
+            for a in range(1, s + 1):
+                p = nodes[0, a]
+                q = nodes[1, a]
+                m1 = _margin(p[0], p[1], p[2], p[3], q[0], q[1], q[2], q[3], mu)
+                total += _segment(m0, m1)
+                m0 = m1
+            cell[i] += w * total / s

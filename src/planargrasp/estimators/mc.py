@@ -1,0 +1,250 @@
+"""Monte Carlo probability of force closure of two-finger grasp plans (paper Fig. 7, Eq. 14).
+
+``P(FC | plan) = E_shape E_noise I(force closure of the executed approach on the shape)``: for
+each shape (every shape of a finite set, with its weight, or ``n_shapes`` draws of a continuous
+distribution) ``n_samples`` executed approaches are drawn from the execution noise, both
+fingers are traced to their contacts and the closure indicator is averaged.
+
+Common random numbers: for each shape the noise offsets ``eps1, eps2`` (and center offsets) are
+drawn once, from the seeded generator, and shared by every plan: plan ``j`` executes
+``theta1_j + eps1_k``, ``theta2_j + eps2_k`` (parallel jaw: ``theta2_e = theta1_e + pi``) from
+``center_j + dc_k``. So a plan's estimate does not depend on which other plans are evaluated
+with it (batch independence), maps are smooth, and plans that share a finger direction share
+its rays: each distinct ray is traced once (on a 21 x 21 grid that saves a factor 21).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from numbers import Integral, Real
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planargrasp.errors import InputError
+from planargrasp.estimators.result import (
+    Estimate,
+    effective_sample_size,
+    estimate_from_counts,
+    estimate_from_proportion,
+)
+from planargrasp.grasp.closure import force_closure_unit
+from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.grasp.plans import check_plans
+from planargrasp.shape.spline import ClosedBSpline
+from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeDistribution, ShapeSet
+
+__all__ = ["estimate_mc"]
+
+_CHUNK = 1 << 18  # (plan, sample) pairs per closure evaluation
+_DEFAULT_SHAPES = 100
+
+
+def _positive_int(value: object, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
+        raise InputError(f"expected an integer >= 1, got {value!r}", source=name)
+    return int(value)
+
+
+def _check_shapes(shapes: list[object], name: str) -> list[ClosedBSpline]:
+    if not shapes:
+        raise InputError("expected at least one shape, got none", source=name)
+    kinds = sorted({type(s).__name__ for s in shapes if not isinstance(s, ClosedBSpline)})
+    if kinds:
+        raise InputError(f"expected ClosedBSpline shapes, got {', '.join(kinds)}", source=name)
+    return shapes  # type: ignore[return-value]
+
+
+def _draw_shapes(
+    shapes: object, n_shapes: int | None, rng: np.random.Generator
+) -> tuple[list[ClosedBSpline], np.ndarray]:
+    """The shapes to average over and their weights (summing to 1)."""
+    if isinstance(shapes, ClosedBSpline):
+        shapes = ShapeSet([shapes])
+    elif isinstance(shapes, Sequence) and not isinstance(shapes, str):
+        shapes = ShapeSet(_check_shapes(list(shapes), "shapes"))
+    if not isinstance(shapes, ShapeDistribution):
+        raise InputError(
+            f"expected a ShapeDistribution, a ClosedBSpline or a sequence of them, got "
+            f"{type(shapes).__name__}",
+            source="shapes",
+        )
+    if n_shapes is None and shapes.is_finite:
+        drawn, weights = shapes.enumerate()
+        drawn = _check_shapes(list(drawn), "shapes")
+        weights = np.asarray(weights, dtype=float)
+        ok = np.all(np.isfinite(weights) & (weights >= 0)) and weights.sum() > 0
+        if weights.shape != (len(drawn),) or not ok:
+            raise InputError(
+                "expected finite weights >= 0, not all 0, one per shape", source="shapes"
+            )
+        return drawn, weights / weights.sum()
+    n = _DEFAULT_SHAPES if n_shapes is None else n_shapes
+    drawn = _check_shapes(list(shapes.sample(n, rng=rng)), "shapes")
+    if len(drawn) != n:
+        raise InputError(f"expected {n} sampled shapes, got {len(drawn)}", source="shapes")
+    return drawn, np.full(n, 1.0 / n)
+
+
+def _finger_contacts(
+    spline: ClosedBSpline,
+    centers: np.ndarray,
+    bases: list[np.ndarray],
+    offsets: list[np.ndarray],
+    center_offsets: np.ndarray | None,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Contact points and normals ``(P, S, 2)`` of each finger, each distinct ray traced once.
+
+    Finger ``f`` of plan ``j`` in sample ``k`` moves along ``bases[f][j] + offsets[f][k]``
+    from ``centers[j] (+ center_offsets[k])``.
+    """
+    n_samples = offsets[0].size
+    keys, inverse = [], []
+    for base in bases:
+        key, inv = np.unique(np.c_[centers, base], axis=0, return_inverse=True)
+        keys.append(key)
+        inverse.append(inv.reshape(-1))
+    sizes = [len(k) for k in keys]
+    stacked = np.concatenate(keys)  # (U, 3): center x, center y, base angle
+    eps = np.concatenate(
+        [np.broadcast_to(o, (len(k), n_samples)) for k, o in zip(keys, offsets, strict=True)]
+    )
+    angles = stacked[:, 2:3] + eps  # (U, S)
+    point = np.empty((*angles.shape, 2))
+    normal = np.empty((*angles.shape, 2))
+    if center_offsets is None:
+        # One shared-center (angle-binned) kernel call per distinct center.
+        uniq, group = np.unique(stacked[:, :2], axis=0, return_inverse=True)
+        group = group.reshape(-1)
+        for g, c in enumerate(uniq):
+            rows = np.flatnonzero(group == g)
+            hit = contacts_from_rays(spline, c, angles[rows])
+            point[rows], normal[rows] = hit.point, hit.normal
+    else:
+        origins = stacked[:, None, :2] + center_offsets  # (U, S, 2)
+        hit = contacts_from_rays(spline, origins, angles)
+        point, normal = hit.point, hit.normal
+    out, start = [], 0
+    for size, inv in zip(sizes, inverse, strict=True):
+        rows = slice(start, start + size)
+        out.append((point[rows][inv], normal[rows][inv]))
+        start += size
+    return out
+
+
+def estimate_mc(
+    shapes: ShapeDistribution | ClosedBSpline | Sequence[ClosedBSpline],
+    center: ArrayLike,
+    theta1: ArrayLike,
+    theta2: ArrayLike,
+    *,
+    mu: float = 1.0,
+    noise: ExecutionNoise | None = None,
+    n_samples: int = 100,
+    n_shapes: int | None = None,
+    rng: np.random.Generator | int | None = None,
+    confidence: float = 0.95,
+) -> Estimate:
+    """Monte Carlo estimate of the probability of force closure of grasp plans (Eq. 14).
+
+    Parameters
+    ----------
+    shapes : ShapeDistribution, ClosedBSpline or sequence of ClosedBSpline
+        The shape uncertainty ``P(q)``. A finite distribution (a `ShapeSet`, a sequence, one
+        spline) is enumerated with its weights, unless ``n_shapes`` is given; a continuous one
+        is sampled ``n_shapes`` times.
+    center : (2,) or (*plan, 2) array
+        Approach centers ``x0`` (shape units).
+    theta1, theta2 : (*plan) arrays
+        Planned finger directions (radians, CCW from +x). The plan shape is the broadcast of
+        ``center[..., 0]``, ``theta1`` and ``theta2``.
+    mu : float
+        Coulomb friction coefficient, finite and > 0 (the paper: 1).
+    noise : ExecutionNoise, optional
+        Execution noise ``P(g_e | g_plan)`` (default ``ExecutionNoise()``: independent fingers,
+        variance 0.05 rad^2, exact center).
+    n_samples : int
+        Executed approaches drawn per shape (the paper: >= 100).
+    n_shapes : int, optional
+        Shapes drawn from ``shapes`` (default: all shapes of a finite set, else 100). Every
+        shape gets ``n_samples`` noise draws, so each plan averages ``n_shapes * n_samples``
+        indicators.
+    rng : Generator, int or None
+        Seed; the shapes and the per-shape noise offsets come from independent children of it.
+    confidence : float
+        Level of the Wilson interval.
+
+    Returns
+    -------
+    Estimate
+        Batch shape ``plan``, ``method="monte-carlo"``. Equal shape weights: counts out of
+        ``n = n_shapes * n_samples``; unequal weights: the weighted mean with Kish's effective
+        size ``n_samples / sum(w**2)``. A finger that misses the shape counts as a failure;
+        ``extra["miss_rate"]`` (plan shape) is the weighted fraction of such draws, and
+        ``extra`` also holds ``n_shapes`` and ``n_samples_per_shape``.
+
+    Raises
+    ------
+    InputError
+        For ``mu`` not finite and > 0, ``n_samples`` or ``n_shapes`` not an integer >= 1,
+        non-finite or non-broadcastable centers and angles, an empty set of shapes or shapes
+        that are not `ClosedBSpline`, a ``noise`` that is not an `ExecutionNoise`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from planargrasp.shape.spline import fit_closed_spline
+    >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    >>> circle, _ = fit_closed_spline(np.c_[np.cos(t), np.sin(t)], n_ctrl=32)
+    >>> est = estimate_mc(circle, [0.0, 0.0], 0.0, [np.pi, np.pi / 2], rng=0)
+    >>> est.probability.shape, bool(est.probability[0] > est.probability[1])
+    ((2,), True)
+    """
+    if isinstance(mu, bool) or not isinstance(mu, Real) or not (math.isfinite(mu) and mu > 0):
+        raise InputError(f"expected a finite number > 0, got {mu!r}", source="mu")
+    n_samples = _positive_int(n_samples, "n_samples")
+    if n_shapes is not None:
+        n_shapes = _positive_int(n_shapes, "n_shapes")
+    if not (isinstance(confidence, Real) and 0 < confidence < 1):
+        raise InputError(f"expected a number in (0, 1), got {confidence!r}", source="confidence")
+    noise = ExecutionNoise() if noise is None else noise
+    if not isinstance(noise, ExecutionNoise):
+        raise InputError(f"expected an ExecutionNoise, got {type(noise).__name__}", source="noise")
+    shared, centers, t1, t2, plan_shape = check_plans(center, theta1, theta2)
+    shape_rng, noise_rng = np.random.default_rng(rng).spawn(2)
+    drawn, weights = _draw_shapes(shapes, n_shapes, shape_rng)
+
+    parallel = noise.gripper == "parallel"
+    n_plans = t1.size
+    closes = np.zeros((len(drawn), n_plans), dtype=np.int64)
+    misses = np.zeros((len(drawn), n_plans), dtype=np.int64)
+    chunk = max(1, _CHUNK // n_samples)
+    for i, spline in enumerate(drawn):
+        # Offsets of the zero plan: eps1, eps2 (parallel jaw: eps1 + pi), center offsets.
+        e1, e2, c_e = noise.sample(0.0, 0.0, np.zeros(2), n_samples=n_samples, rng=noise_rng)
+        c_off = c_e if noise.center_sigma > 0 else None
+        for lo in range(0, n_plans, chunk):
+            rows = slice(lo, lo + chunk)
+            bases = [t1[rows], t1[rows] if parallel else t2[rows]]
+            where = centers[rows] if shared is None else np.broadcast_to(shared, (len(bases[0]), 2))
+            (p1, n1), (p2, n2) = _finger_contacts(spline, where, bases, [e1, e2], c_off)
+            fc = force_closure_unit(p1, n1, p2, n2, float(mu))
+            closes[i, rows] = fc.sum(axis=-1)
+            missed = ~(np.isfinite(p1[..., 0]) & np.isfinite(p2[..., 0]))
+            misses[i, rows] = missed.sum(axis=-1)
+
+    extra = {"n_shapes": len(drawn), "n_samples_per_shape": n_samples}
+    extra["miss_rate"] = (weights @ misses / n_samples).reshape(plan_shape)
+    if np.all(weights == weights[0]):
+        n_total = len(drawn) * n_samples
+        successes = closes.sum(axis=0).reshape(plan_shape)
+        return estimate_from_counts(
+            successes, n_total, method="monte-carlo", confidence=confidence, extra=extra
+        )
+    p = np.clip(weights @ closes / n_samples, 0.0, 1.0).reshape(plan_shape)
+    n_eff = n_samples * float(effective_sample_size(weights))
+    return estimate_from_proportion(
+        p, n_eff, method="monte-carlo", confidence=confidence, extra=extra
+    )

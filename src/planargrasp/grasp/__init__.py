@@ -1,0 +1,4 @@
+"""Grasp geometry: finger contacts, force closure and grasp plans.
+
+Modules: contacts (outermost hits), closure (two-contact frictional closure), plans (validation).
+"""

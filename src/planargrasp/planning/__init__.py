@@ -1,0 +1,4 @@
+"""Planning: approach centers, closing partners, labelled maps and best plans.
+
+Modules: centers, partners, maps.
+"""

@@ -1,0 +1,376 @@
+"""Probability maps over approach directions, integrated curves, best plans.
+
+Maps are `xarray.Dataset` objects with variables ``probability``, ``std_error``, ``lower`` and
+``upper`` over dims ``(center, theta1, theta2)`` for independent fingers (Eq. 15) and
+``(center, theta1)`` for a parallel-jaw gripper (Eq. 16; ``theta2 = theta1 + pi``). Angles are in
+radians, CCW from +x; the ``center`` coordinate holds the offsets ``c`` along the class's
+principal axis (units of ``sqrt(lambda1)``, see `planargrasp.planning.centers`) and ``center_x``,
+``center_y`` the points. Attributes are NetCDF-safe (`save_maps`, `load_maps`).
+
+The approach centers (`planargrasp.planning.centers`) and the noise-free per-shape analysis
+(`planargrasp.planning.partners`) are re-exported here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from numbers import Integral
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike
+
+from planargrasp import __version__
+from planargrasp.errors import InputError
+from planargrasp.estimators.result import Estimate
+from planargrasp.planning.centers import (
+    ClassAxis,
+    class_axis,
+    plan_grid,
+    shape_set,
+)
+from planargrasp.uncertainty.noise import GRIPPERS, ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeSet
+
+__all__ = [
+    "ESTIMATORS",
+    "best_plans",
+    "integrated_score",
+    "load_maps",
+    "maps_from_estimates",
+    "probability_maps",
+    "save_maps",
+]
+
+ESTIMATORS: tuple[str, ...] = ("grid", "mc")
+_VARIABLES = ("probability", "std_error", "lower", "upper")
+
+
+def _netcdf_value(value: Any) -> Any:
+    """A NetCDF-safe attribute value: str, int, float or 1-D numeric array."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool | np.bool_):
+        return int(value)
+    if isinstance(value, Integral):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value)
+    if isinstance(value, str):
+        return value
+    array = np.asarray(value)
+    if array.dtype.kind in "biuf" and array.ndim <= 1:
+        return array.astype(np.float64 if array.dtype.kind == "f" else np.int64)
+    return str(value)
+
+
+def _describe(model: Any) -> str:
+    if isinstance(model, ShapeSet):
+        w = model.weights
+        kind = "equal weights" if np.allclose(w, w[0]) else "weighted"
+        return f"ShapeSet({len(model)} shapes, {kind})"
+    return type(model).__name__
+
+
+def _seed_attr(rng: Any) -> Any:
+    if rng is None:
+        return "none"
+    if isinstance(rng, Integral) and not isinstance(rng, bool):
+        return int(rng)
+    if isinstance(rng, np.random.SeedSequence):
+        return str(rng.entropy)
+    return type(rng).__name__
+
+
+def maps_from_estimates(
+    estimates: Sequence[Estimate],
+    *,
+    theta: ArrayLike,
+    c: ArrayLike,
+    centers: ArrayLike,
+    gripper: str = "independent",
+    attrs: dict[str, Any] | None = None,
+    extra: dict[str, Sequence[ArrayLike]] | None = None,
+) -> xr.Dataset:
+    """Stack per-center estimates into a labelled map dataset.
+
+    Parameters
+    ----------
+    estimates : sequence of Estimate, one per center
+        Plan shape ``(K, K)`` (``[i, j]`` for ``theta1[i], theta2[j]``) for the independent
+        gripper, ``(K,)`` for the parallel one.
+    theta : (K,) array
+        Finger directions (radians).
+    c : (m,) array
+        Center offsets (units of sqrt(lambda1)).
+    centers : (m, 2) array
+        Center points.
+    gripper : {"independent", "parallel"}
+    attrs : dict, optional
+        Dataset attributes, made NetCDF-safe (None -> "none", bool -> int).
+    extra : dict, optional
+        More per-center variables, each value of the plan shape or a scalar per center (e.g.
+        ``discretization_error``, dims ``(center,)``).
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables ``probability``, ``std_error``, ``lower``, ``upper`` (and ``extra``) over
+        ``(center, theta1, theta2)`` or ``(center, theta1)``.
+    """
+    if gripper not in GRIPPERS:
+        raise InputError(f"expected one of {GRIPPERS}, got {gripper!r}", source="gripper")
+    theta = np.asarray(theta, dtype=np.float64)
+    c = np.atleast_1d(np.asarray(c, dtype=np.float64))
+    centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
+    k = theta.size
+    plan_shape = (k, k) if gripper == "independent" else (k,)
+    if len(estimates) != c.size or centers.shape[0] != c.size:
+        raise InputError(
+            f"expected one estimate and one center per offset ({c.size}), got "
+            f"{len(estimates)} estimates and {centers.shape[0]} centers",
+            source="estimates",
+        )
+    for est in estimates:
+        if est.shape != plan_shape:
+            raise InputError(
+                f"expected plan shape {plan_shape} for the {gripper} gripper, got {est.shape}",
+                source="estimates",
+            )
+    dims = ("center", "theta1", "theta2")[: 1 + len(plan_shape)]
+    data = {
+        name: (dims, np.stack([np.asarray(getattr(e, name)) for e in estimates]))
+        for name in _VARIABLES
+    }
+    for name, values in (extra or {}).items():
+        stacked = np.stack([np.asarray(v, dtype=np.float64) for v in values])
+        data[name] = (dims[: stacked.ndim], stacked)
+    coords: dict[str, Any] = {
+        "center": ("center", c, {"units": "sqrt(lambda1)", "long_name": "center offset"}),
+        "center_x": ("center", centers[:, 0], {"long_name": "approach center x"}),
+        "center_y": ("center", centers[:, 1], {"long_name": "approach center y"}),
+        "theta1": ("theta1", theta, {"units": "rad", "long_name": "finger 1 direction"}),
+    }
+    if gripper == "independent":
+        coords["theta2"] = ("theta2", theta, {"units": "rad", "long_name": "finger 2 direction"})
+    ds = xr.Dataset(data, coords=coords)
+    ds["probability"].attrs.update(long_name="probability of force closure", units="1")
+    ds["std_error"].attrs.update(long_name="standard error of probability", units="1")
+    confidence = float(estimates[0].confidence) if estimates else 0.95
+    for name in ("lower", "upper"):
+        ds[name].attrs.update(long_name=f"{name} confidence bound", confidence=confidence)
+    base = {"gripper": gripper, "confidence": confidence, "planargrasp_version": __version__}
+    ds.attrs.update({key: _netcdf_value(v) for key, v in {**base, **(attrs or {})}.items()})
+    return ds
+
+
+def _grid_estimate(gm: Any, confidence: float) -> tuple[Estimate, float]:
+    """A `planargrasp.estimators.grid.GridMap` as an `Estimate` plus its discretization error."""
+    return gm.to_estimate(confidence=confidence), float(gm.discretization_error)
+
+
+def probability_maps(
+    shapes: Any,
+    c: ArrayLike,
+    *,
+    mu: float = 1.0,
+    variance: float = 0.05,
+    gripper: Literal["independent", "parallel"] = "independent",
+    estimator: Literal["grid", "mc"] = "grid",
+    resolution: int | None = None,
+    n_samples: int = 100,
+    n_shapes: int | None = None,
+    rng: np.random.Generator | int | None = None,
+    confidence: float = 0.95,
+    axis: ClassAxis | None = None,
+    error_estimate: bool = True,
+    attrs: dict[str, Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> xr.Dataset:
+    """Probability of force closure over finger directions at approach centers on the axis.
+
+    Parameters
+    ----------
+    shapes : ShapeSet or sequence of ClosedBSpline / AlignedShape
+        The shape class (its own second moment places the centers, unless ``axis`` is given).
+    c : (m,) array_like
+        Center offsets along the principal axis in units of ``sqrt(lambda1)`` (see
+        `approach_centers`).
+    mu : float
+        Friction coefficient.
+    variance : float
+        Variance of each finger-direction error (rad**2).
+    gripper : {"independent", "parallel"}
+        Eq. 15 (one actuator per finger) or Eq. 16 (parallel jaws, ``theta2 = theta1 + pi``).
+    estimator : {"grid", "mc"}
+        ``"grid"``: `planargrasp.estimators.grid.probability_map` (exact over the shape set, noise
+        integrated on a ``resolution`` grid; fast). ``"mc"``:
+        `~planargrasp.estimators.mc.estimate_mc`
+        on a coarse plan grid (the paper's: ``resolution`` 21, about 0.3 rad).
+    resolution : int, optional
+        Number of finger directions ``K`` (``2 pi k / K``); default 180 (grid) or 21 (mc).
+    n_samples : int
+        Monte Carlo samples per plan (``"mc"`` only).
+    n_shapes : int, optional
+        Passed to the estimator (shapes drawn per map; None: the whole set).
+    rng : int or Generator, optional
+        Seed, per SPEC 7. Every center gets the same child seed: the same shapes (and, for
+        ``"mc"``, the same noise offsets) at each center, so differences between centers are
+        not sampling noise (common random numbers).
+    confidence : float
+        Level of the ``lower``/``upper`` interval.
+    axis : ClassAxis, optional
+        Place the centers with this axis instead of the class's own.
+    error_estimate : bool
+        Grid only: also compute each map on ``K/2`` directions for ``discretization_error``
+        (NaN when False; about +25% time).
+    attrs : dict, optional
+        Extra dataset attributes (e.g. ``shape_model``, ``class_name``).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each center; nothing is printed here.
+
+    Returns
+    -------
+    xarray.Dataset
+        See `maps_from_estimates`; attributes ``mu``, ``variance``, ``gripper``, ``estimator``,
+        ``resolution``, ``n_samples``, ``seed``, ``shape_model``, ``lambda1``, ``lambda2``,
+        ``planargrasp_version``.
+    """
+    if estimator not in ESTIMATORS:
+        raise InputError(f"expected one of {ESTIMATORS}, got {estimator!r}", source="estimator")
+    noise = ExecutionNoise(variance=variance, gripper=gripper)
+    shape_model = shape_set(shapes)
+    axis_rng, rng_maps = np.random.default_rng(rng).spawn(2)
+    axis = axis if axis is not None else class_axis(shape_model, rng=axis_rng)
+    c = np.atleast_1d(np.asarray(c, dtype=np.float64))
+    if c.ndim != 1 or not np.all(np.isfinite(c)):
+        raise InputError(f"expected a 1-D array of finite offsets, got {c!r}", source="c")
+    if resolution is None:
+        resolution = 180 if estimator == "grid" else 21
+    theta = plan_grid(resolution)
+    centers = axis.centers(c)
+    # One seed for every center: the same shapes (and MC noise offsets) at each center.
+    seed = rng_maps.bit_generator.seed_seq
+    estimates, disc = [], []
+    for i, center in enumerate(centers):
+        if estimator == "grid":
+            from planargrasp.estimators.grid import probability_map
+
+            gm = probability_map(
+                shape_model, center, mu=mu, noise=noise, resolution=int(resolution),
+                n_shapes=n_shapes, rng=seed, error_estimate=error_estimate,
+            )  # fmt: skip
+            est, d = _grid_estimate(gm, confidence)
+            disc.append(d)
+        else:
+            from planargrasp.estimators.mc import estimate_mc
+
+            t1, t2 = np.meshgrid(theta, theta, indexing="ij")
+            if gripper == "parallel":
+                t1, t2 = theta, theta + np.pi
+            est = estimate_mc(
+                shape_model, center, t1, t2, mu=mu, noise=noise, n_samples=n_samples,
+                n_shapes=n_shapes, rng=seed, confidence=confidence,
+            )  # fmt: skip
+        estimates.append(est)
+        if progress is not None:
+            progress(i + 1, c.size)
+    extra = {"discretization_error": disc} if disc else None
+    meta = {
+        "mu": float(mu),
+        "variance": float(variance),
+        "estimator": estimator,
+        "resolution": int(resolution),
+        "n_samples": int(n_samples) if estimator == "mc" else 0,
+        "n_shapes": n_shapes,
+        "seed": _seed_attr(rng),
+        "shape_model": _describe(shape_model),
+        "lambda1": float(axis.eigenvalues[0]),
+        "lambda2": float(axis.eigenvalues[1]),
+        "class_center": axis.center,
+        "class_axis": axis.axis,
+        **(attrs or {}),
+    }
+    return maps_from_estimates(
+        estimates, theta=theta, c=c, centers=centers, gripper=gripper, attrs=meta, extra=extra
+    )
+
+
+def integrated_score(ds: xr.Dataset) -> xr.DataArray:
+    """Mean probability over all finger directions at each center (paper Fig. 12), ``(center,)``.
+
+    The mean of the map: the fraction of the approach-direction space (a uniform measure on the
+    torus, or the circle for parallel jaws) that closes, NaN cells skipped.
+    """
+    dims = [d for d in ("theta1", "theta2") if d in ds["probability"].dims]
+    score = ds["probability"].mean(dim=dims, skipna=True)
+    score.attrs.update(long_name="integrated probability (map mean)", units="1")
+    return score.rename("integrated_score")
+
+
+def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.Dataset:
+    """The ``k`` most probable plans at each center.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A map dataset (`probability_maps`).
+    k : int
+        Plans per center, >= 1.
+    exchangeable : bool
+        Count ``(theta1, theta2)`` and ``(theta2, theta1)`` as one plan (the fingers are
+        interchangeable): rank only ``theta1 < theta2`` for independent fingers and only
+        ``theta1 < pi`` for parallel jaws.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``(center, rank)``: ``theta1``, ``theta2`` (radians; ``theta1 + pi`` mod ``2 pi``
+        for parallel jaws), ``probability``, ``std_error``, ``lower``, ``upper``. Ties keep the
+        grid order (lowest ``theta1``, then ``theta2``); NaN cells are ranked last.
+    """
+    if isinstance(k, bool) or not isinstance(k, Integral) or k < 1:
+        raise InputError(f"expected an integer >= 1, got {k!r}", source="k")
+    prob = ds["probability"]
+    theta1 = ds["theta1"].values
+    parallel = "theta2" not in prob.dims
+    if parallel:
+        t1 = theta1
+        t2 = np.mod(theta1 + np.pi, 2 * np.pi)
+        # Jaws at theta1 and theta1 + pi are the same grasp with the fingers swapped.
+        allowed = (t1 < np.pi) if exchangeable else np.ones(t1.size, bool)
+    else:
+        g1, g2 = np.meshgrid(theta1, ds["theta2"].values, indexing="ij")
+        t1, t2 = g1.ravel(), g2.ravel()
+        allowed = (t1 < t2) if exchangeable else np.ones(t1.size, bool)
+    n_plans = int(allowed.sum())
+    k = min(int(k), n_plans)
+    flat = {n: ds[n].values.reshape(ds.sizes["center"], -1) for n in _VARIABLES}
+    key = np.where(allowed & np.isfinite(flat["probability"]), flat["probability"], -np.inf)
+    order = np.argsort(-key, axis=1, kind="stable")[:, :k]
+    out = {
+        "theta1": (("center", "rank"), t1[order], {"units": "rad"}),
+        "theta2": (("center", "rank"), t2[order], {"units": "rad"}),
+    }
+    for name in _VARIABLES:
+        out[name] = (("center", "rank"), np.take_along_axis(flat[name], order, axis=1))
+    coords = {name: ds[name] for name in ("center", "center_x", "center_y") if name in ds.coords}
+    result = xr.Dataset(out, coords={**coords, "rank": np.arange(1, k + 1)})
+    result.attrs.update(ds.attrs)
+    return result
+
+
+def save_maps(ds: xr.Dataset, path: str | Path, *, compress: bool = True) -> Path:
+    """Write a map dataset to NetCDF-4 (engine h5netcdf, gzip if ``compress``); returns the path."""
+    path = Path(path)
+    encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars} if compress else {}
+    ds.to_netcdf(path, engine="h5netcdf", encoding=encoding)
+    return path
+
+
+def load_maps(path: str | Path) -> xr.Dataset:
+    """Read a map dataset written by `save_maps` into memory."""
+    with xr.open_dataset(Path(path), engine="h5netcdf") as ds:
+        return ds.load()

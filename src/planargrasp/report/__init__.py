@@ -1,0 +1,4 @@
+"""Reporting: figures and the paper's experiments end to end.
+
+Modules: plot (single panels), figures (composites), claims, reproduce (report.md).
+"""

@@ -1,0 +1,225 @@
+"""Shape classes: load a folder of silhouettes with MPEG-7 names, fit splines and align them.
+
+Alignment (paper Figs. 3 and 9): the area centroid goes to the origin; the principal axis of the
+area second moment goes along +x, its sign chosen so that the third central moment along x is
+positive (the thin end - bottle neck, key teeth - points to +x); the y axis follows by a proper
+rotation (``allow_reflection=False``, the default) or is chosen so that the third central moment
+along y is positive too (``allow_reflection=True``). Each shape is then scaled: by default so that
+its largest second-moment eigenvalue is 1 (``scale="eigen"``); ``"area"`` gives unit area and
+``"none"`` keeps the input units. Each aligned shape keeps the affine map back to its image.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from PIL import Image
+
+from planargrasp.errors import InputError
+from planargrasp.shape.contour import Contour, contour_from_file, image_coords_from_points
+from planargrasp.shape.spline import ClosedBSpline, FitReport, fit_closed_spline
+
+__all__ = [
+    "AlignedShape",
+    "SCALES",
+    "align_transform",
+    "align_spline",
+    "class_files",
+    "fit_contour",
+    "load_class",
+]
+
+SCALES = ("eigen", "area", "none")
+IMAGE_SUFFIXES = (".png", ".gif", ".bmp", ".tif", ".tiff", ".jpg", ".jpeg")
+
+
+@dataclass(frozen=True, eq=False)
+class AlignedShape:
+    """A shape of a class in the class's aligned frame.
+
+    Attributes
+    ----------
+    spline : ClosedBSpline
+        The aligned contour.
+    matrix : (2, 2) array
+        Linear part of the map from the aligned frame back to the source frame.
+    offset : (2,) array
+        Translation of that map: ``source = matrix @ aligned + offset``.
+    fit : FitReport
+        Spline fit error in the source units (pixels for images).
+    source : str or None
+        File the shape came from.
+    image_shape : (H, W) or None
+        Shape of the source image, to map points back to (row, col).
+    pixel_size : float
+        Length of one pixel in source units.
+    """
+
+    spline: ClosedBSpline
+    matrix: np.ndarray
+    offset: np.ndarray
+    fit: FitReport
+    source: str | None = None
+    image_shape: tuple[int, int] | None = None
+    pixel_size: float = 1.0
+
+    def to_source(self, points: ArrayLike) -> np.ndarray:
+        """Map aligned-frame points ``(..., 2)`` back to the source (x, y) frame."""
+        return np.asarray(points, dtype=float) @ self.matrix.T + self.offset
+
+    def to_image(self, points: ArrayLike) -> np.ndarray:
+        """Map aligned-frame points ``(..., 2)`` to (row, col) positions in the source image."""
+        if self.image_shape is None:
+            raise InputError("this shape did not come from an image", source=self.source)
+        return image_coords_from_points(
+            self.to_source(points), image_shape=self.image_shape, pixel_size=self.pixel_size
+        )
+
+
+def align_transform(
+    spline: ClosedBSpline,
+    *,
+    scale: Literal["eigen", "area", "none"] = "eigen",
+    allow_reflection: bool = False,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Affine map ``x -> matrix @ x + offset`` that aligns ``spline`` (see module docstring).
+
+    Returns
+    -------
+    matrix : (2, 2) array
+    offset : (2,) array
+    """
+    if scale not in SCALES:
+        raise InputError(f"expected one of {SCALES}, got {scale!r}", source="scale")
+    c = spline.centroid
+    evals, evecs = np.linalg.eigh(spline.second_moment)
+    e1 = evecs[:, 1]
+    if spline.central_moment_along(e1, 3) < 0:
+        e1 = -e1
+    e2 = np.array([-e1[1], e1[0]])
+    if allow_reflection and spline.central_moment_along(e2, 3) < 0:
+        e2 = -e2
+    rot = np.array([e1, e2])
+    if scale == "eigen":
+        factor = 1.0 / np.sqrt(evals[1])
+    elif scale == "area":
+        factor = 1.0 / np.sqrt(spline.area)
+    else:
+        factor = 1.0
+    matrix = factor * rot
+    return matrix, -matrix @ c
+
+
+def align_spline(
+    spline: ClosedBSpline,
+    *,
+    scale: Literal["eigen", "area", "none"] = "eigen",
+    allow_reflection: bool = False,
+) -> tuple[ClosedBSpline, np.ndarray, np.ndarray]:
+    """Aligned copy of ``spline`` and the map back: ``source = inv @ aligned + inv_offset``."""
+    matrix, offset = align_transform(spline, scale=scale, allow_reflection=allow_reflection)
+    aligned = spline.transformed(matrix, offset)
+    inv = np.linalg.inv(matrix)
+    return aligned, inv, -inv @ offset
+
+
+def fit_contour(
+    contour: Contour, *, n_ctrl: int | None = None, smoothing: float = 1e-3
+) -> tuple[ClosedBSpline, FitReport]:
+    """Fit the closed spline of a contour (see `~planargrasp.shape.spline.fit_closed_spline`)."""
+    return fit_closed_spline(
+        contour.points, n_ctrl=n_ctrl, smoothing=smoothing, source=contour.source
+    )
+
+
+def _natural_key(path: Path) -> list[object]:
+    return [int(tok) if tok.isdigit() else tok.lower() for tok in re.split(r"(\d+)", path.name)]
+
+
+def class_files(directory: str | os.PathLike[str], name: str) -> list[Path]:
+    """Image files of class ``name`` in ``directory`` (``name-<number>.<ext>``), natural order.
+
+    The class name is matched case-insensitively (MPEG-7 has ``Bone-1.png``).
+    """
+    folder = Path(directory)
+    if not folder.is_dir():
+        raise InputError(
+            f"expected a folder of images, got {folder!s} (not a folder)", source="data"
+        )
+    pattern = re.compile(rf"^{re.escape(name)}-(\d+)$", re.IGNORECASE)
+    files = [
+        p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and pattern.match(p.stem)
+    ]
+    if not files:
+        found = sorted({p.stem.rsplit("-", 1)[0] for p in folder.iterdir() if "-" in p.stem})
+        raise InputError(
+            f"expected images named {name}-<number>.png in {folder!s}, found none"
+            f" (classes present: {', '.join(found) or 'none'})",
+            source="class",
+        )
+    return sorted(files, key=_natural_key)
+
+
+def load_class(
+    directory: str | os.PathLike[str],
+    name: str,
+    *,
+    blur_order: int = 4,
+    n_ctrl: int | None = None,
+    smoothing: float = 1e-3,
+    scale: Literal["eigen", "area", "none"] = "eigen",
+    allow_reflection: bool = False,
+    pixel_size: float = 1.0,
+    allow_border: bool = False,
+    files: Sequence[str | os.PathLike[str]] | None = None,
+) -> list[AlignedShape]:
+    """Load, fit and align every image of class ``name`` in ``directory``.
+
+    Parameters
+    ----------
+    directory : path
+        Folder of silhouettes with MPEG-7 names (``bottle-01.png``, ``key-7.png``).
+    name : str
+        Class name.
+    blur_order : int
+        Binomial blur order before tracing the boundary.
+    n_ctrl, smoothing
+        Spline fit options (see `~planargrasp.shape.spline.fit_closed_spline`).
+    scale, allow_reflection
+        Alignment options (see :func:`align_transform`).
+    pixel_size : float
+        Length of one pixel in user units.
+    allow_border : bool
+        Accept objects touching the image border (all MPEG-7 ``Bone`` images do), the outside
+        taken as background.
+    files : sequence of paths, optional
+        Explicit files instead of searching ``directory``.
+
+    Returns
+    -------
+    list of AlignedShape
+        In natural file order.
+    """
+    paths = [Path(f) for f in files] if files is not None else class_files(directory, name)
+    shapes = []
+    for path in paths:
+        contour = contour_from_file(
+            path, blur_order=blur_order, pixel_size=pixel_size, allow_border=allow_border
+        )
+        spline, report = fit_contour(contour, n_ctrl=n_ctrl, smoothing=smoothing)
+        aligned, inv, inv_offset = align_spline(
+            spline, scale=scale, allow_reflection=allow_reflection
+        )
+        with Image.open(path) as img:
+            image_shape = (img.height, img.width)
+        shapes.append(
+            AlignedShape(aligned, inv, inv_offset, report, str(path), image_shape, pixel_size)
+        )
+    return shapes

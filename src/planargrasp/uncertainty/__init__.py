@@ -1,0 +1,4 @@
+"""Uncertainty: distributions over shapes and execution noise on the finger directions.
+
+Modules: shapes (finite ShapeSet), affine_space, matching, pca (continuous models), noise.
+"""

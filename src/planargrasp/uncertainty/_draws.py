@@ -1,0 +1,59 @@
+"""Shared plumbing of the continuous shape distributions: argument checks and rejection draws.
+
+The models of `affine_space`, `matching` and `pca` reject
+draws whose signed area is not positive (mirror images are not views of the object) and draw
+again, at most `MAX_ROUNDS` times, so the distributions are the given ones conditioned on a
+positive area. A model that keeps producing them raises `InputError` instead of looping forever.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from planargrasp.errors import InputError
+from planargrasp.shape.spline import ClosedBSpline
+
+__all__ = ["MAX_ROUNDS", "accepted", "check_count", "check_spline", "not_enumerable"]
+
+MAX_ROUNDS = 50
+"""Rounds of redrawing before a model is declared to produce (almost) only mirror images."""
+
+
+def check_count(n: object, name: str = "n") -> int:
+    """``n`` as an ``int`` >= 0; `InputError` naming ``name`` otherwise."""
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 0:
+        raise InputError(f"expected an integer >= 0, got {n!r}", source=name)
+    return int(n)
+
+
+def check_spline(value: object, name: str) -> ClosedBSpline:
+    """``value`` if it is a `ClosedBSpline`; `InputError` naming ``name`` otherwise."""
+    if not isinstance(value, ClosedBSpline):
+        raise InputError(f"expected a ClosedBSpline, got {type(value).__name__}", source=name)
+    return value
+
+
+def not_enumerable(self: object) -> tuple[list[ClosedBSpline], np.ndarray]:
+    """The ``enumerate`` method of a continuous distribution: always `TypeError`."""
+    raise TypeError(
+        f"{type(self).__name__} is a continuous distribution and cannot be enumerated; "
+        "draw shapes with sample(n, rng=...)"
+    )
+
+
+def accepted(draw: Callable[[int], list[ClosedBSpline | None]], n: int, what: str) -> list:
+    """Call ``draw(k)`` until ``n`` non-None shapes have been collected (rejection sampling)."""
+    out: list[ClosedBSpline] = []
+    for _ in range(MAX_ROUNDS):
+        if len(out) >= n:
+            break
+        out += [s for s in draw(max(n - len(out), 1)) if s is not None]
+    if len(out) < n:
+        raise InputError(
+            "too many draws have non-positive area (mirror images); expected a "
+            "distribution concentrated on orientation-preserving shapes",
+            source=what,
+        )
+    return out[:n]

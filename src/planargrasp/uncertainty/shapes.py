@@ -1,0 +1,106 @@
+"""Shape distributions: what the estimators integrate over (paper Eq. 11).
+
+Every distribution answers two questions behind one interface:
+
+* ``sample(n, *, rng)`` draws ``n`` shapes (a list of `ClosedBSpline`);
+* ``enumerate()`` returns a finite set of shapes with weights summing to 1, or raises
+  `TypeError` for continuous distributions (``is_finite`` tells which).
+
+`ShapeSet` is the finite case: a class of real shapes (the paper's experiments), equal weights
+by default.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planargrasp.errors import InputError
+from planargrasp.shape.spline import ClosedBSpline
+
+__all__ = ["ShapeDistribution", "ShapeSet"]
+
+
+@runtime_checkable
+class ShapeDistribution(Protocol):
+    """A distribution over closed spline shapes."""
+
+    @property
+    def is_finite(self) -> bool:
+        """Whether `enumerate` is available (a finite, weighted set of shapes)."""
+        ...
+
+    def sample(
+        self, n: int, *, rng: np.random.Generator | int | None = None
+    ) -> list[ClosedBSpline]:
+        """Draw ``n`` shapes."""
+        ...
+
+    def enumerate(self) -> tuple[list[ClosedBSpline], np.ndarray]:
+        """All shapes and their weights ``(m,)`` summing to 1."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class ShapeSet:
+    """A finite set of shapes with weights (equal by default).
+
+    Parameters
+    ----------
+    shapes : sequence of ClosedBSpline
+        At least one shape.
+    weights : (m,) array, optional
+        Non-negative, not all zero; normalized to sum to 1.
+    """
+
+    shapes: tuple[ClosedBSpline, ...]
+    weights: np.ndarray
+
+    def __init__(self, shapes: Sequence[ClosedBSpline], weights: ArrayLike | None = None) -> None:
+        shapes = tuple(shapes)
+        if not shapes:
+            raise InputError("expected at least one shape, got an empty set", source="shapes")
+        bad = [type(s).__name__ for s in shapes if not isinstance(s, ClosedBSpline)]
+        if bad:
+            raise InputError(
+                f"expected ClosedBSpline shapes, got {', '.join(sorted(set(bad)))}",
+                source="shapes",
+            )
+        w = np.ones(len(shapes)) if weights is None else np.asarray(weights, dtype=float)
+        if w.shape != (len(shapes),):
+            raise InputError(
+                f"expected {len(shapes)} weights, got shape {w.shape}", source="weights"
+            )
+        if not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+            raise InputError("expected finite non-negative weights, not all zero", source="weights")
+        w = w / w.sum()
+        w.setflags(write=False)
+        object.__setattr__(self, "shapes", shapes)
+        object.__setattr__(self, "weights", w)
+
+    @classmethod
+    def from_aligned(cls, aligned: Sequence[object]) -> ShapeSet:
+        """Equal-weight set of the splines of `planargrasp.shape.classes.AlignedShape` objects."""
+        return cls([a.spline for a in aligned])  # type: ignore[attr-defined]
+
+    @property
+    def is_finite(self) -> bool:
+        return True
+
+    def __len__(self) -> int:
+        return len(self.shapes)
+
+    def enumerate(self) -> tuple[list[ClosedBSpline], np.ndarray]:
+        return list(self.shapes), self.weights
+
+    def sample(
+        self, n: int, *, rng: np.random.Generator | int | None = None
+    ) -> list[ClosedBSpline]:
+        """Draw ``n`` shapes with replacement, with probabilities ``weights``."""
+        rng = np.random.default_rng(rng)
+        idx = rng.choice(len(self.shapes), size=n, p=self.weights)
+        return [self.shapes[i] for i in idx]
