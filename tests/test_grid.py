@@ -10,7 +10,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planargrasp.errors import InputError
-from planargrasp.estimators.grid import GridMap, estimate_grid, probability_map, probability_maps
+from planargrasp.estimators.grid import estimate_grid, probability_map, probability_maps
+from planargrasp.estimators.gridmap import GridMap
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.closure import force_closure
 from planargrasp.grasp.contacts import contacts_from_rays

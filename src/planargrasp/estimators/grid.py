@@ -44,258 +44,36 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from numbers import Integral, Real
-from typing import Literal
 
 import numba
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
-from scipy import fft
-from scipy.stats import norm
+from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
+from planargrasp.estimators._grid_args import (
+    MIN_RESOLUTION,
+    _center,
+    _confidence,
+    _draw,
+    _mu,
+    _noise,
+    _resolution,
+)
 from planargrasp.estimators._grid_kernels import accumulate_independent, accumulate_parallel
 from planargrasp.estimators._grid_nodes import GridContacts, grid_contacts, shape_profile, stacked
+from planargrasp.estimators._smoothing import _mirror, _smooth
+from planargrasp.estimators.gridmap import GridMap, _estimate, _periodic_interp
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.plans import check_plans
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
-from planargrasp.uncertainty.shapes import ShapeDistribution, ShapeSet
+from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeDistribution
 
 __all__ = ["GridMap", "estimate_grid", "probability_map", "probability_maps"]
 
-MIN_RESOLUTION = 8
 _BLOCK = 16  # theta1 rows per kernel block
 _THREADED_PAIRS = 1 << 23  # pair tests per call from which the kernel uses Numba's threads
-_DEFAULT_SHAPES = 100  # shapes drawn from a continuous distribution when n_shapes is None
 _SHAPE_CHUNK = 16  # shapes traced and accumulated together
-
-
-def _frozen(value: ArrayLike) -> NDArray[np.float64]:
-    array = np.array(value, dtype=np.float64)
-    array.flags.writeable = False
-    return array
-
-
-def _periodic_interp(values: np.ndarray, theta1: ArrayLike, theta2: ArrayLike) -> np.ndarray:
-    """Bilinear (2-D ``values``) or linear (1-D, ``theta2`` ignored) periodic interpolation."""
-    t1 = np.asarray(theta1, dtype=np.float64)
-    t2 = np.asarray(theta2, dtype=np.float64)
-    shape = np.broadcast_shapes(t1.shape, t2.shape)
-    k = values.shape[0]
-    u = np.mod(np.broadcast_to(t1, shape), 2 * np.pi) * (k / (2 * np.pi))
-    i0 = np.floor(u)
-    fu = u - i0
-    i0 = i0.astype(np.intp) % k
-    i1 = (i0 + 1) % k
-    if values.ndim == 1:
-        return (1 - fu) * values[i0] + fu * values[i1]
-    v = np.mod(np.broadcast_to(t2, shape), 2 * np.pi) * (k / (2 * np.pi))
-    j0 = np.floor(v)
-    fv = v - j0
-    j0 = j0.astype(np.intp) % k
-    j1 = (j0 + 1) % k
-    return (1 - fu) * ((1 - fv) * values[i0, j0] + fv * values[i0, j1]) + fu * (
-        (1 - fv) * values[i1, j0] + fv * values[i1, j1]
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class GridMap:
-    """Probability of force closure on the grid of directions ``theta_k = 2 pi k / K``.
-
-    Attributes
-    ----------
-    theta : (K,) directions (radians).
-    probability : (K, K) for ``gripper="independent"`` (``[i, j]``: ``theta1 = theta_i``,
-        ``theta2 = theta_j``), (K,) for ``"parallel"`` (``theta2 = theta1 + pi``).
-    raw : same shape; the shape-averaged closure indicator at the grid points, before the noise.
-    std_error : same shape; standard error of ``probability`` from sampling the shapes (0 for
-        an enumerated finite set).
-    discretization_error, discretization_rms : max and RMS difference from the map on ``K/2``
-        directions at the coarse grid points (NaN when not computed).
-    gripper, mu, variance : the model (``variance`` in rad**2 per finger).
-    center : (2,) approach center.
-    resolution : ``K``.
-    n_shapes : number of shapes averaged.
-    sampled : whether the shapes were drawn (``std_error`` then measures that sampling).
-    """
-
-    theta: NDArray[np.float64]
-    probability: NDArray[np.float64]
-    raw: NDArray[np.float64]
-    std_error: NDArray[np.float64]
-    discretization_error: float
-    discretization_rms: float
-    gripper: Literal["independent", "parallel"]
-    mu: float
-    variance: float
-    center: NDArray[np.float64]
-    resolution: int
-    n_shapes: int
-    sampled: bool
-
-    def __post_init__(self) -> None:
-        for name in ("theta", "probability", "raw", "std_error", "center"):
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
-
-    def at(self, theta1: ArrayLike, theta2: ArrayLike) -> NDArray[np.float64]:
-        """Probability at arbitrary plans, interpolated periodically.
-
-        Parameters
-        ----------
-        theta1, theta2 : broadcastable arrays of planned directions (radians). For the
-            parallel jaw ``theta2`` only joins the broadcast (``theta2 = theta1 + pi``).
-
-        Returns
-        -------
-        ndarray, shape ``broadcast(theta1, theta2)``
-            Bilinear on the torus (independent) or linear in ``theta1`` (parallel).
-        """
-        return np.asarray(_periodic_interp(self.probability, theta1, theta2))
-
-    def to_estimate(self, *, confidence: float = 0.95) -> Estimate:
-        """The map as an `Estimate` on its grid (plan shape ``probability.shape``)."""
-        return _estimate(self.probability, self.std_error, self.n_shapes, confidence, {
-            "resolution": self.resolution,
-            "discretization_error": self.discretization_error,
-            "discretization_rms": self.discretization_rms,
-        })  # fmt: skip
-
-
-# ----------------------------------------------------------------------------- validation
-
-
-def _resolution(value: object, gripper: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < MIN_RESOLUTION:
-        raise InputError(
-            f"expected an integer >= {MIN_RESOLUTION}, got {value!r}", source="resolution"
-        )
-    if gripper == "parallel" and value % 2:
-        raise InputError(
-            f"expected an even number of directions for the parallel jaw (theta + pi must be a "
-            f"grid direction), got {value!r}",
-            source="resolution",
-        )
-    return int(value)
-
-
-def _mu(value: object) -> float:
-    if (
-        isinstance(value, bool)
-        or not isinstance(value, Real)
-        or not (math.isfinite(value) and value > 0)
-    ):
-        raise InputError(f"expected a finite number > 0, got {value!r}", source="mu")
-    return float(value)
-
-
-def _noise(value: object) -> ExecutionNoise:
-    noise = ExecutionNoise() if value is None else value
-    if not isinstance(noise, ExecutionNoise):
-        raise InputError(f"expected an ExecutionNoise, got {type(value).__name__}", source="noise")
-    if noise.center_sigma > 0:
-        raise InputError(
-            f"expected center_sigma = 0 (noise on the approach center is not a convolution over "
-            f"the finger directions; use planargrasp.estimators.mc.estimate_mc), got "
-            f"{noise.center_sigma!r}",
-            source="noise",
-        )
-    return noise
-
-
-def _center(value: ArrayLike) -> np.ndarray:
-    c = np.asarray(value, dtype=np.float64)
-    if c.shape != (2,) or not np.all(np.isfinite(c)):
-        raise InputError(f"expected a finite point of shape (2,), got {value!r}", source="center")
-    return c
-
-
-def _confidence(value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not 0 < value < 1:
-        raise InputError(f"expected a number in (0, 1), got {value!r}", source="confidence")
-    return float(value)
-
-
-def _check_splines(shapes: list[object]) -> list[ClosedBSpline]:
-    if not shapes:
-        raise InputError("expected at least one shape, got none", source="shapes")
-    kinds = sorted({type(s).__name__ for s in shapes if not isinstance(s, ClosedBSpline)})
-    if kinds:
-        raise InputError(f"expected ClosedBSpline shapes, got {', '.join(kinds)}", source="shapes")
-    return shapes  # type: ignore[return-value]
-
-
-def _draw(
-    shapes: object, n_shapes: object, rng: np.random.Generator | int | None
-) -> tuple[list[ClosedBSpline], np.ndarray, int, bool]:
-    """Distinct shapes, their weights (summing to 1), the number of shapes and whether drawn."""
-    if n_shapes is not None and (
-        isinstance(n_shapes, bool) or not isinstance(n_shapes, Integral) or n_shapes < 1
-    ):
-        raise InputError(f"expected an integer >= 1 or None, got {n_shapes!r}", source="n_shapes")
-    if isinstance(shapes, ClosedBSpline):
-        shapes = ShapeSet([shapes])
-    elif isinstance(shapes, Sequence) and not isinstance(shapes, str):
-        shapes = ShapeSet(_check_splines(list(shapes)))
-    if not isinstance(shapes, ShapeDistribution):
-        raise InputError(
-            f"expected a ShapeDistribution, a ClosedBSpline or a sequence of them, got "
-            f"{type(shapes).__name__}",
-            source="shapes",
-        )
-    if n_shapes is None and shapes.is_finite:
-        drawn, weights = shapes.enumerate()
-        weights = np.asarray(weights, dtype=np.float64)
-        drawn = _check_splines(list(drawn))
-        if weights.shape != (len(drawn),) or not np.all(np.isfinite(weights) & (weights >= 0)):
-            raise InputError("expected finite weights >= 0, one per shape", source="shapes")
-        return drawn, weights / weights.sum(), len(drawn), False
-    n = _DEFAULT_SHAPES if n_shapes is None else int(n_shapes)
-    drawn = _check_splines(list(shapes.sample(n, rng=np.random.default_rng(rng))))
-    # A shape drawn several times (sampling a finite set) is computed once, with its count.
-    index: dict[int, int] = {}
-    unique: list[ClosedBSpline] = []
-    counts: list[int] = []
-    for s in drawn:
-        if id(s) not in index:
-            index[id(s)] = len(unique)
-            unique.append(s)
-            counts.append(0)
-        counts[index[id(s)]] += 1
-    return unique, np.asarray(counts, dtype=np.float64) / n, n, True
-
-
-# ----------------------------------------------------------------------------- one shape
-
-
-def _kernel(k: int, sigma: float) -> np.ndarray:
-    """Cell-integrated wrapped normal: ``w[m] = P(eps mod 2 pi in [(m - 1) h, m h])``, (K,)."""
-    edges = (2 * np.pi / k) * np.arange(-1, k)
-    turns = np.floor((edges + np.pi) / (2 * np.pi))
-    lifted = turns + wrapped_normal_cdf(edges - 2 * np.pi * turns, sigma=sigma)
-    return np.diff(lifted)
-
-
-def _smooth(cell: np.ndarray, variance: float) -> np.ndarray:
-    """Circular convolution of cell averages with the cell-integrated noise kernel."""
-    k = cell.shape[0]
-    w = _kernel(k, math.sqrt(variance))
-    if cell.ndim == 1:
-        out = fft.irfft(fft.rfft(cell) * fft.rfft(w), n=k)
-    else:
-        spectrum = fft.rfft2(cell) * (fft.fft(w)[:, None] * fft.rfft(w)[None, :])
-        out = fft.irfft2(spectrum, s=(k, k))
-        out = 0.5 * (out + out.T)
-    return np.clip(out, 0.0, 1.0)
-
-
-def _mirror(upper: np.ndarray) -> np.ndarray:
-    """The symmetric map from its upper triangle (diagonal included)."""
-    full = upper + upper.T
-    np.fill_diagonal(full, np.diagonal(upper))
-    return full
 
 
 # ----------------------------------------------------------------------------- maps
@@ -517,15 +295,6 @@ def probability_map(
         shapes, _center(center)[None], mu=mu, noise=noise, resolution=resolution,
         n_shapes=n_shapes, rng=rng, error_estimate=error_estimate,
     )[0]  # fmt: skip
-
-
-def _estimate(
-    p: np.ndarray, se: np.ndarray, n: int, confidence: float, extra: dict[str, object]
-) -> Estimate:
-    z = norm.ppf(0.5 + _confidence(confidence) / 2)
-    lower = np.where(se > 0, np.clip(p - z * se, 0.0, 1.0), p)
-    upper = np.where(se > 0, np.clip(p + z * se, 0.0, 1.0), p)
-    return Estimate(p, se, lower, upper, int(n), "grid", confidence, extra)
 
 
 def estimate_grid(
