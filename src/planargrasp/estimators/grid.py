@@ -138,9 +138,10 @@ def _maps(
             p_sq += weight * p_s**2
     out = []
     for raw_sum, p_sum, p_sq in sums:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            variance = np.clip(p_sq - p_sum**2, 0.0, None) * (n / (n - 1) if n > 1 else np.nan)
-        out.append((np.clip(p_sum, 0.0, 1.0), raw_sum, np.sqrt(variance / n)))
+        p = np.clip(p_sum, 0.0, 1.0)
+        # Sample variance of the per-shape maps; one shape: the bound p (1 - p) of [0, 1] values.
+        spread = np.clip(p_sq - p_sum**2, 0.0, None) * n / (n - 1) if n > 1 else p * (1 - p)
+        out.append((p, raw_sum, np.sqrt(spread / n)))
     return out
 
 
@@ -325,7 +326,11 @@ def estimate_grid(
         Planned directions; the plan shape is the broadcast of ``center[..., 0]``, ``theta1``
         and ``theta2``. The parallel jaw ignores the values of ``theta2``.
     confidence : float
-        Level of ``lower``/``upper``: ``probability -+ z * std_error``, clipped to [0, 1].
+        Level of ``lower``/``upper``. Drawn shapes: ``probability -+ t * std_error`` with
+        Student's ``t`` quantile at ``n_shapes - 1`` degrees of freedom, clipped to [0, 1]
+        (the Wilson interval over ``n_shapes`` where ``std_error`` is 0; see
+        `planargrasp.estimators.intervals.shape_sampling_interval`), ``interval="student-t"``.
+        An enumerated set: ``lower == upper == probability``, ``interval="exact"``.
 
     Returns
     -------
@@ -368,5 +373,5 @@ def estimate_grid(
     }
     return _estimate(
         np.clip(p, 0.0, 1.0).reshape(plan_shape), se.reshape(plan_shape), maps[0].n_shapes,
-        confidence, extra,
+        confidence, extra, sampled=maps[0].sampled,
     )  # fmt: skip

@@ -7,9 +7,9 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import norm
 
 from planargrasp.estimators._grid_args import _confidence
+from planargrasp.estimators.intervals import shape_sampling_interval
 from planargrasp.estimators.result import Estimate
 
 __all__ = ["GridMap"]
@@ -54,8 +54,9 @@ class GridMap:
     probability : (K, K) for ``gripper="independent"`` (``[i, j]``: ``theta1 = theta_i``,
         ``theta2 = theta_j``), (K,) for ``"parallel"`` (``theta2 = theta1 + pi``).
     raw : same shape; the shape-averaged closure indicator at the grid points, before the noise.
-    std_error : same shape; standard error of ``probability`` from sampling the shapes (0 for
-        an enumerated finite set).
+    std_error : same shape; standard error of ``probability`` from sampling the shapes,
+        ``sd / sqrt(n_shapes)`` of the per-shape maps (0 for an enumerated finite set;
+        ``sqrt(p (1 - p))``, the largest possible, for one drawn shape).
     discretization_error, discretization_rms : max and RMS difference from the map on ``K/2``
         directions at the coarse grid points (NaN when not computed).
     gripper, mu, variance : the model (``variance`` in rad**2 per finger).
@@ -99,18 +100,45 @@ class GridMap:
         return np.asarray(_periodic_interp(self.probability, theta1, theta2))
 
     def to_estimate(self, *, confidence: float = 0.95) -> Estimate:
-        """The map as an `Estimate` on its grid (plan shape ``probability.shape``)."""
+        """The map as an `Estimate` on its grid (plan shape ``probability.shape``).
+
+        Parameters
+        ----------
+        confidence : float
+            Level of the interval: Student-t over the drawn shapes (``interval="student-t"``)
+            or zero width for an enumerated set (``"exact"``); see `_estimate`.
+
+        Returns
+        -------
+        Estimate
+        """
         return _estimate(self.probability, self.std_error, self.n_shapes, confidence, {
             "resolution": self.resolution,
             "discretization_error": self.discretization_error,
             "discretization_rms": self.discretization_rms,
-        })  # fmt: skip
+        }, sampled=self.sampled)  # fmt: skip
 
 
 def _estimate(
-    p: np.ndarray, se: np.ndarray, n: int, confidence: float, extra: dict[str, object]
+    p: np.ndarray,
+    se: np.ndarray,
+    n: int,
+    confidence: float,
+    extra: dict[str, object],
+    *,
+    sampled: bool | None = None,
 ) -> Estimate:
-    z = norm.ppf(0.5 + _confidence(confidence) / 2)
-    lower = np.where(se > 0, np.clip(p - z * se, 0.0, 1.0), p)
-    upper = np.where(se > 0, np.clip(p + z * se, 0.0, 1.0), p)
-    return Estimate(p, se, lower, upper, int(n), "grid", confidence, extra)
+    """A grid `Estimate` with its interval.
+
+    Drawn shapes (``sampled``; None: wherever ``se > 0`` somewhere): the Student-t interval of
+    `planargrasp.estimators.intervals.shape_sampling_interval` over ``n`` shapes
+    (``interval="student-t"``). An enumerated set: the exact value, zero width (``"exact"``).
+    """
+    confidence = _confidence(confidence)
+    p, se = np.asarray(p, dtype=np.float64), np.asarray(se, dtype=np.float64)
+    if sampled is None:
+        sampled = bool(np.any(se > 0))
+    if not sampled:
+        return Estimate(p, se, p, p, int(n), "grid", confidence, extra, interval="exact")
+    lower, upper = shape_sampling_interval(p, se, int(n), confidence=confidence)
+    return Estimate(p, se, lower, upper, int(n), "grid", confidence, extra, interval="student-t")

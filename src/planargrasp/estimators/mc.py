@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
+from planargrasp.estimators.intervals import estimate_from_clusters
 from planargrasp.estimators.result import (
     Estimate,
     effective_sample_size,
@@ -59,8 +60,12 @@ def _check_shapes(shapes: list[object], name: str) -> list[ClosedBSpline]:
 
 def _draw_shapes(
     shapes: object, n_shapes: int | None, rng: np.random.Generator
-) -> tuple[list[ClosedBSpline], np.ndarray]:
-    """The shapes to average over and their weights (summing to 1)."""
+) -> tuple[list[ClosedBSpline], np.ndarray, bool]:
+    """The shapes to average over, their weights (summing to 1) and whether they were drawn.
+
+    Draws from a finite set that are all one and the same shape (a single spline sampled)
+    count as not drawn.
+    """
     if isinstance(shapes, ClosedBSpline):
         shapes = ShapeSet([shapes])
     elif isinstance(shapes, Sequence) and not isinstance(shapes, str):
@@ -80,12 +85,13 @@ def _draw_shapes(
             raise InputError(
                 "expected finite weights >= 0, not all 0, one per shape", source="shapes"
             )
-        return drawn, weights / weights.sum()
+        return drawn, weights / weights.sum(), False
     n = _DEFAULT_SHAPES if n_shapes is None else n_shapes
     drawn = _check_shapes(list(shapes.sample(n, rng=rng)), "shapes")
     if len(drawn) != n:
         raise InputError(f"expected {n} sampled shapes, got {len(drawn)}", source="shapes")
-    return drawn, np.full(n, 1.0 / n)
+    sampled = not shapes.is_finite or any(s is not drawn[0] for s in drawn)
+    return drawn, np.full(n, 1.0 / n), sampled
 
 
 def _finger_contacts(
@@ -174,16 +180,27 @@ def estimate_mc(
     rng : Generator, int or None
         Seed; the shapes and the per-shape noise offsets come from independent children of it.
     confidence : float
-        Level of the Wilson interval.
+        Level of the interval.
 
     Returns
     -------
     Estimate
-        Batch shape ``plan``, ``method="monte-carlo"``. Equal shape weights: counts out of
-        ``n = n_shapes * n_samples``; unequal weights: the weighted mean with Kish's effective
-        size ``n_samples / sum(w**2)``. A finger that misses the shape counts as a failure;
-        ``extra["miss_rate"]`` (plan shape) is the weighted fraction of such draws, and
-        ``extra`` also holds ``n_shapes`` and ``n_samples_per_shape``.
+        Batch shape ``plan``, ``method="monte-carlo"``. The interval (``Estimate.interval``,
+        see ``docs/intervals.md``) depends on how the shapes were taken:
+
+        * enumerated (a finite set without ``n_shapes``, one spline): the outcomes are
+          independent, ``interval="wilson"``: equal weights give counts out of
+          ``n = n_shapes * n_samples``; unequal weights the weighted mean with Kish's
+          effective size ``n_samples / sum(w**2)``;
+        * drawn (a continuous distribution, or ``n_shapes`` given): the outcomes on one shape
+          share it, so ``interval="cluster-t"``
+          (`planargrasp.estimators.intervals.estimate_from_clusters`): the standard error of
+          the per-shape means, Student-t with ``n_shapes - 1`` degrees of freedom, joined
+          with the pooled Wilson interval.
+
+        A finger that misses the shape counts as a failure; ``extra["miss_rate"]`` (plan
+        shape) is the weighted fraction of such draws, and ``extra`` also holds ``n_shapes``
+        and ``n_samples_per_shape``.
 
     Raises
     ------
@@ -214,7 +231,7 @@ def estimate_mc(
         raise InputError(f"expected an ExecutionNoise, got {type(noise).__name__}", source="noise")
     shared, centers, t1, t2, plan_shape = check_plans(center, theta1, theta2)
     shape_rng, noise_rng = np.random.default_rng(rng).spawn(2)
-    drawn, weights = _draw_shapes(shapes, n_shapes, shape_rng)
+    drawn, weights, sampled = _draw_shapes(shapes, n_shapes, shape_rng)
 
     parallel = noise.gripper == "parallel"
     n_plans = t1.size
@@ -237,6 +254,11 @@ def estimate_mc(
 
     extra = {"n_shapes": len(drawn), "n_samples_per_shape": n_samples}
     extra["miss_rate"] = (weights @ misses / n_samples).reshape(plan_shape)
+    if sampled:
+        fractions = (closes / n_samples).reshape(len(drawn), *plan_shape)
+        return estimate_from_clusters(
+            fractions, n_samples, method="monte-carlo", confidence=confidence, extra=extra
+        )
     if np.all(weights == weights[0]):
         n_total = len(drawn) * n_samples
         successes = closes.sum(axis=0).reshape(plan_shape)

@@ -1,9 +1,11 @@
-"""The result of a probability-of-force-closure estimator, with Wilson confidence intervals.
+"""The result of a probability-of-force-closure estimator, with its confidence interval.
 
 `Estimate` is shared by the Monte Carlo and the grid estimators. Build one with
-`estimate_from_counts` (``successes`` out of ``n`` equally weighted samples) or, for weighted
-samples such as a finite weighted set of shapes, `estimate_from_proportion` with Kish's effective
-sample size `effective_sample_size`.
+`estimate_from_counts` (``successes`` out of ``n`` equally weighted, independent samples: the
+Wilson interval) or, for weighted samples such as a finite weighted set of shapes,
+`estimate_from_proportion` with Kish's effective sample size `effective_sample_size`. Drawn
+shapes (two-stage sampling) use `planargrasp.estimators.intervals`; ``Estimate.interval``
+names the interval (``docs/intervals.md``).
 """
 
 from __future__ import annotations
@@ -61,6 +63,11 @@ class Estimate:
         Level of the interval, in (0, 1).
     extra : Mapping
         Anything else an estimator wants to report (read-only).
+    interval : str
+        How ``lower``/``upper`` were formed: ``"wilson"`` (independent binary outcomes),
+        ``"cluster-t"`` (Monte Carlo over drawn shapes), ``"student-t"`` (grid over drawn
+        shapes) or ``"exact"`` (grid over an enumerated set: zero width); see
+        ``docs/intervals.md``.
 
     The arrays are stored as read-only float copies.
     """
@@ -73,6 +80,7 @@ class Estimate:
     method: str
     confidence: float = 0.95
     extra: Mapping[str, Any] = field(default_factory=dict)
+    interval: str = "wilson"
 
     def __post_init__(self) -> None:
         for name in ("probability", "std_error", "lower", "upper"):
@@ -91,6 +99,8 @@ class Estimate:
             object.__setattr__(self, "n_samples", n_samples)
         object.__setattr__(self, "confidence", _check_confidence(self.confidence))
         object.__setattr__(self, "extra", MappingProxyType(dict(self.extra)))
+        if not isinstance(self.interval, str):
+            raise InputError(f"expected a str, got {self.interval!r}", source="interval")
 
     @property
     def shape(self) -> tuple[int, ...]:
