@@ -159,3 +159,68 @@ def test_effective_sample_size():
     np.testing.assert_allclose(effective_sample_size(weights.T, axis=0), [4.0, 1.0, 0.0, 3.6])
     with pytest.raises(InputError, match=r"^weights: expected finite weights >= 0"):
         effective_sample_size([1.0, -1.0])
+
+
+# ---------------------------------------------------------------- two-stage (cluster) intervals
+def test_t_wilson_is_wilson_with_the_t_quantile():
+    from scipy.stats import t as student_t
+
+    from planargrasp.estimators.intervals import t_wilson_interval
+
+    lo, hi = t_wilson_interval(0.3, 50.0, 1_000_000)  # t -> normal: the Wilson interval
+    w_lo, w_hi = wilson_interval(15, 50)
+    np.testing.assert_allclose([lo, hi], [w_lo, w_hi], rtol=1e-5)
+    lo5, hi5 = t_wilson_interval(0.3, 50.0, 5)  # wider with 4 degrees of freedom
+    assert lo5 < lo and hi5 > hi
+    z = student_t.ppf(0.975, 4)
+    center = (0.3 + z**2 / 100) / (1 + z**2 / 50)
+    np.testing.assert_allclose((lo5 + hi5) / 2, center)
+    with pytest.raises(InputError, match="integer >= 2"):
+        t_wilson_interval(0.3, 50.0, 1)
+
+
+def test_cluster_estimate_uses_the_spread_of_the_shape_means():
+    from planargrasp.estimators.intervals import estimate_from_clusters
+
+    y = np.array([[0.1, 0.5], [0.9, 0.5], [0.2, 0.5], [0.8, 0.5]])  # (shapes, plans)
+    est = estimate_from_clusters(y, 100, method="monte-carlo")
+    assert est.interval == "cluster-t" and est.n_samples == 400
+    np.testing.assert_allclose(est.probability, [0.5, 0.5])
+    np.testing.assert_allclose(est.std_error[0], y[:, 0].std(ddof=1) / 2)
+    # No spread between shapes: the pooled binomial standard error and Wilson-like width.
+    np.testing.assert_allclose(est.std_error[1], np.sqrt(0.25 / 400))
+    assert est.upper[0] - est.lower[0] > 5 * (est.upper[1] - est.lower[1])
+
+
+@pytest.mark.parametrize("value", [0.0, 1.0])
+def test_cluster_estimate_all_equal_has_a_nonzero_width(value):
+    from planargrasp.estimators.intervals import estimate_from_clusters
+
+    est = estimate_from_clusters(np.full((10, 1), value), 20, method="monte-carlo")
+    lo, hi = wilson_interval(200 * value, 200)
+    width = float(est.upper[0] - est.lower[0])
+    assert width > 0 and est.lower[0] <= value <= est.upper[0]
+    assert width >= float(hi - lo)  # t quantile: a bit wider
+
+
+def test_one_drawn_shape_gives_the_widest_interval():
+    from planargrasp.estimators.intervals import estimate_from_clusters, shape_sampling_interval
+
+    est = estimate_from_clusters([[0.5]], 1000, method="monte-carlo")
+    np.testing.assert_allclose(est.std_error, 0.5)
+    np.testing.assert_allclose([est.lower[0], est.upper[0]], np.ravel(wilson_interval(0.5, 1)))
+    lo, hi = shape_sampling_interval(0.5, 0.5, 1)
+    np.testing.assert_allclose([lo, hi], np.ravel(wilson_interval(0.5, 1)))
+    lo, hi = shape_sampling_interval([0.2, 1.0], [0.0, 0.0], 10)  # no spread: over 10 shapes
+    np.testing.assert_allclose([lo, hi], wilson_interval([2.0, 10.0], 10))
+
+
+def test_cluster_estimate_validates():
+    from planargrasp.estimators.intervals import estimate_from_clusters
+
+    with pytest.raises(InputError, match=r"fractions in \[0, 1\]"):
+        estimate_from_clusters([[1.5]], 10, method="monte-carlo")
+    with pytest.raises(InputError, match="integer >= 1"):
+        estimate_from_clusters([[0.5]], 0, method="monte-carlo")
+    with pytest.raises(InputError, match="expected a str"):
+        Estimate(0.5, 0.1, 0.3, 0.7, 10, "x", interval=3)

@@ -278,3 +278,24 @@ def test_pca_validation_of_inputs(ellipses):
         PCAShapeModel.fit([ellipses[0], "bottle"])
     with pytest.raises(InputError, match="variances"):
         PCAShapeModel(ellipses[0].coef.T.reshape(-1), np.zeros((1, 80)), [-1.0], 1.0, 0.0)
+
+
+# ---------------------------------------------------------------- what load_class returns
+def test_models_accept_aligned_shapes_and_shape_sets(mpeg7_dir):
+    from planargrasp.uncertainty.shapes import ShapeSet
+
+    files = sorted(mpeg7_dir.glob("bottle-*.png"))[:3]
+    aligned = load_class(None, "", files=files)
+    splines = [a.spline for a in aligned]
+    pca = PCAShapeModel.fit(aligned, n_ctrl=24)
+    np.testing.assert_array_equal(pca.mean, PCAShapeModel.fit(splines, n_ctrl=24).mean)
+    np.testing.assert_array_equal(pca.mean, PCAShapeModel.fit(ShapeSet(aligned), n_ctrl=24).mean)
+    for one in (aligned[0], aligned[:1], ShapeSet(aligned[:1])):
+        space = AffineShapeSpace(one, cov=np.zeros((8, 8)))
+        assert space.base is splines[0]
+        model = MatchingErrorModel(one, splines[0].coef[:4], 0.0)
+        assert model.outline is splines[0]
+    with pytest.raises(InputError, match="expected one shape, got 3"):
+        AffineShapeSpace(aligned, cov=np.zeros((8, 8)))
+    with pytest.raises(InputError, match="ClosedBSpline or AlignedShape"):
+        PCAShapeModel.fit(["a", "b"])

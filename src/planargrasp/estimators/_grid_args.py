@@ -89,7 +89,7 @@ def _draw(
     if isinstance(shapes, ClosedBSpline):
         shapes = ShapeSet([shapes])
     elif isinstance(shapes, Sequence) and not isinstance(shapes, str):
-        shapes = ShapeSet(_check_splines(list(shapes)))
+        shapes = ShapeSet(_check_splines([getattr(s, "spline", s) for s in shapes]))
     if not isinstance(shapes, ShapeDistribution):
         raise InputError(
             f"expected a ShapeDistribution, a ClosedBSpline or a sequence of them, got "

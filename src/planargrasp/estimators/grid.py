@@ -326,10 +326,10 @@ def estimate_grid(
         Planned directions; the plan shape is the broadcast of ``center[..., 0]``, ``theta1``
         and ``theta2``. The parallel jaw ignores the values of ``theta2``.
     confidence : float
-        Level of ``lower``/``upper``. Drawn shapes: ``probability -+ t * std_error`` with
-        Student's ``t`` quantile at ``n_shapes - 1`` degrees of freedom, clipped to [0, 1]
-        (the Wilson interval over ``n_shapes`` where ``std_error`` is 0; see
-        `planargrasp.estimators.intervals.shape_sampling_interval`), ``interval="student-t"``.
+        Level of ``lower``/``upper``. Drawn shapes: the Wilson interval at the effective size
+        ``p (1 - p) / std_error**2`` with Student's ``t`` quantile at ``n_shapes - 1`` degrees
+        of freedom (the Wilson interval over ``n_shapes`` where ``std_error`` is 0; see
+        `planargrasp.estimators.intervals.shape_sampling_interval`), ``interval="cluster-t"``.
         An enumerated set: ``lower == upper == probability``, ``interval="exact"``.
 
     Returns

@@ -105,7 +105,7 @@ class GridMap:
         Parameters
         ----------
         confidence : float
-            Level of the interval: Student-t over the drawn shapes (``interval="student-t"``)
+            Level of the interval: over the drawn shapes (``interval="cluster-t"``)
             or zero width for an enumerated set (``"exact"``); see `_estimate`.
 
         Returns
@@ -132,7 +132,7 @@ def _estimate(
 
     Drawn shapes (``sampled``; None: wherever ``se > 0`` somewhere): the Student-t interval of
     `planargrasp.estimators.intervals.shape_sampling_interval` over ``n`` shapes
-    (``interval="student-t"``). An enumerated set: the exact value, zero width (``"exact"``).
+    (``interval="cluster-t"``). An enumerated set: the exact value, zero width (``"exact"``).
     """
     confidence = _confidence(confidence)
     p, se = np.asarray(p, dtype=np.float64), np.asarray(se, dtype=np.float64)
@@ -141,4 +141,4 @@ def _estimate(
     if not sampled:
         return Estimate(p, se, p, p, int(n), "grid", confidence, extra, interval="exact")
     lower, upper = shape_sampling_interval(p, se, int(n), confidence=confidence)
-    return Estimate(p, se, lower, upper, int(n), "grid", confidence, extra, interval="student-t")
+    return Estimate(p, se, lower, upper, int(n), "grid", confidence, extra, interval="cluster-t")

@@ -3,22 +3,27 @@
 When the shapes are drawn (from a continuous model, or a finite set sampled with ``n_shapes``),
 the outcomes on one shape are correlated: they share the shape. The honest standard error of
 the average is then that of the per-shape means ``y_i`` (cluster-robust),
-``se = sd(y_1 .. y_n) / sqrt(n)``, and for few shapes the interval uses Student's t with
-``n - 1`` degrees of freedom. See ``docs/intervals.md`` for which estimator reports which
-interval.
+``se = sd(y_1 .. y_n) / sqrt(n)``, and for few shapes the interval needs a small-sample
+quantile. Both estimators use the Wilson interval at the *effective* sample size
+``n_eff = p (1 - p) / se**2`` with Student's ``t`` quantile at ``n - 1`` degrees of freedom in
+place of the normal one (`t_wilson_interval`; the design-effect corrected score interval of
+survey statistics, Korn & Graubard 1998, Kott & Carr 1997). Against the symmetric
+``p -+ t se`` it keeps the Wilson asymmetry near 0 and 1: in our coverage runs (10 shapes,
+P 0.4-0.8) ``p -+ t se`` covered 92-96%, this 94-97%. ``interval = "cluster-t"``.
 
-* `estimate_from_clusters` (Monte Carlo, sampled shapes): ``p -+ t_{n-1} se``, joined with the
-  Wilson interval of the pooled count (``n * m`` draws), clipped to [0, 1]. The expected
-  cluster variance is never below the pooled binomial one (it adds the between-shape spread),
-  so the join changes little where the t-interval is informative and gives the
-  zero-variance case (every shape the same fraction, e.g. all 0 or all 1) a non-zero width.
-* `shape_sampling_interval` (grid, sampled shapes: per-shape values are exact noise
-  integrals): ``p -+ t_{n-1} se`` clipped to [0, 1]; where ``se == 0`` (all drawn shapes give
-  the same value), the Wilson interval of ``n p`` out of ``n`` shapes: a bound that treats each
-  shape as one binary trial, the widest case for values in [0, 1].
+* `estimate_from_clusters` (Monte Carlo): ``se`` never below the pooled binomial
+  ``sqrt(p (1 - p) / (n m))`` (``n_eff <= n m``; the expected cluster variance is never below
+  it, as it adds the between-shape spread), so where every shape gives the same fraction (all
+  0 or all 1, say) the interval is the pooled Wilson interval of the ``n m`` draws, not empty.
+* `shape_sampling_interval` (grid: per-shape values are exact noise integrals, no pooled
+  count): where ``se == 0`` (all drawn shapes give the same value), the Wilson interval of
+  ``n p`` out of ``n`` shapes, a bound that treats each shape as one binary trial (the widest
+  case for values in [0, 1]).
 * One drawn shape (``n = 1``) says nothing about the spread between shapes: both use the Wilson
   interval of one trial and the standard error ``sqrt(p (1 - p))``, the largest standard
   deviation of a [0, 1] variable with mean ``p``.
+
+See ``docs/intervals.md`` for which estimator reports which interval.
 """
 
 from __future__ import annotations
@@ -33,44 +38,57 @@ from scipy.stats import t as student_t
 from planargrasp.errors import InputError
 from planargrasp.estimators.result import Estimate, wilson_interval
 
-__all__ = ["estimate_from_clusters", "shape_sampling_interval", "t_interval"]
+__all__ = ["estimate_from_clusters", "shape_sampling_interval", "t_wilson_interval"]
 
 
-def _quantile(confidence: float, dof: int) -> float:
-    if not (isinstance(confidence, float | int) and 0 < confidence < 1):
-        raise InputError(f"expected a number in (0, 1), got {confidence!r}", source="confidence")
-    return float(student_t.ppf(0.5 + confidence / 2, dof))
-
-
-def t_interval(
-    p: ArrayLike, std_error: ArrayLike, n: int, *, confidence: float = 0.95
+def t_wilson_interval(
+    p: ArrayLike, n_effective: ArrayLike, n: int, *, confidence: float = 0.95
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Student-t interval ``p -+ t_{n-1} std_error`` clipped to [0, 1].
+    """Wilson interval at an effective sample size with Student's t quantile.
 
     Parameters
     ----------
-    p, std_error : broadcastable arrays
-        Mean of ``n`` independent per-shape values and its standard error.
+    p : array
+        Estimated proportion, in [0, 1].
+    n_effective : array, broadcastable with ``p``
+        ``p (1 - p) / se**2``, > 0.
     n : int
-        Number of independent values, >= 2.
+        Number of independent clusters (shapes), >= 2: the quantile has ``n - 1`` degrees of
+        freedom.
     confidence : float
         Two-sided level in (0, 1).
 
     Returns
     -------
-    lower, upper : ndarray, shape ``broadcast(p, std_error)``
+    lower, upper : ndarray, shape ``broadcast(p, n_effective)``
+        The Wilson formula (`planargrasp.estimators.result.wilson_interval`) with
+        ``z = t_{n-1}((1 + confidence) / 2)``, clipped to [0, 1] (exactly 0 at ``p = 0`` and
+        1 at ``p = 1``).
 
     Examples
     --------
-    >>> lo, hi = t_interval(0.5, 0.1, 10)
+    >>> lo, hi = t_wilson_interval(0.5, 25.0, 10)
     >>> round(float(lo), 4), round(float(hi), 4)
-    (0.2738, 0.7262)
+    (0.2939, 0.7061)
     """
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
         raise InputError(f"expected an integer >= 2, got {n!r}", source="n")
-    q = _quantile(confidence, int(n) - 1)
-    p, se = np.broadcast_arrays(np.asarray(p, float), np.asarray(std_error, float))
-    return np.clip(p - q * se, 0.0, 1.0), np.clip(p + q * se, 0.0, 1.0)
+    if not (isinstance(confidence, float | int) and 0 < confidence < 1):
+        raise InputError(f"expected a number in (0, 1), got {confidence!r}", source="confidence")
+    z = float(student_t.ppf(0.5 + confidence / 2, int(n) - 1))
+    p, m = np.broadcast_arrays(np.asarray(p, float), np.asarray(n_effective, float))
+    scale = 1 + z**2 / m
+    center = (p + z**2 / (2 * m)) / scale
+    half = z / scale * np.sqrt(p * (1 - p) / m + z**2 / (4 * m**2))
+    lower = np.where(p == 0, 0.0, np.clip(center - half, 0.0, 1.0))
+    return lower, np.where(p == 1, 1.0, np.clip(center + half, 0.0, 1.0))
+
+
+def _n_effective(p: np.ndarray, se: np.ndarray, cap: float) -> np.ndarray:
+    """``p (1 - p) / se**2``, at most ``cap`` (also where ``se == 0``)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        n_eff = np.where(se > 0, p * (1 - p) / se**2, cap)
+    return np.clip(n_eff, 1.0, cap)
 
 
 def shape_sampling_interval(
@@ -90,16 +108,16 @@ def shape_sampling_interval(
     Returns
     -------
     lower, upper : ndarray, shape ``broadcast(p, std_error)``
-        `t_interval` where ``std_error > 0`` (and ``n >= 2``), else the Wilson interval of
-        ``n p`` successes out of ``n`` (see the module docstring).
+        `t_wilson_interval` where ``std_error > 0`` (and ``n >= 2``), else the Wilson interval
+        of ``n p`` successes out of ``n`` (see the module docstring).
     """
     p, se = np.broadcast_arrays(np.asarray(p, float), np.asarray(std_error, float))
     p = np.clip(p, 0.0, 1.0)
     w_lo, w_hi = wilson_interval(p * n, n, confidence=confidence)
     if n < 2:
         return w_lo, w_hi
-    t_lo, t_hi = t_interval(p, se, int(n), confidence=confidence)
     spread = np.isfinite(se) & (se > 0)
+    t_lo, t_hi = t_wilson_interval(p, _n_effective(p, se, np.inf), int(n), confidence=confidence)
     return np.where(spread, t_lo, w_lo), np.where(spread, t_hi, w_hi)
 
 
@@ -126,8 +144,8 @@ def estimate_from_clusters(
     -------
     Estimate
         ``probability = mean(y)``; ``std_error = max(sd(y) / sqrt(n), sqrt(p (1 - p) / (n m)))``
-        (cluster-robust, never below the pooled binomial one); the interval: Student-t with
-        ``n - 1`` degrees of freedom joined with the pooled Wilson interval (see the module
+        (cluster-robust, never below the pooled binomial one); the interval:
+        `t_wilson_interval` at ``n_eff = p (1 - p) / std_error**2`` (see the module
         docstring); ``n_samples = n m``; ``interval = "cluster-t"``.
 
     Examples
@@ -148,16 +166,14 @@ def estimate_from_clusters(
     if m < 1:
         raise InputError(f"expected an integer >= 1, got {m}", source="n")
     p = y.mean(axis=0)
-    pooled = np.sqrt(p * (1 - p) / (n * m))
-    lower, upper = wilson_interval(p * (n * m), n * m, confidence=confidence)
     if n == 1:
         se = np.sqrt(p * (1 - p))
         lower, upper = wilson_interval(p, 1, confidence=confidence)
     else:
         cluster = y.std(axis=0, ddof=1) / np.sqrt(n)
-        t_lo, t_hi = t_interval(p, cluster, n, confidence=confidence)
-        lower, upper = np.minimum(lower, t_lo), np.maximum(upper, t_hi)
-        se = np.maximum(cluster, pooled)
+        se = np.maximum(cluster, np.sqrt(p * (1 - p) / (n * m)))
+        n_eff = _n_effective(p, se, float(n * m))
+        lower, upper = t_wilson_interval(p, n_eff, n, confidence=confidence)
     return Estimate(
         probability=p,
         std_error=se,

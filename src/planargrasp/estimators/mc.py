@@ -69,7 +69,7 @@ def _draw_shapes(
     if isinstance(shapes, ClosedBSpline):
         shapes = ShapeSet([shapes])
     elif isinstance(shapes, Sequence) and not isinstance(shapes, str):
-        shapes = ShapeSet(_check_shapes(list(shapes), "shapes"))
+        shapes = ShapeSet(_check_shapes([getattr(s, "spline", s) for s in shapes], "shapes"))
     if not isinstance(shapes, ShapeDistribution):
         raise InputError(
             f"expected a ShapeDistribution, a ClosedBSpline or a sequence of them, got "
@@ -157,10 +157,10 @@ def estimate_mc(
 
     Parameters
     ----------
-    shapes : ShapeDistribution, ClosedBSpline or sequence of ClosedBSpline
-        The shape uncertainty ``P(q)``. A finite distribution (a `ShapeSet`, a sequence, one
-        spline) is enumerated with its weights, unless ``n_shapes`` is given; a continuous one
-        is sampled ``n_shapes`` times.
+    shapes : ShapeDistribution, ClosedBSpline or sequence of ClosedBSpline / AlignedShape
+        The shape uncertainty ``P(q)``. A finite distribution (a `ShapeSet`, a sequence such as
+        `load_class` returns, one spline) is enumerated with its weights, unless ``n_shapes``
+        is given; a continuous one is sampled ``n_shapes`` times.
     center : (2,) or (*plan, 2) array
         Approach centers ``x0`` (shape units).
     theta1, theta2 : (*plan) arrays

@@ -65,9 +65,9 @@ class Estimate:
         Anything else an estimator wants to report (read-only).
     interval : str
         How ``lower``/``upper`` were formed: ``"wilson"`` (independent binary outcomes),
-        ``"cluster-t"`` (Monte Carlo over drawn shapes), ``"student-t"`` (grid over drawn
-        shapes) or ``"exact"`` (grid over an enumerated set: zero width); see
-        ``docs/intervals.md``.
+        ``"cluster-t"`` (drawn shapes: Monte Carlo or grid, see
+        `planargrasp.estimators.intervals`) or ``"exact"`` (grid over an enumerated set: zero
+        width); see ``docs/intervals.md``.
 
     The arrays are stored as read-only float copies.
     """

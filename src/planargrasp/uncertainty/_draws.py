@@ -15,7 +15,14 @@ import numpy as np
 from planargrasp.errors import InputError
 from planargrasp.shape.spline import ClosedBSpline
 
-__all__ = ["MAX_ROUNDS", "accepted", "check_count", "check_spline", "not_enumerable"]
+__all__ = [
+    "MAX_ROUNDS",
+    "accepted",
+    "check_count",
+    "check_spline",
+    "check_splines",
+    "not_enumerable",
+]
 
 MAX_ROUNDS = 50
 """Rounds of redrawing before a model is declared to produce (almost) only mirror images."""
@@ -29,10 +36,46 @@ def check_count(n: object, name: str = "n") -> int:
 
 
 def check_spline(value: object, name: str) -> ClosedBSpline:
-    """``value`` if it is a `ClosedBSpline`; `InputError` naming ``name`` otherwise."""
-    if not isinstance(value, ClosedBSpline):
-        raise InputError(f"expected a ClosedBSpline, got {type(value).__name__}", source=name)
-    return value
+    """One spline from what `planargrasp.shape.classes.load_class` returns.
+
+    A `ClosedBSpline`, an `AlignedShape` (its ``spline``) or a one-shape sequence or
+    `ShapeSet` of them; `InputError` naming ``name`` otherwise.
+    """
+    spline = getattr(value, "spline", value)
+    if isinstance(spline, ClosedBSpline):
+        return spline
+    if not (isinstance(value, list | tuple) or hasattr(value, "shapes")):
+        raise InputError(
+            f"expected a ClosedBSpline or AlignedShape, got {type(value).__name__}", source=name
+        )
+    shapes = check_splines(value, name)
+    if len(shapes) != 1:
+        raise InputError(f"expected one shape, got {len(shapes)}", source=name)
+    return shapes[0]
+
+
+def check_splines(values: object, name: str) -> list[ClosedBSpline]:
+    """Splines of a sequence of `ClosedBSpline` / `AlignedShape` or of a `ShapeSet`.
+
+    The list `planargrasp.shape.classes.load_class` returns is accepted as it is; a weighted
+    `ShapeSet` gives its shapes (the weights are not used). `InputError` naming ``name`` for
+    anything else.
+    """
+    values = getattr(values, "shapes", values)  # ShapeSet
+    if isinstance(values, str) or not hasattr(values, "__iter__"):
+        raise InputError(
+            f"expected a sequence of ClosedBSpline / AlignedShape or a ShapeSet, got "
+            f"{type(values).__name__}",
+            source=name,
+        )
+    out = [getattr(v, "spline", v) for v in values]
+    bad = sorted({type(v).__name__ for v in out if not isinstance(v, ClosedBSpline)})
+    if bad:
+        raise InputError(
+            f"expected a ClosedBSpline or AlignedShape per shape, got {', '.join(bad)}",
+            source=name,
+        )
+    return out
 
 
 def not_enumerable(self: object) -> tuple[list[ClosedBSpline], np.ndarray]:

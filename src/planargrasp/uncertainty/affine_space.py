@@ -63,8 +63,9 @@ class AffineShapeSpace:
 
     Parameters
     ----------
-    base : ClosedBSpline
-        Base curve (its ``x``, ``y`` control coordinates).
+    base : ClosedBSpline or AlignedShape
+        Base curve (its ``x``, ``y`` control coordinates); an `AlignedShape` (or a one-shape
+        list or `ShapeSet`, as `load_class` returns) gives its spline.
     base_z : (n,) array, optional
         ``z`` coordinates of the base control points (default 0).
     mean : (8,) array, optional
@@ -87,7 +88,7 @@ class AffineShapeSpace:
 
     def __init__(
         self,
-        base: ClosedBSpline,
+        base: ClosedBSpline | object,
         base_z: ArrayLike | None = None,
         mean: ArrayLike | None = None,
         cov: ArrayLike | QSampler | None = None,

@@ -38,8 +38,9 @@ class MatchingErrorModel:
 
     Parameters
     ----------
-    outline : ClosedBSpline
-        The object's outline in the scene.
+    outline : ClosedBSpline or AlignedShape
+        The object's outline in the scene; an `AlignedShape` (or a one-shape list or
+        `ShapeSet`, as `load_class` returns) gives its spline.
     keypoints : (k, 2) array
         Template keypoints, ``k >= 3``, not all on a line.
     noise_sigma : float
@@ -60,7 +61,7 @@ class MatchingErrorModel:
 
     def __init__(
         self,
-        outline: ClosedBSpline,
+        outline: ClosedBSpline | object,
         keypoints: ArrayLike,
         noise_sigma: float,
         observed_transform: ArrayLike | None = None,

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from planargrasp.errors import InputError
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
-from planargrasp.uncertainty._draws import accepted, check_count, check_spline, not_enumerable
+from planargrasp.uncertainty._draws import accepted, check_count, check_splines, not_enumerable
 
 __all__ = ["PCAShapeModel"]
 
@@ -94,7 +94,7 @@ class PCAShapeModel:
     @classmethod
     def fit(
         cls,
-        shapes: Sequence[ClosedBSpline],
+        shapes: Sequence[object],
         *,
         n_ctrl: int | None = None,
         n_modes: int | None = None,
@@ -109,8 +109,9 @@ class PCAShapeModel:
 
         Parameters
         ----------
-        shapes : sequence of ClosedBSpline
-            At least 2 aligned, counter-clockwise shapes.
+        shapes : sequence of ClosedBSpline or AlignedShape, or ShapeSet
+            At least 2 aligned, counter-clockwise shapes (what `load_class` returns is
+            accepted as it is).
         n_ctrl : int, optional
             Control points per shape (default: median of the inputs').
         n_modes : int, optional
@@ -118,11 +119,9 @@ class PCAShapeModel:
         explained : float
             Fraction of the total variance to explain, in (0, 1].
         """
-        shapes = list(shapes)
+        shapes = check_splines(shapes, "shapes")
         if len(shapes) < 2:
             raise InputError(f"expected at least 2 shapes, got {len(shapes)}", source="shapes")
-        for shape in shapes:
-            check_spline(shape, "shapes")
         if n_ctrl is None:
             n_ctrl = int(np.median([s.n_ctrl for s in shapes]))
         if check_count(n_ctrl, "n_ctrl") < 4:

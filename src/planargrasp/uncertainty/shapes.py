@@ -51,8 +51,8 @@ class ShapeSet:
 
     Parameters
     ----------
-    shapes : sequence of ClosedBSpline
-        At least one shape.
+    shapes : sequence of ClosedBSpline or AlignedShape
+        At least one shape (an `AlignedShape`, as `load_class` returns, gives its spline).
     weights : (m,) array, optional
         Non-negative, not all zero; normalized to sum to 1.
     """
@@ -61,7 +61,7 @@ class ShapeSet:
     weights: np.ndarray
 
     def __init__(self, shapes: Sequence[ClosedBSpline], weights: ArrayLike | None = None) -> None:
-        shapes = tuple(shapes)
+        shapes = tuple(getattr(s, "spline", s) for s in shapes)  # AlignedShape -> its spline
         if not shapes:
             raise InputError("expected at least one shape, got an empty set", source="shapes")
         bad = [type(s).__name__ for s in shapes if not isinstance(s, ClosedBSpline)]
