@@ -51,11 +51,22 @@ def _fit_one(path: str, args: argparse.Namespace) -> dict:
         "warnings": [str(w.message) for w in caught if issubclass(w.category, ShapeWarning)],
         "_contour": contour,
         "_spline": spline,
+        "_report": report,
     }
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
+    if args.save:  # fail before the work if the output cannot be written
+        with atomic_output(args.save):
+            pass
     results = [_fit_one(path, args) for path in args.images]
+    if args.save:
+        from planargrasp.cli._shape_options import aligned_from_fits
+        from planargrasp.uncertainty.store import save_shapes
+
+        fits = [(r["file"], r["_spline"], r["_report"]) for r in results]
+        with atomic_output(args.save) as tmp:
+            save_shapes(aligned_from_fits(fits, args.pixel_size), tmp)
     if args.plot and any(Path(r["file"]).suffix.lower() in POINT_SUFFIXES for r in results):
         raise InputError(
             "--plot draws fits over images; point lists cannot be drawn", source="--plot"
@@ -113,5 +124,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--plot", metavar="FILE", help="draw the fits over the images into FILE")
+    p.add_argument(
+        "--save",
+        metavar="FILE.npz",
+        help="save the aligned class (splines, maps to the images, fit reports) for "
+        "'map --shapes FILE' and 'best --shapes FILE' (docs/file-formats.md)",
+    )
     add_fit_options(p)
     p.set_defaults(func=_cmd_fit)

@@ -9,24 +9,20 @@ from pathlib import Path
 import numpy as np
 
 from planargrasp.cli._args import int_arg
-from planargrasp.cli._common import (
-    ProgressBar,
-    add_estimation_options,
-    jsonable,
-    load_images_as_class,
-)
+from planargrasp.cli._common import ProgressBar, add_estimation_options, jsonable
+from planargrasp.cli._shape_options import add_shape_options, shapes_from_args
 from planargrasp.cli.outputs import atomic_output
 
 __all__ = ["add_best_parser", "add_map_parser"]
 
 
-def _maps(args: argparse.Namespace, shapes: list):
+def _maps(args: argparse.Namespace, shapes):
     from planargrasp.planning.maps import probability_maps
 
     progress = ProgressBar(len(args.center), "centers") if args.progress else None
     try:
         return probability_maps(
-            shapes,
+            shapes.distribution,
             args.center,
             mu=args.mu,
             variance=args.variance,
@@ -34,8 +30,9 @@ def _maps(args: argparse.Namespace, shapes: list):
             estimator=args.estimator,
             resolution=args.resolution,
             n_samples=args.n_samples,
+            n_shapes=shapes.n_shapes,
             rng=args.seed,
-            attrs={"images": ", ".join(str(p) for p in args.images)},
+            attrs=shapes.attrs,
             progress=progress,
         )
     finally:
@@ -50,7 +47,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
         if target:  # fail before the work if the output cannot be written
             with atomic_output(target):
                 pass
-    shapes = load_images_as_class(args)
+    shapes = shapes_from_args(args)
     ds = _maps(args, shapes)
     if args.out:
         with atomic_output(args.out) as tmp:
@@ -60,7 +57,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
         with atomic_output(args.plot) as tmp:
             c = list(ds["center"].values)
-            spline = shapes[0].spline
+            spline = shapes.typical
             if args.gripper == "parallel":
                 fig = figure_parallel(ds, spline, c=c[: min(len(c), 5)])
             else:
@@ -75,7 +72,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
 def _cmd_best(args: argparse.Namespace) -> int:
     from planargrasp.planning.maps import best_plans
 
-    shapes = load_images_as_class(args)
+    shapes = shapes_from_args(args)
     ds = _maps(args, shapes)
     best = best_plans(ds, k=args.top)
     if args.estimator == "grid" and args.check_samples:
@@ -115,7 +112,7 @@ def _cmd_best(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
+def _check_with_monte_carlo(best, shapes, args: argparse.Namespace):
     """Re-estimate the grid's best plans by Monte Carlo: an independent P and a Wilson interval.
 
     The grid estimator is exact over the class's shapes, so its own interval has zero width;
@@ -124,17 +121,17 @@ def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
     """
     from planargrasp.estimators.mc import estimate_mc
     from planargrasp.uncertainty.noise import ExecutionNoise
-    from planargrasp.uncertainty.shapes import ShapeSet
 
     centers = np.stack([best["center_x"].values, best["center_y"].values], axis=-1)
     est = estimate_mc(
-        ShapeSet.from_aligned(shapes),
+        shapes.distribution,
         centers[:, None, :],
         best["theta1"].values,
         best["theta2"].values,
         mu=args.mu,
         noise=ExecutionNoise(variance=args.variance, gripper=args.gripper),
         n_samples=args.check_samples,
+        n_shapes=shapes.n_shapes,
         rng=args.seed,
     )
     out = best.copy()
@@ -142,15 +139,17 @@ def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
     for name in ("probability", "lower", "upper", "std_error"):
         out[name] = (best["probability"].dims, getattr(est, name))
     out.attrs["interval_from"] = (
-        f"Monte Carlo check, {args.check_samples} noise samples x {len(shapes)} shapes per plan"
+        f"Monte Carlo check, {args.check_samples} noise samples x "
+        f"{est.extra['n_shapes']} shapes per plan"
     )
     return out
 
 
 def add_map_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("map", help="probability maps of force closure over finger directions")
-    p.add_argument("images", nargs="+", help="silhouettes of one shape class")
+    p.add_argument("images", nargs="*", help="silhouettes of one shape class (or --shapes)")
     add_estimation_options(p)
+    add_shape_options(p)
     p.add_argument("--out", metavar="FILE.nc", help="write the maps as NetCDF")
     p.add_argument("--plot", metavar="FILE", help="draw the maps into FILE (PNG, PDF, SVG)")
     p.set_defaults(func=_cmd_map)
@@ -158,8 +157,9 @@ def add_map_parser(sub: argparse._SubParsersAction) -> None:
 
 def add_best_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("best", help="the best approaches with probability and interval")
-    p.add_argument("images", nargs="+", help="silhouettes of one shape class")
+    p.add_argument("images", nargs="*", help="silhouettes of one shape class (or --shapes)")
     add_estimation_options(p)
+    add_shape_options(p)
     p.add_argument("--top", type=int_arg("--top"), default=3, help="plans per center")
     p.add_argument(
         "--check-samples",

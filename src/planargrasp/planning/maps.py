@@ -161,7 +161,13 @@ def maps_from_estimates(
     confidence = float(estimates[0].confidence) if estimates else 0.95
     for name in ("lower", "upper"):
         ds[name].attrs.update(long_name=f"{name} confidence bound", confidence=confidence)
-    base = {"gripper": gripper, "confidence": confidence, "planargrasp_version": __version__}
+    interval = str(estimates[0].interval) if estimates else "wilson"
+    base = {
+        "gripper": gripper,
+        "confidence": confidence,
+        "interval": interval,
+        "planargrasp_version": __version__,
+    }
     ds.attrs.update({key: _netcdf_value(v) for key, v in {**base, **(attrs or {})}.items()})
     return ds
 
@@ -193,8 +199,11 @@ def probability_maps(
 
     Parameters
     ----------
-    shapes : ShapeSet or sequence of ClosedBSpline / AlignedShape
-        The shape class (its own second moment places the centers, unless ``axis`` is given).
+    shapes : ShapeSet, sequence of ClosedBSpline / AlignedShape, or ShapeDistribution
+        The shape class or model (its own second moment places the centers, unless ``axis`` is
+        given; a continuous model's from 200 draws). A continuous model (affine, matching,
+        PCA) is sampled ``n_shapes`` times (default 100) at every center, the same shapes at
+        each.
     c : (m,) array_like
         Center offsets along the principal axis in units of ``sqrt(lambda1)`` (see
         `approach_centers`).
@@ -214,7 +223,9 @@ def probability_maps(
     n_samples : int
         Monte Carlo samples per plan (``"mc"`` only).
     n_shapes : int, optional
-        Passed to the estimator (shapes drawn per map; None: the whole set).
+        Passed to the estimator (shapes drawn per map; None: the whole set of a finite class,
+        100 for a continuous model). Drawn shapes give the cluster-t interval
+        (``docs/intervals.md``); the dataset's ``interval`` attribute names it.
     rng : int or Generator, optional
         Seed, per SPEC 7. Every center gets the same child seed: the same shapes (and, for
         ``"mc"``, the same noise offsets) at each center, so differences between centers are
