@@ -103,3 +103,17 @@ def test_grid_intervals_cover_for_sampled_shapes(n_shapes):
     lower = np.stack([r.lower for r in runs])
     upper = np.stack([r.upper for r in runs])
     assert_covers(lower, upper, ref.probability)
+
+
+def test_edge_cases_of_the_two_stage_intervals():
+    model, one = MODELS["affine"], ellipse()
+    est = estimate_mc(model, CENTER, THETA1, THETA2, n_shapes=1, n_samples=50, rng=0)
+    assert est.interval == "cluster-t" and np.all(est.upper - est.lower > 0.5)
+    # One spline drawn repeatedly is not a spread of shapes: the Wilson interval as before.
+    est = estimate_mc(one, CENTER, THETA1, THETA2, n_shapes=5, n_samples=50, rng=0)
+    ref = estimate_mc(one, CENTER, THETA1, THETA2, n_samples=250, rng=0)
+    assert est.interval == ref.interval == "wilson"
+    grid = estimate_grid(model, CENTER, THETA1, THETA2, n_shapes=1, rng=0, resolution=36)
+    assert np.all(np.isfinite(grid.std_error)) and np.all(grid.upper - grid.lower > 0.5)
+    exact = estimate_grid(ShapeSet(a_class(3)), CENTER, THETA1, THETA2, resolution=36)
+    assert exact.interval == "exact" and np.all(exact.lower == exact.upper)

@@ -87,6 +87,7 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--n-shapes",
+        metavar="N",
         type=int_arg("--n-shapes"),
         default=None,
         help=f"shapes drawn from the model (default: the whole class enumerated; "
@@ -94,6 +95,7 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--affine-sigma",
+        metavar="S",
         type=float_arg("--affine-sigma", minimum=0.0),
         default=0.05,
         help="affine: camera spread, std of each entry of the 2x2 linear part about the "
@@ -101,6 +103,7 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--affine-shift",
+        metavar="T",
         type=float_arg("--affine-shift", minimum=0.0),
         default=0.0,
         help="affine: std of the translation per axis (default: %(default)s)",
@@ -113,6 +116,7 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--keypoint-noise",
+        metavar="S",
         type=float_arg("--keypoint-noise", minimum=0.0),
         default=0.02,
         help="matching: std of each keypoint's matching error per coordinate "
@@ -120,18 +124,21 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--n-keypoints",
+        metavar="K",
         type=int_arg("--n-keypoints", minimum=3),
         default=8,
         help="matching: keypoints, evenly spaced along the outline (default: %(default)s)",
     )
     g.add_argument(
         "--pca-modes",
+        metavar="K",
         type=int_arg("--pca-modes", minimum=0),
         default=None,
         help="pca: modes kept (default: the fewest explaining 95%% of the variance)",
     )
     g.add_argument(
         "--pca-scale",
+        metavar="S",
         type=float_arg("--pca-scale", minimum=0.0),
         default=1.0,
         help="pca: factor on each mode's standard deviation (default: %(default)s)",
