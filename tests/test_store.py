@@ -155,4 +155,8 @@ def test_damaged_and_foreign_files_exit_2_with_a_reason(capsys, tmp_path, aligne
 def test_fit_save_to_a_bad_target_does_no_work(capsys, tmp_path, images):
     code, _, err = run(capsys, "fit", *images, "--save", tmp_path / "nope" / "x.npz")
     assert code == 2 and "existing folder" in err
-    assert list(tmp_path.iterdir()) == []
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not an image")
+    code, _, err = run(capsys, "fit", bad, "--save", tmp_path / "x.npz")
+    assert code == 2 and "bad.png" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.png"]  # nothing written

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options
-from planargrasp.cli.outputs import atomic_output
+from planargrasp.cli.outputs import atomic_output, writable_target
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = ["add_parser"]
@@ -57,8 +57,7 @@ def _fit_one(path: str, args: argparse.Namespace) -> dict:
 
 def _cmd_fit(args: argparse.Namespace) -> int:
     if args.save:  # fail before the work if the output cannot be written
-        with atomic_output(args.save):
-            pass
+        writable_target(args.save)
     results = [_fit_one(path, args) for path in args.images]
     if args.save:
         from planargrasp.cli._shape_options import aligned_from_fits
