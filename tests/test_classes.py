@@ -6,7 +6,7 @@ from PIL import Image
 
 from planargrasp.errors import InputError
 from planargrasp.shape.classes import align_spline, class_files, load_class
-from planargrasp.shape.spline import fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.shape.synthetic import write_class
 from planargrasp.uncertainty.shapes import ShapeSet
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planargrasp.grasp.contacts import contacts_from_rays, outermost_hit
-from planargrasp.shape.spline import fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
 
 
 def wobbly(n: int = 3000) -> np.ndarray:
@@ -82,7 +82,9 @@ def test_rays_through_knots_and_from_center(spline):
     # Rays aimed exactly at knot points from the origin (a star-shaped case near the axes).
     theta = np.arctan2(knots[:, 1], knots[:, 0])
     lam, s = outermost_hit(spline, center, theta)
-    poly = spline.evaluate(np.linspace(0, spline.period, 30_000, endpoint=False))
+    # Polyline vertices half a step off the knots: a ray through a vertex can miss both edges.
+    step = spline.period / 30_000
+    poly = spline.evaluate(np.arange(30_000) * step + step / 2)
     ref, _ = brute_outermost(poly, np.broadcast_to(center, (theta.size, 2)), theta)
     np.testing.assert_allclose(lam, ref, atol=1e-5)
 

@@ -9,7 +9,8 @@ import planargrasp.estimators.mc as estimate_module
 from planargrasp.errors import InputError
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.shape.classes import load_class
-from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.affine_space import IDENTITY_Q, AffineShapeSpace
 from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
 from planargrasp.uncertainty.shapes import ShapeSet

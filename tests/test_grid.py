@@ -15,7 +15,8 @@ from planargrasp.estimators.gridmap import GridMap
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.closure import force_closure
 from planargrasp.grasp.contacts import contacts_from_rays
-from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
 from planargrasp.uncertainty.shapes import ShapeSet
 

@@ -26,8 +26,8 @@ from planargrasp.planning.maps import (
     save_maps,
 )
 from planargrasp.planning.partners import closure_partners, shape_scores
+from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.shape.outlines import ellipse_points
-from planargrasp.shape.spline import fit_closed_spline
 from planargrasp.uncertainty.shapes import ShapeSet
 
 

@@ -25,8 +25,8 @@ from planargrasp.report.plot import (
     plot_partners,
 )
 from planargrasp.shape.contour import contour_from_image  # noqa: E402
+from planargrasp.shape.fit import fit_closed_spline  # noqa: E402
 from planargrasp.shape.outlines import ellipse_points  # noqa: E402
-from planargrasp.shape.spline import fit_closed_spline  # noqa: E402
 from planargrasp.shape.synthetic import bottle_mask  # noqa: E402
 
 C = np.array([-0.5, 0.0, 0.5])

@@ -5,7 +5,8 @@ import pytest
 
 from planargrasp.errors import InputError
 from planargrasp.shape.classes import load_class
-from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.affine_space import IDENTITY_Q, AffineShapeSpace
 from planargrasp.uncertainty.matching import MatchingErrorModel
 from planargrasp.uncertainty.pca import PCAShapeModel

@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planargrasp.errors import InputError
-from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.shape.spline import ClosedBSpline
 
 
 def ellipse(a: float, b: float, n: int = 2000, angle: float = 0.0, center=(0.0, 0.0)):

@@ -284,7 +284,7 @@ def probability_map(
 
     Examples
     --------
-    >>> from planargrasp.shape.spline import fit_closed_spline
+    >>> from planargrasp.shape.fit import fit_closed_spline
     >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
     >>> circle, _ = fit_closed_spline(np.c_[np.cos(t), np.sin(t)], n_ctrl=32)
     >>> gm = probability_map(circle, [0.0, 0.0], resolution=36)
@@ -338,7 +338,7 @@ def estimate_grid(
 
     Examples
     --------
-    >>> from planargrasp.shape.spline import fit_closed_spline
+    >>> from planargrasp.shape.fit import fit_closed_spline
     >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
     >>> circle, _ = fit_closed_spline(np.c_[np.cos(t), np.sin(t)], n_ctrl=32)
     >>> est = estimate_grid(circle, [0.0, 0.0], 0.0, [np.pi, np.pi / 2], resolution=72)

@@ -195,7 +195,7 @@ def estimate_mc(
     Examples
     --------
     >>> import numpy as np
-    >>> from planargrasp.shape.spline import fit_closed_spline
+    >>> from planargrasp.shape.fit import fit_closed_spline
     >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
     >>> circle, _ = fit_closed_spline(np.c_[np.cos(t), np.sin(t)], n_ctrl=32)
     >>> est = estimate_mc(circle, [0.0, 0.0], 0.0, [np.pi, np.pi / 2], rng=0)

@@ -169,7 +169,7 @@ def approach_centers(shapes: Any, c: ArrayLike) -> NDArray[np.float64]:
     Examples
     --------
     >>> from planargrasp.shape.outlines import ellipse_points
-    >>> from planargrasp.shape.spline import fit_closed_spline
+    >>> from planargrasp.shape.fit import fit_closed_spline
     >>> ellipse, _ = fit_closed_spline(ellipse_points(2.0, 1.0).points, n_ctrl=60)
     >>> (np.round(approach_centers([ellipse], [-1.0, 0.0, 1.0]), 3) + 0.0).tolist()
     [[-1.0, 0.0], [0.0, 0.0], [1.0, 0.0]]

@@ -24,7 +24,8 @@ from PIL import Image
 
 from planargrasp.errors import InputError
 from planargrasp.shape.contour import Contour, contour_from_file, image_coords_from_points
-from planargrasp.shape.spline import ClosedBSpline, FitReport, fit_closed_spline
+from planargrasp.shape.fit import FitReport, fit_closed_spline
+from planargrasp.shape.spline import ClosedBSpline
 
 __all__ = [
     "AlignedShape",
@@ -133,7 +134,7 @@ def align_spline(
 def fit_contour(
     contour: Contour, *, n_ctrl: int | None = None, smoothing: float = 1e-3
 ) -> tuple[ClosedBSpline, FitReport]:
-    """Fit the closed spline of a contour (see `~planargrasp.shape.spline.fit_closed_spline`)."""
+    """Fit the closed spline of a contour (see `~planargrasp.shape.fit.fit_closed_spline`)."""
     return fit_closed_spline(
         contour.points, n_ctrl=n_ctrl, smoothing=smoothing, source=contour.source
     )
@@ -191,7 +192,7 @@ def load_class(
     blur_order : int
         Binomial blur order before tracing the boundary.
     n_ctrl, smoothing
-        Spline fit options (see `~planargrasp.shape.spline.fit_closed_spline`).
+        Spline fit options (see `~planargrasp.shape.fit.fit_closed_spline`).
     scale, allow_reflection
         Alignment options (see :func:`align_transform`).
     pixel_size : float

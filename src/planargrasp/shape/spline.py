@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 
-__all__ = ["ClosedBSpline", "FitReport", "fit_closed_spline"]
+__all__ = ["ClosedBSpline"]
 
 # Power-form matrix of the uniform cubic B-spline: P(t) = [1 t t^2 t^3] @ _M @ c[i:i+4].
 _M = (
@@ -45,6 +45,10 @@ _GL_W = 0.5 * _GL_W
 _GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 _GL16_X = 0.5 * (_GL16_X + 1.0)
 _GL16_W = 0.5 * _GL16_W
+# Powers t^k of the Gauss nodes, and weighted d/dt t^k, to integrate span polynomials directly.
+_GL_POW = _GL_X[:, None] ** np.arange(4)
+_GL_DPOW = _GL_W[:, None] * np.arange(4) * _GL_X[:, None] ** np.maximum(np.arange(4) - 1, 0)
+_GL16_DPOW = _GL16_W[:, None] * np.arange(4) * _GL16_X[:, None] ** np.maximum(np.arange(4) - 1, 0)
 
 
 def _local_basis(t: np.ndarray, derivative: int) -> np.ndarray:
@@ -70,6 +74,7 @@ class ClosedBSpline:
     Examples
     --------
     >>> import numpy as np
+    >>> from planargrasp.shape.fit import fit_closed_spline
     >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
     >>> spline, _ = fit_closed_spline(np.c_[np.cos(t), np.sin(t)], n_ctrl=40)
     >>> round(spline.area, 4)
@@ -181,21 +186,19 @@ class ClosedBSpline:
         return cross / np.linalg.norm(d1, axis=-1) ** 3
 
     # ------------------------------------------------------------------ integrals
-    def _quadrature(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Points, d/dt derivatives and weights of an 8-point Gauss rule per span."""
-        t = np.broadcast_to(_GL_X, (self.n_ctrl, _GL_X.size))
-        span = np.broadcast_to(np.arange(self.n_ctrl)[:, None], t.shape)
-        p = self.evaluate_span(span, t)
-        dp = self.evaluate_span(span, t, derivative=1) * self.knot_spacing
-        return p, dp, np.broadcast_to(_GL_W, t.shape)
+    @cached_property
+    def _gauss(self) -> tuple[np.ndarray, np.ndarray]:
+        """8-point Gauss rule per span: points (n * 8, 2) and weighted d/dt derivatives."""
+        p = np.einsum("qk,nkd->nqd", _GL_POW, self.polys).reshape(-1, 2)
+        dpw = np.einsum("qk,nkd->nqd", _GL_DPOW, self.polys).reshape(-1, 2)
+        p.flags.writeable = dpw.flags.writeable = False
+        return p, dpw
 
     @cached_property
     def length(self) -> float:
         """Arc length of the closed curve (16-point Gauss-Legendre per span)."""
-        t = np.broadcast_to(_GL16_X, (self.n_ctrl, _GL16_X.size))
-        span = np.broadcast_to(np.arange(self.n_ctrl)[:, None], t.shape)
-        dp = self.evaluate_span(span, t, derivative=1) * self.knot_spacing
-        return float(np.sum(np.linalg.norm(dp, axis=-1) * _GL16_W))
+        dp = np.einsum("qk,nkd->nqd", _GL16_DPOW, self.polys)
+        return float(np.sum(np.linalg.norm(dp, axis=-1)))
 
     def moment(self, p: int, q: int) -> float:
         """Exact area moment ``M_pq = integral of x^p y^q dA`` over the enclosed region.
@@ -206,41 +209,45 @@ class ClosedBSpline:
         """
         if p + q > 3:
             raise InputError(f"expected p + q <= 3, got p={p}, q={q}", source="moment")
-        pts, dp, w = self._quadrature()
-        x, y = pts[..., 0], pts[..., 1]
-        return float(np.sum(x ** (p + 1) * y**q / (p + 1) * dp[..., 1] * w))
+        pts, dpw = self._gauss
+        x, y = pts[:, 0], pts[:, 1]
+        return float(np.dot(x ** (p + 1) * y**q, dpw[:, 1]) / (p + 1))
 
-    @property
+    @cached_property
     def area(self) -> float:
         """Signed enclosed area (positive for counter-clockwise)."""
         return self.moment(0, 0)
 
-    @property
+    @cached_property
     def centroid(self) -> np.ndarray:
         """Area centroid, shape (2,)."""
-        a = self.area
-        return np.array([self.moment(1, 0), self.moment(0, 1)]) / a
+        pts, dpw = self._gauss
+        x, y = pts[:, 0], pts[:, 1]
+        c = np.array([np.dot(x * x, dpw[:, 1]) / 2, np.dot(x * y, dpw[:, 1])]) / self.area
+        c.flags.writeable = False
+        return c
 
-    @property
+    @cached_property
     def second_moment(self) -> np.ndarray:
         """Central second moment of area divided by area (covariance of the region), (2, 2)."""
-        centred = ClosedBSpline(self.coef - self.centroid, self.period)
-        a = centred.area
-        m20, m02, m11 = (centred.moment(*pq) / a for pq in ((2, 0), (0, 2), (1, 1)))
-        return np.array([[m20, m11], [m11, m02]])
+        pts, dpw = self._gauss
+        x, y = (pts - self.centroid).T
+        dy = dpw[:, 1]
+        m20, m02, m11 = np.array([x**3 / 3, x * y * y, x * x * y / 2]) @ dy / self.area
+        m = np.array([[m20, m11], [m11, m02]])
+        m.flags.writeable = False
+        return m
 
     def central_moment_along(self, direction: ArrayLike, order: int = 3) -> float:
         """Central area moment ``integral ((x - c) . u)^order dA / area`` along unit ``u``."""
+        if order not in (2, 3):
+            raise InputError(f"expected order 2 or 3, got {order}", source="order")
         u = np.asarray(direction, dtype=float)
         u = u / np.linalg.norm(u)
-        frame = np.array([u, [-u[1], u[0]]])
-        shifted = ClosedBSpline((self.coef - self.centroid) @ frame.T, self.period)
-        a = shifted.area
-        if order == 3:
-            return shifted.moment(3, 0) / a
-        if order == 2:
-            return shifted.moment(2, 0) / a
-        raise InputError(f"expected order 2 or 3, got {order}", source="order")
+        v = np.array([-u[1], u[0]])
+        pts, dpw = self._gauss
+        along = (pts - self.centroid) @ u
+        return float(np.dot(along ** (order + 1), dpw @ v) / (order + 1) / self.area)
 
     # ------------------------------------------------------------------ transforms
     def transformed(self, matrix: ArrayLike, offset: ArrayLike = (0.0, 0.0)) -> ClosedBSpline:
@@ -315,115 +322,3 @@ class ClosedBSpline:
     def sample(self, n: int = 1000) -> np.ndarray:
         """``n`` points at equal parameter steps, shape (n, 2)."""
         return self.evaluate(np.arange(n) * (self.period / n))
-
-
-@dataclass(frozen=True)
-class FitReport:
-    """How well a spline fits its chain: orthogonal distances in the chain's units."""
-
-    max_error: float
-    rms_error: float
-    n_ctrl: int
-    n_points: int
-
-
-def _periodic_design(u: np.ndarray, n: int, h: float) -> np.ndarray:
-    i = np.minimum(np.floor(u / h).astype(np.intp), n - 1)
-    w = _local_basis(u / h - i, 0)
-    a = np.zeros((u.size, n))
-    np.add.at(a, (np.arange(u.size)[:, None], (i[:, None] + np.arange(4)) % n), w)
-    return a
-
-
-def fit_closed_spline(
-    points: ArrayLike,
-    *,
-    n_ctrl: int | None = None,
-    smoothing: float = 1e-3,
-    n_iter: int = 2,
-    source: str | None = None,
-) -> tuple[ClosedBSpline, FitReport]:
-    """Fit a smoothing periodic cubic B-spline to a closed chain of points.
-
-    The chain is parametrized by cumulative arc length; the control points solve the penalized
-    least squares problem ``min |A a - P|^2 + smoothing * n_pts/n * |D2 a|^2`` (a periodic
-    P-spline with a second-difference penalty), then ``n_iter`` rounds of parameter correction
-    move each point's parameter to its closest point on the curve and refit.
-
-    Parameters
-    ----------
-    points : (N, 2) array
-        The closed chain (last point not repeated), counter-clockwise.
-    n_ctrl : int, optional
-        Number of control points. Default: one per 4 chain points (about 4 px on image
-        chains), between 8 and 2000.
-    smoothing : float
-        Weight of the second-difference penalty relative to the data term.
-    n_iter : int
-        Parameter-correction rounds.
-    source : str, optional
-        Name used in error messages.
-
-    Returns
-    -------
-    spline : ClosedBSpline
-    report : FitReport
-        Max and RMS orthogonal distance from the chain points to the spline.
-    """
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise InputError(f"expected points of shape (N, 2), got {pts.shape}", source=source)
-    if not np.all(np.isfinite(pts)):
-        raise InputError("points must be finite", source=source)
-    if np.allclose(pts[0], pts[-1]) and len(pts) > 1:
-        pts = pts[:-1]
-    seg = np.linalg.norm(np.diff(pts, axis=0, append=pts[:1]), axis=1)
-    length = float(seg.sum())
-    n_pts = len(pts)
-    if n_ctrl is None:
-        n_ctrl = int(np.clip(round(n_pts / 4), 8, 2000))
-    if n_ctrl < 4:
-        raise InputError(f"expected n_ctrl >= 4, got {n_ctrl}", source="n_ctrl")
-    if n_pts < max(8, n_ctrl):
-        raise InputError(
-            f"too few points to fit: {n_pts} points for {n_ctrl} control points "
-            f"(need at least {max(8, n_ctrl)})",
-            source=source,
-        )
-    if length <= 0:
-        raise InputError("the chain has zero length", source=source)
-    u = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
-    h = length / n_ctrl
-    d2 = (
-        np.roll(np.eye(n_ctrl), -1, axis=1)
-        - 2 * np.eye(n_ctrl)
-        + np.roll(np.eye(n_ctrl), 1, axis=1)
-    )
-    penalty = smoothing * (n_pts / n_ctrl) * (d2.T @ d2)
-    spline = None
-    for _ in range(n_iter + 1):
-        a = _periodic_design(u, n_ctrl, h)
-        coef = np.linalg.solve(a.T @ a + penalty, a.T @ pts)
-        spline = ClosedBSpline(coef, length)
-        u = _project(spline, pts, u)
-    if spline.area < 0:
-        raise InputError(
-            "expected a counter-clockwise chain (positive signed area), got a clockwise one",
-            source=source,
-        )
-    dist = np.linalg.norm(spline.evaluate(u) - pts, axis=1)
-    report = FitReport(float(dist.max()), float(np.sqrt(np.mean(dist**2))), n_ctrl, n_pts)
-    return spline, report
-
-
-def _project(spline: ClosedBSpline, pts: np.ndarray, u: np.ndarray, steps: int = 4) -> np.ndarray:
-    """Newton steps toward the closest curve point for each chain point."""
-    for _ in range(steps):
-        r = spline.evaluate(u) - pts
-        d1 = spline.evaluate(u, derivative=1)
-        d2 = spline.evaluate(u, derivative=2)
-        g = np.sum(r * d1, axis=1)
-        hess = np.sum(d1 * d1, axis=1) + np.sum(r * d2, axis=1)
-        step = np.where(hess > 0, g / np.where(hess > 0, hess, 1.0), 0.0)
-        u = u - np.clip(step, -spline.knot_spacing, spline.knot_spacing)
-    return np.mod(u, spline.period)

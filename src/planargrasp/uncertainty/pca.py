@@ -16,7 +16,8 @@ from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 from planargrasp.grasp.contacts import contacts_from_rays
-from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty._draws import accepted, check_count, check_spline, not_enumerable
 
 __all__ = ["PCAShapeModel"]
