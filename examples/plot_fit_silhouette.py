@@ -20,7 +20,8 @@ import matplotlib.pyplot as plt
 from planargrasp.report.plot import plot_fit
 from planargrasp.shape.contour import contour_from_image
 from planargrasp.shape.fit import fit_closed_spline
-from planargrasp.shape.images import blur_mask, clean_mask, read_mask
+from planargrasp.shape.images import read_mask
+from planargrasp.shape.masks import blur_mask, clean_mask
 from planargrasp.shape.synthetic import write_class
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))

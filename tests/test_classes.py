@@ -106,7 +106,7 @@ def test_every_mpeg7_class_loads_and_fits_within_one_pixel(mpeg7_dir):
     for name in ("apple", "Bone", "cup", "fork", "hammer"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ShapeWarning)
-            shapes = load_class(mpeg7_dir, name, allow_border=True)
+            shapes = load_class(mpeg7_dir, name)
         assert len(shapes) == 20
         worst = max(s.fit.max_error for s in shapes)
         assert worst <= 1.0, (name, worst)

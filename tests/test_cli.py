@@ -187,14 +187,14 @@ def test_reproduce_bad_input(capsys, tmp_path):
     assert list(empty.iterdir()) == []
 
 
-def test_reproduce_other_mpeg7_classes_with_allow_border(capsys, mpeg7_dir, tmp_path):
+def test_reproduce_other_mpeg7_classes_with_strict_border(capsys, mpeg7_dir, tmp_path):
     argv = ["reproduce", "--data", mpeg7_dir, "--classes", "Bone", "--resolution", "24",
             "--centers", "0", "--no-progress", "--no-netcdf",
             "--out", tmp_path / "bone"]  # fmt: skip
-    code, _, err = run(capsys, *argv)
+    code, _, err = run(capsys, *argv, "--strict-border")
     assert code == 2 and "touches the image border" in err
     assert not (tmp_path / "bone").exists()
-    code, _, err = run(capsys, *argv, "--allow-border")
+    code, _, err = run(capsys, *argv)
     assert code == 0, err
     results = json.loads((tmp_path / "bone" / "results.json").read_text())
     assert list(results["classes"]) == ["Bone"]

@@ -15,7 +15,8 @@ from planargrasp.shape.contour import (
     image_coords_from_points,
     points_from_image_coords,
 )
-from planargrasp.shape.images import blur_mask, clean_mask, read_mask
+from planargrasp.shape.images import read_mask
+from planargrasp.shape.masks import blur_mask, clean_mask
 from planargrasp.shape.outlines import ellipse_area, ellipse_perimeter, render_ellipse
 
 SQUARE = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
@@ -228,16 +229,30 @@ def test_contour_from_file(tmp_path):
     assert abs(fine.area / ellipse_area(2.5, 1.4) - 1) < 0.005
 
 
-def test_contour_from_file_allow_border(tmp_path):
+def test_contour_from_file_border(tmp_path):
     mask = np.zeros((30, 30), np.uint8)
     mask[10:, 5:20] = 255
     Image.fromarray(mask).save(tmp_path / "b.png")
     with pytest.raises(InputError, match=r"b\.png: object touches the image border \(bottom\)"):
-        contour_from_file(tmp_path / "b.png")
-    c = contour_from_file(tmp_path / "b.png", allow_border=True)
+        contour_from_file(tmp_path / "b.png", strict_border=True)
+    with pytest.warns(ShapeWarning, match=r"b\.png: object touches the image border \(bottom\)"):
+        c = contour_from_file(tmp_path / "b.png", blur_order=4)
+    assert c.info.border == ("bottom",) and c.info.image_shape == (30, 30)
     # the cut side runs along the image edge, half a pixel out (y = -0.5)
     assert c.points[:, 1].min() == pytest.approx(-0.5, abs=0.02)
     assert c.area == pytest.approx(20 * 15 - 4, abs=1)  # the blur rounds the 4 corners
+
+
+def test_contour_from_file_dark_object_and_info(tmp_path):
+    mask = render_ellipse(25, 14, angle=-0.5, image_size=(70, 80), center=(41.0, 33.0))
+    Image.fromarray(np.where(mask, 30, 220).astype(np.uint8)).save(tmp_path / "d.png")
+    Image.fromarray(mask.astype(np.uint8) * 255).save(tmp_path / "e.png")
+    with pytest.warns(ShapeWarning, match="dark object on a bright background"):
+        dark = contour_from_file(tmp_path / "d.png")
+    bright = contour_from_file(tmp_path / "e.png")
+    np.testing.assert_allclose(dark.points, bright.points)
+    assert dark.info.inverted and dark.info.threshold == 125.0 and dark.info.border == ()
+    assert not bright.info.inverted and bright.info.method == "two-level"
 
 
 MPEG7_WARNINGS = {
@@ -259,14 +274,21 @@ def test_mpeg7_class(mpeg7_dir, name):
     assert len(paths) == 20
     for path in paths:
         expected = MPEG7_WARNINGS.get(path.name)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ShapeWarning)
+            c = contour_from_file(path)
+        # Border contact and pieces split off by the (size-relative) blur are flagged too.
+        flagged = ("touches the image border", "extra piece")
+        repairs = [str(w.message) for w in caught if not any(f in str(w.message) for f in flagged)]
         if expected:
-            with pytest.warns(ShapeWarning, match=expected):
-                c = contour_from_file(path, allow_border=True)
+            assert len(repairs) == 1 and expected in repairs[0], (path.name, repairs)
         else:
-            c = contour_from_file(path, allow_border=True)
+            assert repairs == [], (path.name, repairs)
+        touching = any("touches the image border" in str(w.message) for w in caught)
+        assert bool(c.info.border) == touching, path.name
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ShapeWarning)
-            mask = clean_mask(read_mask(path), allow_border=True)
+            mask = clean_mask(read_mask(path))
         assert c.source == str(path) and c.area > 0 and c.n_points > 100
         rc = image_coords_from_points(c.points, image_shape=mask.shape)
         assert rc.min() > -1 and rc[:, 0].max() < mask.shape[0] and rc[:, 1].max() < mask.shape[1]

@@ -7,7 +7,15 @@ from hypothesis import strategies as st
 from PIL import Image
 
 from planargrasp.errors import InputError, ShapeWarning
-from planargrasp.shape.images import Silhouette, binomial_kernel, blur_mask, clean_mask, read_mask
+from planargrasp.shape.images import mask_from_file, mask_from_gray, read_mask
+from planargrasp.shape.masks import (
+    Silhouette,
+    binomial_kernel,
+    blur_mask,
+    blur_order_for_size,
+    border_sides,
+    clean_mask,
+)
 
 
 @pytest.fixture
@@ -87,11 +95,64 @@ def test_read_mask_jpeg_noise(tmp_path, shape_mask):
 
 
 def test_read_mask_threshold(tmp_path):
-    gray = np.array([[0, 10, 20], [30, 40, 50]], np.uint8)
+    gray = np.zeros((6, 6), np.uint8)
+    gray[1:5, 1:5] = [[0, 10, 20, 30]] * 2 + [[40, 50, 60, 70]] * 2
     Image.fromarray(gray).save(tmp_path / "g.png")
-    np.testing.assert_array_equal(read_mask(tmp_path / "g.png"), gray > 25)
-    np.testing.assert_array_equal(read_mask(tmp_path / "g.png", threshold=35), gray > 35)
+    mask, info = mask_from_file(tmp_path / "g.png", threshold=35)
+    np.testing.assert_array_equal(mask, gray > 35)
+    assert (info.threshold, info.method, info.polarity, info.gray_range) == (
+        35.0, "given", "bright", (0.0, 70.0)
+    )  # fmt: skip
     np.testing.assert_array_equal(read_mask(str(tmp_path / "g.png"), threshold=0), gray > 0)
+    # A many-level image: Otsu's threshold (skimage), reported.
+    from skimage.filters import threshold_otsu
+
+    mask, info = mask_from_file(tmp_path / "g.png")
+    assert info.method == "otsu" and info.threshold == pytest.approx(
+        threshold_otsu(gray.astype(float))
+    )
+    np.testing.assert_array_equal(mask, gray > threshold_otsu(gray))
+
+
+def test_two_level_threshold_is_midway(tmp_path, shape_mask):
+    Image.fromarray(shape_mask.astype(np.uint8) * 200 + 20).save(tmp_path / "m.png")
+    mask, info = mask_from_file(tmp_path / "m.png")
+    np.testing.assert_array_equal(mask, shape_mask)
+    assert (info.method, info.threshold, info.polarity, info.polarity_from) == (
+        "two-level", 120.0, "bright", "auto"
+    )  # fmt: skip
+    assert info.channel == "gray" and info.image_shape == shape_mask.shape and not info.inverted
+
+
+@pytest.mark.parametrize("fmt", ["png", "jpg"])
+def test_dark_object_on_bright_background_is_inverted(tmp_path, shape_mask, fmt):
+    Image.fromarray(np.where(shape_mask, 0, 255).astype(np.uint8)).save(tmp_path / f"d.{fmt}")
+    with pytest.warns(ShapeWarning, match=r"d\.\w+: dark object on a bright background \(100%"):
+        mask, info = mask_from_file(tmp_path / f"d.{fmt}")
+    np.testing.assert_array_equal(mask, shape_mask)
+    assert info.polarity == "dark" and info.inverted and info.polarity_from == "auto"
+    assert info.as_dict()["inverted"] is True
+    # Forced polarity: no detection, no warning.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        bright, info = mask_from_file(tmp_path / f"d.{fmt}", polarity="bright")
+        np.testing.assert_array_equal(bright, ~shape_mask)
+        assert info.polarity_from == "given" and not info.inverted
+        dark, _ = mask_from_file(tmp_path / f"d.{fmt}", polarity="dark")
+        np.testing.assert_array_equal(dark, shape_mask)
+
+
+def test_polarity_from_border_majority():
+    """The background is the side holding most border pixels, even if the object touches it."""
+    gray = np.zeros((10, 10))
+    gray[0:6, 2:8] = 1.0  # a bright object covering 6 of the 36 border pixels
+    mask, info = mask_from_gray(gray)
+    assert info.polarity == "bright"
+    np.testing.assert_array_equal(mask, gray > 0.5)
+    with pytest.raises(InputError, match=r"polarity: expected one of \('auto', 'bright', 'dark'\)"):
+        mask_from_gray(gray, polarity="light")
+    with pytest.raises(InputError, match=r"expected a finite 2-D gray image"):
+        mask_from_gray(np.full((3, 3), np.nan))
 
 
 def test_read_mask_missing_file(tmp_path):
@@ -118,9 +179,9 @@ def test_read_mask_constant_empty_full(tmp_path, shape_mask):
     with pytest.raises(InputError, match=r"c\.png: image is constant \(every pixel is 7\)"):
         read_mask(tmp_path / "c.png")
     Image.fromarray(shape_mask.astype(np.uint8) * 255).save(tmp_path / "m.png")
-    with pytest.raises(InputError, match=r"m\.png: empty mask: no pixel above threshold 255"):
+    with pytest.raises(InputError, match=r"m\.png: threshold 255 leaves no object: no pixel is"):
         read_mask(tmp_path / "m.png", threshold=255)
-    with pytest.raises(InputError, match=r"m\.png: mask fills the whole image.*threshold -1"):
+    with pytest.raises(InputError, match=r"m\.png: threshold -1 leaves no background: every"):
         read_mask(tmp_path / "m.png", threshold=-1)
     for bad in (float("nan"), "10", True, [1]):
         with pytest.raises(InputError, match=r"threshold: expected a finite number, got"):
@@ -162,11 +223,16 @@ def test_clean_mask_touching_border(shape_mask):
     m = np.zeros((10, 12), bool)
     m[0:5, 3:9] = True
     with pytest.raises(InputError, match=r"b\.png: object touches the image border \(top\)"):
-        clean_mask(m, source="b.png")
+        clean_mask(m, source="b.png", strict_border=True)
+    with pytest.warns(ShapeWarning, match=r"b\.png: object touches the image border \(top\)"):
+        np.testing.assert_array_equal(clean_mask(m, source="b.png"), m)
     m[4:10, 6:12] = True
-    with pytest.raises(InputError, match=r"\(top, bottom, right\).*allow_border=True"):
-        clean_mask(m)
-    np.testing.assert_array_equal(clean_mask(m, allow_border=True), m)
+    assert border_sides(m) == ("top", "bottom", "right")
+    with pytest.raises(InputError, match=r"\(top, bottom, right\).*strict_border=True"):
+        clean_mask(m, strict_border=True)
+    with pytest.warns(ShapeWarning, match=r"\(top, bottom, right\).*--strict-border"):
+        np.testing.assert_array_equal(clean_mask(m), m)
+    assert border_sides(shape_mask) == ()
 
 
 def test_clean_mask_too_small():
@@ -221,12 +287,14 @@ def test_binomial_kernel_bad_order(order):
         binomial_kernel(order)
 
 
-@pytest.mark.parametrize("order", [0, 1, 2, 3, 4, 7, 10])
+@pytest.mark.parametrize("order", [0, 1, 2, 3, 4, 7, 10, 12, 16])
 def test_blur_mask(shape_mask, order):
     sil = blur_mask(shape_mask, order=order, source="s")
     assert isinstance(sil, Silhouette) and sil.source == "s" and sil.shape == (20, 24)
-    assert sil.image.shape == (20 + 4 + order, 24 + 4 + order)
-    np.testing.assert_array_equal(sil.offset, [2 + order / 2] * 2)
+    assert sil.order == order and sil.info is None
+    # Cropped to the object's bounding box (rows 4..14, cols 5..18), padded.
+    assert sil.image.shape == (11 + 4 + order, 14 + 4 + order)
+    np.testing.assert_array_equal(sil.offset, np.array([2 + order / 2] * 2) - (4, 5))
     # mass is kept, the border is background, values stay in [0, 1]
     np.testing.assert_allclose(sil.image.sum(), shape_mask.sum())
     for edge in (sil.image[:2], sil.image[-2:], sil.image[:, :2], sil.image[:, -2:]):
@@ -242,16 +310,45 @@ def test_blur_mask(shape_mask, order):
 
 def test_blur_mask_order_0_is_padded_mask(shape_mask):
     sil = blur_mask(shape_mask, order=0)
-    np.testing.assert_array_equal(sil.image, np.pad(shape_mask, 2).astype(float))
+    np.testing.assert_array_equal(sil.image, np.pad(shape_mask[4:15, 5:19], 2).astype(float))
 
 
 def test_blur_mask_is_separable_binomial(shape_mask):
     sil = blur_mask(shape_mask, order=2)
     k = binomial_kernel(2)
-    expected = np.pad(shape_mask.astype(float), 2 + 2)
+    expected = np.pad(shape_mask[4:15, 5:19].astype(float), 2 + 2)
     for axis in (0, 1):
         expected = np.apply_along_axis(lambda v: np.convolve(v, k, mode="valid"), axis, expected)
     np.testing.assert_allclose(sil.image, expected)
+
+
+@pytest.mark.parametrize("order", [17, 40, 113])
+def test_wide_blur_cut_at_4_sigma_matches_full_binomial(order):
+    m = np.zeros((120, 130), bool)
+    m[20:100, 40:90] = m[50:60, 10:40] = True
+    sil = blur_mask(m, order=order)
+    full = np.pad(m[20:100, 10:90].astype(float), 2 + order)
+    for axis in (0, 1):
+        full = np.apply_along_axis(
+            lambda v: np.convolve(v, binomial_kernel(order), mode="valid"), axis, full
+        )
+    shift = (2 + order / 2) - (sil.offset[0] + 20)  # rows of `full` beyond the cut kernel
+    assert shift == int(shift) and shift == (2 + order / 2) - (sil.offset[1] + 10)
+    k = int(shift)
+    crop = full[k : k + sil.image.shape[0], k : k + sil.image.shape[1]]
+    np.testing.assert_allclose(sil.image, crop, atol=1e-4)
+    assert sil.image.min() >= 0 and sil.image.max() <= 1 + 1e-12 and not sil.image[:2].any()
+    np.testing.assert_allclose(sil.image.sum(), m.sum())
+
+
+def test_blur_order_for_size_scales_with_area(shape_mask):
+    assert blur_order_for_size(150**2) == 4 and blur_order_for_size(300**2) == 16
+    assert blur_order_for_size(75**2) == 1 and blur_order_for_size(10) == 1
+    sil = blur_mask(np.kron(shape_mask, np.ones((30, 30), bool)), order=None)
+    assert sil.order == blur_order_for_size(shape_mask.sum() * 900) == 15
+    for bad in (0, -1.0, float("nan")):
+        with pytest.raises(InputError, match="n_pixels: expected a positive pixel count"):
+            blur_order_for_size(bad)
 
 
 def test_blur_mask_bad_order(shape_mask):
@@ -263,24 +360,27 @@ WARNED = {"apple-9.png", "Bone-12.png", "cup-7.png", "cup-8.png"}
 WARNED |= {"fork-6.png", "fork-9.png", "fork-10.png", "fork-13.png"}
 
 
-def test_mpeg7_border(mpeg7_dir):
-    """The images the README names warn as documented; a refused image is refused for the border.
-
-    The folder holds 60 MPEG-7 classes: many silhouettes touch the border (all the Bones do), so
-    only the noted classes are checked for their warnings.
-    """
-    touching = set()
+def test_mpeg7_border_and_polarity(mpeg7_dir):
+    """Every image reads and cleans with default options; the strict border check refuses
+    exactly the images whose object touches the border; only rat-09 is inverted."""
+    touching, inverted = set(), set()
     for path in sorted(mpeg7_dir.glob("*.png")):
-        mask = read_mask(path)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ShapeWarning)
-            try:
-                clean_mask(mask, source=str(path))
-            except InputError as exc:
-                assert "touches the image border" in str(exc) or "whole image" in str(exc)
-                touching.add(path.name)
-                continue
+            mask, info = mask_from_file(path)
+            clean = clean_mask(mask, source=str(path))
+        messages = [str(w.message) for w in caught]
+        if info.inverted:
+            inverted.add(path.name)
+        if border_sides(clean):
+            touching.add(path.name)
+            assert any("touches the image border" in m for m in messages), path.name
+            with warnings.catch_warnings(), pytest.raises(InputError, match="touches the"):
+                warnings.simplefilter("ignore", ShapeWarning)
+                clean_mask(mask, source=str(path), strict_border=True)
         if path.name in WARNED:
-            assert any(issubclass(w.category, ShapeWarning) for w in caught), path.name
+            assert any("component" in m or "hole" in m for m in messages), path.name
+        assert info.method in ("two-level", "otsu") and 0 < info.threshold < 255
     bones = {p.name for p in mpeg7_dir.glob("Bone-*.png")}
     assert len(bones) == 20 and bones <= touching
+    assert inverted == {"rat-09.png"}

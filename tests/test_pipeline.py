@@ -7,7 +7,7 @@ from skimage.transform import rescale, rotate
 
 from planargrasp.shape.classes import align_spline, fit_contour
 from planargrasp.shape.contour import contour_from_image
-from planargrasp.shape.images import blur_mask, clean_mask
+from planargrasp.shape.masks import blur_mask, clean_mask
 from planargrasp.shape.outlines import render_ellipse
 from planargrasp.shape.synthetic import bottle_mask
 
@@ -22,8 +22,9 @@ def test_rendered_ellipses_fit_to_a_fraction_of_a_pixel(a, b, angle):
     size = int(2 * a + 40)
     mask = render_ellipse(a, b, angle=angle, image_size=size)
     spline, report = spline_from_mask(mask)
-    # The spline follows its boundary chain to a small fraction of a pixel ...
-    assert report.max_error < 0.25 and report.rms_error < 0.08
+    # The spline follows its boundary chain to a fraction of a pixel (its knots are about
+    # sqrt(area) / 20 apart, so it smooths the chain's pixel steps) ...
+    assert report.max_error < 0.5 and report.rms_error < 0.15
     # ... and the true ellipse: distance to a dense sampling of it (spacing < 0.01 px).
     c = np.array([(size - 1) / 2, (size - 1) / 2])
     t = np.linspace(0, 2 * np.pi, 200_000, endpoint=False)

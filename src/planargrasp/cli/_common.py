@@ -25,7 +25,11 @@ POINT_SUFFIXES = (".csv", ".npy", ".json")
 
 def add_fit_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--blur", type=int_arg("--blur", minimum=0), default=4, help="binomial blur order"
+        "--blur",
+        type=int_arg("--blur", minimum=0),
+        default=None,
+        help="binomial blur order in pixels (default: relative to the object's size,"
+        " sigma = sqrt(object pixels) / 150 px, so results do not depend on the resolution)",
     )
     p.add_argument(
         "--n-ctrl",
@@ -41,9 +45,24 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         help="length of one pixel in your units",
     )
     p.add_argument(
-        "--allow-border",
+        "--threshold",
+        type=float_arg("--threshold"),
+        default=None,
+        help="gray level splitting object and background (default: midway for two-level"
+        " masks, Otsu's threshold for photos)",
+    )
+    p.add_argument(
+        "--polarity",
+        choices=("auto", "bright", "dark"),
+        default="auto",
+        help="is the object the bright or the dark part? (default: auto, the background is"
+        " the side covering most of the image border; inverting is reported)",
+    )
+    p.add_argument(
+        "--strict-border",
         action="store_true",
-        help="accept objects touching the image border (outside = background)",
+        help="refuse objects touching the image border (default: accept them, outside ="
+        " background, flagged in the output)",
     )
 
 
@@ -60,7 +79,9 @@ def load_images_as_class(args: argparse.Namespace) -> list:
             n_ctrl=args.n_ctrl,
             smoothing=args.smoothing,
             pixel_size=args.pixel_size,
-            allow_border=args.allow_border,
+            threshold=args.threshold,
+            polarity=args.polarity,
+            strict_border=args.strict_border,
         )
 
 

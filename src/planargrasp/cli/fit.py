@@ -6,12 +6,16 @@ import argparse
 import json
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options
 from planargrasp.cli.outputs import atomic_output
 from planargrasp.errors import InputError, ShapeWarning
+
+if TYPE_CHECKING:
+    from planargrasp.shape.images import MaskInfo
 
 __all__ = ["add_parser"]
 
@@ -30,10 +34,14 @@ def _fit_one(path: str, args: argparse.Namespace) -> dict:
             contour = contour_from_file(
                 path,
                 blur_order=args.blur,
+                threshold=args.threshold,
+                polarity=args.polarity,
                 pixel_size=args.pixel_size,
-                allow_border=args.allow_border,
+                strict_border=args.strict_border,
             )
-    spline, report = fit_contour(contour, n_ctrl=args.n_ctrl, smoothing=args.smoothing)
+    spline, report = fit_contour(
+        contour, n_ctrl=args.n_ctrl, smoothing=args.smoothing, max_error=args.pixel_size
+    )
     evals, evecs = np.linalg.eigh(spline.second_moment)
     matrix, _ = align_transform(spline, scale="none")
     axis = matrix[0]
@@ -48,10 +56,19 @@ def _fit_one(path: str, args: argparse.Namespace) -> dict:
         "principal_axis": axis.tolist(),
         "axis_angle": float(np.arctan2(axis[1], axis[0])),
         "second_moment_eigenvalues": evals[::-1].tolist(),
+        **_read_fields(contour.info),
         "warnings": [str(w.message) for w in caught if issubclass(w.category, ShapeWarning)],
         "_contour": contour,
         "_spline": spline,
     }
+
+
+def _read_fields(info: MaskInfo | None) -> dict:
+    """How an image was read (polarity, threshold, border); None values for point lists."""
+    keys = ("polarity", "inverted", "threshold", "threshold_method", "border")
+    fields = dict.fromkeys(keys) if info is None else {k: info.as_dict()[k] for k in keys}
+    fields["touches_border"] = bool(fields["border"])
+    return fields
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
@@ -62,7 +79,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         )
     if args.plot:
         from planargrasp.report.plot import plot_fit
-        from planargrasp.shape.images import clean_mask, read_mask
+        from planargrasp.shape.images import read_mask
+        from planargrasp.shape.masks import clean_mask
 
         with atomic_output(args.plot) as tmp:
             import matplotlib
@@ -78,7 +96,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", ShapeWarning)
                     mask = clean_mask(
-                        read_mask(res["file"]), source=res["file"], allow_border=args.allow_border
+                        read_mask(res["file"], threshold=args.threshold, polarity=args.polarity),
+                        source=res["file"],
                     )
                 plot_fit(mask, res["_contour"], res["_spline"], ax=ax, pixel_size=args.pixel_size)
                 ax.set_title(Path(res["file"]).name)

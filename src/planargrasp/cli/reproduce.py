@@ -27,7 +27,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             rng=args.seed,
             progress=not args.no_progress,
             netcdf=not args.no_netcdf,
-            allow_border=args.allow_border,
+            strict_border=args.strict_border,
         )
     source = args.data if args.data else "built-in synthetic classes"
     print(f"reproduce on {source}: report in {Path(args.out) / 'report.md'}")
@@ -60,8 +60,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-netcdf", action="store_true", help="do not write the maps as NetCDF")
     p.add_argument(
-        "--allow-border",
+        "--strict-border",
         action="store_true",
-        help="accept objects touching the image border (outside = background)",
+        help="refuse objects touching the image border (default: accept them, outside ="
+        " background, with a warning)",
     )
     p.set_defaults(func=_cmd_reproduce)

@@ -75,7 +75,7 @@ def _load(
     workdir: Path,
     rng: np.random.Generator,
     *,
-    allow_border: bool = False,
+    strict_border: bool = False,
 ) -> list[Any]:
     import warnings
 
@@ -90,7 +90,7 @@ def _load(
         folder = Path(data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)  # holes filled, specks dropped: expected
-        return load_class(folder, name, allow_border=allow_border)
+        return load_class(folder, name, strict_border=strict_border)
 
 
 def _checks(
@@ -189,7 +189,7 @@ def reproduce(
     progress: ProgressCallback | bool | None = None,
     dpi: int = 80,
     netcdf: bool = True,
-    allow_border: bool = False,
+    strict_border: bool = False,
 ) -> dict[str, Any]:
     """Run the paper's experiments and write ``report.md``, figures, maps and ``results.json``.
 
@@ -218,9 +218,9 @@ def reproduce(
         ``progress(stage, done, total)`` after each step, or True for a tqdm bar (stderr).
     dpi : int
         Resolution of the PNG figures.
-    allow_border : bool
-        Accept silhouettes that touch the image border (MPEG-7 ``Bone``), the outside taken
-        as background.
+    strict_border : bool
+        Refuse silhouettes that touch the image border; default: accept them (MPEG-7
+        ``Bone``), the outside taken as background.
     netcdf : bool
         Write the maps as NetCDF (about 15 MB per class at ``resolution=180``).
 
@@ -255,7 +255,7 @@ def reproduce(
                     name,
                     Path(tmp),
                     shape_rng,
-                    allow_border=allow_border,
+                    strict_border=strict_border,
                 )
                 steps.step(f"{name}: {len(shapes)} shapes")
                 axis = class_axis(shapes)
@@ -322,13 +322,14 @@ def _fit_panel(shape: Any, ax: Any) -> None:
     from planargrasp.errors import ShapeWarning
     from planargrasp.report.plot import plot_fit
     from planargrasp.shape.contour import contour_from_file
-    from planargrasp.shape.images import clean_mask, read_mask
+    from planargrasp.shape.images import read_mask
+    from planargrasp.shape.masks import clean_mask
 
-    # The shape loaded already: its image passed the border check or the caller allowed it.
+    # The shape loaded already: its image passed the border check, so no strict_border here.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)
-        mask = clean_mask(read_mask(shape.source), source=shape.source, allow_border=True)
-        contour = contour_from_file(shape.source, pixel_size=shape.pixel_size, allow_border=True)
+        mask = clean_mask(read_mask(shape.source), source=shape.source)
+        contour = contour_from_file(shape.source, pixel_size=shape.pixel_size)
     spline = shape.spline.transformed(shape.matrix, shape.offset)
     plot_fit(mask, contour, spline, pixel_size=shape.pixel_size, ax=ax)
     ax.set_title(

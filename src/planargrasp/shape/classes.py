@@ -20,11 +20,11 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from PIL import Image
 
 from planargrasp.errors import InputError
 from planargrasp.shape.contour import Contour, contour_from_file, image_coords_from_points
 from planargrasp.shape.fit import FitReport, fit_closed_spline
+from planargrasp.shape.images import MaskInfo
 from planargrasp.shape.spline import ClosedBSpline
 
 __all__ = [
@@ -35,9 +35,12 @@ __all__ = [
     "class_files",
     "fit_contour",
     "load_class",
+    "n_ctrl_for_contour",
 ]
 
 SCALES = ("eigen", "area", "none")
+KNOTS_PER_SIZE = 20.0
+"""``sqrt(area) / knot spacing`` of the default fit, where that spacing exceeds 4 chain points."""
 IMAGE_SUFFIXES = (".png", ".gif", ".bmp", ".tif", ".tiff", ".jpg", ".jpeg")
 
 
@@ -61,6 +64,9 @@ class AlignedShape:
         Shape of the source image, to map points back to (row, col).
     pixel_size : float
         Length of one pixel in source units.
+    info : MaskInfo or None
+        How the image was read: polarity (inverted or not), threshold and method, sides of the
+        border the object touches.
     """
 
     spline: ClosedBSpline
@@ -70,6 +76,7 @@ class AlignedShape:
     source: str | None = None
     image_shape: tuple[int, int] | None = None
     pixel_size: float = 1.0
+    info: MaskInfo | None = None
 
     def to_source(self, points: ArrayLike) -> np.ndarray:
         """Map aligned-frame points ``(..., 2)`` back to the source (x, y) frame."""
@@ -131,13 +138,65 @@ def align_spline(
     return aligned, inv, -inv @ offset
 
 
+def n_ctrl_for_contour(contour: Contour) -> int:
+    """Default number of control points of a contour's spline (size-relative knot spacing).
+
+    Parameters
+    ----------
+    contour : Contour
+        A closed chain.
+
+    Returns
+    -------
+    int
+        ``perimeter / h`` with knot spacing ``h = max(sqrt(area) / KNOTS_PER_SIZE, 4 points)``
+        (4 chain points are about 4 px on image chains), between 8 and 2000. Past the 4-point
+        floor the spacing is a fixed fraction of the object's size, so the same silhouette at
+        twice the resolution gets the same spline (see ``docs/conventions.md``).
+    """
+    by_size = KNOTS_PER_SIZE * contour.length / np.sqrt(contour.area)
+    return int(np.clip(round(min(contour.n_points / 4, by_size)), 8, 2000))
+
+
 def fit_contour(
-    contour: Contour, *, n_ctrl: int | None = None, smoothing: float = 1e-3
+    contour: Contour,
+    *,
+    n_ctrl: int | None = None,
+    smoothing: float = 1e-3,
+    max_error: float | None = None,
 ) -> tuple[ClosedBSpline, FitReport]:
-    """Fit the closed spline of a contour (see `~planargrasp.shape.fit.fit_closed_spline`)."""
-    return fit_closed_spline(
-        contour.points, n_ctrl=n_ctrl, smoothing=smoothing, source=contour.source
-    )
+    """Fit the closed spline of a contour (see `~planargrasp.shape.fit.fit_closed_spline`).
+
+    Parameters
+    ----------
+    contour : Contour
+        The chain.
+    n_ctrl : int, optional
+        Control points; default `n_ctrl_for_contour`.
+    smoothing : float
+        Penalty weight (see `~planargrasp.shape.fit.fit_closed_spline`).
+    max_error : float, optional
+        With the default ``n_ctrl``: while the fit's largest error exceeds this (in the
+        contour's units; `load_class` uses one pixel), refit with twice the control points, up
+        to one per 4 chain points. Thin parts (legs, antlers) need knots finer than the
+        size-relative default; smooth shapes keep it.
+
+    Returns
+    -------
+    spline : ClosedBSpline
+    report : FitReport
+    """
+    refine = n_ctrl is None and max_error is not None
+    if n_ctrl is None:
+        n_ctrl = n_ctrl_for_contour(contour)
+    finest = int(np.clip(round(contour.n_points / 4), 8, 2000))
+    while True:
+        spline, report = fit_closed_spline(
+            contour.points, n_ctrl=n_ctrl, smoothing=smoothing, source=contour.source
+        )
+        if not refine or report.max_error <= max_error or n_ctrl >= finest:
+            return spline, report
+        n_ctrl = min(2 * n_ctrl, finest)
 
 
 def _natural_key(path: Path) -> list[object]:
@@ -172,13 +231,15 @@ def load_class(
     directory: str | os.PathLike[str],
     name: str,
     *,
-    blur_order: int = 4,
+    blur_order: int | None = None,
     n_ctrl: int | None = None,
     smoothing: float = 1e-3,
     scale: Literal["eigen", "area", "none"] = "eigen",
     allow_reflection: bool = False,
     pixel_size: float = 1.0,
-    allow_border: bool = False,
+    threshold: float | None = None,
+    polarity: Literal["auto", "bright", "dark"] = "auto",
+    strict_border: bool = False,
     files: Sequence[str | os.PathLike[str]] | None = None,
 ) -> list[AlignedShape]:
     """Load, fit and align every image of class ``name`` in ``directory``.
@@ -189,38 +250,57 @@ def load_class(
         Folder of silhouettes with MPEG-7 names (``bottle-01.png``, ``key-7.png``).
     name : str
         Class name.
-    blur_order : int
-        Binomial blur order before tracing the boundary.
+    blur_order : int, optional
+        Binomial blur order before tracing the boundary; default relative to each object's
+        size (see `~planargrasp.shape.contour.contour_from_file`).
     n_ctrl, smoothing
-        Spline fit options (see `~planargrasp.shape.fit.fit_closed_spline`).
+        Spline fit options (see :func:`fit_contour`; with the default ``n_ctrl`` the fit is
+        refined until its largest error is at most one pixel).
     scale, allow_reflection
         Alignment options (see :func:`align_transform`).
     pixel_size : float
         Length of one pixel in user units.
-    allow_border : bool
-        Accept objects touching the image border (all MPEG-7 ``Bone`` images do), the outside
-        taken as background.
+    threshold, polarity
+        How images are split into object and background (see
+        `~planargrasp.shape.images.mask_from_file`; default: automatic).
+    strict_border : bool
+        Refuse objects touching the image border. Default: accept them (all MPEG-7 ``Bone``
+        images do), the outside taken as background, with a warning and ``info.border`` set.
     files : sequence of paths, optional
         Explicit files instead of searching ``directory``.
 
     Returns
     -------
     list of AlignedShape
-        In natural file order.
+        In natural file order; each with its `MaskInfo`.
     """
     paths = [Path(f) for f in files] if files is not None else class_files(directory, name)
     shapes = []
     for path in paths:
         contour = contour_from_file(
-            path, blur_order=blur_order, pixel_size=pixel_size, allow_border=allow_border
+            path,
+            blur_order=blur_order,
+            threshold=threshold,
+            polarity=polarity,
+            pixel_size=pixel_size,
+            strict_border=strict_border,
         )
-        spline, report = fit_contour(contour, n_ctrl=n_ctrl, smoothing=smoothing)
+        spline, report = fit_contour(
+            contour, n_ctrl=n_ctrl, smoothing=smoothing, max_error=pixel_size
+        )
         aligned, inv, inv_offset = align_spline(
             spline, scale=scale, allow_reflection=allow_reflection
         )
-        with Image.open(path) as img:
-            image_shape = (img.height, img.width)
         shapes.append(
-            AlignedShape(aligned, inv, inv_offset, report, str(path), image_shape, pixel_size)
+            AlignedShape(
+                aligned,
+                inv,
+                inv_offset,
+                report,
+                str(path),
+                contour.info.image_shape,
+                pixel_size,
+                contour.info,
+            )
         )
     return shapes

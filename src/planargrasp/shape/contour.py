@@ -10,14 +10,16 @@ from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import Literal
 
 import numpy as np
 from skimage import measure
 
 from planargrasp.errors import InputError, ShapeWarning
-from planargrasp.shape.images import Silhouette, blur_mask, clean_mask, read_mask
+from planargrasp.shape.images import MaskInfo, mask_from_file
+from planargrasp.shape.masks import Silhouette, blur_mask, border_sides, clean_mask
 
 __all__ = [
     "Contour",
@@ -40,10 +42,13 @@ class Contour:
         to validate and orient arbitrary polygons.
     source : str or None
         Where the points came from (file name), for messages.
+    info : MaskInfo or None
+        How the image was read (polarity, threshold, border), for contours traced from one.
     """
 
     points: np.ndarray
     source: str | None = None
+    info: MaskInfo | None = None
 
     def __post_init__(self) -> None:
         p = np.array(self.points, dtype=float)
@@ -139,8 +144,8 @@ def contour_from_image(
     Parameters
     ----------
     image : Silhouette or (H, W) array_like of float
-        A :class:`~planargrasp.shape.images.Silhouette` from
-        :func:`~planargrasp.shape.images.blur_mask`
+        A :class:`~planargrasp.shape.masks.Silhouette` from
+        :func:`~planargrasp.shape.masks.blur_mask`
         (points come out in the frame of the original, unpadded mask), or a plain gray image
         that is below ``level`` all along its border.
     level
@@ -162,8 +167,9 @@ def contour_from_image(
         When the level set has other pieces outside holes (blur split the object); they are
         dropped.
     """
+    info = None
     if isinstance(image, Silhouette):
-        arr, offset, shape = image.image, image.offset, image.shape
+        arr, offset, shape, info = image.image, image.offset, image.shape, image.info
         source = source if source is not None else image.source
     else:
         arr = np.asarray(image, dtype=float)
@@ -183,7 +189,7 @@ def contour_from_image(
     if not closed:
         raise InputError(
             f"no closed boundary at level {level:g}: the object reaches the image border;"
-            " expected background all around (pad the image, or use images.blur_mask())",
+            " expected background all around (pad the image, or use masks.blur_mask())",
             source=source,
         )
     areas = np.array([_signed_area(c) for c in closed])
@@ -202,42 +208,48 @@ def contour_from_image(
     points = points_from_image_coords(rc, image_shape=shape, pixel_size=pixel_size)
     if _signed_area(points) < 0:
         points = np.roll(points[::-1], 1, axis=0)
-    return Contour(points, source=source)
+    return Contour(points, source=source, info=info)
 
 
 def contour_from_file(
     path: str | os.PathLike[str],
     *,
-    blur_order: int = 4,
+    blur_order: int | None = None,
     threshold: float | None = None,
+    polarity: Literal["auto", "bright", "dark"] = "auto",
     level: float = 0.5,
     pixel_size: float = 1.0,
-    allow_border: bool = False,
+    strict_border: bool = False,
 ) -> Contour:
     """Outer boundary of the object in an image file: read, clean, blur, trace.
 
     Parameters
     ----------
     path
-        Image file (see :func:`~planargrasp.shape.images.read_mask`).
+        Image file (see :func:`~planargrasp.shape.images.mask_from_file`).
     blur_order
-        Binomial blur order (see :func:`~planargrasp.shape.images.binomial_kernel`).
-    threshold, allow_border
-        Passed to :func:`~planargrasp.shape.images.read_mask` and
-        :func:`~planargrasp.shape.images.clean_mask`.
+        Binomial blur order (see :func:`~planargrasp.shape.masks.binomial_kernel`). Default:
+        relative to the object's size (:func:`~planargrasp.shape.masks.blur_order_for_size`),
+        so the result does not depend on the image's resolution.
+    threshold, polarity
+        Passed to :func:`~planargrasp.shape.images.mask_from_file`.
+    strict_border
+        Passed to :func:`~planargrasp.shape.masks.clean_mask`: refuse objects touching the
+        image border (default: accept them, with a warning and ``info.border`` set).
     level, pixel_size
         Passed to :func:`contour_from_image`.
 
     Returns
     -------
     Contour
-        With ``source == str(path)``; points in the original image's frame.
+        With ``source == str(path)``, points in the original image's frame, and ``info`` saying
+        how the image was read (its ``border`` lists the sides the object touches).
     """
     source = os.fspath(path)
-    mask = clean_mask(
-        read_mask(path, threshold=threshold), allow_border=allow_border, source=source
-    )
-    silhouette = blur_mask(mask, order=blur_order, source=source)
+    mask, info = mask_from_file(path, threshold=threshold, polarity=polarity)
+    mask = clean_mask(mask, strict_border=strict_border, source=source)
+    info = replace(info, border=border_sides(mask))
+    silhouette = blur_mask(mask, order=blur_order, source=source, info=info)
     return contour_from_image(silhouette, level=level, pixel_size=pixel_size, source=source)
 
 

@@ -1,7 +1,19 @@
 """Silhouette images: read a file into a boolean mask, clean it, blur it (paper, Section IV-A).
 
-The object is the *bright* part of the image. A mask is a boolean ``(H, W)`` array indexed
-``[row, col]``; :func:`blur_mask` returns a :class:`Silhouette`, a padded float image whose
+Reading (:func:`mask_from_file`, :func:`mask_from_gray`) splits the gray image at a threshold
+and decides which side is the object:
+
+* **threshold**: an image with two gray levels (a mask: 0/1, 0/255, palette, 16-bit) is split
+  midway between them; any other image (a gray or colour photo, a JPEG) at Otsu's threshold
+  (:func:`skimage.filters.threshold_otsu`); ``threshold=`` overrides both.
+* **polarity**: ``"auto"`` takes the side that covers most of the image's border pixels as the
+  background, so a dark object on a bright background is inverted (with a
+  :class:`~planargrasp.errors.ShapeWarning`); ``"bright"`` or ``"dark"`` forces it.
+
+What was done is kept in a :class:`MaskInfo` (polarity, threshold, method, sides of the border
+the object touches), carried by :class:`Silhouette` and the contours and shapes built from it.
+A mask is a boolean ``(H, W)`` array indexed ``[row, col]``; :func:`blur_mask` returns a
+:class:`Silhouette`, the blurred object cropped to its bounding box and padded, whose
 ``offset`` maps its pixels back to the mask: ``original (row, col) = blurred (row, col) - offset``.
 """
 
@@ -9,39 +21,102 @@ from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Literal
 
 import numpy as np
 from PIL import Image, UnidentifiedImageError
-from scipy import ndimage
 
 from planargrasp.errors import InputError, ShapeWarning
 
-__all__ = ["Silhouette", "binomial_kernel", "blur_mask", "clean_mask", "read_mask"]
+__all__ = ["POLARITIES", "MaskInfo", "mask_from_file", "mask_from_gray", "read_mask"]
 
-MIN_PIXELS = 16
-"""Smallest object accepted by :func:`clean_mask`, in pixels."""
-MIN_EXTENT = 4
-"""Smallest height and width of the object's bounding box accepted by :func:`clean_mask`."""
-_MARGIN = 2  # background rows/cols kept around the blurred object's support
+POLARITIES = ("auto", "bright", "dark")
 _NATIVE_MODES = ("1", "L", "LA", "RGB", "RGBA", "I", "F")  # Pillow modes read without conversion
+_LUMA = np.array([0.299, 0.587, 0.114])
 
 
-def read_mask(path: str | os.PathLike[str], *, threshold: float | None = None) -> np.ndarray:
-    """Read an image file (PNG, GIF, BMP, TIFF, JPEG, ...) into a foreground mask.
+@dataclass(frozen=True)
+class MaskInfo:
+    """How an image was turned into a mask (for messages and outputs).
+
+    Attributes
+    ----------
+    polarity : {"bright", "dark"}
+        The object's tone in the image: ``"dark"`` means the image was inverted.
+    polarity_from : {"auto", "given"}
+        Detected from the border pixels, or given by the caller.
+    threshold : float
+        Gray level that splits object and background (in the file's gray units: 0..255 for
+        8-bit, 0..65535 for 16-bit).
+    method : {"two-level", "otsu", "given"}
+        Midway between the two gray levels of a mask, Otsu's threshold, or given.
+    channel : {"gray", "alpha"}
+        The luma of the pixels, or their alpha when it varies.
+    gray_range : tuple of float
+        Smallest and largest gray value.
+    image_shape : tuple of int
+        The image's (H, W).
+    border : tuple of str
+        Sides of the image (``"top"``, ``"bottom"``, ``"left"``, ``"right"``) that the cleaned
+        object touches; empty when it has background all around (set by
+        :func:`~planargrasp.shape.contour.contour_from_file`).
+    """
+
+    polarity: Literal["bright", "dark"]
+    polarity_from: Literal["auto", "given"]
+    threshold: float
+    method: Literal["two-level", "otsu", "given"]
+    channel: Literal["gray", "alpha"]
+    gray_range: tuple[float, float]
+    image_shape: tuple[int, int]
+    border: tuple[str, ...] = ()
+
+    @property
+    def inverted(self) -> bool:
+        """True when the object is the dark part of the image."""
+        return self.polarity == "dark"
+
+    def as_dict(self) -> dict[str, object]:
+        """The fields as plain JSON-ready values (lists for tuples, ``inverted`` added)."""
+        return {
+            "polarity": self.polarity,
+            "polarity_from": self.polarity_from,
+            "inverted": self.inverted,
+            "threshold": self.threshold,
+            "threshold_method": self.method,
+            "channel": self.channel,
+            "gray_range": list(self.gray_range),
+            "image_shape": list(self.image_shape),
+            "border": list(self.border),
+        }
+
+
+def mask_from_file(
+    path: str | os.PathLike[str],
+    *,
+    threshold: float | None = None,
+    polarity: Literal["auto", "bright", "dark"] = "auto",
+) -> tuple[np.ndarray, MaskInfo]:
+    """Read an image file (PNG, GIF, BMP, TIFF, JPEG, ...) into an object mask.
 
     Parameters
     ----------
     path
         Image file readable by Pillow. Multi-frame files use their first frame.
     threshold
-        Foreground is ``gray > threshold``. Default: midway between the smallest and largest gray
-        value, so 0/1 and 0/255 masks both work and JPEG noise does not matter.
+        Gray level splitting object and background. Default: midway for two-level images,
+        Otsu's threshold otherwise (see the module docstring).
+    polarity
+        ``"auto"`` (the background is the side covering most of the border), ``"bright"``
+        (object brighter than the threshold) or ``"dark"``.
 
     Returns
     -------
     mask : (H, W) bool ndarray
-        True on the object (the bright pixels).
+        True on the object.
+    info : MaskInfo
+        Polarity, threshold and method used.
 
     Notes
     -----
@@ -49,10 +124,16 @@ def read_mask(path: str | os.PathLike[str], *, threshold: float | None = None) -
     (or palette transparency) varies is read from its alpha alone: the opaque part is the
     object, whatever its colour (e.g. a black shape on a transparent canvas).
 
+    Warns
+    -----
+    ShapeWarning
+        When ``polarity="auto"`` inverted the image (a dark object on a bright background).
+
     Raises
     ------
     InputError
-        Missing, unreadable or truncated file, constant image, empty or full mask.
+        Missing, unreadable or truncated file, constant image, a threshold that leaves no object
+        or no background, a bad ``polarity``.
     """
     source = os.fspath(path)
     if not os.path.isfile(source):
@@ -60,237 +141,135 @@ def read_mask(path: str | os.PathLike[str], *, threshold: float | None = None) -
     try:
         with Image.open(source) as img:
             img.load()
-            gray = _gray_from_image(img)
+            gray, channel = _gray_from_image(img)
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError, EOFError) as exc:
         raise InputError(
             f"cannot read image (expected PNG, GIF, BMP, TIFF or JPEG; got a corrupted, truncated"
             f" or non-image file: {exc})",
             source=source,
         ) from None
-    lo, hi = float(gray.min()), float(gray.max())
-    if threshold is None:
-        if lo == hi:
-            raise InputError(f"image is constant (every pixel is {lo:g}); no object", source=source)
-        threshold = (lo + hi) / 2
-    elif not _is_finite_number(threshold):
-        raise InputError(f"expected a finite number, got {threshold!r}", source="threshold")
-    mask = gray > threshold
-    n = int(np.count_nonzero(mask))
-    if n == 0:
-        raise InputError(
-            f"empty mask: no pixel above threshold {threshold:g} (gray range {lo:g}..{hi:g});"
-            " expected a bright object on a dark background",
-            source=source,
-        )
-    if n == mask.size:
-        raise InputError(
-            f"mask fills the whole image: every pixel is above threshold {threshold:g} (gray range"
-            f" {lo:g}..{hi:g}); expected a bright object on a dark background",
-            source=source,
-        )
-    return mask
+    mask, info = mask_from_gray(gray, threshold=threshold, polarity=polarity, source=source)
+    return mask, replace(info, channel=channel)
 
 
-def _gray_from_image(img: Image.Image) -> np.ndarray:
-    """Gray float image of a loaded Pillow image (alpha handled as in :func:`read_mask`)."""
-    if img.mode == "P":
-        img = img.convert("RGBA" if "transparency" in img.info else "RGB")
-    elif img.mode not in _NATIVE_MODES and not img.mode.startswith("I;"):
-        img = img.convert("RGBA" if "A" in img.getbands() else "RGB")
-    a = np.asarray(img, dtype=float)
-    if a.ndim == 2:
-        return a
-    if img.mode in ("LA", "RGBA") and a[..., -1].min() < a[..., -1].max():
-        return a[..., -1]
-    return a[..., 0] if img.mode == "LA" else a[..., :3] @ np.array([0.299, 0.587, 0.114])
-
-
-def clean_mask(
-    mask: np.ndarray, *, allow_border: bool = False, source: str | None = None
+def read_mask(
+    path: str | os.PathLike[str],
+    *,
+    threshold: float | None = None,
+    polarity: Literal["auto", "bright", "dark"] = "auto",
 ) -> np.ndarray:
-    """Keep the largest object of a mask and fill its holes.
+    """The mask of :func:`mask_from_file`, without its :class:`MaskInfo`.
 
     Parameters
     ----------
-    mask : (H, W) array_like of bool or 0/1
-        Foreground mask, e.g. from :func:`read_mask`.
-    allow_border
-        If False (default), an object touching the image border is an error, since its boundary
-        would be cut there. If True the outside of the image counts as background (the boundary
-        then runs along the image edge; :func:`blur_mask` pads the image).
-    source
-        Name used in messages (file name).
+    path, threshold, polarity
+        See :func:`mask_from_file`.
 
     Returns
     -------
     mask : (H, W) bool ndarray
-        One 4-connected object without holes.
-
-    Warns
-    -----
-    ShapeWarning
-        When other components were dropped (pixels touching only at a corner are separate
-        components) or holes were filled (a hole is a background region, 8-connected, that does
-        not reach the border).
-
-    Raises
-    ------
-    InputError
-        Not a 2-D 0/1 mask, empty or full mask, object on the border, object too small (fewer
-        than ``MIN_PIXELS`` pixels or a bounding box under ``MIN_EXTENT`` pixels).
+        True on the object.
     """
-    mask = _check_mask(mask, source)
-    labels, n_comp = ndimage.label(mask)
-    sizes = np.bincount(labels.ravel())[1:]
-    keep = labels == 1 + int(np.argmax(sizes))
-    if n_comp > 1:
-        warnings.warn(
-            f"{_name(source)}dropped {n_comp - 1} extra component(s) ({mask.sum() - sizes.max()}"
-            f" px); kept the largest ({sizes.max()} px)",
-            ShapeWarning,
-            stacklevel=2,
-        )
-    background, _ = ndimage.label(~keep, structure=np.ones((3, 3), bool))
-    outside = np.unique(
-        np.concatenate([background[[0, -1]].ravel(), background[:, [0, -1]].ravel()])
-    )
-    holes = (background > 0) & ~np.isin(background, outside)
-    if holes.any():
-        n_holes = np.unique(background[holes]).size
-        keep |= holes
-        warnings.warn(
-            f"{_name(source)}filled {n_holes} hole(s) ({holes.sum()} px)",
-            ShapeWarning,
-            stacklevel=2,
-        )
-    rows, cols = np.nonzero(keep)
-    height, width = int(np.ptp(rows)) + 1, int(np.ptp(cols)) + 1
-    if rows.size < MIN_PIXELS or min(height, width) < MIN_EXTENT:
-        raise InputError(
-            f"object too small: {rows.size} pixels, bounding box {height} x {width}; expected at"
-            f" least {MIN_PIXELS} pixels and {MIN_EXTENT} x {MIN_EXTENT}",
-            source=source,
-        )
-    edges = {"top": keep[0], "bottom": keep[-1], "left": keep[:, 0], "right": keep[:, -1]}
-    sides = [side for side, pixels in edges.items() if pixels.any()]
-    if sides and not allow_border:
-        raise InputError(
-            f"object touches the image border ({', '.join(sides)}), so its boundary would be cut;"
-            " expected background all around: pad the image, or pass allow_border=True"
-            " (CLI: --allow-border) to treat the outside as background (a dark object on a"
-            " bright background must be inverted)",
-            source=source,
-        )
-    return keep
+    return mask_from_file(path, threshold=threshold, polarity=polarity)[0]
 
 
-def binomial_kernel(order: int) -> np.ndarray:
-    """Binomial smoothing kernel: row ``order`` of Pascal's triangle divided by ``2**order``.
+def mask_from_gray(
+    gray: np.ndarray,
+    *,
+    threshold: float | None = None,
+    polarity: Literal["auto", "bright", "dark"] = "auto",
+    source: str | None = None,
+) -> tuple[np.ndarray, MaskInfo]:
+    """Split a gray image into object and background (see the module docstring).
 
     Parameters
     ----------
-    order
-        Non-negative integer; 0 gives ``[1.0]`` (no blur). The kernel's variance is ``order / 4``.
-
-    Returns
-    -------
-    kernel : (order + 1,) float ndarray
-        Sums to 1.
-
-    Examples
-    --------
-    >>> binomial_kernel(4) * 16
-    array([1., 4., 6., 4., 1.])
-    """
-    if isinstance(order, bool) or not isinstance(order, int | np.integer) or order < 0:
-        raise InputError(f"expected a non-negative integer, got {order!r}", source="order")
-    kernel = np.ones(1)
-    for _ in range(int(order)):
-        kernel = np.convolve(kernel, [0.5, 0.5])
-    return kernel
-
-
-@dataclass(frozen=True, eq=False)
-class Silhouette:
-    """A blurred, padded silhouette image (returned by :func:`blur_mask`).
-
-    Attributes
-    ----------
-    image : (H + 2 * 2 + order, W + 2 * 2 + order) float ndarray
-        Blurred mask, values in [0, 1], zero on its outer two rows and columns. Read-only.
-    offset : (2,) float ndarray
-        (rows, cols) to subtract from a position in ``image`` to get the position in the original
-        mask: ``2 + order / 2`` (a half-integer for odd orders, whose kernel centre lies between
-        pixels).
-    shape : tuple of int
-        The original mask's (H, W).
-    source : str or None
-        Where the mask came from (file name), for messages.
-    """
-
-    image: np.ndarray
-    offset: np.ndarray
-    shape: tuple[int, int]
-    source: str | None = None
-
-
-def blur_mask(mask: np.ndarray, *, order: int = 4, source: str | None = None) -> Silhouette:
-    """Blur a mask with a separable binomial filter, padding it with background.
-
-    Parameters
-    ----------
-    mask : (H, W) array_like of bool or 0/1
-        Object mask, e.g. from :func:`clean_mask`.
-    order
-        Binomial kernel order (see :func:`binomial_kernel`); 0 = no blur.
+    gray : (H, W) array_like of float
+        Gray values (any range), finite.
+    threshold, polarity
+        See :func:`mask_from_file`.
     source
-        Name kept in the result for messages.
+        Name used in messages.
 
     Returns
     -------
-    Silhouette
-        The full convolution of the zero-padded mask: the blurred object never reaches the
-        border, so its half-level boundary is a closed curve.
-
-    Notes
-    -----
-    The kernel is symmetric, so straight edges stay in place at the half level; a curved edge
-    moves inward by about ``sigma**2 * curvature / 2`` (``sigma**2 = order / 4`` px**2), so the
-    half-level outline encloses about ``pixel count - pi * order / 4`` px**2.
+    mask : (H, W) bool ndarray
+        True on the object.
+    info : MaskInfo
+        With ``channel="gray"``.
     """
-    mask = _check_mask(mask, source)
-    kernel = binomial_kernel(order)
-    pad = _MARGIN + order
-    image = np.pad(mask.astype(float), pad)
-    for axis in (0, 1):
-        n = image.shape[axis] - order
-        image = sum(w * image.take(np.arange(k, k + n), axis=axis) for k, w in enumerate(kernel))
-    image.flags.writeable = False
-    offset = np.full(2, _MARGIN + order / 2)
-    offset.flags.writeable = False
-    return Silhouette(image=image, offset=offset, shape=mask.shape, source=source)
-
-
-def _check_mask(mask: np.ndarray, source: str | None) -> np.ndarray:
-    """Validate a mask: 2-D, bool or only 0/1, some but not all pixels set."""
-    a = np.asarray(mask)
-    if a.ndim != 2 or a.dtype.kind not in "biuf":
+    if polarity not in POLARITIES:
+        raise InputError(f"expected one of {POLARITIES}, got {polarity!r}", source="polarity")
+    gray = np.asarray(gray, dtype=float)
+    if gray.ndim != 2 or not np.isfinite(gray).all():
         raise InputError(
-            f"expected a 2-D boolean mask (H, W), got shape {a.shape} dtype {a.dtype}",
-            source=source or "mask",
+            f"expected a finite 2-D gray image (H, W), got shape {gray.shape}",
+            source=source or "gray",
         )
-    if a.dtype.kind != "b":
-        if not np.isin(a, (0, 1)).all():
-            raise InputError(
-                f"expected a mask of 0/1 values, got values in {a.min()}..{a.max()}",
-                source=source or "mask",
+    lo, hi = float(gray.min()), float(gray.max())
+    if threshold is not None:
+        if not _is_finite_number(threshold):
+            raise InputError(f"expected a finite number, got {threshold!r}", source="threshold")
+        method = "given"
+    elif lo == hi:
+        raise InputError(f"image is constant (every pixel is {lo:g}); no object", source=source)
+    elif np.count_nonzero((gray != lo) & (gray != hi)) == 0:
+        threshold, method = (lo + hi) / 2, "two-level"
+    else:
+        from skimage.filters import threshold_otsu
+
+        threshold, method = float(threshold_otsu(gray)), "otsu"
+    above = gray > threshold
+    n = int(np.count_nonzero(above))
+    if n == 0 or n == above.size:
+        side = "no pixel is" if n == 0 else "every pixel is"
+        raise InputError(
+            f"threshold {threshold:g} leaves no {'object' if n == 0 else 'background'}:"
+            f" {side} above it (gray range {lo:g}..{hi:g}); expected an object and a"
+            " background on either side of it",
+            source=source,
+        )
+    polarity_from = "given" if polarity != "auto" else "auto"
+    if polarity == "auto":
+        ring = np.concatenate([above[0], above[-1], above[1:-1, 0], above[1:-1, -1]])
+        bright_border = float(ring.mean())
+        polarity = "dark" if bright_border > 0.5 else "bright"
+        if polarity == "dark":
+            warnings.warn(
+                f"{_name(source)}dark object on a bright background ({bright_border:.0%} of the"
+                f" border pixels are above threshold {threshold:g}): inverted; pass"
+                " polarity='bright' (CLI: --polarity bright) to keep the bright part",
+                ShapeWarning,
+                stacklevel=2,
             )
-        a = a.astype(bool)
-    if not a.any():
-        raise InputError("empty mask: expected some object pixels, got none", source=source)
-    if a.all():
-        raise InputError("mask fills the whole image: expected background around it", source=source)
-    return a
+    mask = ~above if polarity == "dark" else above
+    info = MaskInfo(
+        polarity=polarity,
+        polarity_from=polarity_from,
+        threshold=float(threshold),
+        method=method,
+        channel="gray",
+        gray_range=(lo, hi),
+        image_shape=(int(gray.shape[0]), int(gray.shape[1])),
+    )
+    return mask, info
+
+
+def _gray_from_image(img: Image.Image) -> tuple[np.ndarray, Literal["gray", "alpha"]]:
+    """Gray float image of a loaded Pillow image and its channel (alpha as in `mask_from_file`)."""
+    if img.mode == "P" and "transparency" not in img.info:
+        palette = np.asarray(img.getpalette("RGB"), dtype=float).reshape(-1, 3)
+        return (palette @ _LUMA)[np.asarray(img)], "gray"
+    if img.mode == "P":
+        img = img.convert("RGBA")
+    elif img.mode not in _NATIVE_MODES and not img.mode.startswith("I;"):
+        img = img.convert("RGBA" if "A" in img.getbands() else "RGB")
+    a = np.asarray(img, dtype=float)
+    if a.ndim == 2:
+        return a, "gray"
+    if img.mode in ("LA", "RGBA") and a[..., -1].min() < a[..., -1].max():
+        return a[..., -1], "alpha"
+    return (a[..., 0] if img.mode == "LA" else a[..., :3] @ _LUMA), "gray"
 
 
 def _is_finite_number(value: object) -> bool:
