@@ -2,22 +2,94 @@
 
 Run:  .venv/bin/python benchmarks/bench_fit.py [--data DIR]
 
-The baseline measured in the same run is a pure-NumPy outermost hit against the spline sampled
-as a dense polyline (the brute force the tests check against); the figure of merit is the ratio.
+Loading: images/s of ``load_class`` (read, clean, blur, trace, fit, align) on the 20 MPEG-7 keys
+and bottles, idle and with the other core busy (a busy-loop process); the baseline in the same
+run is the same pipeline with the previous dense spline fit (a dense N x n design matrix and a
+dense solve per iteration, kept below as ``_dense_fit``). Contacts: the baseline is a pure-NumPy
+outermost hit against the spline sampled as a dense polyline (the brute force the tests check
+against); the figure of merit is the ratio.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import warnings
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 
 from _common import default_data_dir, median_time
 from planargrasp.errors import ShapeWarning
 from planargrasp.grasp.contacts import contacts_from_rays, outermost_hit
+from planargrasp.shape import classes
 from planargrasp.shape.classes import load_class
+from planargrasp.shape.fit import FitReport, _project
+from planargrasp.shape.spline import ClosedBSpline, _local_basis
+
+
+def _dense_fit(points, *, n_ctrl=None, smoothing=1e-3, n_iter=2, source=None):
+    """The previous fit (dense design matrix, dense solve per iteration): the baseline."""
+    pts = np.asarray(points, dtype=float)
+    seg = np.linalg.norm(np.diff(pts, axis=0, append=pts[:1]), axis=1)
+    length, n_pts = float(seg.sum()), len(pts)
+    n = n_ctrl or int(np.clip(round(n_pts / 4), 8, 2000))
+    u = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
+    h = length / n
+    d2 = np.roll(np.eye(n), -1, axis=1) - 2 * np.eye(n) + np.roll(np.eye(n), 1, axis=1)
+    penalty = smoothing * (n_pts / n) * (d2.T @ d2)
+    for _ in range(n_iter + 1):
+        i = np.minimum(np.floor(u / h).astype(np.intp), n - 1)
+        a = np.zeros((n_pts, n))
+        rows = np.arange(n_pts)[:, None]
+        np.add.at(a, (rows, (i[:, None] + np.arange(4)) % n), _local_basis(u / h - i, 0))
+        spline = ClosedBSpline(np.linalg.solve(a.T @ a + penalty, a.T @ pts), length)
+        u = _project(spline, pts, u)
+    dist = np.linalg.norm(spline.evaluate(u) - pts, axis=1)
+    return spline, FitReport(float(dist.max()), float(np.sqrt(np.mean(dist**2))), n, n_pts)
+
+
+def _spin() -> None:
+    while True:
+        pass
+
+
+@contextmanager
+def _other_core_busy():
+    proc = multiprocessing.Process(target=_spin, daemon=True)
+    proc.start()
+    try:
+        yield
+    finally:
+        proc.terminate()
+        proc.join()
+
+
+def _loading_rows(data: Path, repeat: int) -> list[tuple[str, str, str]]:
+    rows = []
+    for name in ("key", "bottle"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ShapeWarning)
+            load_class(data, name)  # warm caches (imports)
+            times = {}
+            for busy in (False, True):
+                with _other_core_busy() if busy else nullcontext():
+                    times["new", busy] = median_time(lambda n=name: load_class(data, n), repeat)
+                    with mock.patch.object(classes, "fit_closed_spline", _dense_fit):
+                        times["old", busy] = median_time(lambda n=name: load_class(data, n), repeat)
+        for busy in (False, True):
+            t, t_old = times["new", busy], times["old", busy]
+            what = f"load + fit + align 20 {name}s" + (", other core busy" if busy else "")
+            rate, old = f"{t:.3f} s = {20 / t:.0f} images/s", f"{20 / t_old:.0f} images/s"
+            rows.append((what, rate, f"{t_old / t:.1f}x the dense fit ({old})"))
+        slow = times["new", True] / times["new", False]
+        slow_old = times["old", True] / times["old", False]
+        rows.append(
+            (f"slowdown, other core busy, {name}s", f"{slow:.2f}x", f"dense: {slow_old:.2f}x")
+        )
+    return rows
 
 
 def brute_outermost(poly: np.ndarray, origin: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -39,15 +111,10 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
 
-    rows = []
-    for name in ("bottle", "key"):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ShapeWarning)
-            load_class(args.data, name)  # warm caches (numba, imports)
-            t = median_time(lambda n=name: load_class(args.data, n), args.repeat)
-        rows.append((f"load + fit + align 20 {name}s", f"{t:.2f} s", f"{20 / t:.1f} images/s"))
-
-    spline = load_class(args.data, "bottle")[0].spline
+    rows = _loading_rows(args.data, args.repeat)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ShapeWarning)
+        spline = load_class(args.data, "bottle")[0].spline
     rng = np.random.default_rng(0)
     n = 2_000_000
     theta = rng.uniform(0, 2 * np.pi, n)
