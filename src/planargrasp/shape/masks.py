@@ -41,7 +41,6 @@ BLUR_SIZE_RATIO = 150.0
 a 150 x 150 px object, the median MPEG-7 silhouette (about 170 px); the smaller bottles (73 px)
 get order 1. A stronger blur (ratio 75: order 4 on the bottles) bridges narrow gaps of large
 shapes (the MPEG-7 cup handles)."""
-_DIRECT_BELOW = 12  # kernels shorter than this: NumPy taps; longer: scipy.ndimage.correlate1d
 _MARGIN = 2  # background rows/cols kept around the blurred object's support
 
 
@@ -269,6 +268,8 @@ def blur_mask(
     moves inward by about ``sigma**2 * curvature / 2`` (``sigma**2 = order / 4`` px**2), so the
     half-level outline encloses about ``pixel count - pi * order / 4`` px**2.
     """
+    from scipy.ndimage import correlate1d
+
     mask = _check_mask(mask, source)
     if order is None:
         order = blur_order_for_size(np.count_nonzero(mask))
@@ -283,19 +284,11 @@ def blur_mask(
     top, left = int(rows[0]), int(cols[0])
     pad = _MARGIN + reach
     image = np.pad(mask[top : rows[-1] + 1, left : cols[-1] + 1].astype(float), pad)
-    if reach < _DIRECT_BELOW:
-        for axis in (0, 1):
-            n = image.shape[axis] - reach
-            taps = enumerate(kernel)
-            image = sum(w * image.take(np.arange(k, k + n), axis=axis) for k, w in taps)
-    else:
-        from scipy.ndimage import correlate1d
-
-        start = kernel.size // 2
-        for axis in (0, 1):
-            n = image.shape[axis] - reach
-            full = correlate1d(image, kernel, axis=axis, mode="constant")
-            image = full.take(np.arange(start, start + n), axis=axis)
+    start = kernel.size // 2
+    for axis in (0, 1):
+        n = image.shape[axis] - reach
+        full = correlate1d(image, kernel, axis=axis, mode="constant")
+        image = full.take(np.arange(start, start + n), axis=axis)
     image.flags.writeable = False
     offset = np.full(2, _MARGIN + reach / 2) - (top, left)
     offset.flags.writeable = False
