@@ -35,7 +35,8 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         "--n-ctrl",
         type=int_arg("--n-ctrl", minimum=4),
         default=None,
-        help="control points (default: one per 4 boundary points)",
+        help="control points (default: knots sqrt(area) / 20 apart but at least 4 boundary"
+        " points, doubled until the fit is within one pixel)",
     )
     p.add_argument("--smoothing", type=float_arg("--smoothing", minimum=0.0), default=1e-3)
     p.add_argument(
