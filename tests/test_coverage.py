@@ -13,7 +13,8 @@ import pytest
 from planargrasp.estimators.grid import estimate_grid
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.estimators.result import wilson_interval
-from planargrasp.shape.spline import ClosedBSpline, fit_closed_spline
+from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.affine_space import AffineShapeSpace
 from planargrasp.uncertainty.matching import MatchingErrorModel
 from planargrasp.uncertainty.pca import PCAShapeModel

@@ -28,7 +28,8 @@ import numpy as np
 from planargrasp import __version__
 from planargrasp.errors import InputError
 from planargrasp.shape.classes import AlignedShape
-from planargrasp.shape.spline import ClosedBSpline, FitReport
+from planargrasp.shape.fit import FitReport
+from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.affine_space import AffineShapeSpace
 from planargrasp.uncertainty.matching import MatchingErrorModel
 from planargrasp.uncertainty.pca import PCAShapeModel
@@ -157,7 +158,7 @@ def save_shapes(obj: Stored, path: str | os.PathLike[str]) -> Path:
     --------
     >>> import tempfile, numpy as np
     >>> from planargrasp.shape.outlines import ellipse_points
-    >>> from planargrasp.shape.spline import fit_closed_spline
+    >>> from planargrasp.shape.fit import fit_closed_spline
     >>> ellipse, _ = fit_closed_spline(ellipse_points(2.0, 1.0).points, n_ctrl=12)
     >>> f = save_shapes(ShapeSet([ellipse]), tempfile.mkdtemp() + "/e.npz")
     >>> bool(np.array_equal(load_shapes(f).shapes[0].coef, ellipse.coef))
