@@ -23,7 +23,8 @@ from planargrasp.estimators.mc import estimate_mc
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.planning.centers import typical_shape
 from planargrasp.planning.maps import best_plans, probability_maps
-from planargrasp.report.plot import plot_contacts, plot_parallel
+from planargrasp.report.mapplot import plot_parallel
+from planargrasp.report.plot import plot_contacts
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 from planargrasp.uncertainty.noise import ExecutionNoise

@@ -21,7 +21,7 @@ import numpy as np
 
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.planning.maps import probability_maps
-from planargrasp.report.plot import plot_map
+from planargrasp.report.mapplot import plot_map
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 from planargrasp.uncertainty.noise import ExecutionNoise

@@ -8,6 +8,7 @@ from hypothesis.extra import numpy as hnp
 from PIL import Image
 
 from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.shape.analytic import ellipse_area, ellipse_perimeter, render_ellipse
 from planargrasp.shape.contour import (
     Contour,
     contour_from_file,
@@ -16,7 +17,6 @@ from planargrasp.shape.contour import (
     points_from_image_coords,
 )
 from planargrasp.shape.images import blur_mask, clean_mask, read_mask
-from planargrasp.shape.outlines import ellipse_area, ellipse_perimeter, render_ellipse
 
 SQUARE = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
 

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planargrasp.errors import InputError
-from planargrasp.estimators.grid import estimate_grid, probability_map, probability_maps
+from planargrasp.estimators.grid import estimate_grid, grid_maps, probability_map
 from planargrasp.estimators.gridmap import GridMap
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.closure import force_closure
@@ -309,7 +309,7 @@ def test_weighted_finite_set(blobs):
 def test_estimate_grid_reads_the_maps(blobs):
     centers = np.array([[0.0, 0.0], [0.2, 0.1]])
     k = 60
-    maps = probability_maps(blobs, centers, resolution=k)
+    maps = grid_maps(blobs, centers, resolution=k)
     idx = np.array([0, 5, 17, 42])
     theta = 2 * np.pi * idx / k
     est = estimate_grid(blobs, centers[:, None, :], theta[None, :], theta[::-1][None, :],
@@ -375,7 +375,7 @@ def test_bad_shapes_and_centers_raise(circle):
     with pytest.raises(InputError, match=r"center: expected a finite point of shape \(2,\)"):
         probability_map(circle, [np.nan, 0.0])
     with pytest.raises(InputError, match=r"centers: expected finite centers of shape \(M, 2\)"):
-        probability_maps(circle, [0.0, 0.0])
+        grid_maps(circle, [0.0, 0.0])
 
 
 def test_bad_plans_raise(circle):

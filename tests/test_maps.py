@@ -26,7 +26,7 @@ from planargrasp.planning.maps import (
     save_maps,
 )
 from planargrasp.planning.partners import closure_partners, shape_scores
-from planargrasp.shape.outlines import ellipse_points
+from planargrasp.shape.analytic import ellipse_points
 from planargrasp.shape.spline import fit_closed_spline
 from planargrasp.uncertainty.shapes import ShapeSet
 

@@ -7,19 +7,18 @@ from hypothesis import strategies as st
 
 from planargrasp.errors import InputError, ShapeWarning
 from planargrasp.shape import outlines
-from planargrasp.shape.contour import Contour
-from planargrasp.shape.outlines import (
+from planargrasp.shape.analytic import (
     circle_points,
-    contour_from_points,
     ellipse_area,
     ellipse_perimeter,
     ellipse_points,
-    read_points,
     render_ellipse,
     rounded_rectangle_area,
     rounded_rectangle_perimeter,
     rounded_rectangle_points,
 )
+from planargrasp.shape.contour import Contour
+from planargrasp.shape.outlines import contour_from_points, read_points
 
 TRIANGLE = np.array([[0.0, 0.0], [2.5, 0.0], [1.0, 3.0]])
 

@@ -5,10 +5,10 @@ import pytest
 from scipy.spatial import cKDTree
 from skimage.transform import rescale, rotate
 
+from planargrasp.shape.analytic import render_ellipse
 from planargrasp.shape.classes import align_spline, fit_contour
 from planargrasp.shape.contour import contour_from_image
 from planargrasp.shape.images import blur_mask, clean_mask
-from planargrasp.shape.outlines import render_ellipse
 from planargrasp.shape.synthetic import bottle_mask
 
 

@@ -2,3 +2,5 @@
 
 Modules: mc (Monte Carlo), grid (exact grid), result (Estimate, intervals).
 """
+
+__all__: list[str] = []

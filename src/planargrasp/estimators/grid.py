@@ -69,7 +69,7 @@ from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeDistribution
 
-__all__ = ["GridMap", "estimate_grid", "probability_map", "probability_maps"]
+__all__ = ["GridMap", "estimate_grid", "grid_maps", "probability_map"]
 
 _BLOCK = 16  # theta1 rows per kernel block
 _THREADED_PAIRS = 1 << 23  # pair tests per call from which the kernel uses Numba's threads
@@ -199,13 +199,13 @@ def _grid_map(
     )
 
 
-def probability_maps(
+def grid_maps(
     shapes: ShapeDistribution | ClosedBSpline | Sequence[ClosedBSpline],
     centers: ArrayLike,
     *,
     mu: float = 1.0,
     noise: ExecutionNoise | None = None,
-    resolution: int = 360,
+    resolution: int = 180,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
@@ -243,7 +243,7 @@ def probability_map(
     *,
     mu: float = 1.0,
     noise: ExecutionNoise | None = None,
-    resolution: int = 360,
+    resolution: int = 180,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
@@ -262,7 +262,8 @@ def probability_map(
     noise : ExecutionNoise, optional
         Execution noise (default ``ExecutionNoise()``); ``center_sigma`` must be 0.
     resolution : int
-        Number of directions ``K >= 8`` (even for the parallel jaw).
+        Number of directions ``K >= 8`` (even for the parallel jaw); default 180, the
+        project's grid default everywhere (2 degree steps).
     n_shapes : int, optional
         Shapes to draw (with ``rng``); the map then carries their standard error.
     rng : Generator, int or None
@@ -291,7 +292,7 @@ def probability_map(
     >>> gm.probability.shape, bool(gm.at(0.0, np.pi) > gm.at(0.0, np.pi / 2))
     ((36, 36), True)
     """
-    return probability_maps(
+    return grid_maps(
         shapes, _center(center)[None], mu=mu, noise=noise, resolution=resolution,
         n_shapes=n_shapes, rng=rng, error_estimate=error_estimate,
     )[0]  # fmt: skip
@@ -305,7 +306,7 @@ def estimate_grid(
     *,
     mu: float = 1.0,
     noise: ExecutionNoise | None = None,
-    resolution: int = 360,
+    resolution: int = 180,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     confidence: float = 0.95,
@@ -348,7 +349,7 @@ def estimate_grid(
     _, centers, t1, t2, plan_shape = check_plans(center, theta1, theta2)
     confidence = _confidence(confidence)
     unique, group = np.unique(centers, axis=0, return_inverse=True)
-    maps = probability_maps(
+    maps = grid_maps(
         shapes, unique, mu=mu, noise=noise, resolution=resolution, n_shapes=n_shapes, rng=rng
     )
     group = group.reshape(-1)

@@ -2,3 +2,5 @@
 
 Modules: contacts (outermost hits), closure (two-contact frictional closure), plans (validation).
 """
+
+__all__: list[str] = []

@@ -127,6 +127,18 @@ def force_closure_unit(
     The normals must already be unit length (contacts from `planargrasp.grasp.contacts` are), the
     arrays of one broadcastable shape ``(..., 2)`` and ``mu`` a finite float > 0. NaN contacts
     (missed fingers) and coincident contacts give False, as in `force_closure`.
+
+    Parameters
+    ----------
+    p1, n1, p2, n2 : (..., 2) arrays
+        Contact points and unit inward normals of the two fingers.
+    mu : float
+        Coulomb friction coefficient.
+
+    Returns
+    -------
+    (...) bool array
+        Whether each contact pair is in force closure.
     """
     dx = p2[..., 0] - p1[..., 0]
     dy = p2[..., 1] - p1[..., 1]

@@ -2,3 +2,5 @@
 
 Modules: centers, partners, maps.
 """
+
+__all__: list[str] = []

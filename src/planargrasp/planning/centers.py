@@ -43,7 +43,18 @@ WIDE_OFFSETS: NDArray[np.float64] = np.round(np.linspace(-1.0, 1.0, 11), 12)
 
 
 def shape_set(shapes: Any) -> ShapeSet | ShapeDistribution:
-    """A `ShapeSet` from a sequence of `ClosedBSpline` / `AlignedShape`; distributions as is."""
+    """A `ShapeSet` from a sequence of `ClosedBSpline` / `AlignedShape`; distributions as is.
+
+    Parameters
+    ----------
+    shapes : ShapeDistribution, ClosedBSpline or sequence of ClosedBSpline or AlignedShape
+        The shapes.
+
+    Returns
+    -------
+    ShapeSet or ShapeDistribution
+        An equal-weight `ShapeSet` for a sequence; ``shapes`` itself for a distribution.
+    """
     if isinstance(shapes, ShapeSet | ShapeDistribution):
         return shapes
     if isinstance(shapes, ClosedBSpline):
@@ -168,7 +179,7 @@ def approach_centers(shapes: Any, c: ArrayLike) -> NDArray[np.float64]:
 
     Examples
     --------
-    >>> from planargrasp.shape.outlines import ellipse_points
+    >>> from planargrasp.shape.analytic import ellipse_points
     >>> from planargrasp.shape.spline import fit_closed_spline
     >>> ellipse, _ = fit_closed_spline(ellipse_points(2.0, 1.0).points, n_ctrl=60)
     >>> (np.round(approach_centers([ellipse], [-1.0, 0.0, 1.0]), 3) + 0.0).tolist()
@@ -184,6 +195,18 @@ def typical_shape(shapes: Any, *, n_directions: int = 180) -> int:
     The radial profile of a shape is the distance from its centroid to its outline along
     ``n_directions`` equally spaced directions (outermost hit); the medoid minimizes the
     weighted mean RMS difference of profiles. Used as "a typical sample" (Figs. 4, 8, 10-14).
+
+    Parameters
+    ----------
+    shapes : ShapeSet or sequence of ClosedBSpline or AlignedShape
+        A finite class.
+    n_directions : int
+        Number of directions of the radial profiles.
+
+    Returns
+    -------
+    int
+        Index of the medoid in the class's order.
     """
     shape_list, weights = shape_set(shapes).enumerate()
     phi = 2 * np.pi * np.arange(n_directions) / n_directions
@@ -194,7 +217,18 @@ def typical_shape(shapes: Any, *, n_directions: int = 180) -> int:
 
 
 def plan_grid(resolution: int) -> NDArray[np.float64]:
-    """Finger directions ``2 pi k / resolution``, ``k = 0 .. resolution - 1`` (radians)."""
+    """Finger directions ``2 pi k / resolution``, ``k = 0 .. resolution - 1`` (radians).
+
+    Parameters
+    ----------
+    resolution : int
+        Number of directions.
+
+    Returns
+    -------
+    (resolution,) array
+        The directions in radians, in [0, 2 pi).
+    """
     if isinstance(resolution, bool) or not isinstance(resolution, Integral) or resolution < 2:
         raise InputError(f"expected an integer >= 2, got {resolution!r}", source="resolution")
     return 2 * np.pi * np.arange(int(resolution)) / int(resolution)

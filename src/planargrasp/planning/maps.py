@@ -303,6 +303,16 @@ def integrated_score(ds: xr.Dataset) -> xr.DataArray:
 
     The mean of the map: the fraction of the approach-direction space (a uniform measure on the
     torus, or the circle for parallel jaws) that closes, NaN cells skipped.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A map dataset (`probability_maps`).
+
+    Returns
+    -------
+    xarray.DataArray
+        ``(center,)`` scores in [0, 1].
     """
     dims = [d for d in ("theta1", "theta2") if d in ds["probability"].dims]
     score = ds["probability"].mean(dim=dims, skipna=True)
@@ -363,7 +373,22 @@ def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.D
 
 
 def save_maps(ds: xr.Dataset, path: str | Path, *, compress: bool = True) -> Path:
-    """Write a map dataset to NetCDF-4 (engine h5netcdf, gzip if ``compress``); returns the path."""
+    """Write a map dataset to NetCDF-4 (engine h5netcdf, gzip if ``compress``).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A map dataset (`probability_maps`).
+    path : str or Path
+        Target file.
+    compress : bool
+        Gzip the variables.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     path = Path(path)
     encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars} if compress else {}
     ds.to_netcdf(path, engine="h5netcdf", encoding=encoding)
@@ -371,6 +396,17 @@ def save_maps(ds: xr.Dataset, path: str | Path, *, compress: bool = True) -> Pat
 
 
 def load_maps(path: str | Path) -> xr.Dataset:
-    """Read a map dataset written by `save_maps` into memory."""
+    """Read a map dataset written by `save_maps` into memory.
+
+    Parameters
+    ----------
+    path : str or Path
+        A NetCDF file written by `save_maps`.
+
+    Returns
+    -------
+    xarray.Dataset
+        The maps, loaded (the file is closed).
+    """
     with xr.open_dataset(Path(path), engine="h5netcdf") as ds:
         return ds.load()

@@ -2,3 +2,5 @@
 
 Modules: plot (single panels), figures (composites), claims, reproduce (report.md).
 """
+
+__all__: list[str] = []

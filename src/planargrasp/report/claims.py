@@ -36,7 +36,20 @@ DELTA = 0.05
 
 
 def nearest_direction(values: np.ndarray, target: float) -> int:
-    """Index of the angle in ``values`` (radians) nearest to ``target`` on the circle."""
+    """Index of the angle in ``values`` (radians) nearest to ``target`` on the circle.
+
+    Parameters
+    ----------
+    values : (K,) array
+        Angles in radians.
+    target : float
+        Angle in radians.
+
+    Returns
+    -------
+    int
+        Index into ``values``.
+    """
     return int(np.argmin(np.abs(np.mod(values - target + np.pi, 2 * np.pi) - np.pi)))
 
 

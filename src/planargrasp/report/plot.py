@@ -1,10 +1,11 @@
-"""Figures of the paper (Figs. 3, 4, 8-14): ``plot_*(..., ax=None)`` draws and returns the artist.
+"""Shape panels of the paper (Figs. 3, 4, 8, 12, 13): ``plot_*(..., ax=None)`` draws and returns.
 
 Matplotlib is imported inside the functions (``pip install matplotlib``); with ``ax=None`` a new
 figure is made with `matplotlib.pyplot.subplots`, nothing is shown or saved. Angles are in
 radians, CCW from +x; shapes are drawn in their own (aligned) frame with equal axis scales.
 
-The composite ``figure_*`` functions, built on these panels, live in `planargrasp.report.figures`.
+The map panels are in `planargrasp.report.mapplot`, the composite ``figure_*`` functions and
+`~planargrasp.report.figures.save_figure` (dpi, PNG/PDF/SVG) in `planargrasp.report.figures`.
 """
 
 from __future__ import annotations
@@ -20,45 +21,21 @@ from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.planning.centers import ClassAxis, class_axis, shape_set
 from planargrasp.planning.maps import integrated_score
 from planargrasp.planning.partners import closure_partners
+from planargrasp.report._style import axes_or_new as _axes
 from planargrasp.shape.spline import ClosedBSpline
 
 if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.axes import Axes
-    from matplotlib.collections import QuadMesh
-    from matplotlib.image import AxesImage
 
 __all__ = [
     "plot_class",
     "plot_contacts",
     "plot_fit",
     "plot_integrated",
-    "plot_map",
-    "plot_parallel",
-    "plot_parallel_map",
     "plot_partners",
     "plot_shape",
 ]
-
-_PI_TICKS = (np.arange(5) * np.pi / 2, ["0", r"$\pi/2$", r"$\pi$", r"$3\pi/2$", r"$2\pi$"])
-_CMAP = "turbo"  # red = likely force closure, blue = unlikely, as in the paper's maps
-
-
-def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    try:
-        import matplotlib.pyplot as plt
-    except ImportError as err:  # pragma: no cover - matplotlib is a dependency
-        raise ImportError("plotting needs matplotlib: pip install matplotlib") from err
-    return plt.subplots()[1]
-
-
-def _radian_ticks(ax: Axes, which: str = "xy") -> None:
-    if "x" in which:
-        ax.set_xticks(*_PI_TICKS)
-    if "y" in which:
-        ax.set_yticks(*_PI_TICKS)
 
 
 def _outline(spline: ClosedBSpline, n: int = 400) -> np.ndarray:
@@ -67,7 +44,21 @@ def _outline(spline: ClosedBSpline, n: int = 400) -> np.ndarray:
 
 
 def plot_shape(spline: ClosedBSpline, *, ax: Axes | None = None, **line_kw: Any) -> Axes:
-    """Outline of one shape (closed), equal aspect; ``line_kw`` goes to ``ax.plot``."""
+    """Outline of one shape (closed), equal aspect.
+
+    Parameters
+    ----------
+    spline : ClosedBSpline
+        The shape.
+    ax : matplotlib Axes, optional
+        Where to draw; default a new figure.
+    **line_kw
+        Passed to ``ax.plot`` (default a thin black line).
+
+    Returns
+    -------
+    matplotlib Axes
+    """
     ax = _axes(ax)
     p = _outline(spline)
     ax.plot(p[:, 0], p[:, 1], **{"color": "k", "lw": 1.0, **line_kw})
@@ -155,9 +146,13 @@ def plot_fit(
     spline: ClosedBSpline,
     *,
     pixel_size: float = 1.0,
+    zoom: bool = True,
     ax: Axes | None = None,
 ) -> Axes:
-    """A spline fit over its silhouette (Fig. 4): image, boundary chain, spline.
+    """A spline fit over its silhouette (Fig. 4): image, boundary chain, spline, zoom inset.
+
+    The chain is drawn as black points, the spline as an orange line through them; an inset
+    magnifies the part of the outline where the chain lies farthest from the spline.
 
     Parameters
     ----------
@@ -165,12 +160,15 @@ def plot_fit(
         The silhouette (bool mask or gray image, row 0 at the top); None draws no image.
     contour : Contour or (N, 2) array
         Boundary chain in the shape frame, ``x = col * pixel_size``,
-        ``y = (H - 1 - row) * pixel_size`` (blue dashed line).
+        ``y = (H - 1 - row) * pixel_size`` (black points).
     spline : ClosedBSpline
-        The fit in the same frame (red line).
+        The fit in the same frame (orange line).
     pixel_size : float
         Length of a pixel in the shape frame.
+    zoom : bool
+        Draw the inset (default True).
     ax : matplotlib Axes, optional
+        Where to draw; default a new figure.
 
     Returns
     -------
@@ -184,25 +182,60 @@ def plot_fit(
         image = np.asarray(image_mask, dtype=float)
         if image.ndim != 2:
             raise InputError(f"expected a 2-D image, got shape {image.shape}", source="image_mask")
-        h, w = image.shape
-        extent = (-0.5 * pixel_size, (w - 0.5) * pixel_size, -0.5 * pixel_size,
-                  (h - 0.5) * pixel_size)  # fmt: skip
-        ax.imshow(image, cmap="gray_r", vmin=0, vmax=max(1.0, image.max()) * 2.5,
-                  extent=extent, origin="upper", interpolation="nearest")  # fmt: skip
-    closed = np.vstack([points, points[:1]])
+        _fit_image(ax, image, pixel_size)
     lo, hi = points.min(axis=0), points.max(axis=0)
     pad = 0.08 * float(np.max(hi - lo))
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    p = _outline(spline, 4 * spline.n_ctrl)
-    ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=2.6, alpha=0.55,
-            label=f"spline ({spline.n_ctrl} control points)")  # fmt: skip
-    ax.plot(closed[:, 0], closed[:, 1], "--", color="tab:blue", lw=0.9, label="boundary chain")
+    curve = _outline(spline, 16 * spline.n_ctrl)
+    _fit_lines(ax, points, curve, label=f"spline ({spline.n_ctrl} control points)")
+    if zoom:
+        # Inset on the chain point farthest from the (densely sampled) spline.
+        worst = np.argmax([np.min(np.hypot(*(curve - q).T)) for q in points])
+        half = 0.07 * float(np.max(hi - lo))
+        inset = ax.inset_axes(_free_corner(ax, points))
+        if image_mask is not None:
+            _fit_image(inset, image, pixel_size)
+        _fit_lines(inset, points, curve, ms=3.5, lw=2.0)
+        inset.set_xlim(points[worst, 0] - half, points[worst, 0] + half)
+        inset.set_ylim(points[worst, 1] - half, points[worst, 1] + half)
+        inset.set_aspect("equal")
+        inset.set_xticks([])
+        inset.set_yticks([])
+        inset.set_title("zoom: largest deviation", fontsize="xx-small", pad=2)
+        ax.indicate_inset_zoom(inset, edgecolor="0.3")
     ax.set_aspect("equal")
     ax.set_xlabel("x (pixels)" if pixel_size == 1 else "x")
     ax.set_ylabel("y (pixels)" if pixel_size == 1 else "y")
     _legend_below(ax, offset=-0.2, ncol=2)
     return ax
+
+
+def _free_corner(ax: Axes, points: np.ndarray) -> tuple[float, float, float, float]:
+    """Inset bounds (axes fraction) in the corner that covers the fewest chain points."""
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    u = (points - [x0, y0]) / [x1 - x0, y1 - y0]
+    size = 0.36
+    corners = [(a, b) for a in (0.01, 0.99 - size) for b in (0.01, 0.99 - size)]
+    covered = [np.sum((u[:, 0] > a) & (u[:, 0] < a + size) & (u[:, 1] > b) & (u[:, 1] < b + size))
+               for a, b in corners]  # fmt: skip
+    a, b = corners[int(np.argmin(covered))]
+    return (a, b, size, size)
+
+
+def _fit_image(ax: Axes, image: np.ndarray, pixel_size: float) -> None:
+    h, w = image.shape
+    extent = (-0.5 * pixel_size, (w - 0.5) * pixel_size, -0.5 * pixel_size,
+              (h - 0.5) * pixel_size)  # fmt: skip
+    ax.imshow(image, cmap="gray_r", vmin=0, vmax=max(1.0, image.max()) * 4.0,
+              extent=extent, origin="upper", interpolation="nearest")  # fmt: skip
+
+
+def _fit_lines(ax: Axes, points: np.ndarray, curve: np.ndarray, *, ms: float = 1.0,
+               lw: float = 1.6, label: str | None = None) -> None:  # fmt: skip
+    ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:orange", lw=lw, label=label, zorder=2)
+    ax.plot(points[:, 0], points[:, 1], ".", color="k", ms=ms, label="boundary chain",
+            zorder=3)  # fmt: skip
 
 
 def plot_contacts(
@@ -218,12 +251,35 @@ def plot_contacts(
 
     Each direction ``theta[i]`` is drawn as a thin line from ``center`` to its contact, labelled
     ``i + 1``. With ``parallel`` the opposite jaw's contact (``theta[i] + pi``) is drawn too, with
-    the same label: only the pairs ``(i, i)`` are reachable by a parallel-jaw gripper.
+    the same label: only the pairs ``(i, i)`` are reachable by a parallel-jaw gripper. Labels
+    that would crowd one another are left out (every contact is still drawn), so the numbers
+    shown stay legible.
+
+    Parameters
+    ----------
+    spline : ClosedBSpline
+        The shape.
+    center : (2,) array_like
+        Approach center, the common origin of the rays.
+    theta : (n,) array_like
+        Finger directions in radians.
+    parallel : bool
+        Also draw the opposite jaw's contacts.
+    annotate : bool
+        Label the contacts with ``i + 1``.
+    ax : matplotlib Axes, optional
+        Where to draw; default a new figure.
+
+    Returns
+    -------
+    matplotlib Axes
     """
     ax = plot_shape(spline, ax=ax)
     center = np.asarray(center, dtype=float)
     theta = np.atleast_1d(np.asarray(theta, dtype=float))
     sets = [(theta, "tab:green")] + ([(theta + np.pi, "tab:purple")] if parallel else [])
+    size = float(np.max(np.ptp(spline.sample(200), axis=0)))
+    placed: list[np.ndarray] = []
     for angles, color in sets:
         hit = contacts_from_rays(spline, center, angles)
         for i, (p, ok) in enumerate(zip(hit.point, hit.hit, strict=True)):
@@ -231,104 +287,12 @@ def plot_contacts(
                 continue
             ax.plot([center[0], p[0]], [center[1], p[1]], color=color, lw=0.4, alpha=0.6)
             ax.plot(*p, "o", color=color, ms=3)
-            if annotate:
-                offset = 0.12 * (p - center) / max(np.linalg.norm(p - center), 1e-12)
-                ax.annotate(str(i + 1), p + offset, fontsize=6, ha="center", va="center")
+            spot = p + 0.07 * size * (p - center) / max(np.linalg.norm(p - center), 1e-12)
+            if annotate and all(np.hypot(*(spot - q)) > 0.05 * size for q in placed):
+                placed.append(spot)
+                ax.annotate(str(i + 1), spot, fontsize=7, ha="center", va="center", color=color)
     ax.plot(*center, "*", color="tab:red", ms=10, mec="k")
     return ax
-
-
-def plot_map(ds: xr.Dataset, *, center: float, ax: Axes | None = None) -> AxesImage:
-    """The probability map at one center over ``(theta1, theta2)`` (Figs. 10, 11).
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        Independent-gripper maps (`planargrasp.planning.maps.probability_maps`).
-    center : float
-        Offset ``c`` (units of sqrt(lambda1)); the nearest center of ``ds`` is drawn.
-    ax : matplotlib Axes, optional
-
-    Returns
-    -------
-    matplotlib AxesImage
-        The image (``theta1`` along x, ``theta2`` along y, cells centred on the grid
-        directions), with a colorbar beside ``ax``.
-    """
-    if "theta2" not in ds["probability"].dims:
-        raise InputError("expected independent-gripper maps, got parallel-jaw maps", source="ds")
-    ax = _axes(ax)
-    sel = ds.sel(center=center, method="nearest")
-    e1, e2 = _edges(ds["theta1"].values), _edges(ds["theta2"].values)
-    image = ax.imshow(sel["probability"].values.T, origin="lower", cmap=_CMAP, vmin=0, vmax=1,
-                      extent=(e1[0], e1[-1], e2[0], e2[-1]), interpolation="nearest")  # fmt: skip
-    ax.figure.colorbar(image, ax=ax, label="P(force closure)")
-    _radian_ticks(ax)
-    ax.set_xlabel(r"$\theta_1$ (rad)")
-    ax.set_ylabel(r"$\theta_2$ (rad)")
-    ax.set_title(f"c = {float(sel['center']):+.2f}" + r" $\sqrt{\lambda_1}$", fontsize="small")
-    return image
-
-
-def _edges(theta: np.ndarray) -> np.ndarray:
-    """Cell edges of a uniform periodic grid starting at 0 (cells centred on the angles)."""
-    step = 2 * np.pi / theta.size
-    return np.append(theta - step / 2, theta[-1] + step / 2)
-
-
-def _mesh(ax: Axes, x: np.ndarray, y: np.ndarray, z: np.ndarray, **kw: Any) -> QuadMesh:
-    """pcolormesh on cell edges, y edges periodic too unless given explicitly."""
-    ye = kw.pop("y_edges", None)
-    ye = _edges(y) if ye is None else ye
-    return ax.pcolormesh(_edges(x), ye, z, cmap=_CMAP, vmin=0, vmax=1, shading="flat", **kw)
-
-
-def plot_parallel(
-    ds: xr.Dataset, *, centers: ArrayLike | None = None, ax: Axes | None = None
-) -> Axes:
-    """Parallel-jaw probability against the jaw direction ``theta1``, one curve per center.
-
-    The ``lower``/``upper`` interval is shaded. ``centers`` are offsets ``c`` (nearest ones are
-    drawn); default: all centers of ``ds``.
-    """
-    if "theta2" in ds["probability"].dims:
-        raise InputError("expected parallel-jaw maps, got independent-gripper maps", source="ds")
-    ax = _axes(ax)
-    cs = ds["center"].values if centers is None else np.atleast_1d(centers)
-    theta = ds["theta1"].values
-    for value in cs:
-        sel = ds.sel(center=value, method="nearest")
-        (line,) = ax.plot(theta, sel["probability"], lw=1.2,
-                          label=f"c = {float(sel['center']):+.2f}")  # fmt: skip
-        ax.fill_between(theta, sel["lower"], sel["upper"], color=line.get_color(), alpha=0.15,
-                        lw=0)  # fmt: skip
-    _radian_ticks(ax, "x")
-    ax.set_xlim(0, 2 * np.pi)
-    ax.set_ylim(0, 1.02)
-    ax.set_xlabel(r"jaw direction $\theta_1$ (rad; $\theta_2 = \theta_1 + \pi$)")
-    ax.set_ylabel("P(force closure)")
-    ax.legend(fontsize="x-small", title=r"center ($\sqrt{\lambda_1}$)", title_fontsize="x-small")
-    ax.grid(alpha=0.3)
-    return ax
-
-
-def plot_parallel_map(ds: xr.Dataset, *, ax: Axes | None = None) -> QuadMesh:
-    """Parallel-jaw probability over jaw direction and approach center (Fig. 14), with colorbar."""
-    if "theta2" in ds["probability"].dims:
-        raise InputError("expected parallel-jaw maps, got independent-gripper maps", source="ds")
-    ax = _axes(ax)
-    c = ds["center"].values
-    if c.size > 1:
-        mid = (c[1:] + c[:-1]) / 2
-        c_edges = np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
-    else:
-        c_edges = np.array([c[0] - 0.5, c[0] + 0.5])
-    mesh = _mesh(ax, ds["theta1"].values, c, ds["probability"].values, y_edges=c_edges)
-    ax.figure.colorbar(mesh, ax=ax, label="P(force closure)")
-    _radian_ticks(ax, "x")
-    ax.set_xlabel(r"jaw direction $\theta_1$ (rad)")
-    ax.set_ylabel(r"approach center c ($\sqrt{\lambda_1}$)")
-    return mesh
 
 
 def plot_integrated(
@@ -346,6 +310,11 @@ def plot_integrated(
     band : (float, float), optional
         Offsets range to shade (default: the paper's Fig. 12 range, our reading).
     ax : matplotlib Axes, optional
+        Where to draw; default a new figure.
+
+    Returns
+    -------
+    matplotlib Axes
     """
     ax = _axes(ax)
     if band is not None:
@@ -381,6 +350,25 @@ def plot_partners(
 
     The first finger's contact is the square, the contacts of all sampled second-finger
     directions are green points, those forming force closure with the first are triangles.
+
+    Parameters
+    ----------
+    spline : ClosedBSpline
+        The shape.
+    center : (2,) array_like
+        Approach center.
+    theta1 : float
+        First-finger direction in radians.
+    theta2 : (n,) array_like
+        Second-finger directions in radians.
+    mu : float
+        Coulomb friction coefficient.
+    ax : matplotlib Axes, optional
+        Where to draw; default a new figure.
+
+    Returns
+    -------
+    matplotlib Axes
     """
     ax = plot_shape(spline, ax=ax)
     center = np.asarray(center, dtype=float)

@@ -91,6 +91,15 @@ def align_transform(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Affine map ``x -> matrix @ x + offset`` that aligns ``spline`` (see module docstring).
 
+    Parameters
+    ----------
+    spline : ClosedBSpline
+        Shape in its source frame.
+    scale : {"eigen", "area", "none"}
+        Scale to a unit largest second-moment eigenvalue, to unit area, or not at all.
+    allow_reflection : bool
+        Allow an improper map (a mirror image) so that the third moment along y is positive too.
+
     Returns
     -------
     matrix : (2, 2) array
@@ -123,7 +132,24 @@ def align_spline(
     scale: Literal["eigen", "area", "none"] = "eigen",
     allow_reflection: bool = False,
 ) -> tuple[ClosedBSpline, np.ndarray, np.ndarray]:
-    """Aligned copy of ``spline`` and the map back: ``source = inv @ aligned + inv_offset``."""
+    """Aligned copy of ``spline`` and the map back: ``source = inv @ aligned + inv_offset``.
+
+    Parameters
+    ----------
+    spline : ClosedBSpline
+        Shape in its source frame.
+    scale, allow_reflection
+        As in :func:`align_transform`.
+
+    Returns
+    -------
+    aligned : ClosedBSpline
+        The aligned shape.
+    inv : (2, 2) array
+        Linear part of the map back to the source frame.
+    inv_offset : (2,) array
+        Its translation.
+    """
     matrix, offset = align_transform(spline, scale=scale, allow_reflection=allow_reflection)
     aligned = spline.transformed(matrix, offset)
     inv = np.linalg.inv(matrix)
@@ -133,7 +159,25 @@ def align_spline(
 def fit_contour(
     contour: Contour, *, n_ctrl: int | None = None, smoothing: float = 1e-3
 ) -> tuple[ClosedBSpline, FitReport]:
-    """Fit the closed spline of a contour (see `~planargrasp.shape.spline.fit_closed_spline`)."""
+    """Fit the closed spline of a contour (see `~planargrasp.shape.spline.fit_closed_spline`).
+
+    Parameters
+    ----------
+    contour : Contour
+        A closed counter-clockwise chain, e.g. from `~planargrasp.shape.contour.contour_from_file`
+        or `~planargrasp.shape.outlines.contour_from_points`.
+    n_ctrl : int, optional
+        Number of control points (default: chosen from the chain's length).
+    smoothing : float
+        Smoothing weight of the fit.
+
+    Returns
+    -------
+    spline : ClosedBSpline
+        The fitted spline, in the contour's units.
+    report : FitReport
+        Orthogonal fit errors.
+    """
     return fit_closed_spline(
         contour.points, n_ctrl=n_ctrl, smoothing=smoothing, source=contour.source
     )
@@ -147,6 +191,18 @@ def class_files(directory: str | os.PathLike[str], name: str) -> list[Path]:
     """Image files of class ``name`` in ``directory`` (``name-<number>.<ext>``), natural order.
 
     The class name is matched case-insensitively (MPEG-7 has ``Bone-1.png``).
+
+    Parameters
+    ----------
+    directory : path
+        Folder to search.
+    name : str
+        Class name.
+
+    Returns
+    -------
+    list of Path
+        The files, in natural order (``key-2`` before ``key-10``).
     """
     folder = Path(directory)
     if not folder.is_dir():

@@ -105,6 +105,20 @@ def points_from_image_coords(
     """Map image ``(..., 2)`` (row, col) positions to shape-frame (x, y) points.
 
     ``x = col * pixel_size``, ``y = ((H - 1) - row) * pixel_size`` with ``H = image_shape[0]``.
+
+    Parameters
+    ----------
+    coords : (..., 2) array
+        Positions (row, col) in the image.
+    image_shape : tuple
+        Shape of the image, ``(H, W, ...)``.
+    pixel_size : float
+        Length of one pixel in shape units.
+
+    Returns
+    -------
+    (..., 2) array
+        Points (x, y) in the shape frame.
     """
     rc = np.asarray(coords, dtype=float)
     return np.stack([rc[..., 1], (image_shape[0] - 1) - rc[..., 0]], axis=-1) * pixel_size
@@ -117,6 +131,20 @@ def image_coords_from_points(
 
     The inverse of :func:`points_from_image_coords`: ``row = (H - 1) - y / pixel_size``,
     ``col = x / pixel_size``.
+
+    Parameters
+    ----------
+    points : (..., 2) array
+        Points (x, y) in the shape frame.
+    image_shape : tuple
+        Shape of the image, ``(H, W, ...)``.
+    pixel_size : float
+        Length of one pixel in shape units.
+
+    Returns
+    -------
+    (..., 2) array
+        Positions (row, col), not rounded.
 
     Examples
     --------

@@ -319,7 +319,17 @@ class ClosedBSpline:
 
 @dataclass(frozen=True)
 class FitReport:
-    """How well a spline fits its chain: orthogonal distances in the chain's units."""
+    """How well a spline fits its chain: orthogonal distances in the chain's units.
+
+    Attributes
+    ----------
+    max_error, rms_error : float
+        Largest and root-mean-square distance of the chain's points from the spline.
+    n_ctrl : int
+        Number of control points.
+    n_points : int
+        Number of chain points fitted.
+    """
 
     max_error: float
     rms_error: float

@@ -12,6 +12,7 @@ import operator
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -21,7 +22,17 @@ from skimage.draw import polygon as _fill_polygon
 
 from planargrasp.errors import InputError
 
-__all__ = ["CLASS_NAMES", "bottle_mask", "key_mask", "shape_class", "write_class"]
+if TYPE_CHECKING:
+    from planargrasp.shape.classes import AlignedShape
+
+__all__ = [
+    "CLASS_NAMES",
+    "bottle_mask",
+    "key_mask",
+    "shape_class",
+    "synthetic_class",
+    "write_class",
+]
 
 CLASS_NAMES: tuple[str, ...] = ("bottle", "key")
 
@@ -248,3 +259,60 @@ def write_class(
         paths.append(directory / (f"bottle-{i:02d}.png" if name == "bottle" else f"key-{i}.png"))
         Image.fromarray(mask.astype(np.uint8) * 255).save(paths[-1])
     return paths
+
+
+def synthetic_class(
+    name: str,
+    *,
+    n: int = 20,
+    rng: ArrayLike | np.random.Generator | None = None,
+    size: int = 256,
+    blur_order: int = 4,
+    smoothing: float = 1e-3,
+) -> list[AlignedShape]:
+    """The built-in class `name`, fitted and aligned like `~planargrasp.shape.classes.load_class`.
+
+    The masks of `shape_class` go through the same pipeline as image files (clean, blur,
+    boundary, spline fit, alignment) without touching the disk.
+
+    Parameters
+    ----------
+    name : str
+        One of `CLASS_NAMES` ("bottle" or "key").
+    n : int
+        Number of shapes.
+    rng : None, int or numpy.random.Generator
+        Seed or generator (SPEC 7).
+    size : int
+        Side of the square images in pixels.
+    blur_order : int
+        Binomial blur order before tracing the boundary.
+    smoothing : float
+        Spline smoothing (see `~planargrasp.shape.spline.fit_closed_spline`).
+
+    Returns
+    -------
+    list of AlignedShape
+        ``source`` is ``"synthetic <name> <i>"`` (1-based; no file exists), ``image_shape``
+        is ``(size, size)``.
+
+    Examples
+    --------
+    >>> import planargrasp as pg
+    >>> keys = pg.synthetic_class("key", n=3, rng=0, size=128)
+    >>> len(keys), keys[0].source
+    (3, 'synthetic key 1')
+    """
+    from planargrasp.shape.classes import AlignedShape, align_spline, fit_contour
+    from planargrasp.shape.contour import contour_from_image
+    from planargrasp.shape.images import blur_mask, clean_mask
+
+    shapes = []
+    for i, mask in enumerate(shape_class(name, n=n, rng=rng, size=size), start=1):
+        source = f"synthetic {name} {i}"
+        silhouette = blur_mask(clean_mask(mask, source=source), order=blur_order, source=source)
+        contour = contour_from_image(silhouette, source=source)
+        spline, report = fit_contour(contour, smoothing=smoothing)
+        aligned, inv, inv_offset = align_spline(spline)
+        shapes.append(AlignedShape(aligned, inv, inv_offset, report, source, mask.shape, 1.0))
+    return shapes

@@ -2,3 +2,5 @@
 
 Modules: shapes (finite ShapeSet), affine_space, matching, pca (continuous models), noise.
 """
+
+__all__: list[str] = []

@@ -27,7 +27,13 @@ __all__ = ["ShapeDistribution", "ShapeSet"]
 
 @runtime_checkable
 class ShapeDistribution(Protocol):
-    """A distribution over closed spline shapes."""
+    """A distribution over closed spline shapes.
+
+    Attributes
+    ----------
+    is_finite : bool
+        Whether `enumerate` is available (a finite, weighted set of shapes).
+    """
 
     @property
     def is_finite(self) -> bool:

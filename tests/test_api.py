@@ -1,0 +1,155 @@
+"""The public API: the lazy top-level namespace and numpydoc docstrings on every public object."""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import re
+import subprocess
+import sys
+
+import pytest
+
+import planargrasp as pg
+
+HEAVY = ("numba", "xarray", "matplotlib", "scipy", "skimage", "dask")
+
+
+def _public_modules() -> list[str]:
+    """Every module of the package whose dotted path has no ``_`` part, except the CLI."""
+    names = []
+    for info in pkgutil.walk_packages(pg.__path__, prefix="planargrasp."):
+        parts = info.name.split(".")[1:]
+        # The command line is an application, not an API: its options are tested in test_cli.
+        if any(p.startswith("_") for p in parts) or parts[0] == "cli":
+            continue
+        names.append(info.name)
+    return sorted(names)
+
+
+MODULES = _public_modules()
+
+
+def _public_objects() -> list[tuple[str, object]]:
+    found: dict[int, tuple[str, object]] = {}
+    for name in pg.__all__:
+        if name != "__version__":
+            found.setdefault(id(obj := getattr(pg, name)), (f"planargrasp.{name}", obj))
+    for modname in MODULES:
+        module = importlib.import_module(modname)
+        for name in getattr(module, "__all__", []):
+            obj = getattr(module, name)
+            if inspect.isfunction(obj) or inspect.isclass(obj):
+                found.setdefault(id(obj), (f"{modname}.{name}", obj))
+    return sorted(found.values(), key=lambda item: item[0])
+
+
+def _sections(doc: str) -> set[str]:
+    """Names of the numpydoc sections of ``doc`` (a title line underlined with dashes)."""
+    lines = inspect.cleandoc(doc).splitlines()
+    return {
+        lines[i].strip()
+        for i in range(len(lines) - 1)
+        if lines[i].strip() and re.fullmatch(r"-{3,}", lines[i + 1].strip())
+    }
+
+
+def _needs_parameters(obj: object) -> bool:
+    try:
+        params = inspect.signature(obj).parameters
+    except (TypeError, ValueError):  # pragma: no cover - builtins
+        return False
+    return any(name not in ("self", "cls") for name in params)
+
+
+def _returns_something(func: object) -> bool:
+    return inspect.signature(func).return_annotation not in (None, "None")
+
+
+def test_every_module_declares_all():
+    missing = [m for m in MODULES if not hasattr(importlib.import_module(m), "__all__")]
+    assert missing == []
+
+
+def test_top_level_names_resolve_to_their_modules():
+    for name in pg.__all__:
+        obj = getattr(pg, name)
+        if name == "__version__":
+            assert isinstance(obj, str)
+            continue
+        assert obj is getattr(importlib.import_module(pg._LAZY[name]), name)
+    assert set(pg.__all__) <= set(dir(pg))
+    assert {"shape", "estimators", "report"} <= set(dir(pg))
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        pg.nope  # noqa: B018
+
+
+def test_main_entry_points_are_published():
+    expected = {
+        "load_class", "fit_contour", "contour_from_file", "read_points", "contour_from_points",
+        "ClosedBSpline", "fit_closed_spline", "ShapeSet", "AffineShapeSpace",
+        "MatchingErrorModel", "PCAShapeModel", "ExecutionNoise", "estimate_mc",
+        "estimate_grid", "probability_maps", "best_plans", "reproduce", "force_closure",
+        "contacts_from_rays", "Estimate", "synthetic_class",
+    }  # fmt: skip
+    assert expected <= set(pg.__all__)
+
+
+def test_one_function_per_name():
+    # Each published name is defined once: no second function of the same name elsewhere.
+    definitions: dict[str, set[str]] = {}
+    for modname in MODULES:
+        module = importlib.import_module(modname)
+        for name in getattr(module, "__all__", []):
+            obj = getattr(module, name)
+            if inspect.isfunction(obj) or inspect.isclass(obj):
+                definitions.setdefault(name, set()).add(f"{obj.__module__}.{obj.__qualname__}")
+    assert {n: d for n, d in definitions.items() if len(d) > 1} == {}
+
+
+def test_import_is_light():
+    code = (
+        "import sys, planargrasp as pg; pg.__version__; dir(pg);"
+        f"print(sorted({{m.split('.')[0] for m in sys.modules}} & {set(HEAVY)!r}))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def _ids(value: object) -> str:
+    return value if isinstance(value, str) else ""
+
+
+@pytest.mark.parametrize(("name", "obj"), _public_objects(), ids=_ids)
+def test_numpydoc_docstring(name, obj):
+    doc = inspect.getdoc(obj)
+    assert doc, f"{name} has no docstring"
+    sections = _sections(doc)
+    if inspect.isclass(obj):
+        if _needs_parameters(obj) or not issubclass(obj, Exception):
+            assert sections & {"Parameters", "Attributes"}, f"{name}: no Parameters/Attributes"
+        return
+    if _needs_parameters(obj):
+        assert "Parameters" in sections, f"{name}: no Parameters section"
+    if _returns_something(obj):
+        assert sections & {"Returns", "Yields"}, f"{name}: no Returns section"
+
+
+def test_one_default_grid_resolution():
+    # Every grid-resolution default of the library is the same number (180, 2 degree steps).
+    from planargrasp.estimators import grid
+    from planargrasp.planning import partners
+    from planargrasp.report import reproduce
+
+    defaults = {
+        f.__qualname__: inspect.signature(f).parameters["resolution"].default
+        for f in (
+            grid.probability_map,
+            grid.grid_maps,
+            grid.estimate_grid,
+            partners.shape_scores,
+            reproduce.reproduce,
+        )  # fmt: skip
+    }
+    assert set(defaults.values()) == {180}, defaults
