@@ -9,6 +9,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import planargrasp as pg
@@ -153,3 +154,50 @@ def test_one_default_grid_resolution():
         )  # fmt: skip
     }
     assert set(defaults.values()) == {180}, defaults
+
+
+def test_short_reprs():
+    square = [[0, 0], [2, 0], [2, 1], [0, 1]]
+    shapes = pg.ShapeSet.from_points([square, [[0, 0], [3, 0], [0, 1]]])
+    assert repr(shapes) == "ShapeSet(2 shapes, finite, weights uniform)"
+    assert (
+        repr(pg.ShapeSet(shapes.shapes, [1, 3]))
+        == "ShapeSet(2 shapes, finite, weights 0.25 to 0.75)"
+    )
+    assert re.fullmatch(
+        r"ClosedBSpline\(\d+ control points, period [\d.]+\)", repr(shapes.shapes[0])
+    )
+    from planargrasp.estimators.grid import probability_map
+
+    gm = probability_map(shapes, [0.0, 0.0], resolution=16, error_estimate=False)
+    assert repr(gm) == "GridMap(independent, K=16, mu=1, variance=0.05, 2 shapes)"
+    est = pg.estimate_grid(shapes, [0.0, 0.0], 0.0, [np.pi, 1.0], resolution=16)
+    assert re.fullmatch(r"Estimate\(grid, plans \(2,\), P in \[.+\], 0.95 interval\)", repr(est))
+    for obj in (shapes, gm, est, shapes.shapes[0]):
+        assert len(repr(obj)) < 100 and "\n" not in repr(obj)
+
+
+def test_shape_set_from_points_aligns_like_load_class():
+    # A 4 x 1 rectangle given clockwise and shifted: aligned along +x, centroid at 0, lambda1 = 1.
+    rect = np.array([[5, 5], [5, 6], [9, 6], [9, 5]], float)
+    (spline,) = pg.ShapeSet.from_points([rect]).shapes
+    np.testing.assert_allclose(spline.centroid, 0.0, atol=1e-9)
+    p = spline.sample(400)
+    assert np.ptp(p[:, 0]) > 3.5 * np.ptp(p[:, 1])
+    (raw,) = pg.ShapeSet.from_points([rect], align=False).shapes
+    np.testing.assert_allclose(raw.area, 4.0, rtol=1e-3)
+    np.testing.assert_allclose(raw.centroid, [7.0, 5.5], atol=1e-6)
+    with pytest.raises(pg.InputError, match=r"outlines\[1\]"):
+        pg.ShapeSet.from_points([rect, [[0, 0], [1, 1]]])
+
+
+def test_synthetic_class_matches_the_files_it_would_write(tmp_path):
+    from planargrasp.shape.synthetic import write_class
+
+    direct = pg.synthetic_class("bottle", n=2, rng=5, size=128)
+    write_class(tmp_path, "bottle", n=2, rng=5, size=128)
+    loaded = pg.load_class(tmp_path, "bottle")
+    assert [s.source for s in direct] == ["synthetic bottle 1", "synthetic bottle 2"]
+    for a, b in zip(direct, loaded, strict=True):
+        np.testing.assert_allclose(a.spline.coef, b.spline.coef, atol=1e-9)
+        assert a.image_shape == b.image_shape == (128, 128)

@@ -83,6 +83,12 @@ class GridMap:
         for name in ("theta", "probability", "raw", "std_error", "center"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
 
+    def __repr__(self) -> str:
+        return (
+            f"GridMap({self.gripper}, K={self.resolution}, mu={self.mu:g},"
+            f" variance={self.variance:g}, {self.n_shapes} shapes)"
+        )
+
     def at(self, theta1: ArrayLike, theta2: ArrayLike) -> NDArray[np.float64]:
         """Probability at arbitrary plans, interpolated periodically.
 

@@ -92,6 +92,11 @@ class Estimate:
         object.__setattr__(self, "confidence", _check_confidence(self.confidence))
         object.__setattr__(self, "extra", MappingProxyType(dict(self.extra)))
 
+    def __repr__(self) -> str:
+        p = self.probability
+        span = f", P in [{np.nanmin(p):.3g}, {np.nanmax(p):.3g}]" if np.isfinite(p).any() else ""
+        return f"Estimate({self.method}, plans {p.shape}{span}, {self.confidence:g} interval)"
+
     @property
     def shape(self) -> tuple[int, ...]:
         """The plan shape, ``probability.shape``."""

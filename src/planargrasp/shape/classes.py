@@ -70,6 +70,10 @@ class AlignedShape:
     image_shape: tuple[int, int] | None = None
     pixel_size: float = 1.0
 
+    def __repr__(self) -> str:
+        where = "" if self.source is None else f" from {self.source}"
+        return f"AlignedShape({self.spline.n_ctrl} control points{where})"
+
     def to_source(self, points: ArrayLike) -> np.ndarray:
         """Map aligned-frame points ``(..., 2)`` back to the source (x, y) frame."""
         return np.asarray(points, dtype=float) @ self.matrix.T + self.offset

@@ -91,6 +91,9 @@ class ClosedBSpline:
         object.__setattr__(self, "coef", coef)
         object.__setattr__(self, "period", float(self.period))
 
+    def __repr__(self) -> str:
+        return f"ClosedBSpline({self.n_ctrl} control points, period {self.period:.4g})"
+
     # ------------------------------------------------------------------ structure
     @property
     def n_ctrl(self) -> int:

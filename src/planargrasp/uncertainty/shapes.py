@@ -93,6 +93,57 @@ class ShapeSet:
         """Equal-weight set of the splines of `planargrasp.shape.classes.AlignedShape` objects."""
         return cls([a.spline for a in aligned])  # type: ignore[attr-defined]
 
+    @classmethod
+    def from_points(
+        cls,
+        outlines: Sequence[ArrayLike],
+        *,
+        weights: ArrayLike | None = None,
+        align: bool = True,
+        n_ctrl: int | None = None,
+        smoothing: float = 1e-3,
+    ) -> ShapeSet:
+        """A set of shapes from polygon outlines, fitted (and aligned) like image classes.
+
+        Parameters
+        ----------
+        outlines : sequence of (N, 2) array_like
+            Vertices of each outline in order, either orientation (see
+            `~planargrasp.shape.outlines.contour_from_points`).
+        weights : (m,) array_like, optional
+            Shape weights; default equal.
+        align : bool
+            Align each shape as `~planargrasp.shape.classes.load_class` does (centroid at the
+            origin, principal axis on +x, unit largest second-moment eigenvalue); False keeps
+            the outlines' frame and units.
+        n_ctrl, smoothing
+            Spline fit options (see `~planargrasp.shape.spline.fit_closed_spline`).
+
+        Returns
+        -------
+        ShapeSet
+
+        Examples
+        --------
+        >>> square = [[0, 0], [2, 0], [2, 1], [0, 1]]
+        >>> ShapeSet.from_points([square, [[0, 0], [3, 0], [0, 1]]])
+        ShapeSet(2 shapes, finite, weights uniform)
+        """
+        from planargrasp.shape.classes import align_spline, fit_contour
+        from planargrasp.shape.outlines import contour_from_points
+
+        shapes = []
+        for i, points in enumerate(outlines):
+            contour = contour_from_points(np.asarray(points, float), source=f"outlines[{i}]")
+            spline = fit_contour(contour, n_ctrl=n_ctrl, smoothing=smoothing)[0]
+            shapes.append(align_spline(spline)[0] if align else spline)
+        return cls(shapes, weights)
+
+    def __repr__(self) -> str:
+        w = self.weights
+        kind = "uniform" if np.allclose(w, w[0]) else f"{w.min():.3g} to {w.max():.3g}"
+        return f"ShapeSet({len(self)} shapes, finite, weights {kind})"
+
     @property
     def is_finite(self) -> bool:
         return True
