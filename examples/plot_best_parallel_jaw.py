@@ -31,8 +31,8 @@ from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+# PLANARGRASP_DATA (the documentation build sets it), else ../shared/data/mpeg7 beside the repo.
+DATA = Path(os.environ.get("PLANARGRASP_DATA") or Path(__file__).parents[2] / "shared/data/mpeg7")
 
 with tempfile.TemporaryDirectory() as tmp:
     folder = DATA if DATA.is_dir() else write_class(tmp, "key", n=8, rng=0)[0].parent

@@ -29,8 +29,8 @@ from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+# PLANARGRASP_DATA (the documentation build sets it), else ../shared/data/mpeg7 beside the repo.
+DATA = Path(os.environ.get("PLANARGRASP_DATA") or Path(__file__).parents[2] / "shared/data/mpeg7")
 
 # %%
 # A typical bottle of the class (aligned: centroid at 0, neck toward +x, sqrt(lambda1) = 1).

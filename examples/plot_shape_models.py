@@ -32,8 +32,8 @@ from planargrasp.uncertainty.matching import MatchingErrorModel
 from planargrasp.uncertainty.pca import PCAShapeModel
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+# PLANARGRASP_DATA (the documentation build sets it), else ../shared/data/mpeg7 beside the repo.
+DATA = Path(os.environ.get("PLANARGRASP_DATA") or Path(__file__).parents[2] / "shared/data/mpeg7")
 
 with tempfile.TemporaryDirectory() as tmp:
     folder = DATA if DATA.is_dir() else write_class(tmp, "bottle", n=8, rng=0)[0].parent

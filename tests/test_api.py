@@ -8,6 +8,7 @@ import pkgutil
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -201,3 +202,19 @@ def test_synthetic_class_matches_the_files_it_would_write(tmp_path):
     for a, b in zip(direct, loaded, strict=True):
         np.testing.assert_allclose(a.spline.coef, b.spline.coef, atol=1e-9)
         assert a.image_shape == b.image_shape == (128, 128)
+
+
+def test_readme_python_example_uses_one_import():
+    import ast
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    (code,) = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+    tree = ast.parse(code)
+    imports = [n for n in ast.walk(tree) if isinstance(n, ast.Import | ast.ImportFrom)]
+    assert [ast.unparse(n) for n in imports] == ["import planargrasp as pg"]
+    used = {
+        n.attr
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name) and n.value.id == "pg"
+    }
+    assert used and used <= set(pg.__all__)

@@ -320,9 +320,9 @@ def estimate_grid(
     ----------
     shapes, mu, noise, resolution, n_shapes, rng
         As in `probability_map` (the shapes are drawn once for all centers).
-    center : (2,) or (*plan, 2) array
+    center : (2,) or ``(*plan, 2)`` array
         Approach centers.
-    theta1, theta2 : (*plan) arrays
+    theta1, theta2 : ``(*plan)`` arrays
         Planned directions; the plan shape is the broadcast of ``center[..., 0]``, ``theta1``
         and ``theta2``. The parallel jaw ignores the values of ``theta2``.
     confidence : float

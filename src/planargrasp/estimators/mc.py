@@ -155,9 +155,9 @@ def estimate_mc(
         The shape uncertainty ``P(q)``. A finite distribution (a `ShapeSet`, a sequence, one
         spline) is enumerated with its weights, unless ``n_shapes`` is given; a continuous one
         is sampled ``n_shapes`` times.
-    center : (2,) or (*plan, 2) array
+    center : (2,) or ``(*plan, 2)`` array
         Approach centers ``x0`` (shape units).
-    theta1, theta2 : (*plan) arrays
+    theta1, theta2 : ``(*plan)`` arrays
         Planned finger directions (radians, CCW from +x). The plan shape is the broadcast of
         ``center[..., 0]``, ``theta1`` and ``theta2``.
     mu : float

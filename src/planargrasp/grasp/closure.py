@@ -3,11 +3,11 @@
 Nguyen's two-finger test: two point contacts with Coulomb friction ``mu`` hold a planar object in
 force closure iff the segment between them lies inside both friction cones. The cone at a contact
 has half-angle ``atan(mu)`` about the INWARD unit normal ``n`` (pointing into the object), so with
-``d = p2 - p1`` the grasp closes iff
+``d = p2 - p1`` the grasp closes iff::
 
-    mu * (n1 . d) >= |t1 . d|    and    mu * (n2 . -d) >= |t2 . -d|,
+    mu * (n1 . d) >= |t1 . d|    and    mu * (n2 . -d) >= |t2 . -d|
 
-``t`` being a unit vector perpendicular to ``n``. These inequalities imply ``n1 . d > 0`` and
+with ``t`` being a unit vector perpendicular to ``n``. These inequalities imply ``n1 . d > 0`` and
 ``n2 . -d > 0`` for distinct contacts, so outward (wrong-side) normals fail. The derivation, and
 the sign slips of the paper's Eqs. (6)-(9) and (12), are in ``docs/force_closure.md``.
 """

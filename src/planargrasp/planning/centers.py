@@ -217,7 +217,7 @@ def typical_shape(shapes: Any, *, n_directions: int = 180) -> int:
 
 
 def plan_grid(resolution: int) -> NDArray[np.float64]:
-    """Finger directions ``2 pi k / resolution``, ``k = 0 .. resolution - 1`` (radians).
+    """Finger directions ``2 pi k / resolution`` for ``k`` from 0 to ``resolution - 1``, in radians.
 
     Parameters
     ----------

@@ -3,16 +3,16 @@
 Claims and thresholds (``S(c)`` is the integrated score, the mean of the map at offset ``c``;
 ``P_par(c, theta1)`` the parallel-jaw probability; ``DELTA = 0.05``):
 
-(i) bottle: the integrated curve is nearly flat: ``max S - min S`` over ``|c| <= 0.5`` is
-    below ``DELTA``.
-(ii) key: approaching near the head (``c = -0.5``, the head is at ``-x``) beats near the teeth
-    (``c = +0.5``): ``S(-0.5) - S(+0.5) > DELTA`` and more than twice its standard error over
-    the shapes (paired per-shape differences).
-(iii) parallel jaw, bottle, at the center of mass: across the body (``theta1`` nearest
-    ``pi/2``, ``3 pi/2``) ``P_par >= 0.95`` ("about 1"), along the long axis (``theta1``
-    nearest ``0``, ``pi``) ``P_par <= 0.5`` ("low": fails at least as often as it holds).
-(iv) parallel jaw, key: no plan at the center of mass reaches 1 (``max P_par(0) < 0.99``)
-    and the head beats the center of mass (``max P_par(-0.5) - max P_par(0) > DELTA``).
+* (i) bottle: the integrated curve is nearly flat: ``max S - min S`` over ``|c| <= 0.5`` is
+  below ``DELTA``.
+* (ii) key: approaching near the head (``c = -0.5``, the head is at ``-x``) beats near the teeth
+  (``c = +0.5``): ``S(-0.5) - S(+0.5) > DELTA`` and more than twice its standard error over
+  the shapes (paired per-shape differences).
+* (iii) parallel jaw, bottle, at the center of mass: across the body (``theta1`` nearest
+  ``pi/2``, ``3 pi/2``) ``P_par >= 0.95`` ("about 1"), along the long axis (``theta1``
+  nearest ``0``, ``pi``) ``P_par <= 0.5`` ("low": fails at least as often as it holds).
+* (iv) parallel jaw, key: no plan at the center of mass reaches 1 (``max P_par(0) < 0.99``)
+  and the head beats the center of mass (``max P_par(-0.5) - max P_par(0) > DELTA``).
 
 ``DELTA`` is 5 percentage points of probability: one shape in 20 moving from always to never
 closing over the whole direction space. On the MPEG-7 classes it is about 30 times the

@@ -1,0 +1,51 @@
+"""Sphinx configuration of the planargrasp documentation (``sphinx-build -W -b html docs OUT``)."""
+
+import os
+import tempfile
+from pathlib import Path
+
+import planargrasp
+
+# The repository; PLANARGRASP_ROOT lets a copy of docs/ build elsewhere (tests/test_docs.py).
+ROOT = Path(os.environ.get("PLANARGRASP_ROOT") or Path(__file__).resolve().parents[1])
+
+project = "planargrasp"
+author = "planargrasp developers"
+release = version = planargrasp.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "numpydoc",
+    "myst_parser",
+    "sphinx_gallery.gen_gallery",
+]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+exclude_patterns = ["_build", "mpeg7-report", "auto_examples/*.ipynb", "auto_examples/*.py"]
+default_role = "py:obj"  # `name` in docstrings links where it can, plain code otherwise
+autosummary_generate = True
+templates_path = ["_templates"]  # module pages: the module docstring and its __all__ in full
+autodoc_typehints = "none"  # the numpydoc sections state the types
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+myst_heading_anchors = 3
+html_theme = "alabaster"
+html_static_path: list[str] = []
+
+# The gallery runs every script in examples/. They read the MPEG-7 data from PLANARGRASP_DATA
+# (default ../shared/data/mpeg7 beside the repository) and fall back to the synthetic classes;
+# the PNGs they write themselves go to a scratch folder, the gallery keeps pyplot's figures.
+os.environ.setdefault("PLANARGRASP_EXAMPLES_OUT", tempfile.mkdtemp(prefix="planargrasp-gallery-"))
+os.environ.setdefault("MPLBACKEND", "Agg")
+os.environ.setdefault("PLANARGRASP_DATA", str(ROOT.parent / "shared" / "data" / "mpeg7"))
+sphinx_gallery_conf = {
+    "examples_dirs": str(ROOT / "examples"),
+    "gallery_dirs": "auto_examples",
+    "filename_pattern": r"/plot_",
+    "download_all_examples": False,
+    "remove_config_comments": True,
+    "within_subsection_order": "FileNameSortKey",
+    "abort_on_example_error": True,
+    "matplotlib_animations": False,
+}
