@@ -87,4 +87,4 @@ ax.legend(
 )
 ax.set_ylim(0, 1.02)
 ax.set_title(f"parallel jaw, {len(keys)} keys, mu = 1, variance 0.05 rad$^2$", fontsize="small")
-fig.savefig(OUT / "plot_best_parallel_jaw.png", dpi=90)
+fig.savefig(OUT / "plot_best_parallel_jaw.png", dpi=150)

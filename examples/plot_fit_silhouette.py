@@ -66,4 +66,4 @@ axes[1].set_title(f"spline fit: max error {report.max_error:.2f} px", fontsize="
 top = contour.points[contour.points[:, 1].argmax()]
 axes[2].set(xlim=(top[0] - 12, top[0] + 12), ylim=(top[1] - 18, top[1] + 3))
 axes[2].set_title("close-up of the top", fontsize="small")
-fig.savefig(OUT / "plot_fit_silhouette.png", dpi=90)
+fig.savefig(OUT / "plot_fit_silhouette.png", dpi=150)

@@ -82,4 +82,4 @@ n_shapes, n_noise = mc.extra["n_shapes"], mc.extra["n_samples_per_shape"]
 ax_c.set_title(f"Monte Carlo: {n_shapes} shapes x {n_noise} noise draws per plan", fontsize="small")
 ax_c.legend(fontsize="x-small", loc="lower right")
 ax_c.grid(alpha=0.3)
-fig.savefig(OUT / "plot_probability_map.png", dpi=90)
+fig.savefig(OUT / "plot_probability_map.png", dpi=150)

@@ -74,4 +74,4 @@ for ax, (title, (model, reference, what)) in zip(axes, models.items(), strict=Tr
     ax.set_title(f"{title}: 12 samples (color) and the {what} (black)", fontsize="small")
 axes[1].plot(*keypoints.T, "o", color="tab:red", mec="k", ms=7, label="matched keypoints")
 axes[1].legend(fontsize="x-small", loc="center", frameon=False)
-fig.savefig(OUT / "plot_shape_models.png", dpi=90)
+fig.savefig(OUT / "plot_shape_models.png", dpi=150)

@@ -61,6 +61,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             "--plot draws fits over images; point lists cannot be drawn", source="--plot"
         )
     if args.plot:
+        from planargrasp.report.figures import DEFAULT_DPI
         from planargrasp.report.plot import plot_fit
         from planargrasp.shape.images import clean_mask, read_mask
 
@@ -85,7 +86,8 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             for ax in axes.flat[n:]:
                 ax.set_axis_off()
             fig.tight_layout()
-            fig.savefig(tmp, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=100)
+            fmt = Path(args.plot).suffix.lstrip(".") or "png"
+            fig.savefig(tmp, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
             plt.close(fig)
     public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
     if args.json:

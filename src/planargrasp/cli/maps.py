@@ -56,7 +56,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
         with atomic_output(args.out) as tmp:
             save_maps(ds, tmp)
     if args.plot:
-        from planargrasp.report.figures import figure_maps, figure_parallel
+        from planargrasp.report.figures import DEFAULT_DPI, figure_maps, figure_parallel
 
         with atomic_output(args.plot) as tmp:
             c = list(ds["center"].values)
@@ -65,7 +65,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
                 fig = figure_parallel(ds, spline, c=c[: min(len(c), 5)])
             else:
                 fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
-            fig.savefig(tmp, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=100)
+            fmt = Path(args.plot).suffix.lstrip(".") or "png"
+            fig.savefig(tmp, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
     score = integrated_score(ds)
     for c, value in zip(ds["center"].values, score.values, strict=True):
         print(f"center c={c:+.3f}: integrated P(force closure) = {value:.4f}")

@@ -21,20 +21,21 @@ _FIGURES = (
     ("fig-classes.png", "Figs. 3 and 9: the aligned classes (gray; black: the typical shape), "
      "the class's second-moment ellipse and principal axes (dashed), the center of mass (star), "
      "c = -0.5 (triangle) and c = +0.5 (pentagram), and all approach centers (dots)."),
-    ("fig-fit.png", "Fig. 4: boundary chain (blue dashed) and closed cubic B-spline (red) of "
-     "the typical shape over its silhouette, in pixels."),
+    ("fig-fit.png", "Fig. 4: boundary chain (black points) and closed cubic B-spline (orange) of "
+     "the typical shape over its silhouette, in pixels, with a zoom on the largest deviation."),
     ("fig-partners-{}.png", "Figs. 8 and 13 ({}): a first finger (square) from the center of "
      "mass (star), the contacts of 21 second-finger directions (green) and those that form "
      "force closure with it (triangles). Case I has the most partners, case II the fewest "
      "non-zero: both are force-closure grasps, case I survives more perturbations."),
     ("fig-maps-{}.png", "Figs. 10 and 11 ({}): the typical shape with the contacts of 21 "
-     "directions (0.3 rad apart, numbered) from c = -0.5, 0, +0.5, and the probability maps "
-     "over the two finger directions (radians) at those centers."),
+     "directions (0.3 rad apart, numbered where legible) from c = -0.5, 0, +0.5, and the "
+     "probability maps over the two finger directions (radians) at those centers."),
     ("fig-integrated.png", "Fig. 12: the integrated probability (map mean) against the "
      "approach center, both classes; shaded: the Fig. 12 range in our reading."),
     ("fig-parallel-{}.png", "Fig. 14 ({}): parallel-jaw gripper: 11 jaw pairs (i, i) from the "
      "center of mass, the probability over jaw direction and center, and the curves at "
-     "c = -0.5, 0, +0.5 (shaded: confidence band)."),
+     "c = -0.5, 0, +0.5 (an interval is shaded only where it has width: a grid map over the "
+     "class is exact)."),
 )  # fmt: skip
 
 

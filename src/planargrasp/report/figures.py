@@ -195,7 +195,7 @@ def figure_partners(
     theta1 : sequence of float, optional
         First-finger directions, one panel each; default case I and case II as above.
     title : str, optional
-        Figure title.
+        Figure title (say the class); a second line states the settings.
     fig : matplotlib Figure, optional
         Figure to fill; default a new one.
 
@@ -219,8 +219,8 @@ def figure_partners(
         plot_partners(spline, center, t, theta, mu=mu, ax=ax)
         ax.set_title(f"case {'I' * (k + 1)}: " + r"$\theta_1$" + f" = {t:.2f} rad",
                      fontsize="small")  # fmt: skip
-    if title:
-        fig.suptitle(title)
+    settings = f"mu = {mu:g}, {n_directions} directions, no execution noise"
+    fig.suptitle(f"{title}\n{settings}" if title else settings, fontsize="medium")
     return fig
 
 

@@ -187,7 +187,7 @@ def reproduce(
     resolution: int = 180,
     rng: np.random.Generator | int | None = 0,
     progress: ProgressCallback | bool | None = None,
-    dpi: int = 80,
+    dpi: int = 150,
     netcdf: bool = True,
     allow_border: bool = False,
 ) -> dict[str, Any]:
@@ -217,7 +217,7 @@ def reproduce(
     progress : callable, True or None
         ``progress(stage, done, total)`` after each step, or True for a tqdm bar (stderr).
     dpi : int
-        Resolution of the PNG figures.
+        Resolution of the PNG figures (default 150, `planargrasp.report.figures.DEFAULT_DPI`).
     allow_border : bool
         Accept silhouettes that touch the image border (MPEG-7 ``Bone``), the outside taken
         as background.
@@ -336,6 +336,13 @@ def _fit_panel(shape: Any, ax: Any) -> None:
     )
 
 
+def _shape_label(shape: Any, ds: xr.Dataset, index: int) -> str:
+    """A file name for real data; the built-in classes' files are temporary, so no name."""
+    if ds.attrs.get("data") == "synthetic":
+        return f"synthetic shape {index + 1} (seed {ds.attrs.get('seed', 'none')})"
+    return Path(shape.source).name
+
+
 def _write_figures(
     loaded: dict[str, tuple[list[Any], ClassAxis, xr.Dataset, xr.Dataset, int]],
     out: Path,
@@ -362,13 +369,18 @@ def _write_figures(
         shapes, *_, typical = loaded[name]
         if shapes[typical].source is not None:
             _fit_panel(shapes[typical], ax)
+            ax.set_title(
+                f"{name}: {_shape_label(shapes[typical], loaded[name][2], typical)},"
+                f" fit max {shapes[typical].fit.max_error:.2f} px",
+                fontsize="small",
+            )
     files.append(_save(fig, out / "fig-fit.png", dpi))
     fig = Figure(figsize=(6.4, 4.0), layout="constrained")
     plot_integrated({name: integrated_score(v[2]) for name, v in loaded.items()}, ax=fig.subplots())
     files.append(_save(fig, out / "fig-integrated.png", dpi))
     for name, (shapes, _, ind, par, typical) in loaded.items():
         spline = shapes[typical].spline
-        title = f"{name}: {Path(shapes[typical].source or name).name}"
+        title = f"{name}: {_shape_label(shapes[typical], ind, typical)}"
         fig = figure_maps(ind, spline, title=f"{title}, independent fingers")
         files.append(_save(fig, out / f"fig-maps-{name}.png", dpi))
         center = (float(ind["center_x"].sel(center=0.0)), float(ind["center_y"].sel(center=0.0)))
