@@ -23,15 +23,16 @@ from planargrasp.estimators.mc import estimate_mc
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.planning.centers import typical_shape
 from planargrasp.planning.maps import best_plans, probability_maps
-from planargrasp.report.plot import plot_contacts, plot_parallel
+from planargrasp.report.mapplot import plot_parallel
+from planargrasp.report.plot import plot_contacts
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+# PLANARGRASP_DATA (the documentation build sets it), else ../shared/data/mpeg7 beside the repo.
+DATA = Path(os.environ.get("PLANARGRASP_DATA") or Path(__file__).parents[2] / "shared/data/mpeg7")
 
 with tempfile.TemporaryDirectory() as tmp:
     folder = DATA if DATA.is_dir() else write_class(tmp, "key", n=8, rng=0)[0].parent
@@ -86,4 +87,4 @@ ax.legend(
 )
 ax.set_ylim(0, 1.02)
 ax.set_title(f"parallel jaw, {len(keys)} keys, mu = 1, variance 0.05 rad$^2$", fontsize="small")
-fig.savefig(OUT / "plot_best_parallel_jaw.png", dpi=90)
+fig.savefig(OUT / "plot_best_parallel_jaw.png", dpi=150)

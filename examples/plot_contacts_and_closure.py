@@ -29,8 +29,8 @@ from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+# PLANARGRASP_DATA (the documentation build sets it), else ../shared/data/mpeg7 beside the repo.
+DATA = Path(os.environ.get("PLANARGRASP_DATA") or Path(__file__).parents[2] / "shared/data/mpeg7")
 
 # %%
 # A typical bottle of the class (aligned: centroid at 0, neck toward +x, sqrt(lambda1) = 1).
@@ -84,4 +84,4 @@ ax_m.imshow(closes, cmap="Greens", vmin=0, vmax=1.3)
 ax_m.set(xticks=range(8), yticks=range(8), xticklabels=range(1, 9), yticklabels=range(1, 9))
 ax_m.set(xlabel="finger j", ylabel="finger i")
 ax_m.set_title("force_closure(i, j): green = closes", fontsize="small")
-fig.savefig(OUT / "plot_contacts_and_closure.png", dpi=90)
+fig.savefig(OUT / "plot_contacts_and_closure.png", dpi=150)

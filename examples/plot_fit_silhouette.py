@@ -25,8 +25,8 @@ from planargrasp.shape.masks import blur_mask, clean_mask
 from planargrasp.shape.synthetic import write_class
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+# PLANARGRASP_DATA (the documentation build sets it), else ../shared/data/mpeg7 beside the repo.
+DATA = Path(os.environ.get("PLANARGRASP_DATA") or Path(__file__).parents[2] / "shared/data/mpeg7")
 
 # %%
 # One bottle: from the MPEG-7 folder, or a seeded synthetic one when the folder is missing.
@@ -67,4 +67,4 @@ axes[1].set_title(f"spline fit: max error {report.max_error:.2f} px", fontsize="
 top = contour.points[contour.points[:, 1].argmax()]
 axes[2].set(xlim=(top[0] - 12, top[0] + 12), ylim=(top[1] - 18, top[1] + 3))
 axes[2].set_title("close-up of the top", fontsize="small")
-fig.savefig(OUT / "plot_fit_silhouette.png", dpi=90)
+fig.savefig(OUT / "plot_fit_silhouette.png", dpi=150)

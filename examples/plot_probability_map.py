@@ -21,15 +21,15 @@ import numpy as np
 
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.planning.maps import probability_maps
-from planargrasp.report.plot import plot_map
+from planargrasp.report.mapplot import plot_map
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("PLANARGRASP_DATA") or REPO.parent / "shared" / "data" / "mpeg7")
+# PLANARGRASP_DATA (the documentation build sets it), else ../shared/data/mpeg7 beside the repo.
+DATA = Path(os.environ.get("PLANARGRASP_DATA") or Path(__file__).parents[2] / "shared/data/mpeg7")
 
 with tempfile.TemporaryDirectory() as tmp:
     folder = DATA if DATA.is_dir() else write_class(tmp, "bottle", n=8, rng=0)[0].parent
@@ -82,4 +82,4 @@ n_shapes, n_noise = mc.extra["n_shapes"], mc.extra["n_samples_per_shape"]
 ax_c.set_title(f"Monte Carlo: {n_shapes} shapes x {n_noise} noise draws per plan", fontsize="small")
 ax_c.legend(fontsize="x-small", loc="lower right")
 ax_c.grid(alpha=0.3)
-fig.savefig(OUT / "plot_probability_map.png", dpi=90)
+fig.savefig(OUT / "plot_probability_map.png", dpi=150)

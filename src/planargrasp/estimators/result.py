@@ -102,6 +102,11 @@ class Estimate:
         if not isinstance(self.interval, str):
             raise InputError(f"expected a str, got {self.interval!r}", source="interval")
 
+    def __repr__(self) -> str:
+        p = self.probability
+        span = f", P in [{np.nanmin(p):.3g}, {np.nanmax(p):.3g}]" if np.isfinite(p).any() else ""
+        return f"Estimate({self.method}, plans {p.shape}{span}, {self.confidence:g} interval)"
+
     @property
     def shape(self) -> tuple[int, ...]:
         """The plan shape, ``probability.shape``."""

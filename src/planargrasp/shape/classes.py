@@ -78,6 +78,10 @@ class AlignedShape:
     pixel_size: float = 1.0
     info: MaskInfo | None = None
 
+    def __repr__(self) -> str:
+        where = "" if self.source is None else f" from {self.source}"
+        return f"AlignedShape({self.spline.n_ctrl} control points{where})"
+
     def to_source(self, points: ArrayLike) -> np.ndarray:
         """Map aligned-frame points ``(..., 2)`` back to the source (x, y) frame."""
         return np.asarray(points, dtype=float) @ self.matrix.T + self.offset
@@ -98,6 +102,15 @@ def align_transform(
     allow_reflection: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Affine map ``x -> matrix @ x + offset`` that aligns ``spline`` (see module docstring).
+
+    Parameters
+    ----------
+    spline : ClosedBSpline
+        Shape in its source frame.
+    scale : {"eigen", "area", "none"}
+        Scale to a unit largest second-moment eigenvalue, to unit area, or not at all.
+    allow_reflection : bool
+        Allow an improper map (a mirror image) so that the third moment along y is positive too.
 
     Returns
     -------
@@ -131,7 +144,24 @@ def align_spline(
     scale: Literal["eigen", "area", "none"] = "eigen",
     allow_reflection: bool = False,
 ) -> tuple[ClosedBSpline, np.ndarray, np.ndarray]:
-    """Aligned copy of ``spline`` and the map back: ``source = inv @ aligned + inv_offset``."""
+    """Aligned copy of ``spline`` and the map back: ``source = inv @ aligned + inv_offset``.
+
+    Parameters
+    ----------
+    spline : ClosedBSpline
+        Shape in its source frame.
+    scale, allow_reflection
+        As in :func:`align_transform`.
+
+    Returns
+    -------
+    aligned : ClosedBSpline
+        The aligned shape.
+    inv : (2, 2) array
+        Linear part of the map back to the source frame.
+    inv_offset : (2,) array
+        Its translation.
+    """
     matrix, offset = align_transform(spline, scale=scale, allow_reflection=allow_reflection)
     aligned = spline.transformed(matrix, offset)
     inv = np.linalg.inv(matrix)
@@ -170,7 +200,8 @@ def fit_contour(
     Parameters
     ----------
     contour : Contour
-        The chain.
+        A closed counter-clockwise chain, e.g. from `~planargrasp.shape.contour.contour_from_file`
+        or `~planargrasp.shape.outlines.contour_from_points`.
     n_ctrl : int, optional
         Control points; default `n_ctrl_for_contour`.
     smoothing : float
@@ -184,7 +215,9 @@ def fit_contour(
     Returns
     -------
     spline : ClosedBSpline
+        The fitted spline, in the contour's units.
     report : FitReport
+        Orthogonal fit errors.
     """
     refine = n_ctrl is None and max_error is not None
     if n_ctrl is None:
@@ -207,6 +240,18 @@ def class_files(directory: str | os.PathLike[str], name: str) -> list[Path]:
     """Image files of class ``name`` in ``directory`` (``name-<number>.<ext>``), natural order.
 
     The class name is matched case-insensitively (MPEG-7 has ``Bone-1.png``).
+
+    Parameters
+    ----------
+    directory : path
+        Folder to search.
+    name : str
+        Class name.
+
+    Returns
+    -------
+    list of Path
+        The files, in natural order (``key-2`` before ``key-10``).
     """
     folder = Path(directory)
     if not folder.is_dir():
