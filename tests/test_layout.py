@@ -14,7 +14,6 @@ MAX_LINES = 400
 # nodes) or that grew past it with their numpydoc sections (planning/maps.py, whose owner splits
 # it). The lead empties this set when those changes land.
 KNOWN_OVER = {
-    "shape/spline.py",
     "estimators/_grid_kernels.py",
     "estimators/_grid_nodes.py",
     "planning/maps.py",

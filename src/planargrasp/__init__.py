@@ -36,7 +36,7 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree
 _LAZY: dict[str, str] = {
     # shape/
     "ClosedBSpline": "planargrasp.shape.spline",
-    "fit_closed_spline": "planargrasp.shape.spline",
+    "fit_closed_spline": "planargrasp.shape.fit",
     "contour_from_file": "planargrasp.shape.contour",
     "contour_from_image": "planargrasp.shape.contour",
     "read_points": "planargrasp.shape.outlines",

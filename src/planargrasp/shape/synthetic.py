@@ -267,7 +267,7 @@ def synthetic_class(
     n: int = 20,
     rng: ArrayLike | np.random.Generator | None = None,
     size: int = 256,
-    blur_order: int = 4,
+    blur_order: int | None = None,
     smoothing: float = 1e-3,
 ) -> list[AlignedShape]:
     """The built-in class `name`, fitted and aligned like `~planargrasp.shape.classes.load_class`.
@@ -285,10 +285,11 @@ def synthetic_class(
         Seed or generator (SPEC 7).
     size : int
         Side of the square images in pixels.
-    blur_order : int
-        Binomial blur order before tracing the boundary.
+    blur_order : int, optional
+        Binomial blur order before tracing the boundary; default relative to the object's size,
+        as for image files.
     smoothing : float
-        Spline smoothing (see `~planargrasp.shape.spline.fit_closed_spline`).
+        Spline smoothing (see `~planargrasp.shape.fit.fit_closed_spline`).
 
     Returns
     -------
@@ -305,14 +306,14 @@ def synthetic_class(
     """
     from planargrasp.shape.classes import AlignedShape, align_spline, fit_contour
     from planargrasp.shape.contour import contour_from_image
-    from planargrasp.shape.images import blur_mask, clean_mask
+    from planargrasp.shape.masks import blur_mask, clean_mask
 
     shapes = []
     for i, mask in enumerate(shape_class(name, n=n, rng=rng, size=size), start=1):
         source = f"synthetic {name} {i}"
         silhouette = blur_mask(clean_mask(mask, source=source), order=blur_order, source=source)
         contour = contour_from_image(silhouette, source=source)
-        spline, report = fit_contour(contour, smoothing=smoothing)
+        spline, report = fit_contour(contour, smoothing=smoothing, max_error=1.0)
         aligned, inv, inv_offset = align_spline(spline)
         shapes.append(AlignedShape(aligned, inv, inv_offset, report, source, mask.shape, 1.0))
     return shapes
