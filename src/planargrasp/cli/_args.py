@@ -3,32 +3,45 @@
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Callable
-
-import numpy as np
 
 __all__ = ["float_list_arg", "float_arg", "int_arg"]
 
 
-def float_arg(name: str, *, minimum: float | None = None, strict: bool = False) -> Callable:
+def float_arg(
+    name: str,
+    *,
+    minimum: float | None = None,
+    strict: bool = False,
+    maximum: float | None = None,
+) -> Callable:
+    """A finite float, ``> minimum`` (``strict``) or ``>= minimum``, and ``<= maximum``."""
+
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{name}: expected a number, got {text!r}") from None
-        if not np.isfinite(value):
+        if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{name}: expected a finite number, got {text!r}")
         if minimum is not None and (value <= minimum if strict else value < minimum):
             op = ">" if strict else ">="
             raise argparse.ArgumentTypeError(
-                f"{name}: expected a number {op} {minimum}, got {text}"
+                f"{name}: expected a number {op} {minimum:g}, got {text}"
+            )
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(
+                f"{name}: expected a number <= {maximum:g} (the limit), got {text}"
             )
         return value
 
     return parse
 
 
-def int_arg(name: str, *, minimum: int = 1) -> Callable:
+def int_arg(name: str, *, minimum: int = 1, maximum: int | None = None) -> Callable:
+    """An integer ``>= minimum`` and ``<= maximum``."""
+
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -38,13 +51,18 @@ def int_arg(name: str, *, minimum: int = 1) -> Callable:
             raise argparse.ArgumentTypeError(
                 f"{name}: expected an integer >= {minimum}, got {text}"
             )
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(
+                f"{name}: expected an integer <= {maximum} (the limit), got {text}"
+            )
         return value
 
     return parse
 
 
-def float_list_arg(name: str) -> Callable:
-    one = float_arg(name)
+def float_list_arg(name: str, *, bound: float | None = None) -> Callable:
+    """Comma- or space-separated finite floats, each within ``[-bound, bound]``."""
+    one = float_arg(name, minimum=None if bound is None else -bound, maximum=bound)
 
     def parse(text: str) -> list[float]:
         parts = [p for p in text.replace(",", " ").split() if p]

@@ -3,21 +3,27 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import warnings
 
-import numpy as np
-
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
-from planargrasp.errors import ShapeWarning
+from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = [
+    "MAX_CENTER",
+    "MAX_RESOLUTION",
+    "MAX_VARIANCE",
     "POINT_SUFFIXES",
     "ProgressBar",
     "add_estimation_options",
     "add_fit_options",
+    "check_map_size",
+    "compile_notice",
+    "dumps_strict",
     "jsonable",
     "load_images_as_class",
+    "skipped_note",
 ]
 
 POINT_SUFFIXES = (".csv", ".npy", ".json")
@@ -47,12 +53,18 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def load_images_as_class(args: argparse.Namespace) -> list:
+def load_images_as_class(args: argparse.Namespace) -> tuple[list, list[tuple[str, str]]]:
+    """The aligned shapes of ``args.images`` and the files skipped (``--skip-bad``) with why.
+
+    Without ``--skip-bad`` the first bad image raises its `InputError`; with it, bad images are
+    dropped with a warning on stderr, and at least two good ones must remain.
+    """
     from planargrasp.shape.classes import load_class
 
+    skip = getattr(args, "skip_bad", False)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)
-        return load_class(
+        loaded = load_class(
             None,
             "",
             files=args.images,
@@ -61,70 +73,197 @@ def load_images_as_class(args: argparse.Namespace) -> list:
             smoothing=args.smoothing,
             pixel_size=args.pixel_size,
             allow_border=args.allow_border,
+            on_error="skip" if skip else "raise",
         )
+    shapes, skipped = loaded if skip else (loaded, [])
+    for path, reason in skipped:
+        print(f"planargrasp: warning: skipped {path}: {reason}", file=sys.stderr)
+    if skip and not shapes:
+        raise InputError(
+            f"expected at least one usable image, got none of {len(args.images)} "
+            "(every image was skipped)",
+            source="images",
+        )
+    return shapes, skipped
+
+
+def skipped_note(skipped: list[tuple[str, str]]) -> str:
+    """One line listing the skipped files and why (``""`` when none)."""
+    return "; ".join(f"{path}: {reason}" for path, reason in skipped)
+
+
+# Limits of the estimation options, stated in their help and in the errors.
+MAX_RESOLUTION = 4096  # finger directions per axis
+MAX_VARIANCE = 100.0  # rad^2: the wrapped noise is uniform to ~1e-21 long before this
+MAX_CENTER = 100.0  # |c| in sqrt(lambda1): the object spans about |c| < 3
+MAX_SAMPLES = 1_000_000
+MAX_MAP_BYTES = 2 * 2**30  # the maps of one command (all centers), float64
+
+
+def check_map_size(args: argparse.Namespace) -> None:
+    """Refuse maps that would not fit in memory (``MAX_MAP_BYTES``), before any work."""
+    k = args.resolution or (180 if args.estimator == "grid" else 21)
+    per_center = k * k if args.gripper == "independent" else k
+    # probability, std_error, lower, upper, discretization error and the kernels' work arrays
+    need = 8 * 8 * per_center * len(args.center)
+    if need > MAX_MAP_BYTES:
+        raise InputError(
+            f"expected maps of at most {MAX_MAP_BYTES / 2**30:.0f} GiB, got about "
+            f"{need / 2**30:.1f} GiB ({len(args.center)} centers x {k} x {k} directions); "
+            "use a lower --resolution or fewer centers",
+            source="--resolution",
+        )
+    if args.estimator == "mc":
+        draws = args.n_samples * per_center * len(args.center)
+        if draws > 2e9:
+            raise InputError(
+                f"expected at most 2e9 noise draws per shape, got {draws:.3g} "
+                f"({args.n_samples} samples x {per_center} plans x {len(args.center)} centers)",
+                source="--n-samples",
+            )
 
 
 class ProgressBar:
-    """A tqdm bar on stderr driven by ``progress(done, total)`` callbacks."""
+    """A tqdm bar on stderr driven by ``progress(done, total)`` callbacks.
+
+    The bar starts at the first callback, after the first item: that one includes the kernels'
+    compilation on a first run, which would make the rate (and the ETA) meaningless.
+    """
 
     def __init__(self, total: int, unit: str) -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(total=total, unit=unit, file=sys.stderr, leave=False)
+        self._total, self._unit, self._bar = total, unit, None
 
     def __call__(self, done: int, total: int) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=total, initial=done, unit=self._unit, file=sys.stderr, leave=False
+            )
+            return
         self._bar.total = total
-        self._bar.n = done
-        self._bar.refresh()
+        self._bar.update(done - self._bar.n)
 
     def close(self) -> None:
-        self._bar.close()
+        if self._bar is not None:
+            self._bar.close()
 
 
 def jsonable(value):
+    """``value`` with NumPy arrays and scalars as lists and numbers, NaN and infinities as None.
+
+    None (JSON ``null``) in planargrasp's JSON means "not available": a probability with no
+    defined value (e.g. a direction grid cell where every finger missed) or a bound that cannot
+    be computed.
+    """
+    import numpy as np
+
     if isinstance(value, dict):
         return {k: jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        return jsonable(value.tolist())
     if isinstance(value, np.generic):
-        return value.item()
+        return jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     return value
+
+
+def dumps_strict(value) -> str:
+    """Strict JSON (RFC 8259: no NaN or Infinity; those become null, see `jsonable`)."""
+    import json
+
+    return json.dumps(jsonable(value), indent=2, allow_nan=False)
+
+
+# Rough compile times (s) of each kernel module on an idle core, for the first-run notice.
+_KERNEL_MODULES = {
+    "planargrasp.shape._kernels": 6,
+    "planargrasp.estimators._grid_nodes": 4,
+    "planargrasp.estimators._grid_kernels": 8,
+}
+
+
+def compile_notice(modules: tuple[str, ...] = tuple(_KERNEL_MODULES)) -> bool:
+    """Print a one-line notice on stderr if the Numba kernels of ``modules`` are not cached.
+
+    A module counts as cold when none of its (non-inlined) kernels has a usable cache entry,
+    as after a fresh install or an edit of its source. Returns whether the notice was printed.
+    """
+    import importlib
+
+    try:
+        from numba.core.registry import CPUDispatcher
+    except ImportError:  # pragma: no cover
+        return False
+    seconds = 0
+    for name in modules:
+        module = importlib.import_module(name)
+        kernels = [
+            obj
+            for obj in vars(module).values()
+            if isinstance(obj, CPUDispatcher) and obj.targetoptions.get("inline") != "always"
+        ]
+        try:
+            cached = any(k._cache._cache_file._load_index() for k in kernels)
+        except Exception:  # numba internals changed: say nothing rather than guess
+            cached = True
+        if kernels and not cached:
+            seconds += _KERNEL_MODULES.get(name, 5)
+    if seconds:
+        print(
+            f"planargrasp: compiling kernels (first run only, ~{seconds} s)...",
+            file=sys.stderr,
+            flush=True,
+        )
+    return bool(seconds)
 
 
 def add_estimation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--center",
-        type=float_list_arg("--center"),
+        type=float_list_arg("--center", bound=MAX_CENTER),
         default=[0.0],
         help="approach centers on the class's principal axis, in units of sqrt(lambda1) "
-        "(comma-separated; default 0 = center of mass; + toward the thin end)",
+        f"(comma-separated, each within +-{MAX_CENTER:g}; default 0 = center of mass; "
+        "+ toward the thin end)",
     )
     p.add_argument("--gripper", choices=("independent", "parallel"), default="independent")
     p.add_argument(
         "--mu",
         type=float_arg("--mu", minimum=0.0, strict=True),
         default=1.0,
-        help="friction coefficient (default 1)",
+        help="friction coefficient, any finite number > 0 (default 1; very large: the friction "
+        "cone is a half-plane)",
     )
     p.add_argument(
         "--variance",
-        type=float_arg("--variance", minimum=0.0),
+        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
         default=0.05,
-        help="finger-direction noise variance, rad^2 (default 0.05)",
+        help=f"finger-direction noise variance, rad^2, 0 to {MAX_VARIANCE:g} (default 0.05; "
+        f"at {MAX_VARIANCE:g} the wrapped noise is already uniform to double precision)",
     )
     p.add_argument(
         "--resolution",
-        type=int_arg("--resolution", minimum=8),
+        type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
         default=None,
-        help="finger directions per axis (default 180 grid, 21 mc)",
+        help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default 180 grid, 21 mc)",
     )
     p.add_argument("--estimator", choices=("grid", "mc"), default="grid")
     p.add_argument(
         "--n-samples",
-        type=int_arg("--n-samples"),
+        type=int_arg("--n-samples", maximum=MAX_SAMPLES),
         default=100,
-        help="noise samples per shape and plan (mc)",
+        help=f"noise samples per shape and plan (mc), 1 to {MAX_SAMPLES}",
     )
     p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
     p.add_argument("--progress", action="store_true", help="show a progress bar")
+    p.add_argument(
+        "--skip-bad",
+        action="store_true",
+        help="drop images that cannot be used (with a warning, listed in the outputs) instead "
+        "of failing",
+    )
     add_fit_options(p)

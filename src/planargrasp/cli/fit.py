@@ -3,20 +3,20 @@
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 import warnings
 from pathlib import Path
 
-import numpy as np
-
-from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options
-from planargrasp.cli.outputs import atomic_output
+from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options, dumps_strict
+from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = ["add_parser"]
 
 
 def _fit_one(path: str, args: argparse.Namespace) -> dict:
+    import numpy as np
+
     from planargrasp.shape.classes import align_transform, fit_contour
     from planargrasp.shape.contour import contour_from_file
 
@@ -54,44 +54,67 @@ def _fit_one(path: str, args: argparse.Namespace) -> dict:
     }
 
 
+def _fit_or_error(path: str, args: argparse.Namespace) -> dict:
+    """The record of one file: its fit, or ``{"file", "error"}`` if it cannot be fitted."""
+    try:
+        return {**_fit_one(path, args), "error": None}
+    except InputError as exc:
+        return {"file": path, "error": str(exc)}
+    except OSError as exc:
+        return {"file": path, "error": f"{path}: cannot read ({exc.strerror or exc})"}
+    except (ValueError, ArithmeticError) as exc:  # numpy's LinAlgError is a ValueError
+        return {"file": path, "error": f"{path}: cannot fit ({type(exc).__name__}: {exc})"}
+
+
+def _plot_fits(results: list[dict], args: argparse.Namespace) -> None:
+    from planargrasp.report.plot import plot_fit
+    from planargrasp.shape.images import clean_mask, read_mask
+
+    with atomic_output(args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot") as f:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        n = len(results)
+        cols = min(n, 4)
+        rows = -(-n // cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4 * rows), squeeze=False)
+        for ax, res in zip(axes.flat, results, strict=False):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ShapeWarning)
+                mask = clean_mask(
+                    read_mask(res["file"]), source=res["file"], allow_border=args.allow_border
+                )
+            plot_fit(mask, res["_contour"], res["_spline"], ax=ax, pixel_size=args.pixel_size)
+            ax.set_title(Path(res["file"]).name)
+        for ax in axes.flat[n:]:
+            ax.set_axis_off()
+        fig.tight_layout()
+        fig.savefig(f, format=Path(args.plot).suffix.lstrip(".").lower(), dpi=100)
+        plt.close(fig)
+
+
 def _cmd_fit(args: argparse.Namespace) -> int:
-    results = [_fit_one(path, args) for path in args.images]
-    if args.plot and any(Path(r["file"]).suffix.lower() in POINT_SUFFIXES for r in results):
-        raise InputError(
-            "--plot draws fits over images; point lists cannot be drawn", source="--plot"
-        )
-    if args.plot:
-        from planargrasp.report.plot import plot_fit
-        from planargrasp.shape.images import clean_mask, read_mask
-
-        with atomic_output(args.plot) as tmp:
-            import matplotlib
-
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-
-            n = len(results)
-            cols = min(n, 4)
-            rows = -(-n // cols)
-            fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4 * rows), squeeze=False)
-            for ax, res in zip(axes.flat, results, strict=False):
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", ShapeWarning)
-                    mask = clean_mask(
-                        read_mask(res["file"]), source=res["file"], allow_border=args.allow_border
-                    )
-                plot_fit(mask, res["_contour"], res["_spline"], ax=ax, pixel_size=args.pixel_size)
-                ax.set_title(Path(res["file"]).name)
-            for ax in axes.flat[n:]:
-                ax.set_axis_off()
-            fig.tight_layout()
-            fig.savefig(tmp, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=100)
-            plt.close(fig)
-    public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
+    if args.plot:  # fail before the work if the plot cannot be written
+        check_output(args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot")
+        if any(Path(p).suffix.lower() in POINT_SUFFIXES for p in args.images):
+            raise InputError(
+                "--plot draws fits over images; point lists cannot be drawn", source="--plot"
+            )
+    records = [_fit_or_error(path, args) for path in args.images]
+    good = [r for r in records if r["error"] is None]
+    failed = [r for r in records if r["error"] is not None]
+    if args.plot and good:
+        _plot_fits(good, args)
+    public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in records]
     if args.json:
-        print(json.dumps(public, indent=2))
+        print(dumps_strict(public))
     else:
         for r in public:
+            if r["error"] is not None:
+                print(f"{r['file']}: failed: {r['error']}")
+                continue
             cx, cy = r["centroid"]
             ax_, ay = r["principal_axis"]
             print(
@@ -101,17 +124,35 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             )
             for w in r["warnings"]:
                 print(f"  warning: {w}")
-    return 0
+    for r in failed:
+        print(f"planargrasp: error: {r['error']}", file=sys.stderr)
+    if failed and good:
+        print(
+            f"planargrasp: {len(failed)} of {len(records)} files failed; "
+            f"the other {len(good)} were fitted",
+            file=sys.stderr,
+        )
+        return 1
+    return 2 if failed else 0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("fit", help="fit closed cubic B-splines to silhouette images")
+    p = sub.add_parser(
+        "fit",
+        help="fit closed cubic B-splines to silhouette images",
+        description="Fit each file and print one record per file; a file that fails gets a "
+        "record with its error and the others go on.",
+        epilog="exit status: 0 every file fitted, 1 some failed (the others printed), "
+        "2 usage error or every file failed",
+    )
     p.add_argument(
         "images",
         nargs="+",
         help="silhouette images (PNG, GIF, BMP, TIFF, JPEG) or closed point lists (CSV, NPY, JSON)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.add_argument("--plot", metavar="FILE", help="draw the fits over the images into FILE")
+    p.add_argument(
+        "--plot", metavar="FILE", help="draw the fits over the images into FILE (PNG, PDF, SVG)"
+    )
     add_fit_options(p)
     p.set_defaults(func=_cmd_fit)

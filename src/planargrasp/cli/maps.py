@@ -3,29 +3,73 @@
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 from pathlib import Path
-
-import numpy as np
 
 from planargrasp.cli._args import int_arg
 from planargrasp.cli._common import (
+    MAX_SAMPLES,
     ProgressBar,
     add_estimation_options,
-    jsonable,
+    check_map_size,
+    compile_notice,
+    dumps_strict,
     load_images_as_class,
+    skipped_note,
 )
-from planargrasp.cli.outputs import atomic_output
+from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
+from planargrasp.errors import InputError
 
 __all__ = ["add_best_parser", "add_map_parser"]
 
 
-def _maps(args: argparse.Namespace, shapes: list):
+def _inside_fraction(shapes: list, points):
+    """Fraction of the shapes whose outline encloses each point, ``(m,)`` (even-odd rule)."""
+    import numpy as np
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    inside = np.zeros(len(points))
+    for shape in shapes:
+        poly = shape.spline.sample(512)
+        a, b = poly, np.roll(poly, -1, axis=0)
+        px, py = points[:, 0, None], points[:, 1, None]
+        crosses = (a[:, 1] > py) != (b[:, 1] > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        inside += (np.sum(crosses & (px < x), axis=1) % 2).astype(float)
+    return inside / max(len(shapes), 1)
+
+
+def _center_warnings(ds, shapes: list) -> list[str]:
+    """A warning for each center outside the object in most of the class's shapes."""
+    points = list(zip(ds["center_x"].values, ds["center_y"].values, strict=True))
+    notes = []
+    for c, frac in zip(ds["center"].values, _inside_fraction(shapes, points), strict=True):
+        if frac < 0.5:
+            notes.append(
+                f"center c={c:+.3f} lies outside the object in {1 - frac:.0%} of the "
+                f"{len(shapes)} shapes: fingers aimed at it rarely close"
+            )
+    return notes
+
+
+def _prepare(args: argparse.Namespace) -> tuple[list, list]:
+    """Checks before the work, the class's shapes and the skipped files."""
+    check_map_size(args)
+    shapes, skipped = load_images_as_class(args)
+    compile_notice()
+    return shapes, skipped
+
+
+def _maps(args: argparse.Namespace, shapes: list, skipped: list):
     from planargrasp.planning.maps import probability_maps
 
+    attrs = {"images": ", ".join(str(p) for p in args.images)}
+    if skipped:
+        attrs["skipped_images"] = skipped_note(skipped)
     progress = ProgressBar(len(args.center), "centers") if args.progress else None
     try:
-        return probability_maps(
+        ds = probability_maps(
             shapes,
             args.center,
             mu=args.mu,
@@ -35,48 +79,63 @@ def _maps(args: argparse.Namespace, shapes: list):
             resolution=args.resolution,
             n_samples=args.n_samples,
             rng=args.seed,
-            attrs={"images": ", ".join(str(p) for p in args.images)},
+            attrs=attrs,
             progress=progress,
         )
     finally:
         if progress is not None:
             progress.close()
+    notes = _center_warnings(ds, shapes)
+    for note in notes:
+        print(f"planargrasp: warning: {note}", file=sys.stderr)
+    if notes:
+        ds.attrs["center_warnings"] = "; ".join(notes)
+    return ds
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
     from planargrasp.planning.maps import integrated_score, save_maps
 
-    for target in (args.out, args.plot):
+    outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
+    for option, (target, suffixes) in outputs.items():
         if target:  # fail before the work if the output cannot be written
-            with atomic_output(target):
-                pass
-    shapes = load_images_as_class(args)
-    ds = _maps(args, shapes)
+            check_output(target, inputs=args.images, suffixes=suffixes, option=option)
+    if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
+        raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
+    shapes, skipped = _prepare(args)
+    ds = _maps(args, shapes, skipped)
     if args.out:
-        with atomic_output(args.out) as tmp:
-            save_maps(ds, tmp)
+        with atomic_output(args.out, inputs=args.images, option="--out") as f:
+            save_maps(ds, f)
     if args.plot:
         from planargrasp.report.figures import figure_maps, figure_parallel
 
-        with atomic_output(args.plot) as tmp:
+        with atomic_output(
+            args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot"
+        ) as f:
             c = list(ds["center"].values)
             spline = shapes[0].spline
             if args.gripper == "parallel":
                 fig = figure_parallel(ds, spline, c=c[: min(len(c), 5)])
             else:
                 fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
-            fig.savefig(tmp, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=100)
+            fig.savefig(f, format=Path(args.plot).suffix.lstrip(".").lower(), dpi=100)
     score = integrated_score(ds)
     for c, value in zip(ds["center"].values, score.values, strict=True):
-        print(f"center c={c:+.3f}: integrated P(force closure) = {value:.4f}")
+        print(f"center c={c:+.3f}: integrated P(force closure) = {_number(value)}")
     return 0
+
+
+def _number(value: float) -> str:
+    """Four decimals, or "not available" for a value with no definition (NaN)."""
+    return f"{value:.4f}" if value == value else "not available (no finger direction hits)"
 
 
 def _cmd_best(args: argparse.Namespace) -> int:
     from planargrasp.planning.maps import best_plans
 
-    shapes = load_images_as_class(args)
-    ds = _maps(args, shapes)
+    shapes, skipped = _prepare(args)
+    ds = _maps(args, shapes, skipped)
     best = best_plans(ds, k=args.top)
     if args.estimator == "grid" and args.check_samples:
         best = _check_with_monte_carlo(best, shapes, args)
@@ -100,7 +159,13 @@ def _cmd_best(args: argparse.Namespace) -> int:
                 rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
     if args.json:
         meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
-        print(json.dumps({"settings": jsonable(meta), "plans": rows}, indent=2))
+        warnings = [f"skipped {p}: {r}" for p, r in skipped]
+        warnings += (
+            ds.attrs.get("center_warnings", "").split("; ") if "center_warnings" in ds.attrs else []
+        )
+        record = {"settings": meta, "plans": rows, "warnings": warnings}
+        record["skipped"] = [{"file": p, "reason": r} for p, r in skipped]
+        print(dumps_strict(record))
     else:
         level = int(round(100 * float(ds.attrs.get("confidence", 0.95))))
         print(f"best plans ({args.gripper} fingers, mu={args.mu:g}, variance={args.variance:g}); "
@@ -109,8 +174,8 @@ def _cmd_best(args: argparse.Namespace) -> int:
             grid = f" (grid {row['grid_probability']:.4f})" if "grid_probability" in row else ""
             print(
                 f"c={row['center']:+.3f} #{row['rank']}: theta1={row['theta1']:.3f} "
-                f"theta2={row['theta2']:.3f} rad  P={row['probability']:.4f} "
-                f"[{row['lower']:.4f}, {row['upper']:.4f}]{grid}"
+                f"theta2={row['theta2']:.3f} rad  P={_number(row['probability'])} "
+                f"[{_number(row['lower'])}, {_number(row['upper'])}]{grid}"
             )
     return 0
 
@@ -122,6 +187,8 @@ def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
     the Monte Carlo check at ``--check-samples`` noise draws per shape states how well the
     probability is pinned down by sampling and catches discretization error at the best plans.
     """
+    import numpy as np
+
     from planargrasp.estimators.mc import estimate_mc
     from planargrasp.uncertainty.noise import ExecutionNoise
     from planargrasp.uncertainty.shapes import ShapeSet
@@ -163,7 +230,7 @@ def add_best_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--top", type=int_arg("--top"), default=3, help="plans per center")
     p.add_argument(
         "--check-samples",
-        type=int_arg("--check-samples", minimum=0),
+        type=int_arg("--check-samples", minimum=0, maximum=MAX_SAMPLES),
         default=1000,
         help="grid estimator: re-estimate the best plans by Monte Carlo with this many noise "
         "samples per shape, for an independent probability and interval (0: off)",

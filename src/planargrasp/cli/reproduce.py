@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
+from planargrasp.cli._common import MAX_CENTER, MAX_VARIANCE, compile_notice
 from planargrasp.cli.outputs import atomic_folder
+from planargrasp.errors import InputError
+
+MAX_RESOLUTION = 1024  # 2 classes x 28 centers x K^2 maps: about 2 GB of float64 at 1024
 
 __all__ = ["add_parser"]
 
@@ -14,7 +19,13 @@ __all__ = ["add_parser"]
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from planargrasp.report.reproduce import reproduce
 
-    classes = [c for c in args.classes.split(",") if c]
+    classes = [c.strip() for c in args.classes.split(",") if c.strip()]
+    if not classes:
+        raise InputError(f"expected class names, got {args.classes!r}", source="--classes")
+    if args.data is not None and not args.data.is_dir():
+        raise InputError(
+            f"expected a folder of images, got {args.data} (not a folder)", source="--data"
+        )
     with atomic_folder(args.out) as tmp:
         results = reproduce(
             args.data,
@@ -28,9 +39,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
             netcdf=not args.no_netcdf,
             allow_border=args.allow_border,
+            on_error="skip" if args.skip_bad else "raise",
+            before_compute=compile_notice,
         )
     source = args.data if args.data else "built-in synthetic classes"
     print(f"reproduce on {source}: report in {Path(args.out) / 'report.md'}")
+    for path, reason in results["config"].get("skipped", []):
+        print(f"planargrasp: warning: skipped {path}: {reason}", file=sys.stderr)
     for claim in results["claims"]:
         mark = "holds" if claim["holds"] else "does not hold"
         print(f"  claim ({claim['id']}) {claim['class']}: {claim['claim']}: {mark}")
@@ -48,17 +63,45 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--classes", default="bottle,key", help="comma-separated class names")
     p.add_argument(
         "--centers",
-        type=float_list_arg("--centers"),
+        type=float_list_arg("--centers", bound=MAX_CENTER),
         default=None,
-        help="approach centers along the principal axis, units of sqrt(lambda1)",
+        help="approach centers along the principal axis, units of sqrt(lambda1), each within "
+        f"+-{MAX_CENTER:g}",
     )
-    p.add_argument("--out", type=Path, default=Path("reproduce-out"), help="output folder")
-    p.add_argument("--mu", type=float_arg("--mu", minimum=0.0, strict=True), default=1.0)
-    p.add_argument("--variance", type=float_arg("--variance", minimum=0.0), default=0.05)
-    p.add_argument("--resolution", type=int_arg("--resolution", minimum=8), default=180)
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("reproduce-out"),
+        help="output folder; its planargrasp outputs are replaced as a whole when the run "
+        "succeeds (other files are left alone); one run at a time per folder",
+    )
+    p.add_argument(
+        "--mu",
+        type=float_arg("--mu", minimum=0.0, strict=True),
+        default=1.0,
+        help="friction coefficient, finite and > 0 (default 1)",
+    )
+    p.add_argument(
+        "--variance",
+        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
+        default=0.05,
+        help=f"finger-direction noise variance, rad^2, 0 to {MAX_VARIANCE:g} (default 0.05)",
+    )
+    p.add_argument(
+        "--resolution",
+        type=int_arg("--resolution", minimum=16, maximum=MAX_RESOLUTION),
+        default=180,
+        help=f"finger directions per axis, even, 16 to {MAX_RESOLUTION} (default 180)",
+    )
     p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-netcdf", action="store_true", help="do not write the maps as NetCDF")
+    p.add_argument(
+        "--skip-bad",
+        action="store_true",
+        help="drop images that cannot be used (with a warning, listed in the report) instead "
+        "of failing",
+    )
     p.add_argument(
         "--allow-border",
         action="store_true",

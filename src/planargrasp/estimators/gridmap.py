@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import norm
+from scipy.special import ndtri  # the normal quantile, without importing scipy.stats
 
 from planargrasp.estimators._grid_args import _confidence
 from planargrasp.estimators.result import Estimate
@@ -110,7 +110,7 @@ class GridMap:
 def _estimate(
     p: np.ndarray, se: np.ndarray, n: int, confidence: float, extra: dict[str, object]
 ) -> Estimate:
-    z = norm.ppf(0.5 + _confidence(confidence) / 2)
+    z = ndtri(0.5 + _confidence(confidence) / 2)
     lower = np.where(se > 0, np.clip(p - z * se, 0.0, 1.0), p)
     upper = np.where(se > 0, np.clip(p + z * se, 0.0, 1.0), p)
     return Estimate(p, se, lower, upper, int(n), "grid", confidence, extra)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import norm
+from scipy.special import ndtri  # the normal quantile, without importing scipy.stats
 
 from planargrasp.errors import InputError
 
@@ -114,7 +114,7 @@ def _counts(successes: ArrayLike, n: ArrayLike) -> tuple[NDArray[np.float64], ND
 def _wilson(
     p: NDArray[np.float64], n: NDArray[np.float64], confidence: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    z = norm.ppf(0.5 + _check_confidence(confidence) / 2)
+    z = ndtri(0.5 + _check_confidence(confidence) / 2)
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = 1 + z**2 / n
         center = (p + z**2 / (2 * n)) / scale

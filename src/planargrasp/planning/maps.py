@@ -16,10 +16,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from numbers import Integral
 from pathlib import Path
-from typing import Any, Literal
+from typing import IO, TYPE_CHECKING, Any, Literal
 
 import numpy as np
-import xarray as xr
 from numpy.typing import ArrayLike
 
 from planargrasp import __version__
@@ -33,6 +32,9 @@ from planargrasp.planning.centers import (
 )
 from planargrasp.uncertainty.noise import GRIPPERS, ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
+
+if TYPE_CHECKING:  # xarray (with pandas) is imported on first use: about 0.5 s
+    import xarray as xr
 
 __all__ = [
     "ESTIMATORS",
@@ -155,6 +157,8 @@ def maps_from_estimates(
     }
     if gripper == "independent":
         coords["theta2"] = ("theta2", theta, {"units": "rad", "long_name": "finger 2 direction"})
+    import xarray as xr
+
     ds = xr.Dataset(data, coords=coords)
     ds["probability"].attrs.update(long_name="probability of force closure", units="1")
     ds["std_error"].attrs.update(long_name="standard error of probability", units="1")
@@ -357,20 +361,38 @@ def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.D
     for name in _VARIABLES:
         out[name] = (("center", "rank"), np.take_along_axis(flat[name], order, axis=1))
     coords = {name: ds[name] for name in ("center", "center_x", "center_y") if name in ds.coords}
+    import xarray as xr
+
     result = xr.Dataset(out, coords={**coords, "rank": np.arange(1, k + 1)})
     result.attrs.update(ds.attrs)
     return result
 
 
-def save_maps(ds: xr.Dataset, path: str | Path, *, compress: bool = True) -> Path:
-    """Write a map dataset to NetCDF-4 (engine h5netcdf, gzip if ``compress``); returns the path."""
-    path = Path(path)
+def save_maps(
+    ds: xr.Dataset, path: str | Path | IO[bytes], *, compress: bool = True
+) -> Path | IO[bytes]:
+    """Write a map dataset to NetCDF-4 (engine h5netcdf, gzip if ``compress``).
+
+    ``path`` is a file name or a binary file open for writing. The file is built in memory and
+    written with one ordinary write, so a failed write (a full disk) is an `OSError` here and
+    never reaches the HDF5 library. Returns ``path``.
+    """
+    import io
+
     encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars} if compress else {}
-    ds.to_netcdf(path, engine="h5netcdf", encoding=encoding)
+    buffer = io.BytesIO()
+    ds.to_netcdf(buffer, engine="h5netcdf", encoding=encoding)
+    if hasattr(path, "write"):
+        path.write(buffer.getbuffer())
+        return path
+    path = Path(path)
+    path.write_bytes(buffer.getbuffer())
     return path
 
 
 def load_maps(path: str | Path) -> xr.Dataset:
     """Read a map dataset written by `save_maps` into memory."""
+    import xarray as xr
+
     with xr.open_dataset(Path(path), engine="h5netcdf") as ds:
         return ds.load()

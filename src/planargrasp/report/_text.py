@@ -2,18 +2,47 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
-__all__ = ["markdown_report"]
+__all__ = ["finite_or_none", "markdown_report"]
+
+NOT_AVAILABLE = "n/a"
+
+
+def finite_or_none(value: Any) -> Any:
+    """``value`` (nested dicts, lists, NumPy values) with NaN and infinities replaced by None.
+
+    In ``results.json`` null means "not available" (e.g. no finger direction reaches the object
+    at any grid point, or a spread over a single shape); ``report.md`` writes it as ``n/a``.
+    """
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_or_none(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return finite_or_none(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _num(value: Any, digits: int = 3) -> str:
+    """A number with ``digits`` decimals, or ``n/a`` for None / NaN."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return NOT_AVAILABLE
+    return f"{value:.{digits}f}"
 
 
 def _fmt(value: Any) -> str:
     if isinstance(value, bool):
         return "yes" if value else "**no**"
-    if isinstance(value, float):
-        return f"{value:.3f}"
+    if isinstance(value, float) or value is None:
+        return _num(value)
     return str(value)
 
 
@@ -42,11 +71,11 @@ def _notes(per: dict[str, Any]) -> list[str]:
     notes = []
     spreads = {}
     for name, res in per.items():
-        cs, sc = np.array(res["centers"]), np.array(res["integrated"])
+        cs, sc = np.array(res["centers"]), np.array(res["integrated"], dtype=float)
         inner = np.abs(cs) <= 0.2 + 1e-9
         spreads[name] = (float(sc[inner][0] - sc[inner][-1]), float(np.ptp(sc[inner])))
     if spreads:
-        text = "; ".join(f"{n}: S(-0.2) - S(+0.2) = {d:.3f} (max - min {r:.3f})"
+        text = "; ".join(f"{n}: S(-0.2) - S(+0.2) = {_num(d, 3)} (max - min {_num(r, 3)})"
                          for n, (d, r) in spreads.items())  # fmt: skip
         notes.append(f"Over the Fig. 12 range c in [-0.2, 0.2] (our reading): {text}.")
         if "bottle" in spreads and "key" in spreads and spreads["bottle"][1] > 0:
@@ -60,18 +89,20 @@ def _notes(per: dict[str, Any]) -> list[str]:
         along = per["bottle"]["parallel_at"]["0"]["along"]
         notes.append(
             f'(iii) The paper says the bottle\'s along-axis parallel grasp "goes to zero"; we '
-            f"measure {along:.2f} at c = 0. With sigma = 0.224 rad the jaw closes along the axis "
-            "only while both rays stay on the flat base and the small flat top of the neck; the "
-            'threshold 0.5 asks for "low", not zero.'
+            f"measure {_num(along, 2)} at c = 0. With sigma = 0.224 rad the jaw closes along the "
+            "axis only while both rays stay on the flat base and the small flat top of the neck; "
+            'the threshold 0.5 asks for "low", not zero.'
         )
     for name, res in per.items():
-        best = np.array(res["parallel_best"])
-        i = int(np.argmax(best))
+        best = np.array(res["parallel_best"], dtype=float)
+        if not np.any(np.isfinite(best)):
+            continue
+        i = int(np.nanargmax(best))
         notes.append(
-            f"{name}: the best parallel-jaw plan over all centers has P = {best[i]:.3f} at "
-            f"c = {res['centers'][i]:+.2f}, theta1 = {res['parallel_best_theta1'][i]:.2f} rad."
+            f"{name}: the best parallel-jaw plan over all centers has P = {_num(best[i], 3)} at "
+            f"c = {res['centers'][i]:+.2f}, theta1 = {_num(res['parallel_best_theta1'][i], 2)} rad."
         )
-    discs = [f"{n} {r['max_discretization_error']:.3f}" for n, r in per.items()
+    discs = [f"{n} {_num(r['max_discretization_error'], 3)}" for n, r in per.items()
              if r.get("max_discretization_error") is not None]  # fmt: skip
     if discs:
         notes.append(
@@ -79,13 +110,14 @@ def _notes(per: dict[str, Any]) -> list[str]:
             f"map on half the directions; an over-estimate): {', '.join(discs)}. Of the "
             "integrated score (max over c = -0.5, 0, 0.5 of the change on half the directions): "
             + ", ".join(
-                f"{n} {r['checks']['integrated_half_resolution_diff']:.4f}" for n, r in per.items()
+                f"{n} {_num(r['checks']['integrated_half_resolution_diff'], 4)}"
+                for n, r in per.items()
             )  # fmt: skip
             + "."
         )
-    checks = [f"{n}: max {r['checks']['mc_vs_grid_max_abs_diff']:.3f}, RMS "
-              f"{r['checks']['mc_vs_grid_rms_diff']:.3f} (MC standard error up to "
-              f"{r['checks']['mc_max_std_error']:.3f})" for n, r in per.items()]  # fmt: skip
+    checks = [f"{n}: max {_num(r['checks']['mc_vs_grid_max_abs_diff'], 3)}, RMS "
+              f"{_num(r['checks']['mc_vs_grid_rms_diff'], 3)} (MC standard error up to "
+              f"{_num(r['checks']['mc_max_std_error'], 3)})" for n, r in per.items()]  # fmt: skip
     notes.append(
         "Monte Carlo cross-check at c = 0 (the paper's 21 x 21 plans, 0.3 rad apart, 100 noise "
         "samples per shape and plan) against the grid map: " + "; ".join(checks) + "."
@@ -115,11 +147,20 @@ def markdown_report(results: dict[str, Any]) -> str:
         "`lambda1 = 1`). The class's second moment is that of the mixture of its shapes; centers "
         "are `x0 = center + c sqrt(lambda1) axis`, so `c < 0` is toward the bottle's base and "
         "the key's head. Measured `sqrt(lambda1)`: "
-        + ", ".join(f"{n} {np.sqrt(per[n]['lambda1']):.4f}" for n in names)
+        + ", ".join(f"{n} {_num(np.sqrt(per[n]['lambda1']), 4)}" for n in names)
         + '. Fig. 12\'s "11 centers (+-0.2 of the leading eigenvalue)" is read as 11 centers '
         "evenly over `c in [-0.2, 0.2]` (step 0.04); as Figs. 9-11 use `c = +-0.5`, the range "
         "`c in [-1, 1]` (step 0.2, the other reading of the phrase) is computed too.",
         "",
+    ]
+    skipped = cfg.get("skipped") or []
+    if skipped:
+        lines += [
+            f"**Skipped images ({len(skipped)}, `--skip-bad`).** "
+            + "; ".join(f"`{path}`: {reason}" for path, reason in skipped),
+            "",
+        ]
+    lines += [
         "## Claims",
         "",
         "`S(c)`: integrated score (mean of the map over both finger directions) at offset `c`; "
@@ -166,8 +207,10 @@ def markdown_report(results: dict[str, Any]) -> str:
     for i, c in enumerate(per[names[0]]["centers"]):
         cells = []
         for n in names:
-            cells += [f"{per[n]['integrated'][i]:.3f} ± {per[n]['integrated_se'][i]:.3f}",
-                      f"{per[n]['parallel_best'][i]:.3f}"]  # fmt: skip
+            se = per[n]["integrated_se"][i]
+            spread = f" ± {_num(se, 3)}" if se is not None else " (± n/a: one shape)"
+            cells += [f"{_num(per[n]['integrated'][i], 3)}{spread}",
+                      f"{_num(per[n]['parallel_best'][i], 3)}"]  # fmt: skip
         lines.append(f"| {c:+.2f} | " + " | ".join(cells) + " |")
     lines += [
         "",

@@ -15,10 +15,9 @@ import tempfile
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 from numpy.typing import ArrayLike
 
 from planargrasp import __version__
@@ -32,8 +31,11 @@ from planargrasp.planning.centers import (
 )
 from planargrasp.planning.maps import best_plans, integrated_score, probability_maps, save_maps
 from planargrasp.planning.partners import shape_scores
-from planargrasp.report._text import markdown_report
+from planargrasp.report._text import finite_or_none, markdown_report
 from planargrasp.report.claims import DELTA, check_claims, nearest_direction
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 __all__ = ["DEFAULT_OFFSETS", "DELTA", "ProgressCallback", "check_claims", "reproduce"]
 
@@ -45,19 +47,21 @@ _REQUIRED = np.array([-0.5, 0.0, 0.5])
 
 
 class _Progress:
-    """``progress(stage, done, total)`` callbacks, a tqdm bar (``True``) or nothing."""
+    """``progress(stage, done, total)`` callbacks or a tqdm bar (``True``), which appears after
+    ``warmup`` steps (they include a first run's compilation: the ETA excludes them)."""
 
-    def __init__(self, progress: ProgressCallback | bool | None, total: int) -> None:
+    def __init__(self, progress: ProgressCallback | bool | None, total: int, warmup=2) -> None:
         self.done, self.total, self.bar, self.callback = 0, total, None, None
-        if progress is True:
-            from tqdm.auto import tqdm
-
-            self.bar = tqdm(total=total, desc="reproduce", unit="step")
-        elif callable(progress):
+        self.want_bar, self.warmup = progress is True, warmup
+        if callable(progress):
             self.callback = progress
 
     def step(self, stage: str, n: int = 1) -> None:
         self.done += n
+        if self.want_bar and self.bar is None and self.done >= self.warmup:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(total=self.total, initial=self.done - n, desc="reproduce", unit="step")
         if self.bar is not None:
             self.bar.set_postfix_str(stage, refresh=False)
             self.bar.update(n)
@@ -76,7 +80,8 @@ def _load(
     rng: np.random.Generator,
     *,
     allow_border: bool = False,
-) -> list[Any]:
+    on_error: str = "raise",
+) -> tuple[list[Any], list[tuple[str, str]]]:
     import warnings
 
     from planargrasp.errors import ShapeWarning
@@ -90,7 +95,11 @@ def _load(
         folder = Path(data)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)  # holes filled, specks dropped: expected
-        return load_class(folder, name, allow_border=allow_border)
+        loaded = load_class(folder, name, allow_border=allow_border, on_error=on_error)
+    shapes, skipped = loaded if on_error == "skip" else (loaded, [])
+    if len(shapes) < 1:
+        raise InputError(f"expected usable images of class {name!r}, got none", source="class")
+    return shapes, skipped
 
 
 def _checks(
@@ -151,8 +160,10 @@ def _class_results(
     d = scores[:, i_head] - scores[:, i_teeth]
     n = len(d)
     mean_d = weights @ d
-    se = float(np.sqrt(weights @ (d - mean_d) ** 2 / max(n - 1, 1)))
+    # No spread from one shape: NaN (null in results.json, "n/a" in report.md), not zero.
+    se = float(np.sqrt(weights @ (d - mean_d) ** 2 / (n - 1))) if n > 1 else np.nan
     score_se = np.sqrt(weights @ (scores - weights @ scores) ** 2 / max(n - 1, 1))
+    score_se = score_se if n > 1 else np.full(scores.shape[1], np.nan)
     disc = ind.get("discretization_error")
     return {
         "n_shapes": int(scores.shape[0]),
@@ -190,6 +201,8 @@ def reproduce(
     dpi: int = 80,
     netcdf: bool = True,
     allow_border: bool = False,
+    on_error: str = "raise",
+    before_compute: Callable[[], Any] | None = None,
 ) -> dict[str, Any]:
     """Run the paper's experiments and write ``report.md``, figures, maps and ``results.json``.
 
@@ -223,6 +236,11 @@ def reproduce(
         as background.
     netcdf : bool
         Write the maps as NetCDF (about 15 MB per class at ``resolution=180``).
+    on_error : {"raise", "skip"}
+        A bad image fails the run (naming it), or is left out and listed (``config.skipped``
+        in ``results.json``, and in ``report.md``).
+    before_compute : callable, optional
+        Called once, after loading the first class (the CLI's first-run compile notice).
 
     Returns
     -------
@@ -246,17 +264,18 @@ def reproduce(
     per_class: dict[str, dict[str, Any]] = {}
     loaded: dict[str, tuple[list[Any], ClassAxis, xr.Dataset, xr.Dataset, int]] = {}
     files: list[str] = []
+    skipped: list[tuple[str, str]] = []
     try:
         with tempfile.TemporaryDirectory(prefix="planargrasp-") as tmp:
             for name, seed in zip(classes, seeds, strict=True):
                 shape_rng, ind_rng, par_rng, mc_rng = seed.spawn(4)
-                shapes = _load(
-                    None if data is None else Path(data),
-                    name,
-                    Path(tmp),
-                    shape_rng,
-                    allow_border=allow_border,
-                )
+                shapes, bad = _load(
+                    None if data is None else Path(data), name, Path(tmp), shape_rng,
+                    allow_border=allow_border, on_error=on_error,
+                )  # fmt: skip
+                skipped += bad
+                if before_compute is not None and not per_class:
+                    before_compute()
                 steps.step(f"{name}: {len(shapes)} shapes")
                 axis = class_axis(shapes)
                 attrs = {"class_name": name, "data": "synthetic" if data is None else str(data)}
@@ -296,13 +315,15 @@ def reproduce(
             "resolution": resolution, "estimator": "grid", "seed": _seed(rng),
             "center_units": "sqrt(lambda1)", "delta": DELTA,
             "planargrasp_version": __version__,
+            "skipped": [list(item) for item in skipped],
         },
         "classes": per_class,
         "claims": claims,
         "files": sorted(files + ["report.md", "results.json"]),
         "seconds": round(time.perf_counter() - start, 2),
     }  # fmt: skip
-    (out / "results.json").write_text(json.dumps(results, indent=2))
+    results = finite_or_none(results)
+    (out / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False))
     (out / "report.md").write_text(markdown_report(results))
     return results
 

@@ -179,7 +179,8 @@ def load_class(
     pixel_size: float = 1.0,
     allow_border: bool = False,
     files: Sequence[str | os.PathLike[str]] | None = None,
-) -> list[AlignedShape]:
+    on_error: Literal["raise", "skip"] = "raise",
+) -> list[AlignedShape] | tuple[list[AlignedShape], list[tuple[str, str]]]:
     """Load, fit and align every image of class ``name`` in ``directory``.
 
     Parameters
@@ -201,13 +202,33 @@ def load_class(
         taken as background.
     files : sequence of paths, optional
         Explicit files instead of searching ``directory``.
+    on_error : {"raise", "skip"}
+        ``"raise"``: the first file that cannot be used raises its `InputError` (naming it).
+        ``"skip"``: such files are left out, and returned with the reason.
 
     Returns
     -------
     list of AlignedShape
-        In natural file order.
+        In natural file order (``on_error="raise"``).
+    (shapes, skipped) : list of AlignedShape, list of (str, str)
+        With ``on_error="skip"``: the usable shapes and the ``(file, reason)`` of each file left
+        out.
     """
+    if on_error not in ("raise", "skip"):
+        raise InputError(f"expected 'raise' or 'skip', got {on_error!r}", source="on_error")
     paths = [Path(f) for f in files] if files is not None else class_files(directory, name)
+    if on_error == "skip":
+        shapes, skipped = [], []
+        for path in paths:
+            try:
+                shapes += load_class(
+                    None, name, blur_order=blur_order, n_ctrl=n_ctrl, smoothing=smoothing,
+                    scale=scale, allow_reflection=allow_reflection, pixel_size=pixel_size,
+                    allow_border=allow_border, files=[path],
+                )  # fmt: skip
+            except (InputError, OSError) as exc:
+                skipped.append((str(path), str(exc)))
+        return shapes, skipped
     shapes = []
     for path in paths:
         contour = contour_from_file(
