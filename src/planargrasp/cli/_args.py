@@ -22,17 +22,15 @@ def float_arg(
         try:
             value = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected a number, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
         if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name}: expected a finite number, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
         if minimum is not None and (value <= minimum if strict else value < minimum):
             op = ">" if strict else ">="
-            raise argparse.ArgumentTypeError(
-                f"{name}: expected a number {op} {minimum:g}, got {text}"
-            )
+            raise argparse.ArgumentTypeError(f"expected a number {op} {minimum:g}, got {text}")
         if maximum is not None and value > maximum:
             raise argparse.ArgumentTypeError(
-                f"{name}: expected a number <= {maximum:g} (the limit), got {text}"
+                f"expected a number <= {maximum:g} (the limit), got {text}"
             )
         return value
 
@@ -46,14 +44,12 @@ def int_arg(name: str, *, minimum: int = 1, maximum: int | None = None) -> Calla
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected an integer, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
         if value < minimum:
-            raise argparse.ArgumentTypeError(
-                f"{name}: expected an integer >= {minimum}, got {text}"
-            )
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text}")
         if maximum is not None and value > maximum:
             raise argparse.ArgumentTypeError(
-                f"{name}: expected an integer <= {maximum} (the limit), got {text}"
+                f"expected an integer <= {maximum} (the limit), got {text}"
             )
         return value
 
@@ -67,7 +63,7 @@ def float_list_arg(name: str, *, bound: float | None = None) -> Callable:
     def parse(text: str) -> list[float]:
         parts = [p for p in text.replace(",", " ").split() if p]
         if not parts:
-            raise argparse.ArgumentTypeError(f"{name}: expected numbers, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected numbers, got {text!r}")
         return [one(p) for p in parts]
 
     return parse

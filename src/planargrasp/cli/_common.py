@@ -11,6 +11,7 @@ from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = [
+    "EXIT_STATUS",
     "MAX_CENTER",
     "MAX_RESOLUTION",
     "MAX_VARIANCE",
@@ -18,6 +19,8 @@ __all__ = [
     "ProgressBar",
     "add_estimation_options",
     "add_fit_options",
+    "MAX_IMAGE_PIXELS",
+    "check_image",
     "check_map_size",
     "compile_notice",
     "dumps_strict",
@@ -27,6 +30,11 @@ __all__ = [
 ]
 
 POINT_SUFFIXES = (".csv", ".npy", ".json")
+EXIT_STATUS = (
+    "exit status: 0 success; 1 partial (fit: some files failed, the others were fitted); "
+    "2 usage or input error (bad option, unreadable or unusable file, output that cannot be "
+    "written); 130 interrupted"
+)
 
 
 def add_fit_options(p: argparse.ArgumentParser) -> None:
@@ -53,6 +61,43 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+MAX_IMAGE_PIXELS = 64_000_000  # 8000 x 8000: a silhouette needs far fewer
+
+
+def check_image(path: str) -> None:
+    """Refuse a folder, or an image over `MAX_IMAGE_PIXELS`, from its header (nothing decoded).
+
+    Point lists and files that are not images pass: their readers give the precise error.
+    """
+    import os
+
+    if os.path.isdir(path):
+        raise InputError("expected an image file, got a folder", source=path)
+    if os.path.splitext(path)[1].lower() in POINT_SUFFIXES or not os.path.isfile(path):
+        return
+    from PIL import Image
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as img:
+                width, height = img.size
+    except Image.DecompressionBombError:  # over twice PIL's limit, so far over ours
+        raise InputError(
+            f"expected an image of at most {MAX_IMAGE_PIXELS / 1e6:g} megapixels, got one over "
+            f"{2 * Image.MAX_IMAGE_PIXELS / 1e6:.0f} megapixels (downsample it first)",
+            source=path,
+        ) from None
+    except Exception:  # not an image: read_mask reports it with the reason
+        return
+    if width * height > MAX_IMAGE_PIXELS:
+        raise InputError(
+            f"expected an image of at most {MAX_IMAGE_PIXELS / 1e6:g} megapixels, got "
+            f"{width} x {height} (downsample it first)",
+            source=path,
+        )
+
+
 def load_images_as_class(args: argparse.Namespace) -> tuple[list, list[tuple[str, str]]]:
     """The aligned shapes of ``args.images`` and the files skipped (``--skip-bad``) with why.
 
@@ -62,12 +107,21 @@ def load_images_as_class(args: argparse.Namespace) -> tuple[list, list[tuple[str
     from planargrasp.shape.classes import load_class
 
     skip = getattr(args, "skip_bad", False)
+    files, skipped = [], []
+    for path in args.images:
+        try:
+            check_image(str(path))
+            files.append(path)
+        except InputError as exc:
+            if not skip:
+                raise
+            skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)
         loaded = load_class(
             None,
             "",
-            files=args.images,
+            files=files,
             blur_order=args.blur,
             n_ctrl=args.n_ctrl,
             smoothing=args.smoothing,
@@ -75,7 +129,8 @@ def load_images_as_class(args: argparse.Namespace) -> tuple[list, list[tuple[str
             allow_border=args.allow_border,
             on_error="skip" if skip else "raise",
         )
-    shapes, skipped = loaded if skip else (loaded, [])
+    shapes, bad = loaded if skip else (loaded, [])
+    skipped += bad
     for path, reason in skipped:
         print(f"planargrasp: warning: skipped {path}: {reason}", file=sys.stderr)
     if skip and not shapes:

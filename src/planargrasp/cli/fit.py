@@ -7,7 +7,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options, dumps_strict
+from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options, check_image, dumps_strict
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
 
@@ -57,6 +57,7 @@ def _fit_one(path: str, args: argparse.Namespace) -> dict:
 def _fit_or_error(path: str, args: argparse.Namespace) -> dict:
     """The record of one file: its fit, or ``{"file", "error"}`` if it cannot be fitted."""
     try:
+        check_image(path)
         return {**_fit_one(path, args), "error": None}
     except InputError as exc:
         return {"file": path, "error": str(exc)}
@@ -142,8 +143,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="fit closed cubic B-splines to silhouette images",
         description="Fit each file and print one record per file; a file that fails gets a "
         "record with its error and the others go on.",
-        epilog="exit status: 0 every file fitted, 1 some failed (the others printed), "
-        "2 usage error or every file failed",
+        epilog="exit status: 0 every file fitted; 1 some failed (a record with its error each, "
+        "the others fitted); 2 usage error or every file failed; 130 interrupted",
     )
     p.add_argument(
         "images",

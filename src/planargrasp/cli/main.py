@@ -2,9 +2,11 @@
 
 Commands: ``fit`` (silhouettes to splines), ``map`` (probability maps), ``best`` (best approaches)
 and ``reproduce`` (the paper's experiments end to end). Every error caused by the input is printed
-as ``planargrasp: error: <message>`` without a traceback, and the command exits with status 2.
-Output files are written to a temporary name and renamed at the end, so a failed run leaves
-nothing half-written.
+as ``planargrasp: error: <message>`` without a traceback. Exit status (``EXIT_STATUS`` in
+`planargrasp.cli._common`): 0 success, 1 partial (``fit``: some files failed, the others
+printed), 2 usage or input error, 130 interrupted (Ctrl-C). Outputs follow
+`planargrasp.cli.outputs`: a user's file is replaced only when the command succeeded, and a
+failed or interrupted run leaves nothing half-written.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from collections.abc import Sequence
 
 from planargrasp import __version__
 from planargrasp.cli import fit, maps, reproduce
+from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.errors import InputError
 
 __all__ = ["build_parser", "main"]
@@ -31,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="planargrasp",
         description="Probability of force closure for two-finger grasps of planar objects "
         "under shape and contact uncertainty (Christopoulos & Schrater 2007).",
+        epilog=EXIT_STATUS,
     )
     parser.add_argument("--version", action="version", version=f"planargrasp {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -70,8 +74,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         print(f"planargrasp: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # pragma: no cover
-        print("planargrasp: interrupted", file=sys.stderr)
+    except OSError as exc:  # a file the checks could not foresee (vanished, unreadable)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"planargrasp: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print(
+            "planargrasp: error: out of memory; use a lower --resolution, fewer centers or "
+            "fewer images",
+            file=sys.stderr,
+        )
+        return 2
+    except KeyboardInterrupt:  # outputs were cleaned up on the way out (cli.outputs)
+        print("planargrasp: interrupted; nothing was written", file=sys.stderr)
         return 130
 
 

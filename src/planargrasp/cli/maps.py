@@ -8,6 +8,7 @@ from pathlib import Path
 
 from planargrasp.cli._args import int_arg
 from planargrasp.cli._common import (
+    EXIT_STATUS,
     MAX_SAMPLES,
     ProgressBar,
     add_estimation_options,
@@ -215,7 +216,9 @@ def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
 
 
 def add_map_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("map", help="probability maps of force closure over finger directions")
+    p = sub.add_parser(
+        "map", help="probability maps of force closure over finger directions", epilog=EXIT_STATUS
+    )
     p.add_argument("images", nargs="+", help="silhouettes of one shape class")
     add_estimation_options(p)
     p.add_argument("--out", metavar="FILE.nc", help="write the maps as NetCDF")
@@ -224,7 +227,9 @@ def add_map_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def add_best_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("best", help="the best approaches with probability and interval")
+    p = sub.add_parser(
+        "best", help="the best approaches with probability and interval", epilog=EXIT_STATUS
+    )
     p.add_argument("images", nargs="+", help="silhouettes of one shape class")
     add_estimation_options(p)
     p.add_argument("--top", type=int_arg("--top"), default=3, help="plans per center")

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
-from planargrasp.cli._common import MAX_CENTER, MAX_VARIANCE, compile_notice
+from planargrasp.cli._common import EXIT_STATUS, MAX_CENTER, MAX_VARIANCE, compile_notice
 from planargrasp.cli.outputs import atomic_folder
 from planargrasp.errors import InputError
 
@@ -53,7 +53,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("reproduce", help="the paper's experiments end to end, with a report")
+    p = sub.add_parser(
+        "reproduce", help="the paper's experiments end to end, with a report", epilog=EXIT_STATUS
+    )
     p.add_argument(
         "--data",
         type=Path,

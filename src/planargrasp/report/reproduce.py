@@ -31,6 +31,7 @@ from planargrasp.planning.centers import (
 )
 from planargrasp.planning.maps import best_plans, integrated_score, probability_maps, save_maps
 from planargrasp.planning.partners import shape_scores
+from planargrasp.report._checks import accuracy_checks
 from planargrasp.report._text import finite_or_none, markdown_report
 from planargrasp.report.claims import DELTA, check_claims, nearest_direction
 
@@ -100,36 +101,6 @@ def _load(
     if len(shapes) < 1:
         raise InputError(f"expected usable images of class {name!r}, got none", source="class")
     return shapes, skipped
-
-
-def _checks(
-    shapes: list[Any],
-    axis: ClassAxis,
-    ind: xr.Dataset,
-    *,
-    mu: float,
-    variance: float,
-    resolution: int,
-    rng: np.random.Generator,
-) -> dict[str, Any]:
-    """Accuracy checks: ``S`` on half the directions, and Monte Carlo (the paper's 21 x 21
-    plans, 100 samples per shape) against the grid map at the center of mass."""
-    half = probability_maps(shapes, _REQUIRED, mu=mu, variance=variance, resolution=resolution // 2,
-                            axis=axis, error_estimate=False)  # fmt: skip
-    s_full = integrated_score(ind).sel(center=_REQUIRED, method="nearest").values
-    mc = probability_maps(shapes, [0.0], mu=mu, variance=variance, estimator="mc",
-                          resolution=21, n_samples=100, rng=rng, axis=axis)  # fmt: skip
-    theta = mc["theta1"].values  # 2 pi k / 21 <= 2 pi 20/21: inside the grid's range
-    grid = ind["probability"].sel(center=0.0, method="nearest").interp(theta1=theta, theta2=theta)
-    diff = mc["probability"].values[0] - grid.values
-    return {
-        "integrated_half_resolution_diff": float(np.max(np.abs(s_full - integrated_score(half)))),
-        "mc_vs_grid_max_abs_diff": float(np.max(np.abs(diff))),
-        "mc_vs_grid_rms_diff": float(np.sqrt(np.mean(diff**2))),
-        "mc_max_std_error": float(mc["std_error"].max()),
-        "mc_plans": int(diff.size),
-        "mc_samples_per_shape": 100,
-    }
 
 
 def _class_results(
@@ -295,7 +266,7 @@ def reproduce(
                 per_class[name] = _class_results(
                     maps["independent"], maps["parallel"], scores, weights
                 )
-                per_class[name]["checks"] = _checks(
+                per_class[name]["checks"] = accuracy_checks(
                     shapes, axis, maps["independent"], mu=mu, variance=variance,
                     resolution=resolution, rng=mc_rng,
                 )  # fmt: skip

@@ -227,7 +227,7 @@ def load_class(
                     allow_border=allow_border, files=[path],
                 )  # fmt: skip
             except (InputError, OSError) as exc:
-                skipped.append((str(path), str(exc)))
+                skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
         return shapes, skipped
     shapes = []
     for path in paths:
