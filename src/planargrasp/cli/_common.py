@@ -20,6 +20,7 @@ __all__ = [
     "add_estimation_options",
     "add_fit_options",
     "MAX_IMAGE_PIXELS",
+    "check_fit_limits",
     "check_image",
     "check_map_size",
     "compile_notice",
@@ -59,6 +60,20 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="accept objects touching the image border (outside = background)",
     )
+
+
+PIXEL_SIZE_RANGE = (1e-6, 1e6)  # lengths up to 1e6 * 8000 px stay far from overflow
+
+
+def check_fit_limits(args: argparse.Namespace) -> None:
+    """Refuse fit options whose results would overflow, before any work."""
+    lo, hi = PIXEL_SIZE_RANGE
+    if not lo <= args.pixel_size <= hi:
+        raise InputError(
+            f"expected a pixel size from {lo:g} to {hi:g} (choose the units so that it is), "
+            f"got {args.pixel_size:g}",
+            source="--pixel-size",
+        )
 
 
 MAX_IMAGE_PIXELS = 64_000_000  # 8000 x 8000: a silhouette needs far fewer
@@ -106,6 +121,7 @@ def load_images_as_class(args: argparse.Namespace) -> tuple[list, list[tuple[str
     """
     from planargrasp.shape.classes import load_class
 
+    check_fit_limits(args)
     skip = getattr(args, "skip_bad", False)
     files, skipped = [], []
     for path in args.images:

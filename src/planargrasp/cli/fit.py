@@ -7,7 +7,13 @@ import sys
 import warnings
 from pathlib import Path
 
-from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options, check_image, dumps_strict
+from planargrasp.cli._common import (
+    POINT_SUFFIXES,
+    add_fit_options,
+    check_fit_limits,
+    check_image,
+    dumps_strict,
+)
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
 
@@ -97,6 +103,7 @@ def _plot_fits(results: list[dict], args: argparse.Namespace) -> None:
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
+    check_fit_limits(args)
     if args.plot:  # fail before the work if the plot cannot be written
         check_output(args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot")
         if any(Path(p).suffix.lower() in POINT_SUFFIXES for p in args.images):
