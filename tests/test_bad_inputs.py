@@ -393,15 +393,19 @@ def test_sigint_and_concurrent_run_during_reproduce(capsys, bottles, tmp_path):
     """A second run into the same folder is refused while the first runs; Ctrl-C exits 130
     and leaves no temporary files and no output folder."""
     out = tmp_path / "run"
-    # The built-in classes (20 shapes each) take far longer than the second we let it run.
-    argv = [sys.executable, "-m", "planargrasp", "reproduce", "--no-progress", "--out", str(out)]
+    # Two shapes load in a fraction of a second; 2 x 28 maps at 512 directions then keep the
+    # compiled kernels busy for far longer than the 3 s we wait (most of that time is spent in
+    # them, so the signal arrives inside compiled code).
+    data = str(bottles[0].parent)
+    argv = [sys.executable, "-m", "planargrasp", "reproduce", "--data", data, "--classes",
+            "bottle", "--resolution", "512", "--no-progress", "--out", str(out)]  # fmt: skip
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert _wait_for(lambda: (out / LOCK_NAME).exists(), 60), proc.communicate()
         code, _, err = run(capsys, "reproduce", "--data", bottles[0].parent, "--classes",
                            "bottle", "--out", out, "--no-progress")  # fmt: skip
         assert code == 2 and "another planargrasp run" in err
-        time.sleep(1.0)  # into the computation (compiled kernels or Python)
+        time.sleep(3.0)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=120)
     finally:
