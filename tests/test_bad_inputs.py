@@ -413,3 +413,18 @@ def test_sigint_and_concurrent_run_during_reproduce(capsys, bottles, tmp_path):
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
     assert not out.exists() and not leftovers(tmp_path)
+
+
+def test_load_class_skip_returns_the_skipped_files(bottles, files, tmp_path):
+    from planargrasp.errors import InputError
+    from planargrasp.shape.classes import load_class
+
+    paths = [*bottles, files / "black.png", files / "notes.png"]
+    with pytest.raises(InputError, match="black.png"):
+        load_class(None, "bottle", files=paths)
+    shapes, skipped = load_class(None, "bottle", files=paths, on_error="skip")
+    assert [s.source for s in shapes] == [str(p) for p in bottles]
+    assert [Path(p).name for p, _ in skipped] == ["black.png", "notes.png"]
+    assert "no object" in skipped[0][1] and "cannot read image" in skipped[1][1]
+    with pytest.raises(InputError, match="on_error"):
+        load_class(None, "bottle", files=paths, on_error="ignore")
