@@ -27,6 +27,7 @@ __all__ = [
     "dumps_strict",
     "jsonable",
     "load_images_as_class",
+    "load_images_with_skipped",
     "skipped_note",
 ]
 
@@ -113,7 +114,12 @@ def check_image(path: str) -> None:
         )
 
 
-def load_images_as_class(args: argparse.Namespace) -> tuple[list, list[tuple[str, str]]]:
+def load_images_as_class(args: argparse.Namespace) -> list:
+    """The aligned shapes of ``args.images`` (see `load_images_with_skipped`)."""
+    return load_images_with_skipped(args)[0]
+
+
+def load_images_with_skipped(args: argparse.Namespace) -> tuple[list, list[tuple[str, str]]]:
     """The aligned shapes of ``args.images`` and the files skipped (``--skip-bad``) with why.
 
     Without ``--skip-bad`` the first bad image raises its `InputError`; with it, bad images are

@@ -15,7 +15,7 @@ from planargrasp.cli._common import (
     check_map_size,
     compile_notice,
     dumps_strict,
-    load_images_as_class,
+    load_images_with_skipped,
     skipped_note,
 )
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
@@ -57,7 +57,7 @@ def _center_warnings(ds, shapes: list) -> list[str]:
 def _prepare(args: argparse.Namespace) -> tuple[list, list]:
     """Checks before the work, the class's shapes and the skipped files."""
     check_map_size(args)
-    shapes, skipped = load_images_as_class(args)
+    shapes, skipped = load_images_with_skipped(args)
     compile_notice()
     return shapes, skipped
 
