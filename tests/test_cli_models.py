@@ -96,7 +96,7 @@ def test_shape_model_errors_exit_2(capsys, tmp_path, images):
         (["--shape-model", "pca"], "pca model needs at least 2 shapes"),
         (["--shape-model", "cube"], "invalid choice"),
         (["--n-keypoints", "2"], "--n-keypoints: expected an integer >= 3"),
-        (["--affine-sigma", "-1"], "--affine-sigma: expected a number >= 0.0"),
+        (["--affine-sigma", "-1"], "--affine-sigma: expected a number >= 0"),
         (["--shape-model", "affine", "--affine-cov", tmp_path / "none.npy"], "8x8 covariance"),
     ]
     for extra, message in cases:

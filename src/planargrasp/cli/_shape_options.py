@@ -25,7 +25,7 @@ images; a saved model is used as it is (``--shape-model`` must then be ``class``
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -61,12 +61,18 @@ class ShapeInput:
         A shape to draw under the maps (the base or mean shape, or the first of the class).
     attrs : dict
         Dataset attributes describing where the shapes came from.
+    aligned : list of AlignedShape
+        The fitted or loaded class the distribution was built from (empty for a saved model).
+    skipped : list of (str, str)
+        Images dropped by ``--skip-bad``, with the reason.
     """
 
     distribution: object
     n_shapes: int | None
     typical: ClosedBSpline
     attrs: dict
+    aligned: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
 
 
 def add_shape_options(p: argparse.ArgumentParser) -> None:
@@ -226,17 +232,20 @@ def shapes_from_args(args: argparse.Namespace) -> ShapeInput:
     -------
     ShapeInput
     """
-    from planargrasp.cli._common import load_images_as_class
+    from planargrasp.cli._common import load_images_with_skipped, skipped_note
     from planargrasp.uncertainty.store import load_shapes
 
     if args.shapes and args.images:
         raise InputError("give images or --shapes FILE, not both", source="--shapes")
+    skipped: list = []
     if args.shapes:
         stored = load_shapes(args.shapes)
         attrs = {"shapes_file": str(args.shapes)}
     elif args.images:
-        stored = load_images_as_class(args)
+        stored, skipped = load_images_with_skipped(args)
         attrs = {"images": ", ".join(str(p) for p in args.images)}
+        if skipped:
+            attrs["skipped_images"] = skipped_note(skipped)
     else:
         raise InputError("expected images or --shapes FILE, got neither", source="images")
     if isinstance(stored, list):
@@ -255,7 +264,8 @@ def shapes_from_args(args: argparse.Namespace) -> ShapeInput:
     from_class = isinstance(stored, list) and args.shape_model == "class"
     typical = stored[0].spline if from_class else _typical(dist)
     attrs["shape_model_option"] = args.shape_model
-    return ShapeInput(dist, n_shapes, typical, attrs)
+    aligned = stored if isinstance(stored, list) else []
+    return ShapeInput(dist, n_shapes, typical, attrs, aligned, skipped)
 
 
 def aligned_from_fits(fits: list[tuple[str, ClosedBSpline, object]], pixel_size: float) -> list:

@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planargrasp.cli._common import POINT_SUFFIXES, add_fit_options
-from planargrasp.cli.outputs import atomic_output, writable_target
+from planargrasp.cli._common import (
+    POINT_SUFFIXES,
+    add_fit_options,
+    check_fit_limits,
+    check_image,
+    dumps_strict,
+)
+from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
 
 if TYPE_CHECKING:
@@ -21,6 +27,7 @@ __all__ = ["add_parser"]
 
 
 def _fit_one(path: str, args: argparse.Namespace) -> dict:
+
     from planargrasp.shape.classes import align_transform, fit_contour
     from planargrasp.shape.contour import contour_from_file
 
@@ -72,57 +79,82 @@ def _read_fields(info: MaskInfo | None) -> dict:
     return fields
 
 
+def _fit_or_error(path: str, args: argparse.Namespace) -> dict:
+    """The record of one file: its fit, or ``{"file", "error"}`` if it cannot be fitted."""
+    try:
+        check_image(path)
+        return {**_fit_one(path, args), "error": None}
+    except InputError as exc:
+        return {"file": path, "error": str(exc)}
+    except OSError as exc:
+        return {"file": path, "error": f"{path}: cannot read ({exc.strerror or exc})"}
+    except (ValueError, ArithmeticError) as exc:  # numpy's LinAlgError is a ValueError
+        return {"file": path, "error": f"{path}: cannot fit ({type(exc).__name__}: {exc})"}
+
+
+def _plot_fits(results: list[dict], args: argparse.Namespace) -> None:
+    from planargrasp.report.figures import DEFAULT_DPI
+    from planargrasp.report.plot import plot_fit
+    from planargrasp.shape.images import read_mask
+    from planargrasp.shape.masks import clean_mask
+
+    with atomic_output(args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot") as f:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        n = len(results)
+        cols = min(n, 4)
+        rows = -(-n // cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4 * rows), squeeze=False)
+        for ax, res in zip(axes.flat, results, strict=False):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ShapeWarning)
+                mask = clean_mask(
+                    read_mask(res["file"], threshold=args.threshold, polarity=args.polarity),
+                    source=res["file"],
+                )
+            plot_fit(mask, res["_contour"], res["_spline"], ax=ax, pixel_size=args.pixel_size)
+            ax.set_title(Path(res["file"]).name)
+        for ax in axes.flat[n:]:
+            ax.set_axis_off()
+        fig.tight_layout()
+        fmt = Path(args.plot).suffix.lstrip(".").lower()
+        fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+        plt.close(fig)
+
+
 def _cmd_fit(args: argparse.Namespace) -> int:
-    if args.save:  # fail before the work if the output cannot be written
-        writable_target(args.save)
-    results = [_fit_one(path, args) for path in args.images]
+    check_fit_limits(args)
+    if args.plot:  # fail before the work if the plot cannot be written
+        check_output(args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot")
+        if any(Path(p).suffix.lower() in POINT_SUFFIXES for p in args.images):
+            raise InputError(
+                "--plot draws fits over images; point lists cannot be drawn", source="--plot"
+            )
     if args.save:
+        check_output(args.save, inputs=args.images, option="--save")
+    records = [_fit_or_error(path, args) for path in args.images]
+    good = [r for r in records if r["error"] is None]
+    failed = [r for r in records if r["error"] is not None]
+    if args.save and good:
         from planargrasp.cli._shape_options import aligned_from_fits
         from planargrasp.uncertainty.store import save_shapes
 
-        fits = [(r["file"], r["_spline"], r["_report"]) for r in results]
-        with atomic_output(args.save) as tmp:
-            save_shapes(aligned_from_fits(fits, args.pixel_size), tmp)
-    if args.plot and any(Path(r["file"]).suffix.lower() in POINT_SUFFIXES for r in results):
-        raise InputError(
-            "--plot draws fits over images; point lists cannot be drawn", source="--plot"
-        )
-    if args.plot:
-        from planargrasp.report.figures import DEFAULT_DPI
-        from planargrasp.report.plot import plot_fit
-        from planargrasp.shape.images import read_mask
-        from planargrasp.shape.masks import clean_mask
-
-        with atomic_output(args.plot) as tmp:
-            import matplotlib
-
-            matplotlib.use("Agg")
-            import matplotlib.pyplot as plt
-
-            n = len(results)
-            cols = min(n, 4)
-            rows = -(-n // cols)
-            fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4 * rows), squeeze=False)
-            for ax, res in zip(axes.flat, results, strict=False):
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", ShapeWarning)
-                    mask = clean_mask(
-                        read_mask(res["file"], threshold=args.threshold, polarity=args.polarity),
-                        source=res["file"],
-                    )
-                plot_fit(mask, res["_contour"], res["_spline"], ax=ax, pixel_size=args.pixel_size)
-                ax.set_title(Path(res["file"]).name)
-            for ax in axes.flat[n:]:
-                ax.set_axis_off()
-            fig.tight_layout()
-            fmt = Path(args.plot).suffix.lstrip(".") or "png"
-            fig.savefig(tmp, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
-            plt.close(fig)
-    public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in results]
+        fits = [(r["file"], r["_spline"], r["_report"]) for r in good]
+        with atomic_output(args.save, inputs=args.images, option="--save") as out:
+            save_shapes(aligned_from_fits(fits, args.pixel_size), out)
+    if args.plot and good:
+        _plot_fits(good, args)
+    public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in records]
     if args.json:
-        print(json.dumps(public, indent=2))
+        print(dumps_strict(public))
     else:
         for r in public:
+            if r["error"] is not None:
+                print(f"{r['file']}: failed: {r['error']}")
+                continue
             cx, cy = r["centroid"]
             ax_, ay = r["principal_axis"]
             print(
@@ -132,18 +164,36 @@ def _cmd_fit(args: argparse.Namespace) -> int:
             )
             for w in r["warnings"]:
                 print(f"  warning: {w}")
-    return 0
+    for r in failed:
+        print(f"planargrasp: error: {r['error']}", file=sys.stderr)
+    if failed and good:
+        print(
+            f"planargrasp: {len(failed)} of {len(records)} files failed; "
+            f"the other {len(good)} were fitted",
+            file=sys.stderr,
+        )
+        return 1
+    return 2 if failed else 0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("fit", help="fit closed cubic B-splines to silhouette images")
+    p = sub.add_parser(
+        "fit",
+        help="fit closed cubic B-splines to silhouette images",
+        description="Fit each file and print one record per file; a file that fails gets a "
+        "record with its error and the others go on.",
+        epilog="exit status: 0 every file fitted; 1 some failed (a record with its error each, "
+        "the others fitted); 2 usage error or every file failed; 130 interrupted",
+    )
     p.add_argument(
         "images",
         nargs="+",
         help="silhouette images (PNG, GIF, BMP, TIFF, JPEG) or closed point lists (CSV, NPY, JSON)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.add_argument("--plot", metavar="FILE", help="draw the fits over the images into FILE")
+    p.add_argument(
+        "--plot", metavar="FILE", help="draw the fits over the images into FILE (PNG, PDF, SVG)"
+    )
     p.add_argument(
         "--save",
         metavar="FILE.npz",

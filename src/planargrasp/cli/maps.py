@@ -3,25 +3,70 @@
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 from pathlib import Path
 
-import numpy as np
-
 from planargrasp.cli._args import int_arg
-from planargrasp.cli._common import ProgressBar, add_estimation_options, jsonable
-from planargrasp.cli._shape_options import add_shape_options, shapes_from_args
-from planargrasp.cli.outputs import atomic_output
+from planargrasp.cli._common import (
+    EXIT_STATUS,
+    MAX_SAMPLES,
+    ProgressBar,
+    add_estimation_options,
+    check_map_size,
+    compile_notice,
+    dumps_strict,
+)
+from planargrasp.cli._shape_options import ShapeInput, add_shape_options, shapes_from_args
+from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
+from planargrasp.errors import InputError
 
 __all__ = ["add_best_parser", "add_map_parser"]
 
 
-def _maps(args: argparse.Namespace, shapes):
+def _inside_fraction(shapes: list, points):
+    """Fraction of the shapes whose outline encloses each point, ``(m,)`` (even-odd rule)."""
+    import numpy as np
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    inside = np.zeros(len(points))
+    for shape in shapes:
+        poly = shape.spline.sample(512)
+        a, b = poly, np.roll(poly, -1, axis=0)
+        px, py = points[:, 0, None], points[:, 1, None]
+        crosses = (a[:, 1] > py) != (b[:, 1] > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        inside += (np.sum(crosses & (px < x), axis=1) % 2).astype(float)
+    return inside / max(len(shapes), 1)
+
+
+def _center_warnings(ds, shapes: list) -> list[str]:
+    """A warning for each center outside the object in most of the class's shapes."""
+    points = list(zip(ds["center_x"].values, ds["center_y"].values, strict=True))
+    notes = []
+    for c, frac in zip(ds["center"].values, _inside_fraction(shapes, points), strict=True):
+        if frac < 0.5:
+            notes.append(
+                f"center c={c:+.3f} lies outside the object in {1 - frac:.0%} of the "
+                f"{len(shapes)} shapes: fingers aimed at it rarely close"
+            )
+    return notes
+
+
+def _prepare(args: argparse.Namespace) -> ShapeInput:
+    """Checks before the work, then the shapes (class or model) and the skipped files."""
+    check_map_size(args)
+    shapes = shapes_from_args(args)
+    compile_notice()
+    return shapes
+
+
+def _maps(args: argparse.Namespace, shapes: ShapeInput):
     from planargrasp.planning.maps import probability_maps
 
     progress = ProgressBar(len(args.center), "centers") if args.progress else None
     try:
-        return probability_maps(
+        ds = probability_maps(
             shapes.distribution,
             args.center,
             mu=args.mu,
@@ -38,43 +83,59 @@ def _maps(args: argparse.Namespace, shapes):
     finally:
         if progress is not None:
             progress.close()
+    notes = _center_warnings(ds, shapes.aligned) if shapes.aligned else []
+    for note in notes:
+        print(f"planargrasp: warning: {note}", file=sys.stderr)
+    if notes:
+        ds.attrs["center_warnings"] = "; ".join(notes)
+    return ds
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
     from planargrasp.planning.maps import integrated_score, save_maps
 
-    for target in (args.out, args.plot):
+    outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
+    for option, (target, suffixes) in outputs.items():
         if target:  # fail before the work if the output cannot be written
-            with atomic_output(target):
-                pass
-    shapes = shapes_from_args(args)
+            check_output(target, inputs=args.images, suffixes=suffixes, option=option)
+    if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
+        raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
+    shapes = _prepare(args)
     ds = _maps(args, shapes)
     if args.out:
-        with atomic_output(args.out) as tmp:
-            save_maps(ds, tmp)
+        with atomic_output(args.out, inputs=args.images, option="--out") as f:
+            save_maps(ds, f)
     if args.plot:
         from planargrasp.report.figures import DEFAULT_DPI, figure_maps, figure_parallel
 
-        with atomic_output(args.plot) as tmp:
+        with atomic_output(
+            args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot"
+        ) as f:
             c = list(ds["center"].values)
             spline = shapes.typical
             if args.gripper == "parallel":
                 fig = figure_parallel(ds, spline, c=c[: min(len(c), 5)])
             else:
                 fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
-            fmt = Path(args.plot).suffix.lstrip(".") or "png"
-            fig.savefig(tmp, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+            fmt = Path(args.plot).suffix.lstrip(".").lower()
+            fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
     score = integrated_score(ds)
     for c, value in zip(ds["center"].values, score.values, strict=True):
-        print(f"center c={c:+.3f}: integrated P(force closure) = {value:.4f}")
+        print(f"center c={c:+.3f}: integrated P(force closure) = {_number(value)}")
     return 0
+
+
+def _number(value: float) -> str:
+    """Four decimals, or "not available" for a value with no definition (NaN)."""
+    return f"{value:.4f}" if value == value else "not available (no finger direction hits)"
 
 
 def _cmd_best(args: argparse.Namespace) -> int:
     from planargrasp.planning.maps import best_plans
 
-    shapes = shapes_from_args(args)
+    shapes = _prepare(args)
     ds = _maps(args, shapes)
+    skipped = shapes.skipped
     best = best_plans(ds, k=args.top)
     if args.estimator == "grid" and args.check_samples:
         best = _check_with_monte_carlo(best, shapes, args)
@@ -98,7 +159,13 @@ def _cmd_best(args: argparse.Namespace) -> int:
                 rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
     if args.json:
         meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
-        print(json.dumps({"settings": jsonable(meta), "plans": rows}, indent=2))
+        warnings = [f"skipped {p}: {r}" for p, r in skipped]
+        warnings += (
+            ds.attrs.get("center_warnings", "").split("; ") if "center_warnings" in ds.attrs else []
+        )
+        record = {"settings": meta, "plans": rows, "warnings": warnings}
+        record["skipped"] = [{"file": p, "reason": r} for p, r in skipped]
+        print(dumps_strict(record))
     else:
         level = int(round(100 * float(ds.attrs.get("confidence", 0.95))))
         print(f"best plans ({args.gripper} fingers, mu={args.mu:g}, variance={args.variance:g}); "
@@ -107,8 +174,8 @@ def _cmd_best(args: argparse.Namespace) -> int:
             grid = f" (grid {row['grid_probability']:.4f})" if "grid_probability" in row else ""
             print(
                 f"c={row['center']:+.3f} #{row['rank']}: theta1={row['theta1']:.3f} "
-                f"theta2={row['theta2']:.3f} rad  P={row['probability']:.4f} "
-                f"[{row['lower']:.4f}, {row['upper']:.4f}]{grid}"
+                f"theta2={row['theta2']:.3f} rad  P={_number(row['probability'])} "
+                f"[{_number(row['lower'])}, {_number(row['upper'])}]{grid}"
             )
     return 0
 
@@ -120,6 +187,8 @@ def _check_with_monte_carlo(best, shapes, args: argparse.Namespace):
     the Monte Carlo check at ``--check-samples`` noise draws per shape states how well the
     probability is pinned down by sampling and catches discretization error at the best plans.
     """
+    import numpy as np
+
     from planargrasp.estimators.mc import estimate_mc
     from planargrasp.uncertainty.noise import ExecutionNoise
 
@@ -147,7 +216,9 @@ def _check_with_monte_carlo(best, shapes, args: argparse.Namespace):
 
 
 def add_map_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("map", help="probability maps of force closure over finger directions")
+    p = sub.add_parser(
+        "map", help="probability maps of force closure over finger directions", epilog=EXIT_STATUS
+    )
     p.add_argument("images", nargs="*", help="silhouettes of one shape class (or --shapes)")
     add_estimation_options(p)
     add_shape_options(p)
@@ -157,14 +228,16 @@ def add_map_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def add_best_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("best", help="the best approaches with probability and interval")
+    p = sub.add_parser(
+        "best", help="the best approaches with probability and interval", epilog=EXIT_STATUS
+    )
     p.add_argument("images", nargs="*", help="silhouettes of one shape class (or --shapes)")
     add_estimation_options(p)
     add_shape_options(p)
     p.add_argument("--top", type=int_arg("--top"), default=3, help="plans per center")
     p.add_argument(
         "--check-samples",
-        type=int_arg("--check-samples", minimum=0),
+        type=int_arg("--check-samples", minimum=0, maximum=MAX_SAMPLES),
         default=1000,
         help="grid estimator: re-estimate the best plans by Monte Carlo with this many noise "
         "samples per shape, for an independent probability and interval (0: off)",

@@ -21,7 +21,7 @@ import json
 import os
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -138,26 +138,26 @@ def _digest(array: np.ndarray) -> str:
     return h.hexdigest()
 
 
-def save_shapes(obj: Stored, path: str | os.PathLike[str]) -> Path:
+def save_shapes(obj: Stored, path: str | os.PathLike[str] | BinaryIO) -> Path | BinaryIO:
     """Write a fitted class or a shape model to ``path`` (``.npz`` layout, see module doc).
 
     Parameters
     ----------
     obj : list of AlignedShape, ShapeSet, AffineShapeSpace, MatchingErrorModel or PCAShapeModel
         What to store (an `AffineShapeSpace` needs a covariance, not a sampler).
-    path : path
-        Target file, written as given (no suffix added). The write is not atomic: the CLI
-        writes to a temporary file and renames it.
+    path : path or binary file
+        Target file, written as given (no suffix added), or a binary file open for writing.
+        The write is not atomic: the CLI writes to a temporary file and renames it.
 
     Returns
     -------
-    Path
+    Path or binary file
         ``path``.
 
     Examples
     --------
     >>> import tempfile, numpy as np
-    >>> from planargrasp.shape.outlines import ellipse_points
+    >>> from planargrasp.shape.analytic import ellipse_points
     >>> from planargrasp.shape.fit import fit_closed_spline
     >>> ellipse, _ = fit_closed_spline(ellipse_points(2.0, 1.0).points, n_ctrl=12)
     >>> f = save_shapes(ShapeSet([ellipse]), tempfile.mkdtemp() + "/e.npz")
@@ -175,6 +175,9 @@ def save_shapes(obj: Stored, path: str | os.PathLike[str]) -> Path:
         "sha256": {name: _digest(v) for name, v in arrays.items()},
     }
     text = json.dumps(meta, allow_nan=False, sort_keys=True).encode()
+    if hasattr(path, "write"):
+        np.savez(path, metadata=np.frombuffer(text, dtype=np.uint8), **arrays)
+        return path
     path = Path(path)
     with open(path, "wb") as f:
         np.savez(f, metadata=np.frombuffer(text, dtype=np.uint8), **arrays)
