@@ -1,0 +1,140 @@
+"""Numba kernels of the multi-center grid estimator (`planargrasp.estimators.multicenter`).
+
+The same arithmetic as `planargrasp.estimators._grid_nodes.grid_contacts` and the kernels of
+`planargrasp.estimators._grid_kernels`, packed so that one (shape, center) pair is one call that
+holds no Python lock (``nogil``): the contacts on the ``K`` grid directions (the angle-binned
+ray trace of `planargrasp.shape._kernels`, its span bins built once and reused for the nodes),
+the tangent rays, the subdivision plan, the node contacts, and the remaining node rays. Centers
+then run on several threads at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planargrasp.estimators._grid_kernels import (
+    _accumulate_serial,
+    accumulate_parallel,
+    edge_flags,
+)
+from planargrasp.estimators._grid_nodes import (
+    _TANGENT_BRACKETS,
+    _TURNING_SAMPLES,
+    JUMP_SPLIT,
+    MAX_SPLIT,
+    TURN,
+    _fill,
+    _plan,
+    tangency_angles,
+)
+from planargrasp.shape._kernels import _center_ray, _span_bins, _write_contact
+
+__all__ = ["accumulate_center", "accumulate_jaw", "shape_center_contacts"]
+
+
+@njit(cache=True, nogil=True)
+def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, knot_spacing):
+    """Outermost hits of the rays from ``(cx, cy)``: s, point, normal (``(-t_y, t_x)``)."""
+    r = theta.shape[0]
+    s_out = np.full(r, np.nan)
+    pt_out = np.full((r, 2), np.nan)
+    tan_out = np.full((r, 2), np.nan)
+    two_pi = 2.0 * np.pi
+    for j in range(r):
+        th = theta[j]
+        w = th - two_pi * np.floor(th / two_pi)
+        b = int(w / two_pi * n_bins) % n_bins
+        best, i, t = _center_ray(
+            polys, ctrl, counts, spans, reach, cx, cy, np.cos(th), np.sin(th), b
+        )
+        if best > 0.0:
+            s_out[j] = (i + t) * knot_spacing
+            _write_contact(polys, i, t, j, pt_out, tan_out)
+    normal = np.empty((r, 2))
+    normal[:, 0] = -tan_out[:, 1]
+    normal[:, 1] = tan_out[:, 0]
+    return s_out, pt_out, normal
+
+
+@njit(cache=True, nogil=True)
+def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k, parallel, n_bins):
+    """Grid contacts and node contacts of one shape at one center.
+
+    Returns
+    -------
+    point, normal : (K, 2), unit normals (normalized as `grid_contacts` does), NaN on a miss.
+    nsub, start : (K,) int.
+    node_point, node_normal : (T, 2).
+    """
+    counts, spans, reach = _span_bins(ctrl, cx, cy, n_bins)
+    theta = (2.0 * np.pi / k) * np.arange(k)
+    s, point, normal = _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins,
+                              knot_spacing)  # fmt: skip
+    for i in range(k):
+        norm = np.sqrt(normal[i, 0] * normal[i, 0] + normal[i, 1] * normal[i, 1])
+        normal[i, 0] /= norm
+        normal[i, 1] /= norm
+    tangents = tangency_angles(polys, cx, cy, _TANGENT_BRACKETS)
+    nsub, jump, start, n_nodes = _plan(
+        k, s, tangents, profile, _TURNING_SAMPLES, knot_spacing, parallel, TURN, MAX_SPLIT,
+        JUMP_SPLIT,
+    )  # fmt: skip
+    node_point, node_normal, pending = _fill(
+        polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes
+    )
+    n_pending = 0
+    for r in range(n_nodes):
+        if pending[r]:
+            n_pending += 1
+    if n_pending:
+        rows = np.empty(n_pending, dtype=np.int64)
+        angles = np.empty(n_pending)
+        q = 0
+        h = 2.0 * np.pi / k
+        for i in range(k):
+            if start[i] < 0:
+                continue
+            for a in range(nsub[i] + 1):
+                r = start[i] + a
+                if pending[r]:
+                    rows[q] = r
+                    angles[q] = h * (i + a / nsub[i])
+                    q += 1
+        _, pp, pn = _trace(polys, ctrl, counts, spans, reach, cx, cy, angles, n_bins,
+                           knot_spacing)  # fmt: skip
+        for q in range(n_pending):
+            node_point[rows[q], 0] = pp[q, 0]
+            node_point[rows[q], 1] = pp[q, 1]
+            node_normal[rows[q], 0] = pn[q, 0]
+            node_normal[rows[q], 1] = pn[q, 1]
+    return point, normal, nsub, start, node_point, node_normal
+
+
+@njit(cache=True, nogil=True)
+def accumulate_jaw(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell):
+    """`planargrasp.estimators._grid_kernels.accumulate_parallel` without the Python lock."""
+    accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell)
+
+
+@njit(cache=True, nogil=True)
+def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block):
+    """Add the independent-finger maps of ``M`` shapes at one center (upper triangle).
+
+    Arguments as in `planargrasp.estimators._grid_kernels.accumulate_independent`.
+    """
+    n_refined = 0
+    for m in range(nsub.shape[0]):
+        for i in range(nsub.shape[1]):
+            if nsub[m, i] > 1:
+                n_refined += 1
+    eidx = np.full(nsub.shape, n_refined, dtype=np.int64)
+    q = 0
+    for m in range(nsub.shape[0]):
+        for i in range(nsub.shape[1]):
+            if nsub[m, i] > 1:
+                eidx[m, i] = q
+                q += 1
+    e_any, e_all = edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu)
+    _accumulate_serial(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell,
+                       block)  # fmt: skip

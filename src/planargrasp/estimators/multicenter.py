@@ -1,0 +1,194 @@
+"""Exact-grid probability maps at many approach centers at once (the planner's inner loop).
+
+The maps are those of `planargrasp.estimators.grid.probability_map` (the same contacts, nodes,
+cell averages and noise convolution, bit for bit at the grid points), computed for many centers
+with what does not depend on the center shared: the shapes' spans, turning profiles and the
+compiled kernels. Each (shape, center) pair is one Numba call that releases the Python lock
+(`planargrasp.estimators._multi_kernels`), so the centers run on ``threads`` threads at once;
+the per-center Python work is a few array stacks and one FFT. No discretization-error map is
+computed here: the planner asks `probability_map` for it at the plans it returns.
+
+What is kept per center is small: the best probability (the "where to grasp" value), its
+directions, and the ``peaks`` largest local maxima of the map (candidates for the planner's
+suppression and refinement); the whole maps only on request (``keep_maps``).
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import maximum_filter
+
+from planargrasp.estimators._grid_nodes import GridContacts, shape_profile, stacked
+from planargrasp.estimators._multi_kernels import (
+    accumulate_center,
+    accumulate_jaw,
+    shape_center_contacts,
+)
+from planargrasp.estimators._smoothing import _mirror, _smooth
+from planargrasp.estimators.grid import _BLOCK, _SHAPE_CHUNK
+from planargrasp.shape.spline import ClosedBSpline
+from planargrasp.uncertainty.noise import ExecutionNoise
+
+__all__ = ["CenterMaps", "center_maps", "default_threads"]
+
+
+def default_threads() -> int:
+    """Threads for the centers: the CPUs this process may use, at most 8."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        n = os.cpu_count() or 1
+    return max(1, min(8, n))
+
+
+@dataclass(frozen=True, eq=False)
+class CenterMaps:
+    """Per-center summaries of the grid maps.
+
+    Attributes
+    ----------
+    centers : (C, 2) approach centers.
+    best : (C,) largest probability of each center's map.
+    peak_value : (C, P) the ``P`` largest local maxima of each map, descending (NaN-padded:
+        ``-inf`` where a map has fewer).
+    peak_theta : (C, P, 2) their directions ``(theta1, theta2)`` (``theta2 = theta1 + pi`` for
+        the parallel jaw); for independent fingers ``theta1 <= theta2`` (the fingers are
+        exchangeable).
+    resolution : ``K``.
+    gripper : ``"independent"`` or ``"parallel"``.
+    maps : (C, K, K) or (C, K) probability maps when kept, else None.
+    """
+
+    centers: NDArray[np.float64]
+    best: NDArray[np.float64]
+    peak_value: NDArray[np.float64]
+    peak_theta: NDArray[np.float64]
+    resolution: int
+    gripper: str
+    maps: NDArray[np.float64] | None
+
+
+def _peaks(p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``n`` largest local maxima (periodic 3 x 3 or 3 neighbourhood) and their indices."""
+    if p.ndim == 2:  # exchangeable fingers: theta1 <= theta2
+        p = np.where(np.triu(np.ones(p.shape, dtype=bool)), p, -np.inf)
+        local = p >= maximum_filter(p, size=3, mode="wrap")
+    else:  # the jaw at theta1 + pi is the same grasp: theta1 in [0, pi)
+        local = p >= maximum_filter(p, size=3, mode="wrap")
+        local[p.shape[0] // 2 :] = False
+    local &= np.isfinite(p)
+    flat = np.flatnonzero(local)
+    order = np.argsort(-p.reshape(-1)[flat], kind="stable")[:n]
+    idx = flat[order]
+    values = np.full(n, -np.inf)
+    values[: idx.size] = p.reshape(-1)[idx]
+    cells = np.zeros((n, 2), dtype=np.int64)
+    if p.ndim == 2:
+        cells[: idx.size] = np.stack(np.unravel_index(idx, p.shape), axis=-1)
+    else:
+        cells[: idx.size, 0] = idx
+        cells[: idx.size, 1] = (idx + p.shape[0] // 2) % p.shape[0]
+    return values, cells
+
+
+def _one_center(shapes, center, k, parallel, mu, variance) -> np.ndarray:
+    """The probability map at one center (as `probability_map` at ``error_estimate=False``)."""
+    shape = (k,) if parallel else (k, k)
+    raw, cell = np.zeros(shape), np.zeros(shape)
+    for lo in range(0, len(shapes), _SHAPE_CHUNK):
+        chunk = shapes[lo : lo + _SHAPE_CHUNK]
+        parts = []
+        for spline, _, profile, bins in chunk:
+            out = shape_center_contacts(
+                spline.polys, spline.coef, spline.knot_spacing, spline.period, profile,
+                center[0], center[1], k, parallel, bins,
+            )  # fmt: skip
+            parts.append(GridContacts(*out))
+        weights = np.array([w for _, w, _, _ in chunk])
+        arrays = stacked(parts)
+        if parallel:
+            accumulate_jaw(*arrays, mu, weights, raw, cell)
+        else:
+            accumulate_center(*arrays, mu, weights, raw, cell, _BLOCK)
+    if not parallel:
+        raw, cell = _mirror(raw), _mirror(cell)
+    return _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+
+
+def center_maps(
+    splines: list[ClosedBSpline],
+    weights: np.ndarray,
+    centers: np.ndarray,
+    *,
+    resolution: int,
+    mu: float,
+    noise: ExecutionNoise,
+    peaks: int = 4,
+    keep_maps: bool = False,
+    threads: int | None = None,
+) -> CenterMaps:
+    """Grid maps of a finite weighted set of shapes at every center, summarized.
+
+    Parameters
+    ----------
+    splines : list of ClosedBSpline
+        The shapes.
+    weights : (M,) array
+        Their weights (summing to 1); shapes of weight 0 are skipped.
+    centers : (C, 2) array
+        Approach centers.
+    resolution : int
+        Directions ``K`` (checked by the caller: ``>= 8``, even for the parallel jaw).
+    mu : float
+        Friction coefficient (checked by the caller).
+    noise : ExecutionNoise
+        Execution noise with ``center_sigma == 0``.
+    peaks : int
+        Local maxima kept per center.
+    keep_maps : bool
+        Also return every map (memory ``C K**2`` floats for independent fingers).
+    threads : int, optional
+        Centers computed at once (default `default_threads`).
+
+    Returns
+    -------
+    CenterMaps
+    """
+    k = int(resolution)
+    parallel = noise.gripper == "parallel"
+    shapes = [
+        (s, float(w), shape_profile(s), int(np.clip(8 * s.n_ctrl, 256, 8192)))
+        for s, w in zip(splines, weights, strict=True)
+        if w > 0
+    ]
+    c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+    h = 2 * np.pi / k
+
+    def work(x0: np.ndarray):
+        p = _one_center(shapes, x0, k, parallel, mu, noise.variance)
+        values, cells = _peaks(p, peaks)
+        return p if keep_maps else None, float(np.max(p)), values, cells
+
+    n_threads = threads or default_threads()
+    if n_threads > 1 and len(c) > 1:
+        with ThreadPoolExecutor(max_workers=n_threads) as pool:
+            results = list(pool.map(work, c))
+    else:
+        results = [work(x0) for x0 in c]
+    best = np.array([r[1] for r in results])
+    peak_value = np.stack([r[2] for r in results]) if results else np.zeros((0, peaks))
+    cells = np.stack([r[3] for r in results]) if results else np.zeros((0, peaks, 2), int)
+    return CenterMaps(
+        centers=c,
+        best=best,
+        peak_value=peak_value,
+        peak_theta=h * cells,
+        resolution=k,
+        gripper=noise.gripper,
+        maps=np.stack([r[0] for r in results]) if keep_maps and results else None,
+    )

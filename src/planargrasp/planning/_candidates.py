@@ -1,0 +1,170 @@
+"""Candidate plans of the planner: distances, non-maximum suppression and local refinement."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.multicenter import center_maps
+from planargrasp.planning.lattice import inside_fraction
+from planargrasp.shape.spline import ClosedBSpline
+from planargrasp.uncertainty.noise import ExecutionNoise
+
+__all__ = ["Candidate", "angle_distance", "fine_directions", "refine", "suppress"]
+
+_NEIGHBOURS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+_PEAKS = 8  # local maxima per neighbour map searched for the candidate's directions
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A plan and its grid probability (class frame)."""
+
+    value: float
+    center: np.ndarray
+    theta: np.ndarray  # (2,) theta1, theta2
+
+
+def _wrapped(d: np.ndarray, period: float) -> np.ndarray:
+    d = np.mod(d, period)
+    return np.minimum(d, period - d)
+
+
+def angle_distance(a: np.ndarray, b: np.ndarray, parallel: bool) -> np.ndarray:
+    """Distance of finger directions ``(..., 2)``: the larger finger's wrapped difference,
+    least over the finger swap (independent); the jaw angle modulo pi (parallel)."""
+    if parallel:
+        return _wrapped(a[..., 0] - b[..., 0], np.pi)
+    two_pi = 2 * np.pi
+    same = np.maximum(
+        _wrapped(a[..., 0] - b[..., 0], two_pi), _wrapped(a[..., 1] - b[..., 1], two_pi)
+    )
+    swap = np.maximum(
+        _wrapped(a[..., 0] - b[..., 1], two_pi), _wrapped(a[..., 1] - b[..., 0], two_pi)
+    )
+    return np.minimum(same, swap)
+
+
+def suppress(
+    candidates: list[Candidate], separation: tuple[float, float], parallel: bool, n: int
+) -> list[Candidate]:
+    """Greedy non-maximum suppression: best first, dropping any candidate closer than
+    ``separation = (center distance, direction distance)`` (both) to one kept."""
+    order = sorted(candidates, key=lambda c: -c.value)
+    kept: list[Candidate] = []
+    for cand in order:
+        if len(kept) == n:
+            break
+        close = any(
+            np.linalg.norm(cand.center - k.center) < separation[0]
+            and angle_distance(cand.theta, k.theta, parallel) < separation[1]
+            for k in kept
+        )
+        if not close:
+            kept.append(cand)
+    return kept
+
+
+def _nearest_peak(values: np.ndarray, thetas: np.ndarray, theta: np.ndarray, parallel: bool,
+                  radius: float) -> tuple[float, np.ndarray]:  # fmt: skip
+    d = angle_distance(thetas, theta[None], parallel)
+    ok = (d < radius) & np.isfinite(values)
+    if not ok.any():
+        return -np.inf, theta
+    i = int(np.argmax(np.where(ok, values, -np.inf)))
+    return float(values[i]), thetas[i]
+
+
+def refine(
+    candidates: list[Candidate],
+    splines: list[ClosedBSpline],
+    weights: np.ndarray,
+    *,
+    step: float,
+    levels: int,
+    resolution: int,
+    mu: float,
+    noise: ExecutionNoise,
+    radius: float,
+    threads: int | None,
+) -> list[Candidate]:
+    """Move each candidate's center by a compass search below the lattice spacing.
+
+    At level ``l = 1 .. levels`` the four neighbours at ``step / 2**l`` along x and y are
+    evaluated (inside at least one shape), and the candidate moves to the best one as long as
+    its map has a local maximum within ``radius`` of the candidate's directions that is higher.
+    """
+    parallel = noise.gripper == "parallel"
+    current = list(candidates)
+    for level in range(1, levels + 1):
+        s = step / 2**level
+        for _ in range(2):  # at most two moves per level
+            pts = np.concatenate([c.center + s * _NEIGHBOURS for c in current])
+            inside = inside_fraction(splines, weights, pts) > 0
+            if not inside.any():
+                break
+            cm = center_maps(splines, weights, pts[inside], resolution=resolution, mu=mu,
+                             noise=noise, peaks=_PEAKS, threads=threads)  # fmt: skip
+            values = np.full((len(pts), _PEAKS), -np.inf)
+            thetas = np.zeros((len(pts), _PEAKS, 2))
+            values[inside], thetas[inside] = cm.peak_value, cm.peak_theta
+            moved = False
+            for q, cand in enumerate(current):
+                best = cand
+                for r in range(q * 4, q * 4 + 4):
+                    v, th = _nearest_peak(values[r], thetas[r], cand.theta, parallel, radius)
+                    if v > best.value:
+                        best = Candidate(v, pts[r], th)
+                moved |= best is not cand
+                current[q] = best
+            if not moved:
+                break
+    return current
+
+
+def fine_directions(
+    cand: Candidate,
+    splines: list[ClosedBSpline],
+    weights: np.ndarray,
+    *,
+    resolution: int,
+    factor: int,
+    mu: float,
+    noise: ExecutionNoise,
+) -> tuple[Candidate, float]:
+    """The candidate's directions on a ``factor`` times finer grid at its center.
+
+    The map on ``factor * resolution`` directions (with its discretization error from the map
+    on half as many) is searched within two coarse steps of the candidate's directions.
+
+    Returns
+    -------
+    Candidate, float
+        The refined candidate and the map's ``discretization_error``.
+    """
+    from planargrasp.uncertainty.shapes import ShapeSet
+
+    k = factor * resolution
+    gm = probability_map(ShapeSet(splines, weights), cand.center, mu=mu, noise=noise,
+                         resolution=k, error_estimate=True)  # fmt: skip
+    theta = gm.theta
+    window = 2 * (2 * np.pi / resolution) + 1e-9
+    parallel = noise.gripper == "parallel"
+    if parallel:
+        d = _wrapped(theta - cand.theta[0], np.pi)
+        p = np.where(d <= window, gm.probability, -np.inf)
+        i = int(np.argmax(p))
+        t1 = np.mod(theta[i], np.pi)  # the same jaw as theta1 + pi: theta1 in [0, pi)
+        th = np.array([t1, t1 + np.pi])
+        value = float(gm.probability[i])
+    else:
+        two_pi = 2 * np.pi
+        d1 = _wrapped(theta - cand.theta[0], two_pi)
+        d2 = _wrapped(theta - cand.theta[1], two_pi)
+        p = np.where((d1[:, None] <= window) & (d2[None, :] <= window), gm.probability, -np.inf)
+        i, j = np.unravel_index(int(np.argmax(p)), p.shape)
+        th = np.array([theta[i], theta[j]])
+        value = float(gm.probability[i, j])
+    return Candidate(value, cand.center, th), float(gm.discretization_error)
