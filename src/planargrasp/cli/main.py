@@ -1,7 +1,8 @@
 """Command-line interface: thin glue over the library, clear errors, exit status 2 on bad input.
 
-Commands: ``fit`` (silhouettes to splines), ``map`` (probability maps), ``best`` (best approaches)
-and ``reproduce`` (the paper's experiments end to end). Every error caused by the input is printed
+Commands: ``fit`` (silhouettes to splines), ``map`` (probability maps), ``best`` (best approaches
+at given centers), ``plan`` (the best grasps over the whole object, in image coordinates) and
+``reproduce`` (the paper's experiments end to end). Every error caused by the input is printed
 as ``planargrasp: error: <message>`` without a traceback, and the command exits with status 2.
 Output files are written to a temporary name and renamed at the end, so a failed run leaves
 nothing half-written.
@@ -14,7 +15,7 @@ import sys
 from collections.abc import Sequence
 
 from planargrasp import __version__
-from planargrasp.cli import fit, maps, reproduce
+from planargrasp.cli import fit, maps, plan, reproduce
 from planargrasp.errors import InputError
 
 __all__ = ["build_parser", "main"]
@@ -37,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_parser(sub)
     maps.add_map_parser(sub)
     maps.add_best_parser(sub)
+    plan.add_parser(sub)
     reproduce.add_parser(sub)
     return parser
 

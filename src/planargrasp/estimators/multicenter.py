@@ -130,6 +130,7 @@ def center_maps(
     noise: ExecutionNoise,
     peaks: int = 4,
     keep_maps: bool = False,
+    per_shape: bool = False,
     threads: int | None = None,
 ) -> CenterMaps:
     """Grid maps of a finite weighted set of shapes at every center, summarized.
@@ -152,6 +153,9 @@ def center_maps(
         Local maxima kept per center.
     keep_maps : bool
         Also return every map (memory ``C K**2`` floats for independent fingers).
+    per_shape : bool
+        Keep each shape's own map instead (``maps`` of shape (C, M, ...), for the PAC search;
+        the summaries are then those of the weighted mean map).
     threads : int, optional
         Centers computed at once (default `default_threads`).
 
@@ -170,9 +174,15 @@ def center_maps(
     h = 2 * np.pi / k
 
     def work(x0: np.ndarray):
-        p = _one_center(shapes, x0, k, parallel, mu, noise.variance)
+        if per_shape:
+            each = np.stack([_one_center([(s, 1.0, pr, b)], x0, k, parallel, mu, noise.variance)
+                             for s, _, pr, b in shapes])  # fmt: skip
+            p = np.tensordot(np.array([w for _, w, _, _ in shapes]), each, axes=1)
+        else:
+            p = _one_center(shapes, x0, k, parallel, mu, noise.variance)
         values, cells = _peaks(p, peaks)
-        return p if keep_maps else None, float(np.max(p)), values, cells
+        kept = each if per_shape else (p if keep_maps else None)
+        return kept, float(np.max(p)), values, cells
 
     n_threads = threads or default_threads()
     if n_threads > 1 and len(c) > 1:
@@ -190,5 +200,5 @@ def center_maps(
         peak_theta=h * cells,
         resolution=k,
         gripper=noise.gripper,
-        maps=np.stack([r[0] for r in results]) if keep_maps and results else None,
+        maps=np.stack([r[0] for r in results]) if (keep_maps or per_shape) and results else None,
     )

@@ -65,6 +65,8 @@ class GraspPlan:
     contact_point, contact_normal : (M, 2, 2) ``[shape, finger, xy]`` contacts and unit inward
         normals on every shape, NaN for a miss.
     images : one `ImagePlan` per target image.
+    pac_lower : PAC search only: the lower confidence bound (level ``1 - delta``) of
+        ``probability``, the mean over the drawn shapes; NaN for a finite class.
     """
 
     rank: int
@@ -80,6 +82,7 @@ class GraspPlan:
     contact_point: NDArray[np.float64]
     contact_normal: NDArray[np.float64]
     images: tuple[ImagePlan, ...]
+    pac_lower: float = np.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -96,8 +99,10 @@ class PlanResult:
     spacing : lattice spacing (NaN for user centers).
     gripper, mu, variance, resolution, confidence : the settings.
     method : ``"grid"`` (finite class, exhaustive) or ``"pac"`` (continuous model).
-    shape_samples : shape-center maps computed by the PAC search (0 for ``"grid"``), and the
-        number a uniform allocation would need at the same ``(epsilon, delta)``.
+    shape_samples, uniform_samples : shape-center maps computed by the PAC search (0 for
+        ``"grid"``), and the number a uniform allocation would need at the same
+        ``(epsilon, delta)``.
+    stopped : whether the PAC search met its stopping rule (False: it hit its shape budget).
     """
 
     plans: tuple[GraspPlan, ...]
@@ -112,6 +117,7 @@ class PlanResult:
     method: str
     shape_samples: int = 0
     uniform_samples: int = 0
+    stopped: bool = True
 
 
 def _separation(value: Any) -> tuple[float, float]:
@@ -167,16 +173,16 @@ def _user_centers(value: ArrayLike, splines, weights) -> np.ndarray:
     return c
 
 
-def _where(cm, lattice, attrs: dict[str, Any]) -> xr.DataArray:
+def _where(best, centers, lattice, attrs: dict[str, Any]) -> xr.DataArray:
     if lattice is None:
         return xr.DataArray(
-            cm.best, dims=("center",),
-            coords={"x": ("center", cm.centers[:, 0]), "y": ("center", cm.centers[:, 1])},
+            best, dims=("center",),
+            coords={"x": ("center", centers[:, 0]), "y": ("center", centers[:, 1])},
             name="where", attrs=attrs,
         )  # fmt: skip
     i, j = lattice.index[:, 0], lattice.index[:, 1]
     grid = np.full((j.max() - j.min() + 1, i.max() - i.min() + 1), np.nan)
-    grid[j - j.min(), i - i.min()] = cm.best
+    grid[j - j.min(), i - i.min()] = best
     d = lattice.spacing
     return xr.DataArray(
         grid, dims=("y", "x"),
@@ -297,7 +303,7 @@ def plan_grasps(
         for p, v in enumerate(cm.peak_value[c])
         if np.isfinite(v)
     ]
-    chosen = suppress(pool, separation, parallel, 2 * top + 2 if refine_plans else top)
+    chosen = suppress(pool, separation, parallel, 3 * top + 4 if refine_plans else top)
     step = spacing if np.isfinite(spacing) else _user_step(cand_centers)
     if refine_plans and np.isfinite(step):
         chosen = refine(chosen, splines, weights, step=step, levels=2, resolution=k, mu=mu,
@@ -313,7 +319,8 @@ def plan_grasps(
         mu=mu, noise=noise, mc_samples=mc_samples, confidence=confidence, rng=rng,
     )  # fmt: skip
     return PlanResult(
-        plans=plans, where=_where(cm, lattice, attrs), centers=cm.centers, spacing=float(spacing),
+        plans=plans, where=_where(cm.best, cm.centers, lattice, attrs), centers=cm.centers,
+        spacing=float(spacing),
         gripper=noise.gripper, mu=mu, variance=noise.variance, resolution=k,
         confidence=confidence, method="grid",
     )  # fmt: skip
@@ -329,7 +336,7 @@ def _user_step(c: np.ndarray) -> float:
 
 
 def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_samples,
-            confidence, rng) -> tuple[GraspPlan, ...]:  # fmt: skip
+            confidence, rng, n_shapes=None, pac_lower=None) -> tuple[GraspPlan, ...]:  # fmt: skip
     """Monte Carlo check, contacts and image frames of the kept candidates."""
     if not kept:
         return ()
@@ -338,7 +345,7 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
     t1 = np.array([c.theta[0] for c in kept])
     t2 = np.mod(t1 + np.pi, 2 * np.pi) if parallel else np.array([c.theta[1] for c in kept])
     est = estimate_mc(model, centers, t1, t2, mu=mu, noise=noise, n_samples=mc_samples,
-                      rng=rng.spawn(1)[0], confidence=confidence)  # fmt: skip
+                      rng=rng.spawn(1)[0], confidence=confidence, n_shapes=n_shapes)  # fmt: skip
     n_mc = (
         int(np.asarray(est.n_samples).reshape(-1)[0])
         if np.ndim(est.n_samples)
@@ -361,6 +368,7 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
             discretization_error=float(errors[r]), mc_probability=float(est.probability[r]),
             mc_lower=float(est.lower[r]), mc_upper=float(est.upper[r]), mc_samples=n_mc,
             contact_point=pts, contact_normal=nrm, images=tuple(images),
+            pac_lower=np.nan if pac_lower is None else float(pac_lower[r]),
         ))  # fmt: skip
     return tuple(plans)
 

@@ -1,0 +1,230 @@
+"""``planargrasp plan``: the best grasps of an object class, in the target image's own frames.
+
+JSON output (``--json``, strict: every number finite, a missing contact is ``null``)::
+
+    {"schema_version": 1,
+     "settings": {"gripper", "mu", "variance", "resolution", "top", "confidence",
+                  "min_separation": [center (class units), directions (rad)], "n_centers",
+                  "spacing" (class units), "images": [...], "target": ..., "pixel_size"},
+     "frames": {"class": ..., "image": ..., "image_rc": ..., "metric": ...},   (descriptions)
+     "units": {"class": ..., "image": "pixel", "metric": <unit of --pixel-size>,
+               "angle": "rad", "probability": "1"},
+     "plans": [{"rank", "probability", "discretization_error",
+                "check": {"method": "monte-carlo", "probability", "lower", "upper",
+                          "confidence", "n_samples"},
+                "class": {"center": [x, y], "theta1", "theta2",
+                          "contacts": [[x, y] | null, [x, y] | null]},
+                "image": {"source", "center": [x, y], "center_rc": [row, col], "theta1",
+                          "theta2", "contacts": [...], "contacts_rc": [...],
+                          "normals": [...]},
+                "metric": {"center": [x, y], "contacts": [...], "width"}}, ...]}
+
+``probability`` is the ranking key (the exact-grid value over the class's shapes); ``check`` is
+an independent Monte Carlo re-estimate with fresh draws and its Wilson interval.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from planargrasp.cli._args import float_arg, int_arg
+from planargrasp.cli._common import add_fit_options, load_images_as_class
+from planargrasp.cli.outputs import atomic_output
+from planargrasp.errors import InputError, ShapeWarning
+
+__all__ = ["add_parser", "target_shape"]
+
+SCHEMA_VERSION = 1
+FRAMES = {
+    "class": "aligned class frame: origin at the shape's area centroid, +x along the principal "
+    "axis toward the thin end, +y by a proper rotation; unit sqrt(lambda1) of the shape",
+    "image": "target image in pixels: x = col, y = H - 1 - row (x right, y up), origin at the "
+    "center of the bottom-left pixel; angles CCW from +x",
+    "image_rc": "target image as (row, col): row down from the center of the top-left pixel",
+    "metric": "the image frame times --pixel-size (user units)",
+}
+
+
+def _xy(a: np.ndarray) -> list | None:
+    return [float(v) for v in a] if np.all(np.isfinite(a)) else None
+
+
+def _num(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+def target_shape(args: argparse.Namespace, shapes: list):
+    """The target AlignedShape: one of the inputs, or a new image checked to be of the class."""
+    from planargrasp.shape.classes import load_class
+
+    target = Path(args.target)
+    for s in shapes:
+        if Path(s.source).resolve() == target.resolve():
+            return s, False
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ShapeWarning)
+        new = load_class(
+            None, "", files=[target], blur_order=args.blur, n_ctrl=args.n_ctrl,
+            smoothing=args.smoothing, pixel_size=args.pixel_size, allow_border=args.allow_border,
+        )[0]  # fmt: skip
+    # Radial profiles from the centroid: the target must be as close to the class medoid as the
+    # farthest class member is (times 1.5), or it is not of this class.
+    from planargrasp.grasp.contacts import contacts_from_rays
+
+    phi = 2 * np.pi * np.arange(180) / 180
+    splines = [s.spline for s in shapes] + [new.spline]
+    radii = np.nan_to_num(
+        np.array([contacts_from_rays(s, np.zeros(2), phi).distance for s in splines])
+    )
+    d = np.sqrt(np.mean((radii[:, None] - radii[None]) ** 2, axis=-1))
+    members = d[:-1, :-1]
+    medoid = int(np.argmin(members.sum(axis=1)))
+    limit = 1.5 * members[medoid].max() if len(shapes) > 1 else 0.25
+    if d[-1, medoid] > limit:
+        raise InputError(
+            f"expected an image of the class ({len(shapes)} images), got a shape whose profile "
+            f"differs from the class medoid by {d[-1, medoid]:.3f} (class spread "
+            f"{members[medoid].max():.3f}, limit {limit:.3f})",
+            source=str(args.target),
+        )
+    return new, True
+
+
+def _plan_json(p, unit: str, confidence: float) -> dict:
+    im = p.images[0]
+    return {
+        "rank": p.rank,
+        "probability": p.probability,
+        "discretization_error": _num(p.discretization_error),
+        "check": {
+            "method": "monte-carlo",
+            "probability": _num(p.mc_probability),
+            "lower": _num(p.mc_lower),
+            "upper": _num(p.mc_upper),
+            "n_samples": p.mc_samples,
+            "confidence": confidence,
+        },  # fmt: skip
+        "class": {
+            "center": _xy(p.center),
+            "theta1": p.theta1,
+            "theta2": p.theta2,
+        },  # fmt: skip
+        "image": {
+            "source": im.source,
+            "center": _xy(im.center_xy),
+            "center_rc": _xy(im.center_rc),
+            "theta1": im.theta1,
+            "theta2": im.theta2,
+            "contacts": [_xy(c) for c in im.contact_xy],
+            "contacts_rc": [_xy(c) for c in im.contact_rc],
+            "normals": [_xy(n) for n in im.normal_xy],
+        },  # fmt: skip
+        "metric": {
+            "center": _xy(im.center_metric),
+            "contacts": [_xy(c) for c in im.contact_metric],
+            "width": _num(im.width_metric),
+            "unit": unit,
+        },  # fmt: skip
+    }
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from planargrasp.planning.planner import plan_grasps, save_where
+
+    for target in (args.out, args.plot):
+        if target:  # fail before the work if the output cannot be written
+            with atomic_output(target):
+                pass
+    shapes = load_images_as_class(args)
+    target, _ = target_shape(args, shapes) if args.target else (shapes[0], False)
+    result = plan_grasps(
+        shapes, gripper=args.gripper, mu=args.mu, variance=args.variance,
+        resolution=args.resolution, top=args.top, rng=args.seed, targets=[target],
+        mc_samples=args.mc_samples, n_centers=args.n_centers,
+    )  # fmt: skip
+    unit = "pixel" if args.pixel_size == 1.0 else f"{args.pixel_size:g} x pixel"
+    if args.out:
+        with atomic_output(args.out) as tmp:
+            save_where(result, tmp)
+    if args.plot:
+        from planargrasp.report.plan_figure import figure_plans
+
+        with atomic_output(args.plot) as tmp:
+            fig = figure_plans(result, target)
+            fig.savefig(tmp, format=Path(args.plot).suffix.lstrip(".") or "png", dpi=100)
+    if args.json:
+        doc = {
+            "schema_version": SCHEMA_VERSION,
+            "settings": {
+                "gripper": result.gripper,
+                "mu": result.mu,
+                "variance": result.variance,
+                "resolution": result.resolution,
+                "top": args.top,
+                "confidence": result.confidence,
+                "n_centers": len(result.centers),
+                "spacing": _num(result.spacing),
+                "images": [str(p) for p in args.images],
+                "target": target.source,
+                "pixel_size": args.pixel_size,
+            },  # fmt: skip
+            "frames": FRAMES,
+            "units": {
+                "class": "sqrt(lambda1) of the shape",
+                "image": "pixel",
+                "metric": unit,
+                "angle": "rad",
+                "probability": "1",
+            },  # fmt: skip
+            "plans": [_plan_json(p, unit, result.confidence) for p in result.plans],
+        }
+        print(json.dumps(doc, indent=2, allow_nan=False))
+        return 0
+    level = int(round(100 * result.confidence))
+    print(
+        f"best grasps ({result.gripper}, mu={result.mu:g}, variance={result.variance:g}) of "
+        f"{len(shapes)} shapes, {len(result.centers)} centers; target {target.source}"
+    )
+    print(f"P: exact grid over the class (ranking); check: Monte Carlo, {level}% Wilson interval")
+    for p in result.plans:
+        im = p.images[0]
+        print(
+            f"#{p.rank} P={p.probability:.4f} (+-{p.discretization_error:.4f} grid) check "
+            f"{p.mc_probability:.4f} [{p.mc_lower:.4f}, {p.mc_upper:.4f}]  class c=("
+            f"{p.center[0]:+.3f}, {p.center[1]:+.3f}) theta=({p.theta1:.3f}, {p.theta2:.3f})  "
+            f"image (row, col)=({im.center_rc[0]:.1f}, {im.center_rc[1]:.1f}) theta=("
+            f"{im.theta1:.3f}, {im.theta2:.3f}) width={im.width_metric:.2f} {unit}"
+        )
+    return 0
+
+
+def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
+    """Register ``plan`` (or its alias ``name``) on the subcommand parsers ``sub``."""
+    p = sub.add_parser(name, help="the best grasps over the whole object, in image coordinates")
+    p.add_argument("images", nargs="+", help="silhouettes of one shape class")
+    p.add_argument("--target", metavar="IMAGE", help="image to state the plans in (default: "
+                   "the first input; another image must be of the class)")  # fmt: skip
+    p.add_argument("--gripper", choices=("independent", "parallel"), default="independent")
+    p.add_argument("--mu", type=float_arg("--mu", minimum=0.0, strict=True), default=1.0,
+                   help="friction coefficient (default 1)")  # fmt: skip
+    p.add_argument("--variance", type=float_arg("--variance", minimum=0.0), default=0.05,
+                   help="finger-direction noise variance, rad^2 (default 0.05)")  # fmt: skip
+    p.add_argument("--resolution", type=int_arg("--resolution", minimum=8), default=360,
+                   help="finger directions per axis (default 360)")  # fmt: skip
+    p.add_argument("--top", type=int_arg("--top"), default=5, help="plans (default 5)")
+    p.add_argument("--n-centers", type=int_arg("--n-centers"), default=200,
+                   help="least number of lattice centers (default 200)")  # fmt: skip
+    p.add_argument("--mc-samples", type=int_arg("--mc-samples"), default=200,
+                   help="Monte Carlo check: draws per shape and plan (default 200)")  # fmt: skip
+    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
+    p.add_argument("--json", action="store_true", help="machine-readable output (schema 1)")
+    p.add_argument("--out", metavar="FILE.nc", help="write the 'where to grasp' map (NetCDF)")
+    p.add_argument("--plot", metavar="FILE", help="draw the plans and the map (PNG, PDF, SVG)")
+    add_fit_options(p)
+    p.set_defaults(func=_cmd_plan)
