@@ -12,7 +12,7 @@ from planargrasp.planning.lattice import inside_fraction
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
 
-__all__ = ["Candidate", "angle_distance", "fine_directions", "refine", "suppress"]
+__all__ = ["Candidate", "angle_distance", "close", "fine_directions", "refine", "suppress"]
 
 _NEIGHBOURS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 _PEAKS = 8  # local maxima per neighbour map searched for the candidate's directions
@@ -47,6 +47,14 @@ def angle_distance(a: np.ndarray, b: np.ndarray, parallel: bool) -> np.ndarray:
     return np.minimum(same, swap)
 
 
+def close(a: Candidate, b: Candidate, separation: tuple[float, float], parallel: bool) -> bool:
+    """Whether two plans count once: closer than ``separation`` in center and directions."""
+    return bool(
+        np.linalg.norm(a.center - b.center) < separation[0]
+        and angle_distance(a.theta, b.theta, parallel) < separation[1]
+    )
+
+
 def suppress(
     candidates: list[Candidate], separation: tuple[float, float], parallel: bool, n: int
 ) -> list[Candidate]:
@@ -57,12 +65,7 @@ def suppress(
     for cand in order:
         if len(kept) == n:
             break
-        close = any(
-            np.linalg.norm(cand.center - k.center) < separation[0]
-            and angle_distance(cand.theta, k.theta, parallel) < separation[1]
-            for k in kept
-        )
-        if not close:
+        if not any(close(cand, k, separation, parallel) for k in kept):
             kept.append(cand)
     return kept
 

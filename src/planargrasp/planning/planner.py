@@ -34,7 +34,13 @@ from planargrasp.estimators._grid_args import _confidence, _mu, _resolution
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.estimators.multicenter import center_maps
 from planargrasp.grasp.contacts import contacts_from_rays
-from planargrasp.planning._candidates import Candidate, fine_directions, refine, suppress
+from planargrasp.planning._candidates import (
+    Candidate,
+    close,
+    fine_directions,
+    refine,
+    suppress,
+)
 from planargrasp.planning.frames import ImagePlan, plan_in_image
 from planargrasp.planning.lattice import class_lattice, inside_fraction
 from planargrasp.shape.classes import AlignedShape
@@ -309,10 +315,17 @@ def plan_grasps(
         chosen = refine(chosen, splines, weights, step=step, levels=2, resolution=k, mu=mu,
                         noise=noise, radius=separation[1] or np.pi, threads=threads)  # fmt: skip
     factor = (4 if parallel else 2) if refine_plans else 1
-    finals = [fine_directions(c, splines, weights, resolution=k, factor=factor, mu=mu,
-                              noise=noise) for c in chosen]  # fmt: skip
-    finals.sort(key=lambda t: -t[0].value)
+
+    def fine(c: Candidate) -> tuple[Candidate, float]:
+        return fine_directions(c, splines, weights, resolution=k, factor=factor, mu=mu,
+                               noise=noise)  # fmt: skip
+
+    finals = [fine(c) for c in chosen]
     kept = suppress([c for c, _ in finals], separation, parallel, top)
+    if len(kept) < top:  # refined plans merged: fill up from the lattice candidates
+        rest = [c for c in pool if not any(close(c, q, separation, parallel) for q in kept)]
+        finals += [fine(c) for c in suppress(rest, separation, parallel, top - len(kept))]
+        kept = suppress([c for c, _ in finals], separation, parallel, top)
     errors = {id(c): e for c, e in finals}
     plans = _finish(
         kept, [errors[id(c)] for c in kept], model, splines, aligned, targets,

@@ -1,0 +1,199 @@
+"""The grasp planner: exhaustive argmax, known answers, MPEG-7 classes, PAC search, bad input."""
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+from planargrasp.errors import InputError
+from planargrasp.estimators.grid import probability_map, probability_maps
+from planargrasp.estimators.multicenter import center_maps
+from planargrasp.planning.centers import WIDE_OFFSETS
+from planargrasp.planning.pac import kl_bounds
+from planargrasp.planning.planner import plan_grasps, save_where
+from planargrasp.shape.classes import load_class
+from planargrasp.shape.outlines import ellipse_points, rounded_rectangle_points
+from planargrasp.shape.spline import fit_closed_spline
+from planargrasp.uncertainty.affine_space import AffineShapeSpace
+from planargrasp.uncertainty.noise import ExecutionNoise
+
+
+def _spline(contour, n_ctrl=48):
+    return fit_closed_spline(contour.points, n_ctrl=n_ctrl)[0]
+
+
+@pytest.fixture(scope="module")
+def ellipses():
+    return [_spline(ellipse_points(2.0, b)) for b in (0.8, 1.0, 1.2)]
+
+
+def test_multicenter_maps_equal_the_per_center_grid(ellipses):
+    centers = np.array([[0.0, 0.0], [0.5, 0.3], [-1.0, 0.1]])
+    w = np.full(3, 1 / 3)
+    for gripper in ("independent", "parallel"):
+        noise = ExecutionNoise(variance=0.05, gripper=gripper)
+        cm = center_maps(ellipses, w, centers, resolution=36, mu=0.5, noise=noise,
+                         keep_maps=True, threads=2)  # fmt: skip
+        ref = probability_maps(ellipses, centers, mu=0.5, noise=noise, resolution=36,
+                               error_estimate=False)  # fmt: skip
+        for m, r in zip(cm.maps, ref, strict=True):
+            np.testing.assert_allclose(m, r.probability, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(cm.best, [r.probability.max() for r in ref], atol=1e-12)
+
+
+def test_best_plan_is_the_exhaustive_argmax_and_mc_agrees(ellipses):
+    res = plan_grasps(
+        ellipses, gripper="independent", mu=0.5, resolution=36, n_centers=30,
+        refine_plans=False, top=3, mc_samples=3000, confidence=0.99, rng=1,
+    )  # fmt: skip
+    assert len(res.centers) >= 30
+    maps = probability_maps(ellipses, res.centers, mu=0.5, resolution=36, error_estimate=False)
+    values = np.array([m.probability.max() for m in maps])
+    best = int(np.argmax(values))
+    top = res.plans[0]
+    assert top.probability == pytest.approx(values[best], abs=1e-12)
+    assert values[best] - np.sort(values)[-2] > 1e-9 or np.allclose(top.center, res.centers[best])
+    np.testing.assert_allclose(top.center, res.centers[best])
+    gm = maps[best]
+    assert gm.at(top.theta1, top.theta2) == pytest.approx(top.probability, abs=1e-12)
+    # The independent Monte Carlo re-estimate (99% Wilson interval) contains the grid value.
+    assert top.mc_lower <= top.probability <= top.mc_upper
+    # Ranked by the number shown, plans distinct, where-map maximum = best probability.
+    ps = [p.probability for p in res.plans]
+    assert ps == sorted(ps, reverse=True)
+    assert float(res.where.max()) == pytest.approx(values.max())
+    assert top.contact_point.shape == (3, 2, 2) and np.all(np.isfinite(top.contact_point))
+
+
+def test_refinement_never_loses_and_where_map_saves(ellipses, tmp_path):
+    kw = dict(gripper="parallel", mu=0.5, resolution=36, n_centers=30, top=2, mc_samples=50)
+    plain = plan_grasps(ellipses, refine_plans=False, rng=0, **kw)
+    refined = plan_grasps(ellipses, refine_plans=True, rng=0, **kw)
+    assert refined.plans[0].probability >= plain.plans[0].probability - 2e-3
+    save_where(refined, tmp_path / "w.nc")
+    import xarray as xr
+
+    ds = xr.load_dataset(tmp_path / "w.nc")
+    assert ds["where"].dims == ("y", "x") and ds["plan_probability"].size == 2
+
+
+def test_ellipse_parallel_jaw_grasps_across_the_short_axis_through_the_center():
+    ellipse = _spline(ellipse_points(2.0, 1.0), n_ctrl=64)
+    res = plan_grasps([ellipse], gripper="parallel", mu=0.3, variance=0.05, resolution=72,
+                      n_centers=60, top=1, mc_samples=50, rng=0)  # fmt: skip
+    p = res.plans[0]
+    u = np.array([np.cos(p.theta1), np.sin(p.theta1)])
+    assert (
+        abs(p.center[0] * u[1] - p.center[1] * u[0]) < 0.05
+    )  # the jaw line passes through the center
+    assert abs(np.mod(p.theta1, np.pi) - np.pi / 2) < 0.05  # across the short (y) axis
+
+
+def test_circle_where_map_is_symmetric_about_its_center():
+    circle = _spline(ellipse_points(1.0, 1.0), n_ctrl=64)
+    res = plan_grasps([circle], gripper="independent", mu=0.3, resolution=36, n_centers=40,
+                      top=1, mc_samples=20, refine_plans=False, rng=0)  # fmt: skip
+    w = res.where
+    assert np.allclose(w["x"].values, -w["x"].values[::-1])
+    v = w.values
+    ok = np.isfinite(v) & np.isfinite(v[:, ::-1]) & np.isfinite(v[::-1]) & np.isfinite(v.T)
+    assert ok.sum() >= 30
+    for other in (v[:, ::-1], v[::-1], v.T):
+        assert np.max(np.abs(v - other)[ok]) < 5e-3
+    # Rotational symmetry too: the value depends on the distance from the center only, and
+    # falls off toward the rim (a finger pair aimed off-center meets the circle obliquely).
+    assert v[ok].max() == pytest.approx(float(w.sel(x=0, y=0, method="nearest")), abs=5e-3)
+
+
+def test_rectangle_best_jaw_angle_is_across_the_long_sides():
+    # 2 x 1 rectangle, jaw through the center: across the long sides (theta = pi/2) the jaw
+    # closes while the noise keeps it within atan(mu) of the normal; across the short sides
+    # (theta = 0) a corner is met already at atan(1/2) < atan(mu) = pi/4.
+    rect = _spline(rounded_rectangle_points(2.0, 1.0, 0.02, n=2000), n_ctrl=200)
+    var = 0.05
+    res = plan_grasps([rect], gripper="parallel", mu=1.0, variance=var, resolution=360,
+                      centers=[[0.0, 0.0]], top=2, mc_samples=50, rng=0,
+                      min_separation=(0.1, 0.5))  # fmt: skip
+    p = res.plans[0]
+    assert abs(np.mod(p.theta1, np.pi) - np.pi / 2) < 0.02
+    expected = 2 * norm.cdf(np.pi / 4 / np.sqrt(var)) - 1
+    assert p.probability == pytest.approx(expected, abs=0.01)
+    other = res.plans[1]
+    assert abs(np.mod(other.theta1 + 0.3, np.pi) - 0.3) < 0.05  # the other peak: theta = 0
+    assert other.probability == pytest.approx(2 * norm.cdf(np.arctan(0.5) / np.sqrt(var)) - 1,
+                                              abs=0.02)  # fmt: skip
+
+
+def _mpeg7(folder, name):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return load_class(folder, name)
+
+
+@pytest.mark.slow
+def test_mpeg7_keys_parallel_and_bottles_independent(mpeg7_dir):
+    keys = _mpeg7(mpeg7_dir, "key")
+    res = plan_grasps(keys, gripper="parallel", mc_samples=50, top=3, rng=0)
+    assert res.plans[0].probability >= 0.970  # docs/mpeg7-report: best on the principal axis
+    bottles = _mpeg7(mpeg7_dir, "bottle")
+    splines = [s.spline for s in bottles]
+    axis = np.c_[WIDE_OFFSETS, np.zeros(WIDE_OFFSETS.size)]
+    noise = ExecutionNoise(variance=0.05)
+    on_axis = center_maps(splines, np.full(20, 0.05), axis, resolution=360, mu=1.0, noise=noise)
+    res = plan_grasps(bottles, gripper="independent", mc_samples=20, top=1, rng=0)
+    assert res.plans[0].probability >= on_axis.best.max() - 1e-9
+    assert res.plans[0].images[0].source.endswith("bottle-01.png")
+
+
+def test_kl_bounds_are_valid_and_bracket_the_mean():
+    lo, up = kl_bounds(np.array([0.0, 0.5, 0.99, 1.0]), 100, 3.0)
+    assert np.all(lo <= [0.0, 0.5, 0.99, 1.0]) and np.all(up >= [0.0, 0.5, 0.99, 1.0])
+    rng = np.random.default_rng(0)
+    x = rng.beta(8, 1, size=(4000, 50))  # [0, 1] values, mean 8/9
+    lo, up = kl_bounds(x.mean(axis=1), 50, np.log(2 / 0.05))
+    miss = np.mean((lo > 8 / 9) | (up < 8 / 9))
+    assert miss < 0.05  # two-sided 95%: Chernoff bounds are conservative
+
+
+@pytest.mark.slow
+def test_pac_search_is_within_epsilon_of_the_best_candidate(ellipses):
+    model = AffineShapeSpace(ellipses[1], cov=np.diag([0, 0, 0.01, 0.01, 0.004, 0.004, 0, 0]))
+    centers = np.array([[x, y] for x in (-1.0, -0.5, 0.0, 0.5) for y in (0.0, 0.4)])
+    noise = ExecutionNoise(variance=0.05, gripper="parallel")
+    ref_shapes = model.sample(300, rng=123)
+    ref = center_maps(ref_shapes, np.full(300, 1 / 300), centers, resolution=36, mu=0.4,
+                      noise=noise, keep_maps=True)  # fmt: skip
+    best = ref.best.max()
+    eps, delta, runs, ok, ratios = 0.1, 0.2, 4, 0, []
+    for seed in range(runs):
+        res = plan_grasps(model, gripper="parallel", mu=0.4, centers=centers, resolution=36,
+                          top=1, epsilon=eps, delta=delta, rng=seed, mc_samples=20)  # fmt: skip
+        p = res.plans[0]
+        c = int(np.argmin(np.linalg.norm(centers - p.center, axis=1)))
+        k = int(round(p.theta1 / (2 * np.pi / 36))) % 36
+        ok += ref.maps[c][k] >= best - eps
+        ratios.append(res.uniform_samples / res.shape_samples)
+        assert res.stopped and p.pac_lower <= p.probability
+    assert ok / runs >= 1 - delta
+    assert min(ratios) >= 1.0
+
+
+def test_bad_input_is_a_clear_error(ellipses):
+    with pytest.raises(InputError, match="outside every shape"):
+        plan_grasps(ellipses, centers=[[0.0, 0.0], [5.0, 5.0]])
+    with pytest.raises(InputError, match="top"):
+        plan_grasps(ellipses, top=0)
+    with pytest.raises(InputError, match="shapes"):
+        plan_grasps("bottle")
+    with pytest.raises(InputError, match="gripper"):
+        plan_grasps(ellipses, gripper="three")
+    with pytest.raises(InputError, match="centers"):
+        plan_grasps(ellipses, centers=[1.0, 2.0, 3.0])
+    with pytest.raises(InputError, match="cov"):
+        AffineShapeSpace(ellipses[0], cov=np.eye(3))
+    model = AffineShapeSpace(ellipses[0], cov=np.zeros((8, 8)))
+    with pytest.raises(InputError, match="epsilon"):
+        plan_grasps(model, epsilon=2.0, centers=[[0.0, 0.0]])
+    gm = probability_map(ellipses[0], [0.0, 0.0], resolution=8)
+    assert gm.probability.shape == (8, 8)
