@@ -35,7 +35,7 @@ import numpy as np
 
 from planargrasp.cli._args import float_arg, int_arg
 from planargrasp.cli._common import add_fit_options, load_images_as_class
-from planargrasp.cli.outputs import atomic_output
+from planargrasp.cli.outputs import atomic_output, writable_target
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = ["add_parser", "target_shape"]
@@ -138,9 +138,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from planargrasp.planning.planner import plan_grasps, save_where
 
     for target in (args.out, args.plot):
-        if target:  # fail before the work if the output cannot be written
-            with atomic_output(target):
-                pass
+        if target:  # fail before the work if the output cannot be written (creates nothing)
+            writable_target(target)
     shapes = load_images_as_class(args)
     target, _ = target_shape(args, shapes) if args.target else (shapes[0], False)
     result = plan_grasps(
