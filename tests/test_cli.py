@@ -119,7 +119,7 @@ def test_best_json_lists_plans_with_intervals(capsys, bottles):
     result = json.loads(out)
     assert result["settings"]["gripper"] == "parallel"
     plans = result["plans"]
-    assert len(plans) == 4
+    assert 2 <= len(plans) <= 4  # distinct plans only (suppression, as in "plan")
     for plan in plans:
         assert 0 <= plan["lower"] <= plan["probability"] <= plan["upper"] <= 1
         # Grid plans are re-estimated by Monte Carlo: a real interval, and close to the grid.

@@ -72,39 +72,59 @@ def _cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_best(args: argparse.Namespace) -> int:
-    from planargrasp.planning.maps import best_plans
+def _planned_rows(args: argparse.Namespace, shapes: list) -> list[dict]:
+    """`best` with the grid estimator: the planner at each ``--center``, one row per plan.
 
-    shapes = load_images_as_class(args)
-    ds = _maps(args, shapes)
-    best = best_plans(ds, k=args.top)
-    if args.estimator == "grid" and args.check_samples:
-        best = _check_with_monte_carlo(best, shapes, args)
+    The same plans, suppression and frames as ``planargrasp plan`` (``refine`` off: the plan
+    stays at the asked center); rows are ranked by the ``probability`` they show.
+    """
+    from planargrasp.planning.centers import approach_centers
+    from planargrasp.planning.planner import plan_grasps
+
     rows = []
-    for i, c in enumerate(best["center"].values):
-        for r in range(best.sizes["rank"]):
-            rows.append(
-                {
-                    "center": float(c),
-                    "center_xy": [float(best["center_x"][i]), float(best["center_y"][i])],
-                    "rank": r + 1,
-                    "theta1": float(best["theta1"][i, r]),
-                    "theta2": float(best["theta2"][i, r]),
-                    "probability": float(best["probability"][i, r]),
-                    "lower": float(best["lower"][i, r]),
-                    "upper": float(best["upper"][i, r]),
-                    "interval_from": best.attrs.get("interval_from", args.estimator),
-                }
-            )
-            if "grid_probability" in best:
-                rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
+    for c, x0 in zip(args.center, approach_centers(shapes, args.center), strict=True):
+        res = plan_grasps(
+            shapes, gripper=args.gripper, mu=args.mu, variance=args.variance,
+            resolution=args.resolution or 180, top=args.top, centers=[x0], rng=args.seed,
+            refine_plans=False, mc_samples=max(1, args.check_samples), targets=shapes[:1],
+        )  # fmt: skip
+        found = []
+        for p in res.plans:
+            im = p.images[0]
+            checked = args.check_samples > 0
+            found.append({
+                "center": float(c), "center_xy": [float(v) for v in p.center],
+                "theta1": p.theta1, "theta2": p.theta2,
+                "probability": p.mc_probability if checked else p.probability,
+                "lower": p.mc_lower if checked else p.probability,
+                "upper": p.mc_upper if checked else p.probability,
+                "grid_probability": p.probability,
+                "interval_from": f"Monte Carlo check, {args.check_samples} noise samples x "
+                f"{len(shapes)} shapes per plan" if checked else "grid",
+                "image": {"source": im.source, "center_rc": [float(v) for v in im.center_rc],
+                          "theta1": im.theta1, "theta2": im.theta2},
+                "metric": {"center": [float(v) for v in im.center_metric],
+                           "width": im.width_metric if np.isfinite(im.width_metric) else None},
+            })  # fmt: skip
+        found.sort(key=lambda r: -r["probability"])
+        rows += [{**r, "rank": i + 1} for i, r in enumerate(found)]
+    return rows
+
+
+def _cmd_best(args: argparse.Namespace) -> int:
+    """``best``: the planner (``plan``) at the given centers on the principal axis."""
+    shapes = load_images_as_class(args)
+    if args.estimator == "grid":
+        rows = _planned_rows(args, shapes)
+        meta = {"mu": args.mu, "variance": args.variance, "gripper": args.gripper,
+                "estimator": "grid"}  # fmt: skip
+    else:
+        rows, meta = _mc_rows(args, shapes)
     if args.json:
-        meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
         print(json.dumps({"settings": jsonable(meta), "plans": rows}, indent=2))
     else:
-        level = int(round(100 * float(ds.attrs.get("confidence", 0.95))))
         print(f"best plans ({args.gripper} fingers, mu={args.mu:g}, variance={args.variance:g}); "
-              f"P and {level}% interval from {rows[0]['interval_from']}")  # fmt: skip
+              f"P and interval from {rows[0]['interval_from'] if rows else '-'}")  # fmt: skip
         for row in rows:
             grid = f" (grid {row['grid_probability']:.4f})" if "grid_probability" in row else ""
             print(
@@ -115,36 +135,26 @@ def _cmd_best(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
-    """Re-estimate the grid's best plans by Monte Carlo: an independent P and a Wilson interval.
+def _mc_rows(args: argparse.Namespace, shapes: list) -> tuple[list[dict], dict]:
+    """``best --estimator mc``: the best cells of Monte Carlo maps at each center."""
+    from planargrasp.planning.maps import best_plans
 
-    The grid estimator is exact over the class's shapes, so its own interval has zero width;
-    the Monte Carlo check at ``--check-samples`` noise draws per shape states how well the
-    probability is pinned down by sampling and catches discretization error at the best plans.
-    """
-    from planargrasp.estimators.mc import estimate_mc
-    from planargrasp.uncertainty.noise import ExecutionNoise
-    from planargrasp.uncertainty.shapes import ShapeSet
-
-    centers = np.stack([best["center_x"].values, best["center_y"].values], axis=-1)
-    est = estimate_mc(
-        ShapeSet.from_aligned(shapes),
-        centers[:, None, :],
-        best["theta1"].values,
-        best["theta2"].values,
-        mu=args.mu,
-        noise=ExecutionNoise(variance=args.variance, gripper=args.gripper),
-        n_samples=args.check_samples,
-        rng=args.seed,
-    )
-    out = best.copy()
-    out["grid_probability"] = best["probability"]
-    for name in ("probability", "lower", "upper", "std_error"):
-        out[name] = (best["probability"].dims, getattr(est, name))
-    out.attrs["interval_from"] = (
-        f"Monte Carlo check, {args.check_samples} noise samples x {len(shapes)} shapes per plan"
-    )
-    return out
+    ds = _maps(args, shapes)
+    best = best_plans(ds, k=args.top)
+    rows = []
+    for i, c in enumerate(best["center"].values):
+        for r in range(best.sizes["rank"]):
+            rows.append({
+                "center": float(c),
+                "center_xy": [float(best["center_x"][i]), float(best["center_y"][i])],
+                "rank": r + 1, "theta1": float(best["theta1"][i, r]),
+                "theta2": float(best["theta2"][i, r]),
+                "probability": float(best["probability"][i, r]),
+                "lower": float(best["lower"][i, r]), "upper": float(best["upper"][i, r]),
+                "interval_from": "mc",
+            })  # fmt: skip
+    meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
+    return rows, meta
 
 
 def add_map_parser(sub: argparse._SubParsersAction) -> None:
@@ -157,7 +167,9 @@ def add_map_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def add_best_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("best", help="the best approaches with probability and interval")
+    p = sub.add_parser(
+        "best", help="the planner (as 'plan') at given centers on the principal axis"
+    )
     p.add_argument("images", nargs="+", help="silhouettes of one shape class")
     add_estimation_options(p)
     p.add_argument("--top", type=int_arg("--top"), default=3, help="plans per center")
@@ -165,8 +177,8 @@ def add_best_parser(sub: argparse._SubParsersAction) -> None:
         "--check-samples",
         type=int_arg("--check-samples", minimum=0),
         default=1000,
-        help="grid estimator: re-estimate the best plans by Monte Carlo with this many noise "
-        "samples per shape, for an independent probability and interval (0: off)",
+        help="grid estimator: re-estimate the plans by Monte Carlo with this many noise "
+        "samples per shape; P, its interval and the ranking are then the check's (0: the grid's)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_best)

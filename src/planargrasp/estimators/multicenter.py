@@ -165,8 +165,10 @@ def center_maps(
     """
     k = int(resolution)
     parallel = noise.gripper == "parallel"
+    # Angle bins of the span lists: fewer than `contacts_from_rays` uses (the bins are rebuilt
+    # at every center, for a few hundred rays only); the contacts are the same.
     shapes = [
-        (s, float(w), shape_profile(s), int(np.clip(8 * s.n_ctrl, 256, 8192)))
+        (s, float(w), shape_profile(s), int(np.clip(4 * s.n_ctrl, 256, 1024)))
         for s, w in zip(splines, weights, strict=True)
         if w > 0
     ]
