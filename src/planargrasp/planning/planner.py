@@ -309,7 +309,7 @@ def plan_grasps(
         for p, v in enumerate(cm.peak_value[c])
         if np.isfinite(v)
     ]
-    chosen = suppress(pool, separation, parallel, 3 * top + 4 if refine_plans else top)
+    chosen = suppress(pool, separation, parallel, 2 * top + 2 if refine_plans else top)
     step = spacing if np.isfinite(spacing) else _user_step(cand_centers)
     if refine_plans and np.isfinite(step):
         chosen = refine(chosen, splines, weights, step=step, levels=2, resolution=k, mu=mu,
@@ -320,12 +320,16 @@ def plan_grasps(
         return fine_directions(c, splines, weights, resolution=k, factor=factor, mu=mu,
                                noise=noise)  # fmt: skip
 
-    finals = [fine(c) for c in chosen]
-    kept = suppress([c for c, _ in finals], separation, parallel, top)
-    if len(kept) < top:  # refined plans merged: fill up from the lattice candidates
-        rest = [c for c in pool if not any(close(c, q, separation, parallel) for q in kept)]
-        finals += [fine(c) for c in suppress(rest, separation, parallel, top - len(kept))]
+    # The fine maps (the costliest step) only for the plans kept; refined plans that merged
+    # leave room for the next distinct ones, from the refined set, then from the lattice.
+    finals: list[tuple[Candidate, float]] = []
+    for source in (chosen, pool):
         kept = suppress([c for c, _ in finals], separation, parallel, top)
+        if len(kept) == top:
+            break
+        rest = [c for c in source if not any(close(c, q, separation, parallel) for q in kept)]
+        finals += [fine(c) for c in suppress(rest, separation, parallel, top - len(kept))]
+    kept = suppress([c for c, _ in finals], separation, parallel, top)
     errors = {id(c): e for c, e in finals}
     plans = _finish(
         kept, [errors[id(c)] for c in kept], model, splines, aligned, targets,
