@@ -27,6 +27,10 @@ def _image(shape: AlignedShape, ax: Axes) -> None:
         ax.imshow(np.asarray(img.convert("L")), cmap="gray", alpha=0.35)
     rc = shape.to_image(shape.spline.sample(600))
     ax.plot(np.r_[rc[:, 1], rc[0, 1]], np.r_[rc[:, 0], rc[0, 0]], "k-", lw=1)
+    h, w = shape.image_shape
+    ax.set_xlim(-0.5, w - 0.5)
+    ax.set_ylim(h - 0.5, -0.5)
+    ax.set_autoscale_on(False)
 
 
 def plot_plans(result: PlanResult, shape: AlignedShape, *, target: int = 0,
