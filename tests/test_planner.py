@@ -11,7 +11,8 @@ from planargrasp.estimators.grid import probability_map, probability_maps
 from planargrasp.estimators.multicenter import center_maps
 from planargrasp.planning.centers import WIDE_OFFSETS
 from planargrasp.planning.pac import kl_bounds
-from planargrasp.planning.planner import plan_grasps, save_where
+from planargrasp.planning.planner import plan_grasps
+from planargrasp.planning.where import save_where
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.outlines import ellipse_points, rounded_rectangle_points
 from planargrasp.shape.spline import fit_closed_spline

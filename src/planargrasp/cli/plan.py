@@ -135,7 +135,8 @@ def _plan_json(p, unit: str, confidence: float) -> dict:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from planargrasp.planning.planner import plan_grasps, save_where
+    from planargrasp.planning.planner import plan_grasps
+    from planargrasp.planning.where import save_where
 
     for target in (args.out, args.plot):
         if target:  # fail before the work if the output cannot be written (creates nothing)

@@ -98,7 +98,8 @@ def pac_plans(
     max_shapes: int = 4096,
 ):
     """The PAC search of `plan_grasps` for a continuous model (see the module docstring)."""
-    from planargrasp.planning.planner import PlanResult, _finish, _user_centers, _where
+    from planargrasp.planning.planner import PlanResult, _finish, _user_centers
+    from planargrasp.planning.where import _where
 
     for name, value in (("epsilon", epsilon), ("delta", delta)):
         if not (isinstance(value, float | int) and 0 < value < 1):

@@ -26,7 +26,6 @@ from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
-import xarray as xr
 from numpy.typing import ArrayLike, NDArray
 
 from planargrasp.errors import InputError
@@ -43,12 +42,13 @@ from planargrasp.planning._candidates import (
 )
 from planargrasp.planning.frames import ImagePlan, plan_in_image
 from planargrasp.planning.lattice import class_lattice, inside_fraction
+from planargrasp.planning.where import _where
 from planargrasp.shape.classes import AlignedShape
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeDistribution, ShapeSet
 
-__all__ = ["GraspPlan", "PlanResult", "plan_grasps", "save_where"]
+__all__ = ["GraspPlan", "PlanResult", "plan_grasps"]
 
 DEFAULT_SEPARATION = (0.25, 0.35)  # class units, radians
 
@@ -112,7 +112,7 @@ class PlanResult:
     """
 
     plans: tuple[GraspPlan, ...]
-    where: xr.DataArray
+    where: Any  # xarray.DataArray
     centers: NDArray[np.float64]
     spacing: float
     gripper: str
@@ -177,24 +177,6 @@ def _user_centers(value: ArrayLike, splines, weights) -> np.ndarray:
             source="centers",
         )
     return c
-
-
-def _where(best, centers, lattice, attrs: dict[str, Any]) -> xr.DataArray:
-    if lattice is None:
-        return xr.DataArray(
-            best, dims=("center",),
-            coords={"x": ("center", centers[:, 0]), "y": ("center", centers[:, 1])},
-            name="where", attrs=attrs,
-        )  # fmt: skip
-    i, j = lattice.index[:, 0], lattice.index[:, 1]
-    grid = np.full((j.max() - j.min() + 1, i.max() - i.min() + 1), np.nan)
-    grid[j - j.min(), i - i.min()] = best
-    d = lattice.spacing
-    return xr.DataArray(
-        grid, dims=("y", "x"),
-        coords={"y": d * np.arange(j.min(), j.max() + 1), "x": d * np.arange(i.min(), i.max() + 1)},
-        name="where", attrs={**attrs, "spacing": d},
-    )  # fmt: skip
 
 
 def _contacts(splines, center, theta) -> tuple[np.ndarray, np.ndarray]:
@@ -388,17 +370,3 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
             pac_lower=np.nan if pac_lower is None else float(pac_lower[r]),
         ))  # fmt: skip
     return tuple(plans)
-
-
-def save_where(result: PlanResult, path: Any) -> None:
-    """Write the "where to grasp" map of ``result`` (and the plans' centers) as NetCDF."""
-    ds = result.where.to_dataset(name="where")
-    ds["plan_center"] = (("plan", "xy"), np.array([p.center for p in result.plans]).reshape(-1, 2))
-    ds["plan_theta"] = (
-        ("plan", "finger"),
-        np.array([[p.theta1, p.theta2] for p in result.plans]).reshape(-1, 2),
-    )
-    ds["plan_probability"] = (("plan",), np.array([p.probability for p in result.plans]))
-    ds.attrs.update({k: v for k, v in result.where.attrs.items()})
-    ds.attrs["method"] = result.method
-    ds.to_netcdf(path)
