@@ -130,46 +130,97 @@ def _number(value: float) -> str:
     return f"{value:.4f}" if value == value else "not available (no finger direction hits)"
 
 
-def _cmd_best(args: argparse.Namespace) -> int:
+def _planned_rows(args: argparse.Namespace, shapes: list) -> list[dict]:
+    """`best` on a class with the grid estimator: the planner at each ``--center``.
+
+    The same plans, suppression and frames as ``planargrasp plan`` (``refine`` off: the plan
+    stays at the asked center); rows are ranked by the ``probability`` they show.
+    """
+    import numpy as np
+
+    from planargrasp.planning.centers import approach_centers
+    from planargrasp.planning.planner import plan_grasps
+
+    rows = []
+    for c, x0 in zip(args.center, approach_centers(shapes, args.center), strict=True):
+        res = plan_grasps(
+            shapes, gripper=args.gripper, mu=args.mu, variance=args.variance,
+            resolution=args.resolution or 180, top=args.top, centers=[x0], rng=args.seed,
+            refine_plans=False, mc_samples=max(1, args.check_samples), targets=shapes[:1],
+        )  # fmt: skip
+        found = []
+        for p in res.plans:
+            im = p.images[0]
+            checked = args.check_samples > 0
+            found.append({
+                "center": float(c), "center_xy": [float(v) for v in p.center],
+                "theta1": p.theta1, "theta2": p.theta2,
+                "probability": p.mc_probability if checked else p.probability,
+                "lower": p.mc_lower if checked else p.probability,
+                "upper": p.mc_upper if checked else p.probability,
+                "grid_probability": p.probability,
+                "interval_from": f"Monte Carlo check, {args.check_samples} noise samples x "
+                f"{len(shapes)} shapes per plan" if checked else "grid",
+                "image": {"source": im.source, "center_rc": [float(v) for v in im.center_rc],
+                          "theta1": im.theta1, "theta2": im.theta2},
+                "metric": {"center": [float(v) for v in im.center_metric],
+                           "width": im.width_metric if np.isfinite(im.width_metric) else None},
+            })  # fmt: skip
+        found.sort(key=lambda r: -r["probability"])
+        rows += [{**r, "rank": i + 1} for i, r in enumerate(found)]
+    return rows
+
+
+def _map_rows(args: argparse.Namespace, shapes: ShapeInput) -> tuple[list[dict], dict, list]:
+    """`best` from maps (Monte Carlo, or a sampled shape model): the best cells per center."""
     from planargrasp.planning.maps import best_plans
 
-    shapes = _prepare(args)
     ds = _maps(args, shapes)
-    skipped = shapes.skipped
     best = best_plans(ds, k=args.top)
     if args.estimator == "grid" and args.check_samples:
         best = _check_with_monte_carlo(best, shapes, args)
     rows = []
     for i, c in enumerate(best["center"].values):
         for r in range(best.sizes["rank"]):
-            rows.append(
-                {
-                    "center": float(c),
-                    "center_xy": [float(best["center_x"][i]), float(best["center_y"][i])],
-                    "rank": r + 1,
-                    "theta1": float(best["theta1"][i, r]),
-                    "theta2": float(best["theta2"][i, r]),
-                    "probability": float(best["probability"][i, r]),
-                    "lower": float(best["lower"][i, r]),
-                    "upper": float(best["upper"][i, r]),
-                    "interval_from": best.attrs.get("interval_from", args.estimator),
-                }
-            )
+            rows.append({
+                "center": float(c),
+                "center_xy": [float(best["center_x"][i]), float(best["center_y"][i])],
+                "rank": r + 1, "theta1": float(best["theta1"][i, r]),
+                "theta2": float(best["theta2"][i, r]),
+                "probability": float(best["probability"][i, r]),
+                "lower": float(best["lower"][i, r]), "upper": float(best["upper"][i, r]),
+                "interval_from": best.attrs.get("interval_from", args.estimator),
+            })  # fmt: skip
             if "grid_probability" in best:
                 rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
+    meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
+    notes = ds.attrs["center_warnings"].split("; ") if "center_warnings" in ds.attrs else []
+    return rows, meta, notes
+
+
+def _cmd_best(args: argparse.Namespace) -> int:
+    """``best``: the planner (``plan``) at the given axis centers, or the best map cells.
+
+    A class (images or a saved class) with the grid estimator goes through the planner; Monte
+    Carlo maps and sampled shape models give the best cells of their maps.
+    """
+    shapes = _prepare(args)
+    skipped = shapes.skipped
+    if args.estimator == "grid" and shapes.n_shapes is None and shapes.aligned:
+        rows = _planned_rows(args, shapes.aligned)
+        meta = {"mu": args.mu, "variance": args.variance, "gripper": args.gripper,
+                "estimator": "grid"}  # fmt: skip
+        notes: list = []
+    else:
+        rows, meta, notes = _map_rows(args, shapes)
     if args.json:
-        meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
-        warnings = [f"skipped {p}: {r}" for p, r in skipped]
-        warnings += (
-            ds.attrs.get("center_warnings", "").split("; ") if "center_warnings" in ds.attrs else []
-        )
+        warnings = [f"skipped {p}: {r}" for p, r in skipped] + notes
         record = {"settings": meta, "plans": rows, "warnings": warnings}
         record["skipped"] = [{"file": p, "reason": r} for p, r in skipped]
         print(dumps_strict(record))
     else:
-        level = int(round(100 * float(ds.attrs.get("confidence", 0.95))))
         print(f"best plans ({args.gripper} fingers, mu={args.mu:g}, variance={args.variance:g}); "
-              f"P and {level}% interval from {rows[0]['interval_from']}")  # fmt: skip
+              f"P and interval from {rows[0]['interval_from'] if rows else '-'}")  # fmt: skip
         for row in rows:
             grid = f" (grid {row['grid_probability']:.4f})" if "grid_probability" in row else ""
             print(
@@ -180,12 +231,12 @@ def _cmd_best(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_with_monte_carlo(best, shapes, args: argparse.Namespace):
-    """Re-estimate the grid's best plans by Monte Carlo: an independent P and a Wilson interval.
+def _check_with_monte_carlo(best, shapes: ShapeInput, args: argparse.Namespace):
+    """Re-estimate the best map cells by Monte Carlo: an independent P and its interval.
 
-    The grid estimator is exact over the class's shapes, so its own interval has zero width;
+    The grid's interval covers only the shape sampling (zero width for an enumerated class);
     the Monte Carlo check at ``--check-samples`` noise draws per shape states how well the
-    probability is pinned down by sampling and catches discretization error at the best plans.
+    probability is pinned down and catches discretization error at the best plans.
     """
     import numpy as np
 
@@ -229,7 +280,9 @@ def add_map_parser(sub: argparse._SubParsersAction) -> None:
 
 def add_best_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "best", help="the best approaches with probability and interval", epilog=EXIT_STATUS
+        "best",
+        help="the planner (as 'plan') at given centers on the principal axis",
+        epilog=EXIT_STATUS,
     )
     p.add_argument("images", nargs="*", help="silhouettes of one shape class (or --shapes)")
     add_estimation_options(p)
@@ -239,8 +292,8 @@ def add_best_parser(sub: argparse._SubParsersAction) -> None:
         "--check-samples",
         type=int_arg("--check-samples", minimum=0, maximum=MAX_SAMPLES),
         default=1000,
-        help="grid estimator: re-estimate the best plans by Monte Carlo with this many noise "
-        "samples per shape, for an independent probability and interval (0: off)",
+        help="grid estimator: re-estimate the plans by Monte Carlo with this many noise "
+        "samples per shape; P, its interval and the ranking are then the check's (0: the grid's)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_best)
