@@ -63,6 +63,8 @@ from planargrasp.estimators._grid_kernels import accumulate_independent, accumul
 from planargrasp.estimators._grid_nodes import GridContacts, grid_contacts, shape_profile, stacked
 from planargrasp.estimators._smoothing import _mirror, _smooth
 from planargrasp.estimators.gridmap import GridMap, _estimate, _periodic_interp
+from planargrasp.estimators.metrics import Quality, resolve_metric, unscale
+from planargrasp.estimators.metrics import accumulate as _accumulate_metric
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.plans import check_plans
 from planargrasp.shape.spline import ClosedBSpline
@@ -80,10 +82,17 @@ _SHAPE_CHUNK = 16  # shapes traced and accumulated together
 
 
 def _accumulate(
-    parts: list[GridContacts], weights: np.ndarray, mu: float, raw: np.ndarray, cell: np.ndarray
-) -> None:
+    parts: list[GridContacts], weights: np.ndarray, mu: float, raw: np.ndarray, cell: np.ndarray,
+    metric: tuple | None = None,
+) -> None:  # fmt: skip
     """Add the weighted indicator and cell-average maps of some shapes (upper triangle for
-    independent fingers, see `_finish`)."""
+    independent fingers, see `_finish`); ``metric``: ``(law, quality, cache)`` for a friction
+    law or an epsilon metric (`planargrasp.estimators.metrics`), None for closure at ``mu``."""
+    if metric is not None:
+        k = raw.shape[0]
+        threads = len(parts) * k * k // 2 >= _THREADED_PAIRS and numba.get_num_threads() > 1
+        _accumulate_metric(stacked(parts), weights, mu, *metric[:2], raw, cell, threads, metric[2])
+        return
     if raw.ndim == 1:
         accumulate_parallel(*stacked(parts), mu, weights, raw, cell)
         return
@@ -108,6 +117,7 @@ def _maps(
     resolutions: tuple[int, ...],
     mu: float,
     noise: ExecutionNoise,
+    metric: tuple | None = None,
 ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Probability, raw indicator average and shape-sampling standard error per resolution.
 
@@ -123,7 +133,7 @@ def _maps(
             parts = [grid_contacts(s, center, resolutions, parallel, prof) for s, _, prof in chunk]
             weights = np.array([w for _, w, _ in chunk])
             for r, (raw, cell) in enumerate(sums):
-                _accumulate([p[r] for p in parts], weights, mu, raw, cell)
+                _accumulate([p[r] for p in parts], weights, mu, raw, cell, metric)
         return [(*_finish(raw, cell, noise.variance), np.zeros(raw.shape)) for raw, cell in sums]
     # Drawn shapes: per-shape maps, for the spread of the shape average.
     sums = [(np.zeros(shape), np.zeros(shape), np.zeros(shape)) for shape in shapes_of]
@@ -131,7 +141,7 @@ def _maps(
         parts = grid_contacts(spline, center, resolutions, parallel, profile)
         for part, (raw_sum, p_sum, p_sq), shape in zip(parts, sums, shapes_of, strict=True):
             raw, cell = np.zeros(shape), np.zeros(shape)
-            _accumulate([part], np.ones(1), mu, raw, cell)
+            _accumulate([part], np.ones(1), mu, raw, cell, metric)
             p_s, raw = _finish(raw, cell, noise.variance)
             raw_sum += weight * raw
             p_sum += weight * p_s
@@ -160,6 +170,7 @@ def _grid_map(
     mu: float,
     noise: ExecutionNoise,
     error_estimate: bool,
+    metric: tuple | None = None,
 ) -> GridMap:
     splines, weights, n, sampled = drawn
     parallel = noise.gripper == "parallel"
@@ -167,7 +178,8 @@ def _grid_map(
     shapes = [(s, w, prof) for (s, w), prof in zip(used, profiles, strict=True)]
     k2 = _coarse_resolution(k, parallel)
     resolutions = (k, k2) if error_estimate else (k,)
-    maps = _maps(shapes, n, sampled, center, resolutions, mu, noise)
+    maps = _maps(shapes, n, sampled, center, resolutions, mu, noise, metric)
+    maps = maps if metric is None else unscale(maps, mu, metric[1])
     probability, raw, std_error = maps[0]
     max_error = rms_error = math.nan
     if error_estimate:
@@ -209,6 +221,8 @@ def probability_maps(
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
+    friction: object = None,
+    quality: Quality | None = None,
 ) -> tuple[GridMap, ...]:
     """`probability_map` at several approach centers, averaging over one draw of shapes.
 
@@ -216,7 +230,7 @@ def probability_maps(
     ----------
     centers : (M, 2) array
         Approach centers.
-    shapes, mu, noise, resolution, n_shapes, rng, error_estimate
+    shapes, mu, noise, resolution, n_shapes, rng, error_estimate, friction, quality
         As in `probability_map`; the shapes are drawn once and shared by all centers.
 
     Returns
@@ -229,12 +243,15 @@ def probability_maps(
         raise InputError(
             f"expected finite centers of shape (M, 2), got {c.shape}", source="centers"
         )
-    mu = _mu(mu)
+    mu, law, quality = resolve_metric(_mu(mu), friction, quality)
+    metric = None if law is None and quality is None else (law, quality, {})
     noise = _noise(noise)
     k = _resolution(resolution, noise.gripper)
     drawn = _draw(shapes, n_shapes, rng)
     profiles = [shape_profile(s) for s, w in zip(drawn[0], drawn[1], strict=True) if w > 0]
-    return tuple(_grid_map(drawn, profiles, x0, k, mu, noise, bool(error_estimate)) for x0 in c)
+    return tuple(
+        _grid_map(drawn, profiles, x0, k, mu, noise, bool(error_estimate), metric) for x0 in c
+    )
 
 
 def probability_map(
@@ -247,6 +264,8 @@ def probability_map(
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
+    friction: object = None,
+    quality: Quality | None = None,
 ) -> GridMap:
     """Probability of force closure over all plans ``theta_k = 2 pi k / K`` at one center.
 
@@ -270,6 +289,10 @@ def probability_map(
     error_estimate : bool
         Also compute the map on ``K/2`` directions to fill ``discretization_error`` (about
         +25% time); NaN when False.
+    friction, quality : FrictionLaw or str, Quality, optional
+        A law of ``mu`` (the map is ``E[S(mu*)]``, ``GridMap.mu`` its median; a point mass is
+        the fixed-``mu`` map bit for bit), or the Ferrari-Canny metric (fixed ``mu``): see
+        `planargrasp.estimators.metrics`.
 
     Returns
     -------
@@ -293,7 +316,8 @@ def probability_map(
     """
     return probability_maps(
         shapes, _center(center)[None], mu=mu, noise=noise, resolution=resolution,
-        n_shapes=n_shapes, rng=rng, error_estimate=error_estimate,
+        n_shapes=n_shapes, rng=rng, error_estimate=error_estimate, friction=friction,
+        quality=quality,
     )[0]  # fmt: skip
 
 
@@ -309,6 +333,8 @@ def estimate_grid(
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     confidence: float = 0.95,
+    friction: object = None,
+    quality: Quality | None = None,
 ) -> Estimate:
     """Grid estimate of the probability of force closure of arbitrary plans.
 
@@ -317,7 +343,7 @@ def estimate_grid(
 
     Parameters
     ----------
-    shapes, mu, noise, resolution, n_shapes, rng
+    shapes, mu, noise, resolution, n_shapes, rng, friction, quality
         As in `probability_map` (the shapes are drawn once for all centers).
     center : (2,) or (*plan, 2) array
         Approach centers.
@@ -349,8 +375,9 @@ def estimate_grid(
     confidence = _confidence(confidence)
     unique, group = np.unique(centers, axis=0, return_inverse=True)
     maps = probability_maps(
-        shapes, unique, mu=mu, noise=noise, resolution=resolution, n_shapes=n_shapes, rng=rng
-    )
+        shapes, unique, mu=mu, noise=noise, resolution=resolution, n_shapes=n_shapes, rng=rng,
+        friction=friction, quality=quality,
+    )  # fmt: skip
     group = group.reshape(-1)
     p, se = np.empty(t1.size), np.empty(t1.size)
     err, rms = np.empty(t1.size), np.empty(t1.size)
@@ -367,6 +394,7 @@ def estimate_grid(
         "maps": maps,
     }
     return _estimate(
-        np.clip(p, 0.0, 1.0).reshape(plan_shape), se.reshape(plan_shape), maps[0].n_shapes,
+        np.clip(p, 0.0, np.inf if quality is not None and quality.is_mean else 1.0).reshape(
+            plan_shape), se.reshape(plan_shape), maps[0].n_shapes,
         confidence, extra,
     )  # fmt: skip
