@@ -23,13 +23,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
+from planargrasp.estimators.metrics import Quality, mean_estimate, resolve_metric, sample_values
 from planargrasp.estimators.result import (
     Estimate,
     effective_sample_size,
     estimate_from_counts,
     estimate_from_proportion,
 )
-from planargrasp.grasp.closure import force_closure_unit
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.grasp.plans import check_plans
 from planargrasp.shape.spline import ClosedBSpline
@@ -146,6 +146,8 @@ def estimate_mc(
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     confidence: float = 0.95,
+    friction: object = None,
+    quality: Quality | None = None,
 ) -> Estimate:
     """Monte Carlo estimate of the probability of force closure of grasp plans (Eq. 14).
 
@@ -175,6 +177,14 @@ def estimate_mc(
         Seed; the shapes and the per-shape noise offsets come from independent children of it.
     confidence : float
         Level of the Wilson interval.
+    friction : FrictionLaw or str, optional
+        A law of ``mu`` (`planargrasp.grasp.friction.parse_friction`): one ``mu`` is drawn per
+        shape and noise sample (shared by all plans), from a third child of ``rng``. A point
+        mass is ``mu`` itself (bit for bit).
+    quality : Quality, optional
+        Estimate the Ferrari-Canny metric per sample instead of closure
+        (`planargrasp.estimators.metrics`): ``P(epsilon >= epsilon0)`` (Wilson), or the expected
+        ``epsilon`` in ``probability`` with a normal interval from the sample variance.
 
     Returns
     -------
@@ -215,28 +225,42 @@ def estimate_mc(
     shared, centers, t1, t2, plan_shape = check_plans(center, theta1, theta2)
     shape_rng, noise_rng = np.random.default_rng(rng).spawn(2)
     drawn, weights = _draw_shapes(shapes, n_shapes, shape_rng)
+    mu, law, quality = resolve_metric(float(mu), friction, quality)
+    mu_rng = np.random.default_rng(rng).spawn(3)[2] if law is not None else None
+    mean = quality is not None and quality.is_mean
 
     parallel = noise.gripper == "parallel"
     n_plans = t1.size
-    closes = np.zeros((len(drawn), n_plans), dtype=np.int64)
+    closes = np.zeros((len(drawn), n_plans), dtype=np.float64 if mean else np.int64)
+    squares = np.zeros((len(drawn), n_plans)) if mean else None
     misses = np.zeros((len(drawn), n_plans), dtype=np.int64)
     chunk = max(1, _CHUNK // n_samples)
     for i, spline in enumerate(drawn):
         # Offsets of the zero plan: eps1, eps2 (parallel jaw: eps1 + pi), center offsets.
         e1, e2, c_e = noise.sample(0.0, 0.0, np.zeros(2), n_samples=n_samples, rng=noise_rng)
         c_off = c_e if noise.center_sigma > 0 else None
+        mu_i = float(mu) if law is None else law.sample(n_samples, rng=mu_rng)
         for lo in range(0, n_plans, chunk):
             rows = slice(lo, lo + chunk)
             bases = [t1[rows], t1[rows] if parallel else t2[rows]]
             where = centers[rows] if shared is None else np.broadcast_to(shared, (len(bases[0]), 2))
             (p1, n1), (p2, n2) = _finger_contacts(spline, where, bases, [e1, e2], c_off)
-            fc = force_closure_unit(p1, n1, p2, n2, float(mu))
+            fc = sample_values(p1, n1, p2, n2, mu_i, quality)
             closes[i, rows] = fc.sum(axis=-1)
+            if squares is not None:
+                squares[i, rows] = (fc**2).sum(axis=-1)
             missed = ~(np.isfinite(p1[..., 0]) & np.isfinite(p2[..., 0]))
             misses[i, rows] = missed.sum(axis=-1)
 
     extra = {"n_shapes": len(drawn), "n_samples_per_shape": n_samples}
     extra["miss_rate"] = (weights @ misses / n_samples).reshape(plan_shape)
+    if squares is not None:  # expected epsilon: weighted mean, variance over all draws
+        m1, m2 = weights @ closes / n_samples, weights @ squares / n_samples
+        n_eff = n_samples * float(effective_sample_size(weights))
+        var = (m2 - m1**2) * n_eff / max(n_eff - 1, 1)
+        shape = plan_shape
+        return mean_estimate(m1.reshape(shape), var.reshape(shape), n_eff, confidence,
+                             "monte-carlo", extra)  # fmt: skip
     if np.all(weights == weights[0]):
         n_total = len(drawn) * n_samples
         successes = closes.sum(axis=0).reshape(plan_shape)
