@@ -133,7 +133,7 @@ def test_missing_and_coincident_contacts_are_zero():
 def test_numba_kernel_matches(norm):
     p1, n1, p2, n2, mu = _grasps(20_000, 4)
     ref = epsilon_quality(p1, n1, p2, n2, mu=0.6, rho=0.7, norm=norm)
-    params = np.array([0.6, 0.7, float(norm == "linf"), 0.0, 1.0])
+    params = np.array([0.6, 0.7, float(norm == "linf"), 0.0, 1.0, 0.0, 0.0])
     got = mk.pair_values(mk.KIND_EPSILON, p1, n1, p2, n2, params, np.zeros(2))
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-14)
 

@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
+from planargrasp.cli._metric_options import add_metric_options
 from planargrasp.errors import ShapeWarning
 
 __all__ = [
@@ -128,3 +129,4 @@ def add_estimation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
     p.add_argument("--progress", action="store_true", help="show a progress bar")
     add_fit_options(p)
+    add_metric_options(p)

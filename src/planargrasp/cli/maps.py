@@ -15,6 +15,7 @@ from planargrasp.cli._common import (
     jsonable,
     load_images_as_class,
 )
+from planargrasp.cli._metric_options import metric_kwargs
 from planargrasp.cli.outputs import atomic_output
 
 __all__ = ["add_best_parser", "add_map_parser"]
@@ -37,6 +38,7 @@ def _maps(args: argparse.Namespace, shapes: list):
             rng=args.seed,
             attrs={"images": ", ".join(str(p) for p in args.images)},
             progress=progress,
+            **metric_kwargs(args),
         )
     finally:
         if progress is not None:
@@ -78,7 +80,7 @@ def _cmd_best(args: argparse.Namespace) -> int:
     shapes = load_images_as_class(args)
     ds = _maps(args, shapes)
     best = best_plans(ds, k=args.top)
-    if args.estimator == "grid" and args.check_samples:
+    if args.estimator == "grid" and args.check_samples and args.metric != "epsilon":
         best = _check_with_monte_carlo(best, shapes, args)
     rows = []
     for i, c in enumerate(best["center"].values):
@@ -99,7 +101,9 @@ def _cmd_best(args: argparse.Namespace) -> int:
             if "grid_probability" in best:
                 rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
     if args.json:
-        meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
+        keys = ("mu", "variance", "gripper", "estimator", "metric", "friction", "rho", "epsilon0",
+                "epsilon_norm", "metric_value")  # fmt: skip
+        meta = {k: ds.attrs[k] for k in keys if k in ds.attrs}
         print(json.dumps({"settings": jsonable(meta), "plans": rows}, indent=2))
     else:
         level = int(round(100 * float(ds.attrs.get("confidence", 0.95))))
@@ -136,6 +140,7 @@ def _check_with_monte_carlo(best, shapes: list, args: argparse.Namespace):
         noise=ExecutionNoise(variance=args.variance, gripper=args.gripper),
         n_samples=args.check_samples,
         rng=args.seed,
+        friction=args.friction,
     )
     out = best.copy()
     out["grid_probability"] = best["probability"]

@@ -4,8 +4,8 @@ A metric is a per-pair function ``f(contact 1, contact 2)`` of one of two modes:
 
 * value mode (continuous ``f``): ``KIND_LAW``, the survival ``S(mu*)`` of a friction law at the
   critical friction (tabulated, `law_table`), and ``KIND_EPSILON``, the Ferrari-Canny
-  ``epsilon`` (`planargrasp.grasp.quality`, torque origin at the class's center of mass, the
-  coordinate origin of an aligned class);
+  ``epsilon`` (`planargrasp.grasp.quality`, torque origin `Quality.origin`, by default the
+  coordinate origin: the center of mass of an aligned class);
 * margin mode: ``KIND_EPSILON_AT``, the indicator of ``epsilon >= epsilon0`` through the margin
   ``epsilon - epsilon0`` (cell fractions by linear interpolation, as `_grid_kernels` does for
   the closure margin).
@@ -24,7 +24,8 @@ a jump of the contacts inside interval ``i`` is resolved to ``h / S_i`` along ``
 
 The law table. ``S(mu*)`` is tabulated on ``u = mu* / (1 + mu*)`` in ``[0, 1]`` (``u = 1``:
 ``mu* = inf``, ``S = 0``) at ``TABLE_SIZE + 1`` equal steps and interpolated linearly (error
-below 1e-6 for the laws of `planargrasp.grasp.friction`; tested); ``u_i = |t_i . d| /
+below 1e-6 for smooth laws such as Dex-Net's, below 1e-4 at the kinks of a uniform law;
+tested); ``u_i = |t_i . d| /
 (n_i . d + |t_i . d|)`` needs one division per contact.
 """
 
@@ -160,7 +161,9 @@ def _f(kind, p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, params, table):
     """The metric of one pair: value (law, epsilon) or margin (epsilon - epsilon0)."""
     if kind == KIND_LAW:
         return _law(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, table)
-    e = _epsilon(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, params[0], params[1], params[2] > 0)
+    ox, oy = params[5], params[6]  # the torque origin
+    e = _epsilon(p1x - ox, p1y - oy, n1x, n1y, p2x - ox, p2y - oy, n2x, n2y, params[0], params[1],
+                 params[2] > 0)  # fmt: skip
     return e / params[4] if kind == KIND_EPSILON else e - params[3]
 
 
@@ -291,8 +294,8 @@ def accumulate_metric_independent(
     Parameters
     ----------
     kind : ``KIND_LAW``, ``KIND_EPSILON`` or ``KIND_EPSILON_AT``.
-    params : (5,) ``mu, rho, linf (0/1), epsilon0, scale`` (``KIND_EPSILON`` returns
-        ``epsilon / scale``, so that maps stay in [0, 1]; unused by ``KIND_LAW``).
+    params : (7,) ``mu, rho, linf (0/1), epsilon0, scale, origin x, origin y`` (``KIND_EPSILON``
+        returns ``epsilon / scale``, so that maps stay in [0, 1]; unused by ``KIND_LAW``).
     table : `law_table` (``KIND_LAW``; any 1-D array otherwise).
     pt, nr, nsub, start, qp, qn, weight : as in `_grid_kernels.accumulate_independent`.
     raw, cell : (K, K) accumulators: the metric at the grid points (margin mode: its

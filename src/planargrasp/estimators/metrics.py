@@ -43,11 +43,13 @@ class Quality:
     rho : torque scale (length > 0); 1 is ``sqrt(lambda1)`` of an aligned class.
     norm : ``"l1"`` or ``"linf"``.
     epsilon0 : None for the expected ``epsilon``; a threshold > 0 for ``P(epsilon >= epsilon0)``.
+    origin : torque reference point (default the center of mass of an aligned class).
     """
 
     rho: float = 1.0
     norm: str = "l1"
     epsilon0: float | None = None
+    origin: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         if isinstance(self.rho, bool) or not (
@@ -61,6 +63,12 @@ class Quality:
             isinstance(e0, bool) or not (isinstance(e0, Real) and math.isfinite(e0) and e0 > 0)
         ):
             raise InputError(f"expected a finite number > 0, got {e0!r}", source="epsilon0")
+        o = np.asarray(self.origin, dtype=float)
+        if o.shape != (2,) or not np.all(np.isfinite(o)):
+            raise InputError(
+                f"expected a finite point (x, y), got {self.origin!r}", source="origin"
+            )
+        object.__setattr__(self, "origin", (float(o[0]), float(o[1])))
 
     @property
     def is_mean(self) -> bool:
@@ -76,12 +84,14 @@ class Quality:
         (the grid maps hold ``epsilon / scale``, in [0, 1] like probabilities), else 1."""
         e0 = 0.0 if self.epsilon0 is None else float(self.epsilon0)
         scale = self.bound(mu) if self.is_mean else 1.0
-        return np.array([mu, float(self.rho), float(self.norm == "linf"), e0, scale])
+        linf = float(self.norm == "linf")
+        return np.array([mu, float(self.rho), linf, e0, scale, *self.origin])
 
     def attrs(self) -> dict[str, object]:
         """Metadata for outputs."""
         return {"rho": float(self.rho), "epsilon_norm": self.norm,
-                "epsilon0": "none" if self.epsilon0 is None else float(self.epsilon0)}  # fmt: skip
+                "epsilon0": "none" if self.epsilon0 is None else float(self.epsilon0),
+                "torque_origin": np.array(self.origin)}  # fmt: skip
 
 
 def resolve_metric(
@@ -130,7 +140,7 @@ def accumulate(
     """Add the metric maps of some shapes (the grid estimator's `_accumulate` for metrics)."""
     if "kind" not in cache:
         kind, table, q = grid_kind(law, quality)
-        params = q.params(mu) if q is not None else np.zeros(5)
+        params = q.params(mu) if q is not None else np.zeros(7)
         cache.update(kind=kind, table=table, params=params)
     args = (cache["kind"], cache["params"], cache["table"], *stacked, weights, raw, cell)
     if raw.ndim == 1:
@@ -161,7 +171,8 @@ def sample_values(
     """Per-sample metric of (plan, sample) contacts ``(P, S, 2)``; ``mu`` scalar or (S,)."""
     if quality is None:
         return force_closure_unit(p1, n1, p2, n2, mu)  # type: ignore[arg-type]
-    eps = epsilon_unit(p1, n1, p2, n2, mu, rho=float(quality.rho), norm=quality.norm)
+    eps = epsilon_unit(p1, n1, p2, n2, mu, rho=float(quality.rho), norm=quality.norm,
+                       origin=np.asarray(quality.origin))  # fmt: skip
     return eps if quality.is_mean else eps >= quality.epsilon0
 
 

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 from planargrasp import __version__
 from planargrasp.errors import InputError
 from planargrasp.estimators.result import Estimate
+from planargrasp.planning._metrics import MU_LADDER, add_ladder, metric_setup
 from planargrasp.planning.centers import (
     ClassAxis,
     class_axis,
@@ -188,6 +189,11 @@ def probability_maps(
     error_estimate: bool = True,
     attrs: dict[str, Any] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    friction: object = None,
+    metric: str = "closure",
+    rho: float | None = None,
+    epsilon0: float | None = None,
+    epsilon_norm: str = "l1",
 ) -> xr.Dataset:
     """Probability of force closure over finger directions at approach centers on the axis.
 
@@ -230,6 +236,12 @@ def probability_maps(
         Extra dataset attributes (e.g. ``shape_model``, ``class_name``).
     progress : callable, optional
         Called as ``progress(done, total)`` after each center; nothing is printed here.
+    friction, metric, rho, epsilon0, epsilon_norm
+        A law of ``mu`` (`planargrasp.grasp.friction.parse_friction`; replaces ``mu``), and
+        ``"closure"``, ``"epsilon"`` (``probability`` holds the expected Ferrari-Canny
+        epsilon, or ``P(epsilon >= epsilon0)``; torque scale ``rho``, default the class's
+        ``sqrt(lambda1)``, origin the class center) or ``"min-friction"`` (adds
+        ``probability_ladder``, ``mu_needed``: `planargrasp.planning._metrics`); in ``attrs``.
 
     Returns
     -------
@@ -253,6 +265,9 @@ def probability_maps(
     centers = axis.centers(c)
     # One seed for every center: the same shapes (and MC noise offsets) at each center.
     seed = rng_maps.bit_generator.seed_seq
+    metric_kw, metric_attrs = metric_setup(
+        metric, friction, rho, epsilon0, epsilon_norm, float(axis.eigenvalues[0]), axis.center
+    )
     estimates, disc = [], []
     for i, center in enumerate(centers):
         if estimator == "grid":
@@ -260,7 +275,7 @@ def probability_maps(
 
             gm = probability_map(
                 shape_model, center, mu=mu, noise=noise, resolution=int(resolution),
-                n_shapes=n_shapes, rng=seed, error_estimate=error_estimate,
+                n_shapes=n_shapes, rng=seed, error_estimate=error_estimate, **metric_kw,
             )  # fmt: skip
             est, d = _grid_estimate(gm, confidence)
             disc.append(d)
@@ -272,7 +287,7 @@ def probability_maps(
                 t1, t2 = theta, theta + np.pi
             est = estimate_mc(
                 shape_model, center, t1, t2, mu=mu, noise=noise, n_samples=n_samples,
-                n_shapes=n_shapes, rng=seed, confidence=confidence,
+                n_shapes=n_shapes, rng=seed, confidence=confidence, **metric_kw,
             )  # fmt: skip
         estimates.append(est)
         if progress is not None:
@@ -291,11 +306,20 @@ def probability_maps(
         "lambda2": float(axis.eigenvalues[1]),
         "class_center": axis.center,
         "class_axis": axis.axis,
+        **metric_attrs,
         **(attrs or {}),
     }
-    return maps_from_estimates(
+    ds = maps_from_estimates(
         estimates, theta=theta, c=c, centers=centers, gripper=gripper, attrs=meta, extra=extra
     )
+    if metric == "min-friction":  # one fixed-mu map per ladder value, same shapes and seed
+        ladder_kw = dict(shapes=shape_model, c=c, variance=variance, gripper=gripper,
+                         estimator=estimator, resolution=resolution, n_samples=n_samples,
+                         n_shapes=n_shapes, rng=rng, confidence=confidence, axis=axis,
+                         error_estimate=False)  # fmt: skip
+        ladder = {m: probability_maps(mu=m, **ladder_kw)["probability"].values for m in MU_LADDER}
+        ds = add_ladder(ds, lambda m, i: ladder[m][i])
+    return ds
 
 
 def integrated_score(ds: xr.Dataset) -> xr.DataArray:

@@ -1,0 +1,180 @@
+"""Maps under a friction law and of the Ferrari-Canny epsilon, by both estimators."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planargrasp.errors import InputError
+from planargrasp.estimators import _metric_kernels as mk
+from planargrasp.estimators.grid import estimate_grid, probability_map
+from planargrasp.estimators.mc import estimate_mc
+from planargrasp.estimators.metrics import Quality
+from planargrasp.grasp.friction import parse_friction
+from planargrasp.shape.spline import fit_closed_spline
+from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.shapes import ShapeSet
+
+INDEPENDENT = ExecutionNoise(variance=0.05)
+PARALLEL = ExecutionNoise(variance=0.05, gripper="parallel")
+
+
+@pytest.fixture(scope="module")
+def blobs():
+    t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    shapes = []
+    for k, a in enumerate((0.25, 0.35)):
+        r = 1 + a * np.cos(3 * t + k) + 0.1 * np.sin(5 * t)
+        shapes.append(fit_closed_spline(np.c_[r * np.cos(t), r * np.sin(t)], n_ctrl=40)[0])
+    return ShapeSet(shapes)
+
+
+@pytest.fixture(scope="module")
+def mpeg7_classes(mpeg7_dir):
+    from planargrasp.shape.classes import load_class
+
+    return {name: ShapeSet.from_aligned(load_class(mpeg7_dir, name)) for name in ("bottle", "key")}
+
+
+@pytest.mark.parametrize("noise", [INDEPENDENT, PARALLEL, ExecutionNoise(variance=0.0)])
+def test_point_mass_law_is_the_fixed_mu_map_bit_for_bit(blobs, noise):
+    a = probability_map(blobs, [0.1, 0.0], mu=0.7, noise=noise, resolution=64)
+    b = probability_map(blobs, [0.1, 0.0], mu=3.0, friction="fixed:0.7", noise=noise, resolution=64)
+    for name in ("probability", "raw", "std_error"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.discretization_error == b.discretization_error and b.mu == 0.7
+
+
+def test_point_mass_law_is_fixed_mu_for_monte_carlo_bit_for_bit(blobs):
+    t = np.linspace(0, 2 * np.pi, 7)
+    a = estimate_mc(blobs, [0.0, 0.0], t, t[::-1] + 2.0, mu=0.7, n_samples=50, rng=4)
+    b = estimate_mc(blobs, [0.0, 0.0], t, t[::-1] + 2.0, friction="fixed:0.7", n_samples=50, rng=4)
+    np.testing.assert_array_equal(a.probability, b.probability)
+
+
+def test_law_table_is_accurate():
+    u = np.linspace(0, 1, 100_001)[:-1]
+    mu_star = u / (1 - u)
+    # Smooth laws: O(step**2); a kink (uniform): one table step times the slope.
+    for spec, tol in (("normal:0.5,0.1", 1e-6), ("lognormal:0.6,0.4", 1e-6),
+                      ("normal:0.05,0.02", 1e-5), ("uniform:0.3,0.9", 1e-4)):  # fmt: skip
+        law = parse_friction(spec)
+        table = mk.law_table(law.survival)
+        got = np.interp(u, np.arange(table.size) / (table.size - 1), table)
+        assert np.max(np.abs(got - law.survival(mu_star))) < tol, spec
+
+
+def test_law_kernel_matches_the_survival_of_critical_friction():
+    from planargrasp.grasp.friction import critical_friction_unit
+
+    rng = np.random.default_rng(0)
+    p1, p2 = rng.normal(size=(5000, 2)), rng.normal(size=(5000, 2))
+    a = rng.uniform(0, 2 * np.pi, (5000, 2))
+    n1, n2 = np.c_[np.cos(a[:, 0]), np.sin(a[:, 0])], np.c_[np.cos(a[:, 1]), np.sin(a[:, 1])]
+    law = parse_friction("normal:0.5,0.1")
+    got = mk.pair_values(mk.KIND_LAW, p1, n1, p2, n2, np.zeros(7), mk.law_table(law.survival))
+    np.testing.assert_allclose(got, law.survival(critical_friction_unit(p1, n1, p2, n2)), atol=1e-5)
+
+
+def test_narrow_law_approaches_the_fixed_map(blobs):
+    """normal:0.7,1e-4 is nearly the point mass at 0.7: the maps differ by about the grid's
+    discretization error (the law path uses a different cell rule), and both are probabilities."""
+    a = probability_map(blobs, [0.0, 0.0], mu=0.7, resolution=128)
+    b = probability_map(blobs, [0.0, 0.0], friction="normal:0.7,0.0001", resolution=128)
+    assert np.max(np.abs(a.probability - b.probability)) < 2 * max(
+        a.discretization_error, b.discretization_error
+    )
+    assert np.all((b.probability >= 0) & (b.probability <= 1))
+    np.testing.assert_allclose(b.probability, b.probability.T, atol=1e-12)
+
+
+def test_law_is_between_its_extreme_point_masses(blobs):
+    lo = probability_map(blobs, [0.0, 0.0], mu=0.3, resolution=96, error_estimate=False)
+    hi = probability_map(blobs, [0.0, 0.0], mu=0.9, resolution=96, error_estimate=False)
+    law = probability_map(blobs, [0.0, 0.0], friction="uniform:0.3,0.9", resolution=96)
+    assert np.all(law.probability >= lo.probability - 0.02)
+    assert np.all(law.probability <= hi.probability + 0.02)
+    assert law.discretization_error < 0.05  # K = 96 against 48
+
+
+def _agreement(grid, mc, beyond_total, *, mean=False):
+    p = grid.probability
+    if mean:
+        se = np.maximum(mc.std_error, 1e-12)
+    else:
+        se = np.maximum(np.sqrt(p * (1 - p) / mc.n_samples), 1e-12)
+    disc = grid.extra["discretization_error"]
+    assert np.all(disc < 0.01)
+    assert np.all(np.abs(mc.probability - p) <= 5 * se + disc + 1e-9)
+    beyond_total[0] += int(np.count_nonzero(np.abs(mc.probability - p) / se > 2))
+    beyond_total[1] += p.size
+
+
+@pytest.mark.slow
+def test_grid_with_a_law_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes):
+    """As tests/test_grid.py's fixed-mu check: MC with n = 20 shapes x 200 draws per plan, one
+    mu drawn per shape and noise sample (normal:0.5,0.1); at most 8% of the 2 x 2 x 144 + 2 x 2
+    x 12 plans beyond 2 SE, none beyond 5 SE plus the grid's discretization error."""
+    theta = 2 * np.pi * np.arange(12) / 12 + 0.1
+    t1, t2 = np.meshgrid(theta, theta, indexing="ij")
+    counts = [0, 0]
+    for k, shapes in enumerate(mpeg7_classes.values()):
+        for j, x in enumerate((-0.5, 0.25)):
+            for noise, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
+                kw = {"noise": noise, "friction": "normal:0.5,0.1"}
+                grid = estimate_grid(shapes, [x, 0.0], a, b, resolution=360, **kw)
+                mc = estimate_mc(shapes, [x, 0.0], a, b, n_samples=200, rng=10 * k + j, **kw)
+                _agreement(grid, mc, counts)
+    assert counts[0] / counts[1] <= 0.08
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("quality", [Quality(), Quality(norm="linf"), Quality(epsilon0=0.05)])
+def test_grid_epsilon_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes, quality):
+    """Expected epsilon (normal interval from the MC sample variance) and P(epsilon >= 0.05),
+    bottles and keys at the centroid, mu = 0.5, the same tolerance as above."""
+    theta = 2 * np.pi * np.arange(12) / 12 + 0.1
+    t1, t2 = np.meshgrid(theta, theta, indexing="ij")
+    counts = [0, 0]
+    for k, shapes in enumerate(mpeg7_classes.values()):
+        for noise, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
+            kw = {"noise": noise, "mu": 0.5, "quality": quality}
+            grid = estimate_grid(shapes, [0.0, 0.0], a, b, resolution=360, **kw)
+            mc = estimate_mc(shapes, [0.0, 0.0], a, b, n_samples=200, rng=k, **kw)
+            _agreement(grid, mc, counts, mean=quality.is_mean)
+            if quality.is_mean:
+                assert np.all(grid.probability >= 0) and np.any(grid.probability > 0.01)
+    assert counts[0] / counts[1] <= 0.08
+
+
+def test_epsilon_map_properties(blobs):
+    e = probability_map(blobs, [0.0, 0.0], mu=0.5, quality=Quality(), resolution=96)
+    e2 = probability_map(blobs, [0.0, 0.0], mu=0.5, quality=Quality(rho=2.0), resolution=96)
+    assert np.all(e.probability >= 0) and e.probability.max() <= np.sqrt(1.25)
+    np.testing.assert_allclose(e.probability, e.probability.T, atol=1e-12)
+    assert not np.allclose(e.probability, e2.probability)
+    p = probability_map(blobs, [0.0, 0.0], mu=0.5, quality=Quality(epsilon0=0.05), resolution=96)
+    fc = probability_map(blobs, [0.0, 0.0], mu=0.5, resolution=96)
+    assert np.all(p.probability <= fc.probability + 0.02)  # epsilon >= 0.05 implies closure
+
+
+def test_mc_expected_epsilon_interval(blobs):
+    est = estimate_mc(blobs, [0.0, 0.0], [0.0, 1.0], [np.pi, 2.0], mu=0.5, quality=Quality(),
+                      n_samples=300, rng=1)  # fmt: skip
+    assert np.all(est.lower <= est.probability) and np.all(est.probability <= est.upper)
+    assert np.all(est.std_error > 0) and est.probability[0] > est.probability[1]
+
+
+def test_bad_metric_options_raise(blobs):
+    with pytest.raises(InputError, match="estimator mc"):
+        probability_map(blobs, [0, 0], friction="normal:0.5,0.1", quality=Quality(), resolution=32)
+    with pytest.raises(InputError, match="epsilon0"):
+        Quality(epsilon0=0.0)
+    with pytest.raises(InputError, match="rho"):
+        Quality(rho=-1.0)
+    with pytest.raises(InputError, match="norm"):
+        Quality(norm="l2")
+    with pytest.raises(InputError, match="friction"):
+        estimate_mc(blobs, [0, 0], 0.0, 1.0, friction="weibull:1,2")
+    with pytest.raises(InputError, match="quality"):
+        probability_map(blobs, [0, 0], quality="epsilon", resolution=32)
