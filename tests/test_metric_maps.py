@@ -106,8 +106,12 @@ def _agreement(grid, mc, beyond_total, *, mean=False):
     disc = grid.extra["discretization_error"]
     assert np.all(disc < 0.01)
     assert np.all(np.abs(mc.probability - p) <= 5 * se + disc + 1e-9)
-    beyond_total[0] += int(np.count_nonzero(np.abs(mc.probability - p) / se > 2))
-    beyond_total[1] += p.size
+    if mean:  # pooled squares: the mean of a mostly-zero epsilon is skewed, z is not normal
+        beyond_total[0] += float(np.sum((mc.probability - p) ** 2))
+        beyond_total[1] += float(np.sum(mc.std_error**2))
+    else:
+        beyond_total[0] += int(np.count_nonzero(np.abs(mc.probability - p) / se > 2))
+        beyond_total[1] += p.size
 
 
 @pytest.mark.slow
@@ -132,7 +136,11 @@ def test_grid_with_a_law_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes):
 @pytest.mark.parametrize("quality", [Quality(), Quality(norm="linf"), Quality(epsilon0=0.05)])
 def test_grid_epsilon_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes, quality):
     """Expected epsilon (normal interval from the MC sample variance) and P(epsilon >= 0.05),
-    bottles and keys at the centroid, mu = 0.5, the same tolerance as above."""
+    bottles and keys at the centroid, mu = 0.5. P: the tolerance above. The mean: every plan
+    within 5 SE plus the grid's error, and the pooled mean square difference at most 1.5**2
+    times the mean square SE (a plan-wise 2-SE count does not apply: where epsilon is mostly 0
+    its sample mean is skewed and its SE estimate unreliable; with n = 4000 draws the RMS
+    difference on the bottles is 0.7 RMS SE, so the grid has no bias at that level)."""
     theta = 2 * np.pi * np.arange(12) / 12 + 0.1
     t1, t2 = np.meshgrid(theta, theta, indexing="ij")
     counts = [0, 0]
@@ -144,7 +152,7 @@ def test_grid_epsilon_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes, quality):
             _agreement(grid, mc, counts, mean=quality.is_mean)
             if quality.is_mean:
                 assert np.all(grid.probability >= 0) and np.any(grid.probability > 0.01)
-    assert counts[0] / counts[1] <= 0.08
+    assert counts[0] / counts[1] <= (1.5**2 if quality.is_mean else 0.08)
 
 
 def test_epsilon_map_properties(blobs):
@@ -178,3 +186,77 @@ def test_bad_metric_options_raise(blobs):
         estimate_mc(blobs, [0, 0], 0.0, 1.0, friction="weibull:1,2")
     with pytest.raises(InputError, match="quality"):
         probability_map(blobs, [0, 0], quality="epsilon", resolution=32)
+
+
+# --- command line ---------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def key_images(tmp_path_factory):
+    from planargrasp.shape.synthetic import write_class
+
+    folder = tmp_path_factory.mktemp("keys")
+    write_class(folder, "key", n=2, rng=2)
+    return sorted(folder.glob("key-*.png"))
+
+
+def _cli(capsys, *argv):
+    from planargrasp.cli.main import main
+
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize(
+    ("options", "attrs"),
+    [
+        (["--friction", "normal:0.5,0.1"], {"metric": "closure", "friction": "normal:0.5,0.1"}),
+        (["--metric", "epsilon", "--rho", "2"],
+         {"metric": "epsilon", "rho": 2.0, "epsilon0": "none"}),
+        (["--metric", "epsilon", "--epsilon0", "0.05", "--epsilon-norm", "linf"],
+         {"epsilon0": 0.05, "epsilon_norm": "linf", "metric_value": "P(epsilon >= 0.05)"}),
+        (["--metric", "min-friction"], {"metric": "min-friction"}),
+    ],
+)  # fmt: skip
+def test_map_records_the_metric(capsys, key_images, tmp_path, options, attrs):
+    from planargrasp.planning.maps import load_maps
+
+    out = tmp_path / "m.nc"
+    code, _, err = _cli(capsys, "map", *key_images, "--resolution", "16", "--out", out, *options)
+    assert code == 0, err
+    ds = load_maps(out)
+    for key, value in attrs.items():
+        assert ds.attrs[key] == value
+    if "min-friction" in options:
+        ladder = ds["probability_ladder"].values
+        assert ladder.shape[1] == 6 and np.all(np.diff(ladder, axis=1) >= -1e-12)
+        needed = ds["mu_needed"].values
+        assert np.all(np.isnan(needed) | np.isin(needed, ds["mu_ladder"].values))
+
+
+def test_best_json_records_the_metric(capsys, key_images):
+    import json
+
+    code, out, err = _cli(capsys, "best", *key_images, "--resolution", "16", "--json",
+                          "--friction", "uniform:0.3,0.9", "--check-samples", "20")  # fmt: skip
+    assert code == 0, err
+    settings = json.loads(out)["settings"]
+    assert settings["friction"] == "uniform:0.3,0.9" and settings["metric"] == "closure"
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        (["--friction", "gauss:1"], "expected one of"),
+        (["--friction", "normal:0.5,-1"], ">= 0"),
+        (["--epsilon0", "0.1"], "--metric epsilon"),
+        (["--metric", "epsilon", "--rho", "0"], "--rho"),
+        (["--metric", "epsilon", "--friction", "normal:0.5,0.1"], "estimator mc"),
+    ],
+)
+def test_bad_metric_options_exit_2(capsys, key_images, tmp_path, options, match):
+    out = tmp_path / "never.nc"
+    code, _, err = _cli(capsys, "map", *key_images, "--resolution", "16", "--out", out, *options)
+    assert code == 2 and match in err and "Traceback" not in err
+    assert not out.exists()

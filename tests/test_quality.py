@@ -136,6 +136,11 @@ def test_numba_kernel_matches(norm):
     params = np.array([0.6, 0.7, float(norm == "linf"), 0.0, 1.0, 0.0, 0.0])
     got = mk.pair_values(mk.KIND_EPSILON, p1, n1, p2, n2, params, np.zeros(2))
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-14)
+    # A torque origin elsewhere, as Quality.origin passes it.
+    ref = epsilon_quality(p1, n1, p2, n2, mu=0.6, rho=0.7, norm=norm, origin=(0.3, -0.2))
+    params[5:] = 0.3, -0.2
+    got = mk.pair_values(mk.KIND_EPSILON, p1, n1, p2, n2, params, np.zeros(2))
+    np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-14)
 
 
 @pytest.mark.parametrize(
