@@ -46,10 +46,11 @@ def main() -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ShapeWarning)
             shapes = ShapeSet.from_aligned(load_class(args.data, name))
-        runs = {
-            label: (lambda kw=kw: probability_map(shapes, np.zeros(2), mu=0.5, resolution=k, **kw))
-            for label, kw in CASES
-        }
+
+        def make(kw, shapes=shapes):
+            return lambda: probability_map(shapes, np.zeros(2), mu=0.5, resolution=k, **kw)
+
+        runs = {label: make(kw) for label, kw in CASES}
         for run in runs.values():  # compile and warm up
             run()
         times = {label: [] for label in runs}
