@@ -391,7 +391,7 @@ def test_bad_plans_raise(circle):
 
 
 def test_threaded_kernel_matches_serial(blobs, monkeypatch):
-    import planargrasp.estimators.grid as grid
+    import planargrasp.estimators._grid_maps as grid
 
     serial = probability_map(blobs, [0.1, 0.0], resolution=100)
     monkeypatch.setattr(grid, "_THREADED_PAIRS", 0)

@@ -16,7 +16,6 @@ MAX_LINES = 400
 KNOWN_OVER = {
     "estimators/_grid_kernels.py",
     "estimators/_grid_nodes.py",
-    "planning/maps.py",
 }
 MODULES = sorted(p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py"))
 

@@ -17,11 +17,11 @@ from planargrasp.planning.centers import (
     plan_grid,
     typical_shape,
 )
+from planargrasp.planning.dataset import maps_from_estimates
 from planargrasp.planning.maps import (
     best_plans,
     integrated_score,
     load_maps,
-    maps_from_estimates,
     probability_maps,
     save_maps,
 )

@@ -12,7 +12,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from planargrasp.errors import InputError  # noqa: E402
 from planargrasp.estimators.result import estimate_from_counts  # noqa: E402
 from planargrasp.planning.centers import approach_centers, plan_grid  # noqa: E402
-from planargrasp.planning.maps import integrated_score, maps_from_estimates  # noqa: E402
+from planargrasp.planning.dataset import maps_from_estimates  # noqa: E402
+from planargrasp.planning.maps import integrated_score  # noqa: E402
 from planargrasp.report.figures import (  # noqa: E402
     DEFAULT_DPI,
     figure_maps,

@@ -8,6 +8,7 @@ import sys
 import warnings
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
+from planargrasp.cli._metric_options import add_metric_options
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = [
@@ -366,3 +367,4 @@ def add_estimation_options(p: argparse.ArgumentParser) -> None:
         "of failing",
     )
     add_fit_options(p)
+    add_metric_options(p)

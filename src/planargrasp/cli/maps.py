@@ -16,6 +16,7 @@ from planargrasp.cli._common import (
     compile_notice,
     dumps_strict,
 )
+from planargrasp.cli._metric_options import metric_kwargs
 from planargrasp.cli._shape_options import ShapeInput, add_shape_options, shapes_from_args
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError
@@ -79,6 +80,7 @@ def _maps(args: argparse.Namespace, shapes: ShapeInput):
             rng=args.seed,
             attrs=shapes.attrs,
             progress=progress,
+            **metric_kwargs(args),
         )
     finally:
         if progress is not None:
@@ -177,7 +179,7 @@ def _map_rows(args: argparse.Namespace, shapes: ShapeInput) -> tuple[list[dict],
 
     ds = _maps(args, shapes)
     best = best_plans(ds, k=args.top)
-    if args.estimator == "grid" and args.check_samples:
+    if args.estimator == "grid" and args.check_samples and args.metric != "epsilon":
         best = _check_with_monte_carlo(best, shapes, args)
     rows = []
     for i, c in enumerate(best["center"].values):
@@ -193,7 +195,9 @@ def _map_rows(args: argparse.Namespace, shapes: ShapeInput) -> tuple[list[dict],
             })  # fmt: skip
             if "grid_probability" in best:
                 rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
-    meta = {k: ds.attrs[k] for k in ("mu", "variance", "gripper", "estimator") if k in ds.attrs}
+    keys = ("mu", "variance", "gripper", "estimator", "metric", "friction", "rho", "epsilon0",
+            "epsilon_norm", "metric_value")  # fmt: skip
+    meta = {k: ds.attrs[k] for k in keys if k in ds.attrs}
     notes = ds.attrs["center_warnings"].split("; ") if "center_warnings" in ds.attrs else []
     return rows, meta, notes
 
@@ -201,15 +205,18 @@ def _map_rows(args: argparse.Namespace, shapes: ShapeInput) -> tuple[list[dict],
 def _cmd_best(args: argparse.Namespace) -> int:
     """``best``: the planner (``plan``) at the given axis centers, or the best map cells.
 
-    A class (images or a saved class) with the grid estimator goes through the planner; Monte
-    Carlo maps and sampled shape models give the best cells of their maps.
+    A class (images or a saved class) with the grid estimator, closure at a fixed ``--mu``, goes
+    through the planner; Monte Carlo maps, sampled shape models, friction laws and the other
+    metrics give the best cells of their maps.
     """
+    metric = metric_kwargs(args)
     shapes = _prepare(args)
     skipped = shapes.skipped
-    if args.estimator == "grid" and shapes.n_shapes is None and shapes.aligned:
+    planner = metric["metric"] == "closure" and metric["friction"] is None
+    if planner and args.estimator == "grid" and shapes.n_shapes is None and shapes.aligned:
         rows = _planned_rows(args, shapes.aligned)
         meta = {"mu": args.mu, "variance": args.variance, "gripper": args.gripper,
-                "estimator": "grid"}  # fmt: skip
+                "estimator": "grid", "metric": "closure"}  # fmt: skip
         notes: list = []
     else:
         rows, meta, notes = _map_rows(args, shapes)
@@ -254,6 +261,7 @@ def _check_with_monte_carlo(best, shapes: ShapeInput, args: argparse.Namespace):
         n_samples=args.check_samples,
         n_shapes=shapes.n_shapes,
         rng=args.seed,
+        friction=args.friction,
     )
     out = best.copy()
     out["grid_probability"] = best["probability"]

@@ -42,16 +42,13 @@ are a few ``(K, K)`` float arrays (8 MB each at ``K = 1024``).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 from planargrasp.estimators._grid_args import (
-    MIN_RESOLUTION,
     _center,
     _confidence,
     _draw,
@@ -59,10 +56,10 @@ from planargrasp.estimators._grid_args import (
     _noise,
     _resolution,
 )
-from planargrasp.estimators._grid_kernels import accumulate_independent, accumulate_parallel
-from planargrasp.estimators._grid_nodes import GridContacts, grid_contacts, shape_profile, stacked
-from planargrasp.estimators._smoothing import _mirror, _smooth
+from planargrasp.estimators._grid_maps import _grid_map
+from planargrasp.estimators._grid_nodes import shape_profile
 from planargrasp.estimators.gridmap import GridMap, _estimate, _periodic_interp
+from planargrasp.estimators.metrics import Quality, resolve_metric
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.plans import check_plans
 from planargrasp.shape.spline import ClosedBSpline
@@ -71,133 +68,8 @@ from planargrasp.uncertainty.shapes import ShapeDistribution
 
 __all__ = ["GridMap", "estimate_grid", "grid_maps", "probability_map"]
 
-_BLOCK = 16  # theta1 rows per kernel block
-_THREADED_PAIRS = 1 << 23  # pair tests per call from which the kernel uses Numba's threads
-_SHAPE_CHUNK = 16  # shapes traced and accumulated together
-
 
 # ----------------------------------------------------------------------------- maps
-
-
-def _accumulate(
-    parts: list[GridContacts], weights: np.ndarray, mu: float, raw: np.ndarray, cell: np.ndarray
-) -> None:
-    """Add the weighted indicator and cell-average maps of some shapes (upper triangle for
-    independent fingers, see `_finish`)."""
-    if raw.ndim == 1:
-        accumulate_parallel(*stacked(parts), mu, weights, raw, cell)
-        return
-    k = raw.shape[0]
-    threads = len(parts) * k * k // 2 >= _THREADED_PAIRS and numba.get_num_threads() > 1
-    accumulate_independent(*stacked(parts), mu, weights, raw, cell, block=_BLOCK, threads=threads)
-
-
-def _finish(raw: np.ndarray, cell: np.ndarray, variance: float) -> tuple[np.ndarray, np.ndarray]:
-    """Probability and raw indicator map from the accumulated maps."""
-    if raw.ndim == 2:
-        raw, cell = _mirror(raw), _mirror(cell)
-    probability = _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
-    return probability, raw
-
-
-def _maps(
-    shapes: list[tuple[ClosedBSpline, float, np.ndarray]],
-    n: int,
-    sampled: bool,
-    center: np.ndarray,
-    resolutions: tuple[int, ...],
-    mu: float,
-    noise: ExecutionNoise,
-) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Probability, raw indicator average and shape-sampling standard error per resolution.
-
-    ``shapes``: (spline, weight > 0, turning profile). The shapes are processed in chunks of
-    ``_SHAPE_CHUNK``, so memory does not grow with their number.
-    """
-    parallel = noise.gripper == "parallel"
-    shapes_of = [(k,) if parallel else (k, k) for k in resolutions]
-    if not sampled:
-        sums = [(np.zeros(shape), np.zeros(shape)) for shape in shapes_of]
-        for lo in range(0, len(shapes), _SHAPE_CHUNK):
-            chunk = shapes[lo : lo + _SHAPE_CHUNK]
-            parts = [grid_contacts(s, center, resolutions, parallel, prof) for s, _, prof in chunk]
-            weights = np.array([w for _, w, _ in chunk])
-            for r, (raw, cell) in enumerate(sums):
-                _accumulate([p[r] for p in parts], weights, mu, raw, cell)
-        return [(*_finish(raw, cell, noise.variance), np.zeros(raw.shape)) for raw, cell in sums]
-    # Drawn shapes: per-shape maps, for the spread of the shape average.
-    sums = [(np.zeros(shape), np.zeros(shape), np.zeros(shape)) for shape in shapes_of]
-    for spline, weight, profile in shapes:
-        parts = grid_contacts(spline, center, resolutions, parallel, profile)
-        for part, (raw_sum, p_sum, p_sq), shape in zip(parts, sums, shapes_of, strict=True):
-            raw, cell = np.zeros(shape), np.zeros(shape)
-            _accumulate([part], np.ones(1), mu, raw, cell)
-            p_s, raw = _finish(raw, cell, noise.variance)
-            raw_sum += weight * raw
-            p_sum += weight * p_s
-            p_sq += weight * p_s**2
-    out = []
-    for raw_sum, p_sum, p_sq in sums:
-        p = np.clip(p_sum, 0.0, 1.0)
-        # Sample variance of the per-shape maps; one shape: the bound p (1 - p) of [0, 1] values.
-        spread = np.clip(p_sq - p_sum**2, 0.0, None) * n / (n - 1) if n > 1 else p * (1 - p)
-        out.append((p, raw_sum, np.sqrt(spread / n)))
-    return out
-
-
-def _coarse_resolution(k: int, parallel: bool) -> int:
-    """The comparison grid: ``K/2`` (even for the parallel jaw), or ``2K`` if that is too small."""
-    k2 = k // 2
-    if parallel:
-        k2 -= k2 % 2
-    return k2 if k2 >= MIN_RESOLUTION else 2 * k
-
-
-def _grid_map(
-    drawn: tuple[list[ClosedBSpline], np.ndarray, int, bool],
-    profiles: list[np.ndarray],
-    center: np.ndarray,
-    k: int,
-    mu: float,
-    noise: ExecutionNoise,
-    error_estimate: bool,
-) -> GridMap:
-    splines, weights, n, sampled = drawn
-    parallel = noise.gripper == "parallel"
-    used = [(s, w) for s, w in zip(splines, weights, strict=True) if w > 0]
-    shapes = [(s, w, prof) for (s, w), prof in zip(used, profiles, strict=True)]
-    k2 = _coarse_resolution(k, parallel)
-    resolutions = (k, k2) if error_estimate else (k,)
-    maps = _maps(shapes, n, sampled, center, resolutions, mu, noise)
-    probability, raw, std_error = maps[0]
-    max_error = rms_error = math.nan
-    if error_estimate:
-        other = maps[1][0]
-        coarse, fine = (other, probability) if k2 < k else (probability, other)
-        t = 2 * np.pi * np.arange(coarse.shape[0]) / coarse.shape[0]
-        if fine.shape[0] == 2 * coarse.shape[0]:
-            fine_at = fine[::2] if parallel else fine[::2, ::2]
-        elif parallel:
-            fine_at = _periodic_interp(fine, t, 0.0)
-        else:
-            fine_at = _periodic_interp(fine, t[:, None], t[None, :])
-        diff = fine_at - coarse
-        max_error, rms_error = float(np.max(np.abs(diff))), float(np.sqrt(np.mean(diff**2)))
-    return GridMap(
-        theta=2 * np.pi * np.arange(k) / k,
-        probability=probability,
-        raw=raw,
-        std_error=std_error,
-        discretization_error=max_error,
-        discretization_rms=rms_error,
-        gripper=noise.gripper,
-        mu=mu,
-        variance=noise.variance,
-        center=center,
-        resolution=k,
-        n_shapes=n,
-        sampled=sampled,
-    )
 
 
 def grid_maps(
@@ -210,6 +82,8 @@ def grid_maps(
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
+    friction: object = None,
+    quality: Quality | None = None,
 ) -> tuple[GridMap, ...]:
     """`probability_map` at several approach centers, averaging over one draw of shapes.
 
@@ -217,7 +91,7 @@ def grid_maps(
     ----------
     centers : (M, 2) array
         Approach centers.
-    shapes, mu, noise, resolution, n_shapes, rng, error_estimate
+    shapes, mu, noise, resolution, n_shapes, rng, error_estimate, friction, quality
         As in `probability_map`; the shapes are drawn once and shared by all centers.
 
     Returns
@@ -230,12 +104,15 @@ def grid_maps(
         raise InputError(
             f"expected finite centers of shape (M, 2), got {c.shape}", source="centers"
         )
-    mu = _mu(mu)
+    mu, law, quality = resolve_metric(_mu(mu), friction, quality)
+    metric = None if law is None and quality is None else (law, quality, {})
     noise = _noise(noise)
     k = _resolution(resolution, noise.gripper)
     drawn = _draw(shapes, n_shapes, rng)
     profiles = [shape_profile(s) for s, w in zip(drawn[0], drawn[1], strict=True) if w > 0]
-    return tuple(_grid_map(drawn, profiles, x0, k, mu, noise, bool(error_estimate)) for x0 in c)
+    return tuple(
+        _grid_map(drawn, profiles, x0, k, mu, noise, bool(error_estimate), metric) for x0 in c
+    )
 
 
 def probability_map(
@@ -248,6 +125,8 @@ def probability_map(
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
+    friction: object = None,
+    quality: Quality | None = None,
 ) -> GridMap:
     """Probability of force closure over all plans ``theta_k = 2 pi k / K`` at one center.
 
@@ -272,6 +151,10 @@ def probability_map(
     error_estimate : bool
         Also compute the map on ``K/2`` directions to fill ``discretization_error`` (about
         +25% time); NaN when False.
+    friction, quality : FrictionLaw or str, Quality, optional
+        A law of ``mu`` (the map is ``E[S(mu*)]``, ``GridMap.mu`` its median; a point mass is
+        the fixed-``mu`` map bit for bit), or the Ferrari-Canny metric (fixed ``mu``): see
+        `planargrasp.estimators.metrics`.
 
     Returns
     -------
@@ -295,7 +178,8 @@ def probability_map(
     """
     return grid_maps(
         shapes, _center(center)[None], mu=mu, noise=noise, resolution=resolution,
-        n_shapes=n_shapes, rng=rng, error_estimate=error_estimate,
+        n_shapes=n_shapes, rng=rng, error_estimate=error_estimate, friction=friction,
+        quality=quality,
     )[0]  # fmt: skip
 
 
@@ -311,6 +195,8 @@ def estimate_grid(
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     confidence: float = 0.95,
+    friction: object = None,
+    quality: Quality | None = None,
 ) -> Estimate:
     """Grid estimate of the probability of force closure of arbitrary plans.
 
@@ -319,7 +205,7 @@ def estimate_grid(
 
     Parameters
     ----------
-    shapes, mu, noise, resolution, n_shapes, rng
+    shapes, mu, noise, resolution, n_shapes, rng, friction, quality
         As in `probability_map` (the shapes are drawn once for all centers).
     center : (2,) or ``(*plan, 2)`` array
         Approach centers.
@@ -355,8 +241,9 @@ def estimate_grid(
     confidence = _confidence(confidence)
     unique, group = np.unique(centers, axis=0, return_inverse=True)
     maps = grid_maps(
-        shapes, unique, mu=mu, noise=noise, resolution=resolution, n_shapes=n_shapes, rng=rng
-    )
+        shapes, unique, mu=mu, noise=noise, resolution=resolution, n_shapes=n_shapes, rng=rng,
+        friction=friction, quality=quality,
+    )  # fmt: skip
     group = group.reshape(-1)
     p, se = np.empty(t1.size), np.empty(t1.size)
     err, rms = np.empty(t1.size), np.empty(t1.size)
@@ -373,6 +260,7 @@ def estimate_grid(
         "maps": maps,
     }
     return _estimate(
-        np.clip(p, 0.0, 1.0).reshape(plan_shape), se.reshape(plan_shape), maps[0].n_shapes,
+        np.clip(p, 0.0, np.inf if quality is not None and quality.is_mean else 1.0).reshape(
+            plan_shape), se.reshape(plan_shape), maps[0].n_shapes,
         confidence, extra, sampled=maps[0].sampled,
     )  # fmt: skip

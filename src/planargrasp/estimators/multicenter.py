@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import maximum_filter
 
+from planargrasp.estimators._grid_maps import _BLOCK, _SHAPE_CHUNK
 from planargrasp.estimators._grid_nodes import GridContacts, shape_profile, stacked
 from planargrasp.estimators._multi_kernels import (
     accumulate_center,
@@ -30,7 +31,6 @@ from planargrasp.estimators._multi_kernels import (
     shape_center_contacts,
 )
 from planargrasp.estimators._smoothing import _mirror, _smooth
-from planargrasp.estimators.grid import _BLOCK, _SHAPE_CHUNK
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
 

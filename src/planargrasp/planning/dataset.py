@@ -1,0 +1,150 @@
+"""Labelled map datasets (xarray) from estimates: dims, coordinates and NetCDF-safe attributes."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from numbers import Integral
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planargrasp import __version__
+from planargrasp.errors import InputError
+from planargrasp.estimators.result import Estimate
+from planargrasp.uncertainty.noise import GRIPPERS
+from planargrasp.uncertainty.shapes import ShapeSet
+
+if TYPE_CHECKING:  # xarray (with pandas) is imported on first use: about 0.5 s
+    import xarray as xr
+
+
+__all__ = ["maps_from_estimates"]
+
+_VARIABLES = ("probability", "std_error", "lower", "upper")
+
+
+def _netcdf_value(value: Any) -> Any:
+    """A NetCDF-safe attribute value: str, int, float or 1-D numeric array."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool | np.bool_):
+        return int(value)
+    if isinstance(value, Integral):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value)
+    if isinstance(value, str):
+        return value
+    array = np.asarray(value)
+    if array.dtype.kind in "biuf" and array.ndim <= 1:
+        return array.astype(np.float64 if array.dtype.kind == "f" else np.int64)
+    return str(value)
+
+
+def _describe(model: Any) -> str:
+    if isinstance(model, ShapeSet):
+        w = model.weights
+        kind = "equal weights" if np.allclose(w, w[0]) else "weighted"
+        return f"ShapeSet({len(model)} shapes, {kind})"
+    return type(model).__name__
+
+
+def _seed_attr(rng: Any) -> Any:
+    if rng is None:
+        return "none"
+    if isinstance(rng, Integral) and not isinstance(rng, bool):
+        return int(rng)
+    if isinstance(rng, np.random.SeedSequence):
+        return str(rng.entropy)
+    return type(rng).__name__
+
+
+def maps_from_estimates(
+    estimates: Sequence[Estimate],
+    *,
+    theta: ArrayLike,
+    c: ArrayLike,
+    centers: ArrayLike,
+    gripper: str = "independent",
+    attrs: dict[str, Any] | None = None,
+    extra: dict[str, Sequence[ArrayLike]] | None = None,
+) -> xr.Dataset:
+    """Stack per-center estimates into a labelled map dataset.
+
+    Parameters
+    ----------
+    estimates : sequence of Estimate, one per center
+        Plan shape ``(K, K)`` (``[i, j]`` for ``theta1[i], theta2[j]``) for the independent
+        gripper, ``(K,)`` for the parallel one.
+    theta : (K,) array
+        Finger directions (radians).
+    c : (m,) array
+        Center offsets (units of sqrt(lambda1)).
+    centers : (m, 2) array
+        Center points.
+    gripper : {"independent", "parallel"}
+    attrs : dict, optional
+        Dataset attributes, made NetCDF-safe (None -> "none", bool -> int).
+    extra : dict, optional
+        More per-center variables, each value of the plan shape or a scalar per center (e.g.
+        ``discretization_error``, dims ``(center,)``).
+
+    Returns
+    -------
+    xarray.Dataset
+        Variables ``probability``, ``std_error``, ``lower``, ``upper`` (and ``extra``) over
+        ``(center, theta1, theta2)`` or ``(center, theta1)``.
+    """
+    if gripper not in GRIPPERS:
+        raise InputError(f"expected one of {GRIPPERS}, got {gripper!r}", source="gripper")
+    theta = np.asarray(theta, dtype=np.float64)
+    c = np.atleast_1d(np.asarray(c, dtype=np.float64))
+    centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
+    k = theta.size
+    plan_shape = (k, k) if gripper == "independent" else (k,)
+    if len(estimates) != c.size or centers.shape[0] != c.size:
+        raise InputError(
+            f"expected one estimate and one center per offset ({c.size}), got "
+            f"{len(estimates)} estimates and {centers.shape[0]} centers",
+            source="estimates",
+        )
+    for est in estimates:
+        if est.shape != plan_shape:
+            raise InputError(
+                f"expected plan shape {plan_shape} for the {gripper} gripper, got {est.shape}",
+                source="estimates",
+            )
+    dims = ("center", "theta1", "theta2")[: 1 + len(plan_shape)]
+    data = {
+        name: (dims, np.stack([np.asarray(getattr(e, name)) for e in estimates]))
+        for name in _VARIABLES
+    }
+    for name, values in (extra or {}).items():
+        stacked = np.stack([np.asarray(v, dtype=np.float64) for v in values])
+        data[name] = (dims[: stacked.ndim], stacked)
+    coords: dict[str, Any] = {
+        "center": ("center", c, {"units": "sqrt(lambda1)", "long_name": "center offset"}),
+        "center_x": ("center", centers[:, 0], {"long_name": "approach center x"}),
+        "center_y": ("center", centers[:, 1], {"long_name": "approach center y"}),
+        "theta1": ("theta1", theta, {"units": "rad", "long_name": "finger 1 direction"}),
+    }
+    if gripper == "independent":
+        coords["theta2"] = ("theta2", theta, {"units": "rad", "long_name": "finger 2 direction"})
+    import xarray as xr
+
+    ds = xr.Dataset(data, coords=coords)
+    ds["probability"].attrs.update(long_name="probability of force closure", units="1")
+    ds["std_error"].attrs.update(long_name="standard error of probability", units="1")
+    confidence = float(estimates[0].confidence) if estimates else 0.95
+    for name in ("lower", "upper"):
+        ds[name].attrs.update(long_name=f"{name} confidence bound", confidence=confidence)
+    interval = str(estimates[0].interval) if estimates else "wilson"
+    base = {
+        "gripper": gripper,
+        "confidence": confidence,
+        "interval": interval,
+        "planargrasp_version": __version__,
+    }
+    ds.attrs.update({key: _netcdf_value(v) for key, v in {**base, **(attrs or {})}.items()})
+    return ds
