@@ -301,7 +301,7 @@ def test_full_disk_is_a_clear_error_with_nothing_left(capsys, bottles, tmp_path)
         assert (mount / "precious.nc").read_text() == "precious"
         assert sorted(p.name for p in mount.iterdir()) == ["precious.nc"]
         code, _, err = run(capsys, "reproduce", "--data", bottles[0].parent, "--classes",
-                           "bottle", "--resolution", "16", "--centers", "0", "--no-progress",
+                           "bottle", "--resolution", "16", "--center", "0", "--no-progress",
                            "--out", mount / "run")  # fmt: skip
         assert code == 2 and "No space left" in err
         assert sorted(p.name for p in mount.iterdir()) == ["precious.nc"]
@@ -350,7 +350,7 @@ def test_one_image_class_states_no_interval(capsys, bottles, tmp_path):
     shutil.copy(bottles[0], data / "bottle-1.png")
     out = tmp_path / "run"
     code, _, err = run(capsys, "reproduce", "--data", data, "--classes", "bottle",
-                       "--resolution", "16", "--centers", "0", "--no-progress", "--no-netcdf",
+                       "--resolution", "16", "--center", "0", "--no-progress", "--no-netcdf",
                        "--out", out)  # fmt: skip
     assert code == 0, err
     report = (out / "report.md").read_text()
@@ -368,7 +368,7 @@ def test_reproduce_replaces_earlier_outputs_and_refuses_a_second_run(capsys, bot
     (out / "results.json").write_text(json.dumps({"files": ["fig-old.png", "results.json"]}))
     (out / LOCK_NAME).write_text(f"{os.getpid()}\n")  # a live run holds the folder
     argv = ["reproduce", "--data", bottles[0].parent, "--classes", "bottle", "--resolution",
-            "16", "--centers", "0", "--no-progress", "--no-netcdf", "--out", out]  # fmt: skip
+            "16", "--center", "0", "--no-progress", "--no-netcdf", "--out", out]  # fmt: skip
     code, _, err = run(capsys, *argv)
     assert code == 2 and "another planargrasp run" in err
     assert (out / "fig-old.png").exists()

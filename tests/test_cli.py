@@ -153,7 +153,7 @@ def test_map_and_best_bad_numbers(capsys, bottles, tmp_path):
 def test_reproduce_on_builtin_classes(capsys, tmp_path):
     out = tmp_path / "run"
     code, stdout, err = run(
-        capsys, "reproduce", "--out", out, "--resolution", "24", "--centers", "0",
+        capsys, "reproduce", "--out", out, "--resolution", "24", "--center", "0",
         "--no-progress", "--no-netcdf",
     )  # fmt: skip
     assert code == 0, err
@@ -173,7 +173,7 @@ def test_reproduce_bad_input(capsys, tmp_path):
         (["--data", tmp_path / "missing"], "not a folder"),
         (["--classes", "spoon"], "spoon"),
         (["--resolution", "ten"], "--resolution"),
-        (["--centers", "0,nan"], "--centers"),
+        (["--center", "0,nan"], "--center"),
         (["--out", tmp_path / "no" / "such"], "folder"),
     ]
     for extra, needle in cases:
@@ -189,7 +189,7 @@ def test_reproduce_bad_input(capsys, tmp_path):
 
 def test_reproduce_other_mpeg7_classes_with_strict_border(capsys, mpeg7_dir, tmp_path):
     argv = ["reproduce", "--data", mpeg7_dir, "--classes", "Bone", "--resolution", "24",
-            "--centers", "0", "--no-progress", "--no-netcdf",
+            "--center", "0", "--no-progress", "--no-netcdf",
             "--out", tmp_path / "bone"]  # fmt: skip
     code, _, err = run(capsys, *argv, "--strict-border")
     assert code == 2 and "touches the image border" in err

@@ -12,6 +12,8 @@ from planargrasp.cli._metric_options import add_metric_options
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = [
+    "add_progress_option",
+    "show_progress",
     "EXIT_STATUS",
     "MAX_CENTER",
     "MAX_RESOLUTION",
@@ -55,7 +57,12 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         help="control points (default: knots sqrt(area) / 20 apart but at least 4 boundary"
         " points, doubled until the fit is within one pixel)",
     )
-    p.add_argument("--smoothing", type=float_arg("--smoothing", minimum=0.0), default=1e-3)
+    p.add_argument(
+        "--smoothing",
+        type=float_arg("--smoothing", minimum=0.0),
+        default=1e-3,
+        help="weight of the spline's second-difference penalty (larger: smoother outline)",
+    )
     p.add_argument(
         "--pixel-size",
         type=float_arg("--pixel-size", minimum=0.0, strict=True),
@@ -321,6 +328,23 @@ def compile_notice(modules: tuple[str, ...] = tuple(_KERNEL_MODULES)) -> bool:
     return bool(seconds)
 
 
+def add_progress_option(p: argparse.ArgumentParser) -> None:
+    """``--progress`` / ``--no-progress``: a bar on stderr, on by default when it is a terminal."""
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: on when stderr is a terminal)",
+    )
+
+
+def show_progress(args: argparse.Namespace) -> bool:
+    """Whether to draw a progress bar: ``--progress``/``--no-progress``, else stderr a terminal."""
+    if args.progress is not None:
+        return bool(args.progress)
+    return sys.stderr.isatty()
+
+
 def add_estimation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--center",
@@ -330,7 +354,12 @@ def add_estimation_options(p: argparse.ArgumentParser) -> None:
         f"(comma-separated, each within +-{MAX_CENTER:g}; default 0 = center of mass; "
         "+ toward the thin end)",
     )
-    p.add_argument("--gripper", choices=("independent", "parallel"), default="independent")
+    p.add_argument(
+        "--gripper",
+        choices=("independent", "parallel"),
+        default="independent",
+        help="independent fingers (Eq. 15) or a parallel jaw, the second finger opposite (Eq. 16)",
+    )
     p.add_argument(
         "--mu",
         type=float_arg("--mu", minimum=0.0, strict=True),
@@ -351,15 +380,25 @@ def add_estimation_options(p: argparse.ArgumentParser) -> None:
         default=None,
         help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default 180 grid, 21 mc)",
     )
-    p.add_argument("--estimator", choices=("grid", "mc"), default="grid")
+    p.add_argument(
+        "--estimator",
+        choices=("grid", "mc"),
+        default="grid",
+        help="grid: exact over a finite class, whole maps at once; mc: Monte Carlo (the paper's)",
+    )
     p.add_argument(
         "--n-samples",
         type=int_arg("--n-samples", maximum=MAX_SAMPLES),
         default=100,
         help=f"noise samples per shape and plan (mc), 1 to {MAX_SAMPLES}",
     )
-    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
-    p.add_argument("--progress", action="store_true", help="show a progress bar")
+    p.add_argument(
+        "--seed",
+        type=int_arg("--seed", minimum=0),
+        default=0,
+        help="seed of the random draws (same seed, same numbers)",
+    )
+    add_progress_option(p)
     p.add_argument(
         "--skip-bad",
         action="store_true",

@@ -24,7 +24,22 @@ from planargrasp.errors import InputError
 __all__ = ["build_parser", "main"]
 
 
+class _HelpFormatter(argparse.HelpFormatter):
+    """Help that shows every option's default (where it has one and the text does not)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        shown = "default" in text or action.default in (None, False, True, argparse.SUPPRESS)
+        if not shown and action.option_strings:
+            text += " (default: %(default)s)"
+        return text
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> None:  # argparse's own errors: status 2, no traceback
         self.exit(2, f"planargrasp: error: {message}\n")
 

@@ -15,6 +15,7 @@ from planargrasp.cli._common import (
     check_map_size,
     compile_notice,
     dumps_strict,
+    show_progress,
 )
 from planargrasp.cli._metric_options import metric_kwargs
 from planargrasp.cli._shape_options import ShapeInput, add_shape_options, shapes_from_args
@@ -65,7 +66,7 @@ def _prepare(args: argparse.Namespace) -> ShapeInput:
 def _maps(args: argparse.Namespace, shapes: ShapeInput):
     from planargrasp.planning.maps import probability_maps
 
-    progress = ProgressBar(len(args.center), "centers") if args.progress else None
+    progress = ProgressBar(len(args.center), "centers") if show_progress(args) else None
     try:
         ds = probability_maps(
             shapes.distribution,
@@ -122,8 +123,29 @@ def _cmd_map(args: argparse.Namespace) -> int:
             fmt = Path(args.plot).suffix.lstrip(".").lower()
             fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
     score = integrated_score(ds)
+    label = ds.attrs.get("metric_value", "P(force closure)")
+    if args.json:
+        keys = ("mu", "variance", "gripper", "estimator", "resolution", "metric", "friction")
+        rows = [
+            {"center": float(c), "center_xy": [float(x), float(y)], "integrated": float(v)}
+            for c, x, y, v in zip(
+                ds["center"].values, ds["center_x"].values, ds["center_y"].values,
+                score.values, strict=True,
+            )
+        ]  # fmt: skip
+        warnings = [f"skipped {p}: {r}" for p, r in shapes.skipped]
+        if "center_warnings" in ds.attrs:
+            warnings += ds.attrs["center_warnings"].split("; ")
+        print(dumps_strict({
+            "schema_version": 1,
+            "settings": {k: ds.attrs[k] for k in keys if k in ds.attrs},
+            "frame": "class (aligned, lengths in sqrt(lambda1); docs/conventions.md)",
+            "value": f"integrated {label}: the map's mean over the finger directions",
+            "centers": rows, "warnings": warnings,
+        }))  # fmt: skip
+        return 0
     for c, value in zip(ds["center"].values, score.values, strict=True):
-        print(f"center c={c:+.3f}: integrated P(force closure) = {_number(value)}")
+        print(f"center c={c:+.3f}: integrated {label} = {_number(value)}")
     return 0
 
 
@@ -282,6 +304,7 @@ def add_map_parser(sub: argparse._SubParsersAction) -> None:
     add_estimation_options(p)
     add_shape_options(p)
     p.add_argument("--out", metavar="FILE.nc", help="write the maps as NetCDF")
+    p.add_argument("--json", action="store_true", help="machine-readable output (strict JSON)")
     p.add_argument("--plot", metavar="FILE", help="draw the maps into FILE (PNG, PDF, SVG)")
     p.set_defaults(func=_cmd_map)
 

@@ -222,7 +222,12 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
     p.add_argument("images", nargs="+", help="silhouettes of one shape class")
     p.add_argument("--target", metavar="IMAGE", help="image to state the plans in (default: "
                    "the first input; another image must be of the class)")  # fmt: skip
-    p.add_argument("--gripper", choices=("independent", "parallel"), default="independent")
+    p.add_argument(
+        "--gripper",
+        choices=("independent", "parallel"),
+        default="independent",
+        help="independent fingers (Eq. 15) or a parallel jaw, the second finger opposite (Eq. 16)",
+    )
     p.add_argument("--mu", type=float_arg("--mu", minimum=0.0, strict=True), default=1.0,
                    help="friction coefficient (default 1)")  # fmt: skip
     p.add_argument("--variance", type=float_arg("--variance", minimum=0.0), default=0.05,
@@ -234,7 +239,12 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
                    help="least number of lattice centers (default 200)")  # fmt: skip
     p.add_argument("--mc-samples", type=int_arg("--mc-samples"), default=200,
                    help="Monte Carlo check: draws per shape and plan (default 200)")  # fmt: skip
-    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
+    p.add_argument(
+        "--seed",
+        type=int_arg("--seed", minimum=0),
+        default=0,
+        help="seed of the random draws (same seed, same numbers)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output (schema 1)")
     p.add_argument("--out", metavar="FILE.nc", help="write the 'where to grasp' map (NetCDF)")
     p.add_argument("--plot", metavar="FILE", help="draw the plans and the map (PNG, PDF, SVG)")

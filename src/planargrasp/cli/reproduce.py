@@ -7,7 +7,14 @@ import sys
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
-from planargrasp.cli._common import EXIT_STATUS, MAX_CENTER, MAX_VARIANCE, compile_notice
+from planargrasp.cli._common import (
+    EXIT_STATUS,
+    MAX_CENTER,
+    MAX_VARIANCE,
+    add_progress_option,
+    compile_notice,
+    show_progress,
+)
 from planargrasp.cli.outputs import atomic_folder
 from planargrasp.errors import InputError
 
@@ -31,21 +38,29 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             args.data,
             out=tmp,
             classes=classes,
-            centers=args.centers,
+            centers=args.center,
             mu=args.mu,
             variance=args.variance,
             resolution=args.resolution,
             rng=args.seed,
-            progress=not args.no_progress,
+            progress=show_progress(args),
             netcdf=not args.no_netcdf,
             strict_border=args.strict_border,
             on_error="skip" if args.skip_bad else "raise",
             before_compute=compile_notice,
         )
     source = args.data if args.data else "built-in synthetic classes"
-    print(f"reproduce on {source}: report in {Path(args.out) / 'report.md'}")
     for path, reason in results["config"].get("skipped", []):
         print(f"planargrasp: warning: skipped {path}: {reason}", file=sys.stderr)
+    if args.json:
+        from planargrasp.cli._common import dumps_strict
+
+        print(dumps_strict({
+            "schema_version": 1, "report": str(Path(args.out) / "report.md"),
+            "results": str(Path(args.out) / "results.json"), "claims": results["claims"],
+        }))  # fmt: skip
+        return 0
+    print(f"reproduce on {source}: report in {Path(args.out) / 'report.md'}")
     for claim in results["claims"]:
         mark = "holds" if claim["holds"] else "does not hold"
         print(f"  claim ({claim['id']}) {claim['class']}: {claim['claim']}: {mark}")
@@ -64,8 +79,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--classes", default="bottle,key", help="comma-separated class names")
     p.add_argument(
-        "--centers",
-        type=float_list_arg("--centers", bound=MAX_CENTER),
+        "--center",
+        type=float_list_arg("--center", bound=MAX_CENTER),
         default=None,
         help="approach centers along the principal axis, units of sqrt(lambda1), each within "
         f"+-{MAX_CENTER:g}",
@@ -95,8 +110,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=180,
         help=f"finger directions per axis, even, 16 to {MAX_RESOLUTION} (default 180)",
     )
-    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0)
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--seed",
+        type=int_arg("--seed", minimum=0),
+        default=0,
+        help="seed of the random draws (same seed, same numbers)",
+    )
+    add_progress_option(p)
+    p.add_argument("--json", action="store_true", help="machine-readable summary (strict JSON)")
     p.add_argument("--no-netcdf", action="store_true", help="do not write the maps as NetCDF")
     p.add_argument(
         "--skip-bad",

@@ -97,7 +97,31 @@ class Quality:
 def resolve_metric(
     mu: float, friction: object, quality: Quality | None
 ) -> tuple[float, FrictionLaw | None, Quality | None]:
-    """``(mu, law, quality)``: a point-mass law becomes its ``mu`` (law None: fixed path)."""
+    """``(mu, law, quality)``: a point-mass law becomes its ``mu`` (law None: fixed path).
+
+    Parameters
+    ----------
+    mu : float
+        Fixed friction coefficient, used when ``friction`` is None.
+    friction : None, str, float or FrictionLaw
+        A friction law, in any form `parse_friction` reads; None for the fixed ``mu``.
+    quality : Quality or None
+        The epsilon metric, or None for closure.
+
+    Returns
+    -------
+    mu : float
+        ``mu`` itself, the point mass's ``mu``, or the median of a non-degenerate law.
+    law : FrictionLaw or None
+        The law, None for a fixed friction (none given, or a `PointMass`).
+    quality : Quality or None
+        ``quality``, unchanged.
+
+    Raises
+    ------
+    InputError
+        If ``quality`` is not a `Quality` or ``friction`` is not a valid law.
+    """
     if quality is not None and not isinstance(quality, Quality):
         raise InputError(f"expected a Quality, got {type(quality).__name__}", source="quality")
     if friction is None:
@@ -137,7 +161,33 @@ def accumulate(
     threads: bool,
     cache: dict,
 ) -> None:
-    """Add the metric maps of some shapes (the grid estimator's `_accumulate` for metrics)."""
+    """Add the metric maps of some shapes (the grid estimator's `_accumulate` for metrics).
+
+    Parameters
+    ----------
+    stacked : tuple of ndarray
+        ``(pt, nr, nsub, start, qp, qn)`` of ``M`` shapes (`_grid_nodes.stacked`).
+    weights : (M,) ndarray
+        Weights of the shapes.
+    mu : float
+        Friction coefficient of the epsilon metric (unused for a law).
+    law : FrictionLaw or None
+        Friction law (the ``S(mu*)`` maps), when ``quality`` is None.
+    quality : Quality or None
+        The epsilon metric, at the fixed ``mu`` (``law`` must then be None).
+    raw, cell : (K, K) or (K,) ndarray
+        Accumulators (upper triangle for independent fingers; ``(K,)`` for the parallel jaw)
+        of the metric at the grid points and of its cell averages, updated in place.
+    threads : bool
+        Run the independent-finger kernel on Numba's threads.
+    cache : dict
+        Kernel ``kind``, ``params`` and ``table``, filled on the first call and reused.
+
+    Raises
+    ------
+    InputError
+        For an epsilon metric under a friction law (the grid estimator needs a fixed ``mu``).
+    """
     if "kind" not in cache:
         kind, table, q = grid_kind(law, quality)
         params = q.params(mu) if q is not None else np.zeros(7)
@@ -150,7 +200,22 @@ def accumulate(
 
 
 def unscale(maps: list, mu: float, quality: Quality | None) -> list:
-    """The grid maps of an expected ``epsilon`` times the kernels' scale (`Quality.params`)."""
+    """The grid maps of an expected ``epsilon`` times the kernels' scale (`Quality.params`).
+
+    Parameters
+    ----------
+    maps : list of tuple of ndarray
+        Per resolution, the maps (probability, raw average, standard error) of the kernels.
+    mu : float
+        Friction coefficient the maps were computed at.
+    quality : Quality or None
+        The metric; maps are returned unchanged unless it is an expected ``epsilon``.
+
+    Returns
+    -------
+    list of tuple of ndarray
+        ``maps``, each array times ``quality.bound(mu)`` for an expected ``epsilon``.
+    """
     if quality is None or not quality.is_mean:
         return maps
     scale = quality.bound(mu)
@@ -168,7 +233,23 @@ def sample_values(
     mu: np.ndarray | float,
     quality: Quality | None,
 ) -> np.ndarray:
-    """Per-sample metric of (plan, sample) contacts ``(P, S, 2)``; ``mu`` scalar or (S,)."""
+    """Per-sample metric of (plan, sample) contacts ``(P, S, 2)``; ``mu`` scalar or (S,).
+
+    Parameters
+    ----------
+    p1, n1, p2, n2 : (P, S, 2) ndarray
+        Contact points and unit inward normals (NaN on a miss).
+    mu : float or (S,) ndarray
+        Friction coefficient, fixed or one draw per sample.
+    quality : Quality or None
+        The epsilon metric, or None for force closure.
+
+    Returns
+    -------
+    (P, S) ndarray
+        Force closure (bool) for None; ``epsilon`` (float) for an expected quality; else
+        ``epsilon >= epsilon0`` (bool).
+    """
     if quality is None:
         return force_closure_unit(p1, n1, p2, n2, mu)  # type: ignore[arg-type]
     eps = epsilon_unit(p1, n1, p2, n2, mu, rho=float(quality.rho), norm=quality.norm,
@@ -179,7 +260,26 @@ def sample_values(
 def mean_estimate(
     mean: np.ndarray, variance: np.ndarray, n: float, confidence: float, method: str, extra: dict
 ) -> Estimate:
-    """An `Estimate` of an expected quality: normal interval ``mean -+ z sqrt(variance / n)``."""
+    """An `Estimate` of an expected quality: normal interval ``mean -+ z sqrt(variance / n)``.
+
+    Parameters
+    ----------
+    mean, variance : ndarray, shape ``plan_shape``
+        Sample mean and variance of the metric per plan.
+    n : float
+        (Effective) number of samples; the standard error is 0 for ``n <= 1``.
+    confidence : float
+        Level of the interval, in (0, 1).
+    method : str
+        Name of the estimator, e.g. ``"monte-carlo"``.
+    extra : dict
+        Passed to the `Estimate`.
+
+    Returns
+    -------
+    Estimate
+        ``probability`` the mean, the lower bound clipped at 0.
+    """
     z = _normal.ppf(0.5 + confidence / 2)
     se = np.sqrt(np.clip(variance, 0.0, None) / n) if n > 1 else np.zeros(mean.shape)
     lower = np.clip(mean - z * se, 0.0, None)

@@ -84,7 +84,18 @@ def critical_friction(
 def critical_friction_unit(
     p1: np.ndarray, n1: np.ndarray, p2: np.ndarray, n2: np.ndarray
 ) -> NDArray[np.float64]:
-    """`critical_friction` for trusted inputs (unit normals, broadcastable ``(..., 2)``)."""
+    """`critical_friction` for trusted inputs (unit normals, broadcastable ``(..., 2)``).
+
+    Parameters
+    ----------
+    p1, n1, p2, n2 : (..., 2) ndarray
+        Contact points and UNIT inward normals, broadcastable; not checked or normalized.
+
+    Returns
+    -------
+    mu_star : ndarray of float, shape ``broadcast(p1, n1, p2, n2)[:-1]``
+        As `critical_friction`: ``inf`` where no friction suffices (or an input is NaN).
+    """
     dx = p2[..., 0] - p1[..., 0]
     dy = p2[..., 1] - p1[..., 1]
     with np.errstate(invalid="ignore"):
@@ -121,8 +132,13 @@ def _number(value: object, name: str, *, positive: bool = False) -> float:
 class FrictionLaw:
     """A distribution of the friction coefficient ``mu > 0``.
 
-    Subclasses give ``survival(x) = P(mu >= x)`` (vectorized, ``S(inf) = 0``), ``sample(n, rng)``
-    and ``spec`` (the command-line form, recorded in outputs).
+    Subclasses give ``survival(x) = P(mu >= x)`` (vectorized, ``S(inf) = 0``), ``quantile(q)``
+    and ``spec``; `sample` draws by inverse transform.
+
+    Attributes
+    ----------
+    spec : str
+        The command-line form (`parse_friction`), recorded in outputs.
     """
 
     spec: str
@@ -150,7 +166,13 @@ class FrictionLaw:
 
 @dataclass(frozen=True)
 class PointMass(FrictionLaw):
-    """A fixed friction coefficient ``mu > 0``: ``S(x) = 1 if x <= mu else 0``."""
+    """A fixed friction coefficient ``mu > 0``: ``S(x) = 1 if x <= mu else 0``.
+
+    Parameters
+    ----------
+    mu : float
+        The friction coefficient, finite and > 0 (else `InputError`).
+    """
 
     mu: float
 
@@ -174,7 +196,13 @@ class PointMass(FrictionLaw):
 
 @dataclass(frozen=True)
 class TruncatedNormal(FrictionLaw):
-    """``N(mean, sd**2)`` truncated to ``mu > 0`` (Dex-Net: ``mean=0.5, sd=0.1``)."""
+    """``N(mean, sd**2)`` truncated to ``mu > 0`` (Dex-Net: ``mean=0.5, sd=0.1``).
+
+    Parameters
+    ----------
+    mean, sd : float
+        Mean and standard deviation of the untruncated normal, finite and > 0.
+    """
 
     mean: float
     sd: float
@@ -202,7 +230,13 @@ class TruncatedNormal(FrictionLaw):
 
 @dataclass(frozen=True)
 class Uniform(FrictionLaw):
-    """``mu`` uniform on ``[low, high]``, ``0 <= low < high``."""
+    """``mu`` uniform on ``[low, high]``, ``0 <= low < high``.
+
+    Parameters
+    ----------
+    low, high : float
+        Bounds of the support, finite, ``0 <= low < high`` (else `InputError`).
+    """
 
     low: float
     high: float
@@ -230,7 +264,13 @@ class Uniform(FrictionLaw):
 
 @dataclass(frozen=True)
 class LogNormal(FrictionLaw):
-    """``log mu ~ N(log median, sigma**2)``."""
+    """``log mu ~ N(log median, sigma**2)``.
+
+    Parameters
+    ----------
+    median, sigma : float
+        Median of ``mu`` and standard deviation of ``log mu``, finite and > 0.
+    """
 
     median: float
     sigma: float
@@ -257,8 +297,13 @@ class LogNormal(FrictionLaw):
 class Tabulated(FrictionLaw):
     """A user CDF, piecewise linear through ``(mu[k], cdf[k])``.
 
-    ``mu`` strictly increasing, ``>= 0``; ``cdf`` non-decreasing from 0 to 1 (the law has no
-    atoms: ``S(x) = 1 - CDF(x)``).
+    Parameters
+    ----------
+    mu : (K,) array_like
+        Nodes, ``K >= 2``, finite, ``>= 0`` and strictly increasing.
+    cdf : (K,) array_like
+        CDF at the nodes, non-decreasing from 0 to 1 (the law has no atoms:
+        ``S(x) = 1 - CDF(x)``, 1 below ``mu[0]`` and 0 above ``mu[-1]``).
     """
 
     mu: np.ndarray

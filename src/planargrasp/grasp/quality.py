@@ -105,7 +105,29 @@ def epsilon_unit(
     p1: np.ndarray, n1: np.ndarray, p2: np.ndarray, n2: np.ndarray, mu: ArrayLike, *,
     rho: float = 1.0, norm: str = "l1", origin: np.ndarray | None = None,
 ) -> NDArray[np.float64]:  # fmt: skip
-    """`epsilon_quality` for trusted inputs: unit normals, ``(..., 2)`` arrays, no checks."""
+    """`epsilon_quality` for trusted inputs: unit normals, ``(..., 2)`` arrays, no checks.
+
+    Parameters
+    ----------
+    p1, p2 : (..., 2) ndarray
+        Contact points, broadcastable.
+    n1, n2 : (..., 2) ndarray
+        UNIT inward contact normals (not normalized here).
+    mu : float or array_like
+        Friction coefficient > 0, broadcastable to the batch shape ``(...)``.
+    rho : float
+        Torque scale: wrenches are ``(f_x, f_y, tau / rho)``.
+    norm : {"l1", "linf"}
+        Combination of the normal forces; anything but ``"l1"`` is taken as ``"linf"``.
+    origin : (2,) ndarray or None
+        Torque reference point; None is ``(0, 0)``.
+
+    Returns
+    -------
+    epsilon : ndarray of float, shape ``broadcast(p1, n1, p2, n2)[:-1]``
+        As `epsilon_quality`: 0 where the grasp is not in open-cone force closure, for
+        coincident contacts and where an input is NaN.
+    """
     o = np.zeros(2) if origin is None else origin
     a1, b1 = primitive_wrenches(p1, n1, mu, rho, o)
     a2, b2 = primitive_wrenches(p2, n2, mu, rho, o)

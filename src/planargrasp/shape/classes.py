@@ -27,6 +27,8 @@ from planargrasp.shape.fit import FitReport, fit_closed_spline
 from planargrasp.shape.images import MaskInfo
 from planargrasp.shape.spline import ClosedBSpline
 
+POINT_SUFFIXES = (".csv", ".npy", ".json")  # closed point lists, read by `outlines`
+
 __all__ = [
     "AlignedShape",
     "SCALES",
@@ -313,7 +315,9 @@ def load_class(
         Refuse objects touching the image border. Default: accept them (all MPEG-7 ``Bone``
         images do), the outside taken as background, with a warning and ``info.border`` set.
     files : sequence of paths, optional
-        Explicit files instead of searching ``directory``.
+        Explicit files instead of searching ``directory``: silhouette images, or closed point
+        lists (``.csv``, ``.npy``, ``.json``; see `~planargrasp.shape.outlines.read_points`),
+        which are fitted in their own units with no image (``image_shape`` None, no `MaskInfo`).
     on_error : {"raise", "skip"}
         ``"raise"``: the first file that cannot be used raises its `InputError` (naming it).
         ``"skip"``: such files are left out, and returned with the reason.
@@ -344,17 +348,23 @@ def load_class(
         return shapes, skipped
     shapes = []
     for path in paths:
-        contour = contour_from_file(
-            path,
-            blur_order=blur_order,
-            threshold=threshold,
-            polarity=polarity,
-            pixel_size=pixel_size,
-            strict_border=strict_border,
-        )
-        spline, report = fit_contour(
-            contour, n_ctrl=n_ctrl, smoothing=smoothing, max_error=pixel_size
-        )
+        if Path(path).suffix.lower() in POINT_SUFFIXES:  # a closed point list, in its own units
+            from planargrasp.shape.outlines import contour_from_points, read_points
+
+            contour = contour_from_points(read_points(path), source=str(path))
+            spline, report = fit_contour(contour, n_ctrl=n_ctrl, smoothing=smoothing)
+        else:
+            contour = contour_from_file(
+                path,
+                blur_order=blur_order,
+                threshold=threshold,
+                polarity=polarity,
+                pixel_size=pixel_size,
+                strict_border=strict_border,
+            )
+            spline, report = fit_contour(
+                contour, n_ctrl=n_ctrl, smoothing=smoothing, max_error=pixel_size
+            )
         aligned, inv, inv_offset = align_spline(
             spline, scale=scale, allow_reflection=allow_reflection
         )
@@ -365,8 +375,8 @@ def load_class(
                 inv_offset,
                 report,
                 str(path),
-                contour.info.image_shape,
-                pixel_size,
+                None if contour.info is None else contour.info.image_shape,
+                pixel_size if contour.info is not None else 1.0,
                 contour.info,
             )
         )
