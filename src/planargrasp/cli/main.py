@@ -13,7 +13,9 @@ failed or interrupted run leaves nothing half-written.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from planargrasp import __version__
@@ -86,8 +88,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error (status 2)
         return int(exc.code or 0)
+    from planargrasp.cli.outputs import INTERRUPTED
+
+    INTERRUPTED.clear()
+    previous = _catch_sigint()
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        if INTERRUPTED.is_set():  # swallowed somewhere below: nothing was committed
+            raise KeyboardInterrupt
+        return status
     except InputError as exc:
         print(f"planargrasp: error: {exc}", file=sys.stderr)
         return 2
@@ -105,6 +114,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:  # outputs were cleaned up on the way out (cli.outputs)
         print("planargrasp: interrupted; nothing was written", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+            sys.unraisablehook = sys.__unraisablehook__
+
+
+def _catch_sigint():
+    """Note every SIGINT (so no output is committed after one) and raise KeyboardInterrupt."""
+    from planargrasp.cli.outputs import INTERRUPTED
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        INTERRUPTED.set()
+        raise KeyboardInterrupt
+
+    def unraisable(info, default=sys.unraisablehook):  # one raised inside a finalizer
+        if not issubclass(info.exc_type, KeyboardInterrupt):
+            default(info)
+
+    sys.unraisablehook = unraisable
+    return signal.signal(signal.SIGINT, handler)
 
 
 if __name__ == "__main__":  # pragma: no cover

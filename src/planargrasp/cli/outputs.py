@@ -29,6 +29,7 @@ import os
 import shutil
 import stat
 import tempfile
+import threading
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import BinaryIO
@@ -152,6 +153,16 @@ def _write_error(exc: OSError, label: str) -> InputError:
     return InputError(f"cannot write the output ({reason}); nothing was written", source=label)
 
 
+INTERRUPTED = threading.Event()
+"""Set by the CLI's SIGINT handler: no output is committed after an interrupt, even one that a
+library swallowed (a KeyboardInterrupt raised inside a finalizer is only printed)."""
+
+
+def _check_not_interrupted() -> None:
+    if INTERRUPTED.is_set():
+        raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def atomic_output(
     path: str | os.PathLike[str],
@@ -186,6 +197,7 @@ def atomic_output(
             file.flush()
             os.fsync(file.fileno())
         os.chmod(tmp, mode)
+        _check_not_interrupted()
         os.replace(tmp, target)
         done = True
     except OSError as exc:
@@ -281,6 +293,7 @@ def atomic_folder(path: str | os.PathLike[str], *, option: str | None = "--out")
         stale = _earlier_outputs(target) - set(new)
         for name in new:
             _fsync_file(tmp / name)
+        _check_not_interrupted()
         for name in new:
             os.replace(tmp / name, target / name)
         for name in stale:
