@@ -1,0 +1,116 @@
+"""The settings of a batch run: the classes of a data folder and every option that shapes results.
+
+`batch_settings` is what ``settings.json`` holds; a store is resumed only by a run with equal
+settings.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from planargrasp.errors import InputError
+
+__all__ = ["batch_settings", "discover_classes"]
+
+_IMAGE_SUFFIXES = (".png", ".gif", ".bmp", ".tif", ".tiff", ".jpg", ".jpeg")
+
+
+def discover_classes(data: str | os.PathLike[str]) -> list[str]:
+    """Class names in a folder of ``NAME-<number>.<image suffix>`` files, sorted (case-blind).
+
+    Names that differ only in case are one class (as `~planargrasp.shape.classes.class_files`
+    matches them).
+    """
+    folder = Path(data)
+    if not folder.is_dir():
+        raise InputError(f"expected a folder of images, got {folder} (not a folder)", source="DATA")
+    names: dict[str, str] = {}
+    for p in folder.iterdir():
+        m = re.match(r"^(.+)-(\d+)$", p.stem)
+        if m and p.suffix.lower() in _IMAGE_SUFFIXES:
+            names.setdefault(m.group(1).lower(), m.group(1))
+    if not names:
+        raise InputError(
+            f"expected images named CLASS-<number>.png in {folder}, found none", source="DATA"
+        )
+    return [names[k] for k in sorted(names)]
+
+
+def batch_settings(
+    data: str | os.PathLike[str],
+    *,
+    classes: Sequence[str] | None = None,
+    center: Sequence[float] = (0.0,),
+    grippers: Sequence[str] = ("independent", "parallel"),
+    plan: bool = False,
+    top: int = 5,
+    shape_model: str = "class",
+    mu: float = 1.0,
+    variance: float = 0.05,
+    resolution: int = 180,
+    seed: int = 0,
+    fit: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Every setting that shapes a run's results, as stored in ``settings.json``.
+
+    Parameters
+    ----------
+    data : path
+        Folder of silhouettes ``CLASS-<number>.png``.
+    classes : sequence of str, optional
+        Class names; None: every class in ``data`` (`discover_classes`).
+    center : sequence of float
+        Center offsets along each class's principal axis (units of sqrt(lambda1)).
+    grippers : sequence of {"independent", "parallel"}
+    plan : bool
+        Also run the planner (`planargrasp.planning.planner.plan_grasps`) per class and gripper.
+    top : int
+        Plans kept per class and gripper.
+    shape_model : {"class"}
+        The class's own shapes, equal weights.
+    mu, variance, resolution, seed
+        Friction coefficient, finger-direction noise variance (rad**2), finger directions per
+        axis, run seed.
+    fit : dict, optional
+        ``load_class`` options (``blur_order``, ``n_ctrl``, ``smoothing``, ``pixel_size``,
+        ``allow_border``).
+
+    Returns
+    -------
+    dict
+        JSON-ready settings.
+    """
+    from planargrasp.shape.classes import class_files
+
+    found = discover_classes(data)
+    if classes is None:
+        classes = found
+    else:
+        for name in classes:
+            class_files(data, name)  # a clear error naming the classes present
+    fit_defaults = {
+        "blur_order": 4,
+        "n_ctrl": None,
+        "smoothing": 1e-3,
+        "pixel_size": 1.0,
+        "allow_border": False,
+    }
+    return {
+        "data": str(Path(data).resolve()),
+        "classes": list(dict.fromkeys(classes)),
+        "center": [float(c) for c in center],
+        "gripper": list(dict.fromkeys(grippers)),
+        "plan": bool(plan),
+        "top": int(top),
+        "shape_model": shape_model,
+        "estimator": "grid",
+        "mu": float(mu),
+        "variance": float(variance),
+        "resolution": int(resolution),
+        "seed": int(seed),
+        "fit": {**fit_defaults, **(fit or {})},
+    }

@@ -1,0 +1,179 @@
+"""``planargrasp batch``: maps (and plans) for every class of a folder, on Dask, resumable.
+
+The store (``--out``) is a folder of NetCDF pieces (`planargrasp.batch.store`). A run that is
+killed and started again with the same command computes only what is missing; a different
+command into the same store is refused. A class that fails (unreadable image, no object) is
+reported with its error and the others go on; the exit status is then 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from planargrasp.cli._args import float_arg, float_list_arg, int_arg
+from planargrasp.cli._common import add_fit_options
+from planargrasp.errors import InputError
+
+__all__ = ["add_parser"]
+
+_GRIPPERS = ("independent", "parallel")
+
+
+def _grippers(text: str) -> list[str]:
+    names = [g for g in text.replace(" ", "").split(",") if g]
+    bad = [g for g in names if g not in _GRIPPERS]
+    if not names or bad:
+        raise argparse.ArgumentTypeError(
+            f"--gripper: expected a comma-separated list of {', '.join(_GRIPPERS)}, got {text!r}"
+        )
+    return list(dict.fromkeys(names))
+
+
+class _Bar:
+    """tqdm on stderr: tasks done (including those already in the store), failed, ETA."""
+
+    def __init__(self) -> None:
+        self._bar = None
+
+    def __call__(self, done: int, failed: int, total: int) -> None:
+        if self._bar is None:  # tasks found in the store do not count for the rate
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=total,
+                initial=done + failed,
+                unit="task",
+                file=sys.stderr,
+                desc="batch",
+                dynamic_ncols=True,
+            )
+        self._bar.set_postfix_str(f"failed={failed}", refresh=False)
+        self._bar.update(done + failed - self._bar.n)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    from planargrasp.batch.engine import run_batch
+    from planargrasp.batch.settings import batch_settings
+    from planargrasp.batch.tasks import planner_available
+
+    if args.plan and not planner_available():
+        raise InputError(
+            "the planner is not available (planargrasp.planning.planner cannot be imported)",
+            source="--plan",
+        )
+    classes = None if args.classes == "all" else [c for c in args.classes.split(",") if c]
+    settings = batch_settings(
+        args.data,
+        classes=classes,
+        center=args.center,
+        grippers=args.gripper,
+        plan=args.plan,
+        top=args.top,
+        shape_model=args.shape_model,
+        mu=args.mu,
+        variance=args.variance,
+        resolution=args.resolution,
+        seed=args.seed,
+        fit={
+            "blur_order": args.blur,
+            "n_ctrl": args.n_ctrl,
+            "smoothing": args.smoothing,
+            "pixel_size": args.pixel_size,
+            "allow_border": args.allow_border,
+        },
+    )
+    show = sys.stderr.isatty() if args.progress is None else args.progress
+    bar = _Bar() if show else None
+    try:
+        report = run_batch(
+            settings, args.out, scheduler=args.scheduler, workers=args.workers, progress=bar
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    for name, error in report.failed_classes.items():
+        print(f"planargrasp: error: class {name}: {error}", file=sys.stderr)
+    print(
+        f"batch: {report.n_tasks} tasks, {report.n_before + report.n_computed} done "
+        f"({report.n_computed} computed, {report.n_before} already in the store), "
+        f"{len(report.failures)} failed ({len(report.failed_classes)} classes) "
+        f"in {report.seconds:.1f} s on {report.n_workers} workers; store {report.store}"
+    )
+    return report.exit_status
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "batch",
+        help="maps (and plans) for every class of a folder, on Dask; resumable",
+        description="Probability maps at the given centers for each gripper (and, with --plan, "
+        "the planner's best plans) for every class of a folder of CLASS-<number>.png "
+        "silhouettes, computed on a Dask cluster and written into one store (a folder of "
+        "NetCDF pieces). Run the same command again to finish a killed run.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("data", type=Path, help="folder of silhouettes CLASS-<number>.png")
+    p.add_argument("--out", type=Path, required=True, metavar="STORE", help="store folder")
+    p.add_argument("--classes", default="all", help="'all' or comma-separated class names")
+    p.add_argument(
+        "--center",
+        type=float_list_arg("--center"),
+        default=[0.0],
+        help="approach centers on each class's principal axis, in units of sqrt(lambda1) "
+        "(comma-separated; 0 = center of mass; + toward the thin end)",
+    )
+    p.add_argument(
+        "--gripper",
+        type=_grippers,
+        default=list(_GRIPPERS),
+        help="comma-separated grippers: independent, parallel",
+    )
+    p.add_argument("--plan", action="store_true", help="also run the planner per class/gripper")
+    p.add_argument("--top", type=int_arg("--top"), default=5, help="plans kept (--plan)")
+    p.add_argument("--shape-model", choices=("class",), default="class", help="shape distribution")
+    p.add_argument(
+        "--mu",
+        type=float_arg("--mu", minimum=0.0, strict=True),
+        default=1.0,
+        help="friction coefficient",
+    )
+    p.add_argument(
+        "--variance",
+        type=float_arg("--variance", minimum=0.0),
+        default=0.05,
+        help="finger-direction noise variance, rad^2",
+    )
+    p.add_argument(
+        "--resolution",
+        type=int_arg("--resolution", minimum=8),
+        default=180,
+        help="finger directions per axis",
+    )
+    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0, help="run seed")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="existing Dask scheduler, tcp://host:port (default: a local cluster)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int_arg("--workers"),
+        default=None,
+        help="local worker processes (default: one per core); with --scheduler, "
+        "wait for this many workers",
+    )
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
+    add_fit_options(p)
+    p.set_defaults(func=_cmd_batch)
