@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from planargrasp import __version__
-from planargrasp.cli import batch, fit, maps, reproduce
+from planargrasp.cli import atlas, batch, fit, maps, reproduce
 from planargrasp.errors import InputError
 
 __all__ = ["build_parser", "main"]
@@ -39,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     maps.add_best_parser(sub)
     reproduce.add_parser(sub)
     batch.add_parser(sub)
+    atlas.add_parser(sub)
     return parser
 
 

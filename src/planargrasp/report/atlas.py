@@ -1,0 +1,280 @@
+"""The grasp atlas of a batch store: a per-class table and a gallery of best grasps.
+
+For every class of a `planargrasp.batch.store.BatchStore`: the number of shapes, the map mean
+(integrated probability, paper Fig. 12) at each center for each gripper, and the best plan of
+each gripper with its probability: the planner's rank-1 plan where the store has plans
+(``--plan``), else the best cell of the maps over all centers (fingers exchangeable). The
+gallery draws each class's typical shape (its medoid,
+`planargrasp.planning.centers.typical_shape`) in the class frame with both best grasps.
+Angles are radians in the CSV and degrees in the Markdown table (stated in its header).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planargrasp.batch.store import BatchStore
+
+__all__ = ["atlas_rows", "figure_gallery", "markdown_table", "write_atlas"]
+
+_GRIPPERS = ("independent", "parallel")
+
+
+def _best_from_maps(ds: Any) -> dict[str, float]:
+    """The most probable cell over all centers (fingers exchangeable: theta1 < theta2, or
+    theta1 < pi for parallel jaws; ties keep the grid order)."""
+    prob = ds["probability"].values.astype(np.float64)
+    theta = ds["theta1"].values
+    if "theta2" in ds["probability"].dims:
+        allowed = theta[:, None] < ds["theta2"].values[None, :]
+    else:
+        allowed = theta < np.pi
+    key = np.where(allowed & np.isfinite(prob), prob, -np.inf)
+    i, *cell = np.unravel_index(int(np.argmax(key)), key.shape)
+    t1 = theta[cell[0]]
+    t2 = ds["theta2"].values[cell[1]] if len(cell) == 2 else np.mod(t1 + np.pi, 2 * np.pi)
+    return {
+        "c": float(ds["center"].values[i]),
+        "x": float(ds["center_x"].values[i]),
+        "y": float(ds["center_y"].values[i]),
+        "theta1": float(t1),
+        "theta2": float(t2),
+        "probability": float(prob[(i, *cell)]),
+        "source": "maps",
+    }
+
+
+def _best_from_plans(ds: Any) -> dict[str, float]:
+    p = ds.isel(rank=0)
+    return {
+        "c": float("nan"),
+        "x": float(p["center_x"]),
+        "y": float(p["center_y"]),
+        "theta1": float(p["theta1"]),
+        "theta2": float(p["theta2"]),
+        "probability": float(p["probability"]),
+        "source": "planner",
+    }
+
+
+def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
+    """One row per class of the store's settings, in the run's order.
+
+    Returns
+    -------
+    list of dict
+        ``class``, ``status`` ("ok" or the error), ``n_shapes``, ``centers`` (offsets),
+        ``mean`` (gripper -> list per center), ``best`` (gripper -> dict with ``c``, ``x``,
+        ``y``, ``theta1``, ``theta2``, ``probability``, ``source``) and ``typical`` (coef,
+        period) for drawing.
+    """
+    settings = store.settings
+    manifest = store.manifest().get("tasks", {})
+    rows = []
+    for name in settings["classes"]:
+        row: dict[str, Any] = {
+            "class": name,
+            "status": "ok",
+            "n_shapes": 0,
+            "mean": {},
+            "best": {},
+            "typical": None,
+            "centers": settings["center"],
+        }
+        errors = [e["error"] for k, e in manifest.items() if e["class"] == name and e["error"]]
+        for gripper in settings["gripper"]:
+            piece = f"maps/{name}--{gripper}.nc"
+            if not store.is_done(piece):
+                continue
+            ds = store.load_piece(piece)
+            dims = [d for d in ("theta1", "theta2") if d in ds["probability"].dims]
+            row["mean"][gripper] = ds["probability"].astype(np.float64).mean(dims).values.tolist()
+            row["best"][gripper] = _best_from_maps(ds)
+            row["n_shapes"] = int(ds.attrs["n_shapes"])
+            row["typical"] = (ds["typical_coef"].values, float(ds.attrs["typical_period"]))
+            plans = f"plans/{name}--{gripper}.nc"
+            if store.is_done(plans):
+                row["best"][gripper] = _best_from_plans(store.load_piece(plans))
+        if errors or len(row["mean"]) < len(settings["gripper"]):
+            row["status"] = errors[0] if errors else "missing (run the batch command again)"
+        rows.append(row)
+    return rows
+
+
+def _csv_text(rows: list[dict[str, Any]]) -> str:
+    centers = rows[0]["centers"] if rows else []
+    header = ["class", "status", "n_shapes"]
+    for g in _GRIPPERS:
+        header += [f"mean_{g}_c{c:+.2f}" for c in centers]
+    for g in _GRIPPERS:
+        header += [
+            f"best_{g}_{k}"
+            for k in ("c", "x", "y", "theta1_rad", "theta2_rad", "probability", "source")
+        ]
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for r in rows:
+        line: list[Any] = [r["class"], r["status"], r["n_shapes"]]
+        for g in _GRIPPERS:
+            line += [f"{v:.6f}" for v in r["mean"].get(g, [])] or [""] * len(centers)
+        for g in _GRIPPERS:
+            b = r["best"].get(g)
+            keys = ("c", "x", "y", "theta1", "theta2", "probability")
+            line += (
+                [("" if np.isnan(b[k]) else f"{b[k]:.6f}") for k in keys] + [b["source"]]
+                if b
+                else [""] * 7
+            )
+        writer.writerow(line)
+    return buf.getvalue()
+
+
+def _plan_text(b: dict[str, Any] | None, parallel: bool) -> str:
+    if b is None:
+        return "-"
+    where = f"c={b['c']:+.1f}" if np.isfinite(b["c"]) else f"({b['x']:+.2f}, {b['y']:+.2f})"
+    angles = f"{np.degrees(b['theta1']):.0f}°"
+    if not parallel:
+        angles += f", {np.degrees(b['theta2']):.0f}°"
+    return f"**{b['probability']:.3f}** at {where}, {angles}"
+
+
+def markdown_table(rows: list[dict[str, Any]], settings: dict[str, Any]) -> str:
+    """The atlas as Markdown: one row per class, failed classes listed below the table."""
+    centers = settings["center"]
+    lines = [
+        "# Grasp atlas",
+        "",
+        f"Data: `{Path(settings['data']).name}`, {len(rows)} classes; centers c on each "
+        f"class's principal axis (units of sqrt(lambda1), + toward the thin end); "
+        f"K = {settings['resolution']} finger directions, mu = {settings['mu']:g}, "
+        f"variance = {settings['variance']:g} rad^2, shape model: {settings['shape_model']}. "
+        "Map mean = P(force closure) averaged over all finger directions (independent "
+        "fingers); best plans over all centers, angles in degrees (CCW from +x of the "
+        "aligned class frame). Full numbers: `atlas.csv` (radians).",
+        "",
+    ]
+    head = ["class", "shapes"] + [f"c={c:+.1f}" for c in centers]
+    head += ["best parallel jaw", "best independent"]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    failed = []
+    for r in rows:
+        if "independent" not in r["mean"] and "parallel" not in r["mean"]:
+            failed.append(r)
+            continue
+        means = [f"{v:.2f}" for v in r["mean"].get("independent", [])] or ["-"] * len(centers)
+        cells = [r["class"], str(r["n_shapes"]), *means]
+        cells += [
+            _plan_text(r["best"].get("parallel"), True),
+            _plan_text(r["best"].get("independent"), False),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    if failed:
+        lines += ["", "Classes that failed:", ""]
+        prefix = str(Path(settings["data"])) + "/"
+        lines += [f"- {r['class']}: {r['status'].replace(prefix, '')}" for r in failed]
+    return "\n".join(lines) + "\n"
+
+
+def _finger(
+    ax: Any, spline: Any, center: np.ndarray, theta: float, color: str, length: float
+) -> None:
+    from planargrasp.grasp.contacts import contacts_from_rays
+
+    hit = contacts_from_rays(spline, center, np.array([theta]))
+    if not bool(hit.hit[0]):
+        return
+    p = hit.point[0]
+    u = np.array([np.cos(theta), np.sin(theta)])
+    ax.annotate(
+        "", xy=p, xytext=p + 0.9 * u, arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.6}
+    )
+    ax.plot(*p, "o", color=color, ms=3.5, zorder=5)
+
+
+def figure_gallery(rows: list[dict[str, Any]], *, ncols: int = 10) -> Any:
+    """Every class's typical shape with its best independent (blue) and parallel (red) grasp."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    from planargrasp.shape.spline import ClosedBSpline
+
+    n = max(len(rows), 1)
+    ncols = min(ncols, n)
+    nrows = -(-n // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(1.7 * ncols, 1.9 * nrows + 0.9), squeeze=False)
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    colors = {"independent": "tab:blue", "parallel": "tab:red"}
+    for ax, r in zip(axes.ravel(), rows, strict=False):
+        ax.set_title(r["class"], fontsize=9, pad=2)
+        if r["typical"] is None:
+            ax.text(
+                0.5, 0.5, "failed", ha="center", va="center", color="0.4", transform=ax.transAxes
+            )
+            continue
+        spline = ClosedBSpline(*r["typical"])
+        p = spline.sample(300)
+        ax.fill(p[:, 0], p[:, 1], color="0.85", ec="k", lw=0.8)
+        size = float(np.max(np.ptp(p, axis=0)))
+        label = []
+        for g in ("independent", "parallel"):
+            b = r["best"].get(g)
+            if b is None:
+                continue
+            center = np.array([b["x"], b["y"]])
+            t2 = b["theta1"] + np.pi if g == "parallel" else b["theta2"]
+            for theta in (b["theta1"], t2):
+                _finger(ax, spline, center, theta, colors[g], 0.3 * size)
+            ax.plot(*center, "+", color=colors[g], ms=5, mew=1.2)
+            label.append(f"{'ind' if g == 'independent' else 'par'} {b['probability']:.2f}")
+        ax.text(
+            0.5,
+            -0.02,
+            "  ".join(label),
+            ha="center",
+            va="top",
+            fontsize=7.5,
+            transform=ax.transAxes,
+        )
+        ax.set_aspect("equal")
+        ax.margins(0.35)
+    handles = [
+        Line2D([], [], color=c, marker=">", lw=1.6, label=f"best {g} grasp (P)")
+        for g, c in colors.items()
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=2, frameon=False, fontsize=9)
+    fig.suptitle(
+        "Grasp atlas: each class's typical shape and its most probable grasps", fontsize=11
+    )
+    fig.tight_layout(rect=(0, 0.6 / (1.9 * nrows + 0.9), 1, 1 - 0.3 / (1.9 * nrows + 0.9)))
+    return fig
+
+
+def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[str, Path]:
+    """Write ``atlas.csv``, ``atlas.md`` and ``gallery.png`` into the folder ``out``.
+
+    Returns
+    -------
+    dict
+        ``"csv"``, ``"markdown"``, ``"gallery"`` -> path.
+    """
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    rows = atlas_rows(store)
+    paths = {"csv": out / "atlas.csv", "markdown": out / "atlas.md", "gallery": out / "gallery.png"}
+    paths["csv"].write_text(_csv_text(rows), encoding="utf-8")
+    paths["markdown"].write_text(markdown_table(rows, store.settings), encoding="utf-8")
+    fig = figure_gallery(rows)
+    try:
+        fig.savefig(paths["gallery"], dpi=dpi)
+    finally:
+        plt.close(fig)
+    return paths
