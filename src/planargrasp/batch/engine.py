@@ -252,28 +252,29 @@ def _compute(
             ]
         )
         warm = time.perf_counter() - t0
-        fits = {}
-        for name in dict.fromkeys(t.class_name for t in todo):
-            fits[name] = client.submit(
-                fit_class,
-                settings["data"],
-                name,
-                settings["fit"],
-                key=f"fit-{name}-{run.run_id}",
-                priority=1,
-            )
-        futures = {
-            client.submit(
+        # Class by class (a fit, then its pieces): Dask runs earlier submissions first, so
+        # pieces are finished (and kept by a killed run) as early as possible.
+        fits: dict[str, Any] = {}
+        futures = {}
+        for t in todo:
+            if t.class_name not in fits:
+                fits[t.class_name] = client.submit(
+                    fit_class,
+                    settings["data"],
+                    t.class_name,
+                    settings["fit"],
+                    key=f"fit-{t.class_name}-{run.run_id}",
+                )
+            piece = client.submit(
                 compute_piece,
                 fits[t.class_name],
                 t,
                 settings,
                 str(store.path),
                 key=f"{t.key}-{run.run_id}",
-            ): t
-            for t in todo
-        }
-        del fits
+            )
+            futures[piece] = t
+        del fits  # each fit is released once its class's pieces are done
         for future in as_completed(futures):
             task = futures[future]
             try:
