@@ -176,7 +176,7 @@ def markdown_table(rows: list[dict[str, Any]], settings: dict[str, Any]) -> str:
         ]
         lines.append("| " + " | ".join(cells) + " |")
     if failed:
-        lines += ["", "Classes that failed:", ""]
+        lines += ["", "Classes without results:", ""]
         prefix = str(Path(settings["data"])) + "/"
         lines += [f"- {r['class']}: {r['status'].replace(prefix, '')}" for r in failed]
     return "\n".join(lines) + "\n"
@@ -215,9 +215,8 @@ def figure_gallery(rows: list[dict[str, Any]], *, ncols: int = 10) -> Any:
     for ax, r in zip(axes.ravel(), rows, strict=False):
         ax.set_title(r["class"], fontsize=9, pad=2)
         if r["typical"] is None:
-            ax.text(
-                0.5, 0.5, "failed", ha="center", va="center", color="0.4", transform=ax.transAxes
-            )
+            word = "missing" if r["status"].startswith("missing") else "failed"
+            ax.text(0.5, 0.5, word, ha="center", va="center", color="0.4", transform=ax.transAxes)
             continue
         spline = ClosedBSpline(*r["typical"])
         p = spline.sample(300)
@@ -243,8 +242,8 @@ def figure_gallery(rows: list[dict[str, Any]], *, ncols: int = 10) -> Any:
             fontsize=7.5,
             transform=ax.transAxes,
         )
-        ax.set_aspect("equal")
-        ax.margins(0.35)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.margins(0.3)
     handles = [
         Line2D([], [], color=c, marker=">", lw=1.6, label=f"best {g} grasp (P)")
         for g, c in colors.items()
