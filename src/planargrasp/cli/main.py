@@ -19,7 +19,7 @@ import threading
 from collections.abc import Sequence
 
 from planargrasp import __version__
-from planargrasp.cli import fit, maps, plan, reproduce
+from planargrasp.cli import atlas, batch, fit, maps, plan, reproduce
 from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.errors import InputError
 
@@ -61,6 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     maps.add_best_parser(sub)
     plan.add_parser(sub)
     reproduce.add_parser(sub)
+    batch.add_parser(sub)
+    atlas.add_parser(sub)
     return parser
 
 
