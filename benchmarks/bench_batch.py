@@ -37,7 +37,7 @@ def serial(data: Path, classes: list[str], resolution: int) -> tuple[float, floa
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", ShapeWarning)
-                shapes = load_class(data, name, allow_border=True)
+                shapes = load_class(data, name)
         except InputError:
             failed += 1
             continue
@@ -75,9 +75,9 @@ def main() -> None:
         classes=classes,
         center=WIDE_OFFSETS.tolist(),
         resolution=args.resolution,
-        fit={"allow_border": True},
+        fit={},
     )
-    probability_maps(load_class(args.data, classes[0], allow_border=True), [0.0], resolution=16)
+    probability_maps(load_class(args.data, classes[0]), [0.0], resolution=16)
     n_images = sum(1 for p in args.data.iterdir() if p.stem.rsplit("-", 1)[0] in classes)
     print(
         f"{len(classes)} classes ({n_images} images), 11 centers, 2 grippers, K = {args.resolution}"

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 
+import numba
 import numpy as np
 import pytest
 from PIL import Image
@@ -35,11 +37,17 @@ def store(tmp_path_factory: pytest.TempPathFactory) -> BatchStore:
     settings = batch_settings(data, center=[-0.5, 0.0, 0.5], resolution=48)
     store = BatchStore.create_or_resume(tmp_path_factory.mktemp("atlas") / "store", settings)
     entries = {}
-    fits = {c: fit_class(settings["data"], c, settings["fit"]) for c in settings["classes"]}
-    for t in task_list(settings["classes"], grippers=settings["gripper"], plan=False):
-        rec = compute_piece(fits[t.class_name], t, settings, str(store.path))
-        entries[t.key] = {"class": t.class_name, "status": "done" if rec["ok"] else "failed",
-                          "error": rec["error"], "file": t.piece}  # fmt: skip
+    threads, env = numba.get_num_threads(), dict(os.environ)  # the tasks pin one thread
+    try:
+        fits = {c: fit_class(settings["data"], c, settings["fit"]) for c in settings["classes"]}
+        for t in task_list(settings["classes"], grippers=settings["gripper"], plan=False):
+            rec = compute_piece(fits[t.class_name], t, settings, str(store.path))
+            entries[t.key] = {"class": t.class_name, "status": "done" if rec["ok"] else "failed",
+                              "error": rec["error"], "file": t.piece}  # fmt: skip
+    finally:
+        numba.set_num_threads(threads)
+        os.environ.clear()
+        os.environ.update(env)
     store.write_manifest({"tasks": entries})
     return store
 

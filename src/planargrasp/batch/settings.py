@@ -24,6 +24,21 @@ def discover_classes(data: str | os.PathLike[str]) -> list[str]:
 
     Names that differ only in case are one class (as `~planargrasp.shape.classes.class_files`
     matches them).
+
+    Parameters
+    ----------
+    data : path
+        Folder of silhouettes.
+
+    Returns
+    -------
+    list of str
+        One name per class (the spelling of the first file seen), sorted case-blind.
+
+    Raises
+    ------
+    InputError
+        ``data`` is not a folder, or holds no ``NAME-<number>`` image.
     """
     folder = Path(data)
     if not folder.is_dir():

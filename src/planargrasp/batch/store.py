@@ -52,7 +52,18 @@ _TMP = ".tmp-"
 
 
 def settings_hash(settings: dict[str, Any]) -> str:
-    """A short stable hash of the settings (canonical JSON), stamped on every piece."""
+    """A short stable hash of the settings (canonical JSON), stamped on every piece.
+
+    Parameters
+    ----------
+    settings : dict
+        JSON-ready settings (`planargrasp.batch.settings.batch_settings`).
+
+    Returns
+    -------
+    str
+        The first 16 hex digits of the SHA-256 of the sorted, compact JSON.
+    """
     text = json.dumps(settings, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -88,7 +99,19 @@ def _atomic_path(path: Path) -> Iterator[Path]:
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file, fsync, `os.replace`)."""
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, `os.replace`).
+
+    Parameters
+    ----------
+    path : path
+        Destination file; its folder must exist.
+    data : bytes
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     with _atomic_path(path) as tmp:
         tmp.write_bytes(data)
@@ -96,7 +119,21 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 
 
 def atomic_write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
-    """Write ``ds`` as NetCDF-4 (h5netcdf, zlib level 1 with shuffle) to ``path`` atomically."""
+    """Write ``ds`` as NetCDF-4 (h5netcdf, zlib level 1 with shuffle) to ``path`` atomically.
+
+    Boolean attributes are stored as int (NetCDF has no bool); ``ds`` itself is not changed.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    path : path
+        Destination file; its folder must exist.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     path = Path(path)
     ds = ds.copy()
     ds.attrs = {k: int(v) if isinstance(v, bool) else v for k, v in ds.attrs.items()}  # NetCDF

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 import time
 import warnings
@@ -102,21 +103,46 @@ def task_list(classes: Sequence[str], *, grippers: Sequence[str], plan: bool) ->
 
 
 def task_seed(seed: int, index: int) -> np.random.SeedSequence:
-    """The seed of task ``index``: child ``index`` of ``SeedSequence(seed)``."""
+    """The seed of task ``index``: child ``index`` of ``SeedSequence(seed)``.
+
+    Parameters
+    ----------
+    seed : int
+        The run's seed.
+    index : int
+        The task's index (`Task.index`).
+
+    Returns
+    -------
+    numpy.random.SeedSequence
+        ``SeedSequence(seed, spawn_key=(index,))``.
+    """
     return np.random.SeedSequence(seed, spawn_key=(index,))
 
 
 def limit_threads() -> None:
-    """One thread per task for Numba (and the variables BLAS/OpenMP read when they start)."""
+    """One thread per task for Numba (and the variables BLAS/OpenMP read when they start).
+
+    Returns
+    -------
+    None
+    """
+    loaded = "numba" in sys.modules  # then NUMBA_NUM_THREADS must not change (numba refuses)
     for name in THREAD_VARIABLES:
-        os.environ.setdefault(name, "1")
+        if not (loaded and name == "NUMBA_NUM_THREADS"):
+            os.environ.setdefault(name, "1")
     import numba
 
     numba.set_num_threads(1)
 
 
 def planner_available() -> bool:
-    """Whether `planargrasp.planning.planner` can be imported."""
+    """Whether `planargrasp.planning.planner` can be imported.
+
+    Returns
+    -------
+    bool
+    """
     try:
         import planargrasp.planning.planner  # noqa: F401
     except ImportError:
@@ -292,6 +318,18 @@ def compute_piece(
 ) -> dict[str, Any]:
     """Compute one piece (on a worker) and write it into the store atomically.
 
+    Errors (the fit's, or the piece's) are recorded, not raised.
+
+    Parameters
+    ----------
+    fitted : FitResult
+        The task's class, fitted (`fit_class`).
+    task : Task
+    settings : dict
+        The run's settings (`planargrasp.batch.settings.batch_settings`).
+    store : str
+        The store's folder; the piece goes to ``store/task.piece``.
+
     Returns
     -------
     dict
@@ -319,7 +357,13 @@ def compute_piece(
 
 
 def warm_up() -> float:
-    """Compile (or load from cache) the Numba kernels on this worker; returns seconds taken."""
+    """Compile (or load from cache) the Numba kernels on this worker.
+
+    Returns
+    -------
+    float
+        Seconds taken.
+    """
     from planargrasp.planning.centers import typical_shape
     from planargrasp.planning.maps import probability_maps
     from planargrasp.shape.classes import load_class

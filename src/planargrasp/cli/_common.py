@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import warnings
 
@@ -27,8 +26,6 @@ __all__ = [
     "check_image",
     "check_map_size",
     "compile_notice",
-    "dumps_strict",
-    "jsonable",
     "load_images_as_class",
     "load_images_with_skipped",
     "skipped_note",
@@ -254,35 +251,6 @@ class ProgressBar:
     def close(self) -> None:
         if self._bar is not None:
             self._bar.close()
-
-
-def jsonable(value):
-    """``value`` with NumPy arrays and scalars as lists and numbers, NaN and infinities as None.
-
-    None (JSON ``null``) in planargrasp's JSON means "not available": a probability with no
-    defined value (e.g. a direction grid cell where every finger missed) or a bound that cannot
-    be computed.
-    """
-    import numpy as np
-
-    if isinstance(value, dict):
-        return {k: jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return jsonable(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def dumps_strict(value) -> str:
-    """Strict JSON (RFC 8259: no NaN or Infinity; those become null, see `jsonable`)."""
-    import json
-
-    return json.dumps(jsonable(value), indent=2, allow_nan=False)
 
 
 # Rough compile times (s) of each kernel module on an idle core, for the first-run notice.

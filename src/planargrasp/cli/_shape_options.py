@@ -27,12 +27,15 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass, field
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from planargrasp.cli._args import float_arg, int_arg
 from planargrasp.errors import InputError
-from planargrasp.shape.spline import ClosedBSpline
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from planargrasp.shape.spline import ClosedBSpline
 
 __all__ = [
     "SHAPE_MODELS",
@@ -152,6 +155,9 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
 
 
 def _read_cov(path: str) -> np.ndarray:
+
+    import numpy as np
+
     try:
         if Path(path).suffix.lower() == ".npy":
             cov = np.load(path, allow_pickle=False)
@@ -182,6 +188,8 @@ def shape_distribution(args: argparse.Namespace, aligned: list) -> object:
     -------
     ShapeSet, AffineShapeSpace, MatchingErrorModel or PCAShapeModel
     """
+    import numpy as np
+
     from planargrasp.uncertainty.shapes import ShapeSet
 
     model = args.shape_model

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from planargrasp.cli._args import int_arg
+from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.cli.outputs import atomic_folder
 
 __all__ = ["add_parser"]
@@ -27,9 +28,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "atlas",
         help="per-class table (CSV, Markdown) and gallery figure of a batch store",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        epilog=EXIT_STATUS,
     )
     p.add_argument("store", type=Path, help="a store written by planargrasp batch")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    p.add_argument("--dpi", type=int_arg("--dpi", minimum=20), default=100, help="gallery dpi")
+    p.add_argument("--dpi", type=int_arg("--dpi", minimum=20), default=150, help="gallery dpi")
     p.set_defaults(func=_cmd_atlas)

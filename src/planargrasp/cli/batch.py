@@ -118,7 +118,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "the planner's best plans) for every class of a folder of CLASS-<number>.png "
         "silhouettes, computed on a Dask cluster and written into one store (a folder of "
         "NetCDF pieces). Run the same command again to finish a killed run.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        epilog="exit status: 0 every class done; 1 some classes failed (recorded in the store's "
+        "manifest, the others done); 2 usage or input error; 130 interrupted",
     )
     p.add_argument("data", type=Path, help="folder of silhouettes CLASS-<number>.png")
     p.add_argument("--out", type=Path, required=True, metavar="STORE", help="store folder")

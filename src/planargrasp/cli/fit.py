@@ -8,14 +8,11 @@ import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from planargrasp.cli._common import (
     POINT_SUFFIXES,
     add_fit_options,
     check_fit_limits,
     check_image,
-    dumps_strict,
 )
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
@@ -23,10 +20,13 @@ from planargrasp.errors import InputError, ShapeWarning
 if TYPE_CHECKING:
     from planargrasp.shape.images import MaskInfo
 
+from planargrasp.cli._json import dumps_strict
+
 __all__ = ["add_parser"]
 
 
 def _fit_one(path: str, args: argparse.Namespace) -> dict:
+    import numpy as np
 
     from planargrasp.shape.classes import align_transform, fit_contour
     from planargrasp.shape.contour import contour_from_file

@@ -14,9 +14,9 @@ from planargrasp.cli._common import (
     add_estimation_options,
     check_map_size,
     compile_notice,
-    dumps_strict,
     show_progress,
 )
+from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import metric_kwargs
 from planargrasp.cli._shape_options import ShapeInput, add_shape_options, shapes_from_args
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output

@@ -30,10 +30,9 @@ import math
 import warnings
 from pathlib import Path
 
-import numpy as np
-
 from planargrasp.cli._args import float_arg, int_arg
-from planargrasp.cli._common import EXIT_STATUS, add_fit_options, dumps_strict, load_images_as_class
+from planargrasp.cli._common import EXIT_STATUS, add_fit_options, load_images_as_class
+from planargrasp.cli._json import dumps_strict
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
 
@@ -50,7 +49,9 @@ FRAMES = {
 }
 
 
-def _xy(a: np.ndarray) -> list | None:
+def _xy(a) -> list | None:
+    import numpy as np
+
     return [float(v) for v in a] if np.all(np.isfinite(a)) else None
 
 
@@ -60,6 +61,8 @@ def _num(v: float) -> float | None:
 
 def target_shape(args: argparse.Namespace, shapes: list):
     """The target AlignedShape: one of the inputs, or a new image checked to be of the class."""
+    import numpy as np
+
     from planargrasp.shape.classes import load_class
 
     target = Path(args.target)

@@ -20,6 +20,7 @@ from planargrasp.errors import InputError
 
 MAX_RESOLUTION = 1024  # 2 classes x 28 centers x K^2 maps: about 2 GB of float64 at 1024
 
+
 __all__ = ["add_parser"]
 
 
@@ -53,7 +54,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     for path, reason in results["config"].get("skipped", []):
         print(f"planargrasp: warning: skipped {path}: {reason}", file=sys.stderr)
     if args.json:
-        from planargrasp.cli._common import dumps_strict
+        from planargrasp.cli._json import dumps_strict
 
         print(dumps_strict({
             "schema_version": 1, "report": str(Path(args.out) / "report.md"),

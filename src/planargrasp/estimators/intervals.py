@@ -133,7 +133,7 @@ def estimate_from_clusters(
 
     Parameters
     ----------
-    fractions : (n, *plan) array
+    fractions : ``(n, *plan)`` array
         ``y_i``: successes of shape ``i`` divided by ``n_per_cluster``, in [0, 1].
     n_per_cluster : int
         Draws per shape ``m`` (>= 1).

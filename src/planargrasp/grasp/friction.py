@@ -2,7 +2,7 @@
 
 Critical friction. With ``d = p2 - p1``, inward unit normals ``n1, n2`` and ``phi_i`` the angle
 between the inward normal at contact ``i`` and the segment toward the other contact, the grasp
-closes at ``mu`` iff ``tan|phi_i| <= mu`` at both contacts (`planargrasp.grasp.closure`), so
+closes at ``mu`` iff ``tan|phi_i| <= mu`` at both contacts (`planargrasp.grasp.closure`), so::
 
     mu* = max(|t1 . d| / (n1 . d), |t2 . d| / (n2 . -d)),
 

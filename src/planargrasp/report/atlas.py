@@ -65,13 +65,17 @@ def _best_from_plans(ds: Any) -> dict[str, float]:
 def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
     """One row per class of the store's settings, in the run's order.
 
+    Parameters
+    ----------
+    store : BatchStore
+
     Returns
     -------
     list of dict
         ``class``, ``status`` ("ok" or the error), ``n_shapes``, ``centers`` (offsets),
         ``mean`` (gripper -> list per center), ``best`` (gripper -> dict with ``c``, ``x``,
         ``y``, ``theta1``, ``theta2``, ``probability``, ``source``) and ``typical`` (coef,
-        period) for drawing.
+        period) for drawing; ``typical`` is None where no maps are stored.
     """
     settings = store.settings
     manifest = store.manifest().get("tasks", {})
@@ -146,7 +150,21 @@ def _plan_text(b: dict[str, Any] | None, parallel: bool) -> str:
 
 
 def markdown_table(rows: list[dict[str, Any]], settings: dict[str, Any]) -> str:
-    """The atlas as Markdown: one row per class, failed classes listed below the table."""
+    """The atlas as Markdown: one row per class, failed classes listed below the table.
+
+    Parameters
+    ----------
+    rows : list of dict
+        `atlas_rows`.
+    settings : dict
+        The store's settings (``data``, ``center``, ``resolution``, ``mu``, ``variance``,
+        ``shape_model``).
+
+    Returns
+    -------
+    str
+        Markdown text: map means of the independent gripper per center, best plans in degrees.
+    """
     centers = settings["center"]
     lines = [
         "# Grasp atlas",
@@ -199,7 +217,19 @@ def _finger(
 
 
 def figure_gallery(rows: list[dict[str, Any]], *, ncols: int = 10) -> Any:
-    """Every class's typical shape with its best independent (blue) and parallel (red) grasp."""
+    """Every class's typical shape with its best independent (blue) and parallel (red) grasp.
+
+    Parameters
+    ----------
+    rows : list of dict
+        `atlas_rows`.
+    ncols : int
+        Panels per row (at most the number of classes).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
@@ -258,6 +288,14 @@ def figure_gallery(rows: list[dict[str, Any]], *, ncols: int = 10) -> Any:
 
 def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[str, Path]:
     """Write ``atlas.csv``, ``atlas.md`` and ``gallery.png`` into the folder ``out``.
+
+    Parameters
+    ----------
+    store : BatchStore
+    out : path
+        An existing folder.
+    dpi : int
+        Resolution of ``gallery.png``.
 
     Returns
     -------
