@@ -28,7 +28,8 @@ import numpy as np
 
 from _common import default_data_dir, median_time
 from planargrasp.errors import ShapeWarning
-from planargrasp.estimators._grid_kernels import _closes, accumulate_independent
+from planargrasp.estimators._cell_area import _closes
+from planargrasp.estimators._grid_kernels import accumulate_independent
 from planargrasp.estimators._grid_nodes import grid_contacts, stacked
 from planargrasp.estimators.grid import probability_map
 from planargrasp.estimators.mc import estimate_mc

@@ -13,10 +13,6 @@ MAX_LINES = 400
 # Issue 13: modules over the limit that other open changes split (spline, the grid kernels and
 # nodes) or that grew past it with their numpydoc sections (planning/maps.py, whose owner splits
 # it). The lead empties this set when those changes land.
-KNOWN_OVER = {
-    "estimators/_grid_kernels.py",
-    "estimators/_grid_nodes.py",
-}
 MODULES = sorted(p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py"))
 
 
@@ -26,15 +22,7 @@ def _lines(relative: str) -> int:
 
 @pytest.mark.parametrize("module", MODULES)
 def test_module_is_small(module):
-    if module in KNOWN_OVER:
-        return  # counted by test_known_over_is_current instead
     assert _lines(module) <= MAX_LINES, f"{module}: {_lines(module)} lines > {MAX_LINES}"
-
-
-def test_known_over_is_current():
-    # Each exemption is a real module still over the limit: a split one must leave the set.
-    assert all((PACKAGE / m).is_file() for m in KNOWN_OVER)
-    assert {m for m in KNOWN_OVER if _lines(m) <= MAX_LINES} == set()
 
 
 def _readme_table() -> dict[str, set[str]]:

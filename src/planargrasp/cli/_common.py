@@ -258,6 +258,7 @@ _KERNEL_MODULES = {
     "planargrasp.shape._kernels": 6,
     "planargrasp.estimators._grid_nodes": 4,
     "planargrasp.estimators._grid_kernels": 8,
+    "planargrasp.estimators._profiles": 1,
 }
 
 

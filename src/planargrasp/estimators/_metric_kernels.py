@@ -34,7 +34,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from planargrasp.estimators._grid_kernels import _nodes, _segment, _square
+from planargrasp.estimators._cell_area import _segment, _square
+from planargrasp.estimators._grid_kernels import _nodes
 
 __all__ = [
     "KIND_EPSILON",

@@ -26,8 +26,8 @@ from planargrasp.estimators._grid_nodes import (
     TURN,
     _fill,
     _plan,
-    tangency_angles,
 )
+from planargrasp.estimators._profiles import tangency_angles
 from planargrasp.shape._kernels import _center_ray, _span_bins, _write_contact
 
 __all__ = ["accumulate_center", "accumulate_jaw", "shape_center_contacts"]
