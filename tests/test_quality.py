@@ -40,9 +40,9 @@ def _hull_epsilon(points):
 
 @pytest.mark.parametrize("norm", ["l1", "linf"])
 def test_epsilon_matches_convex_hull(norm):
-    """1e5 grasps in closed form (one vectorized call), against ConvexHull (about 0.1 ms per
-    hull, so looped over every 5th grasp: 2e4 hulls); relative error < 1e-9 where epsilon >
-    1e-12, absolute < 1e-12 elsewhere."""
+    """1e5 grasps in closed form (one vectorized call), each against its own ConvexHull
+    (about 0.1 ms per hull); relative error < 1e-9 where epsilon > 1e-12, absolute < 1e-12
+    elsewhere."""
     n = 100_000
     p1, n1, p2, n2, mu = _grasps(n, 0)
     rho = 0.8
@@ -54,7 +54,6 @@ def test_epsilon_matches_convex_hull(norm):
     else:
         zero = np.zeros_like(a1)
         points = np.stack([x + y for x in (zero, a1, b1) for y in (zero, a2, b2)], axis=1)
-    eps, points = eps[::5], points[::5]
     ref = np.array([_hull_epsilon(pts) for pts in points])
     big = ref > 1e-12
     assert 0.3 < big.mean() < 0.7
