@@ -25,28 +25,17 @@ from planargrasp.errors import InputError
 __all__ = ["add_best_parser", "add_map_parser"]
 
 
-def _inside_fraction(shapes: list, points):
-    """Fraction of the shapes whose outline encloses each point, ``(m,)`` (even-odd rule)."""
-    import numpy as np
-
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    inside = np.zeros(len(points))
-    for shape in shapes:
-        poly = shape.spline.sample(512)
-        a, b = poly, np.roll(poly, -1, axis=0)
-        px, py = points[:, 0, None], points[:, 1, None]
-        crosses = (a[:, 1] > py) != (b[:, 1] > py)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-        inside += (np.sum(crosses & (px < x), axis=1) % 2).astype(float)
-    return inside / max(len(shapes), 1)
-
-
 def _center_warnings(ds, shapes: list) -> list[str]:
     """A warning for each center outside the object in most of the class's shapes."""
-    points = list(zip(ds["center_x"].values, ds["center_y"].values, strict=True))
+    import numpy as np
+
+    from planargrasp.planning.lattice import inside_fraction
+
+    points = np.stack([ds["center_x"].values, ds["center_y"].values], axis=-1)
+    splines = [s.spline for s in shapes]
+    fractions = inside_fraction(splines, np.full(len(splines), 1 / len(splines)), points)
     notes = []
-    for c, frac in zip(ds["center"].values, _inside_fraction(shapes, points), strict=True):
+    for c, frac in zip(ds["center"].values, fractions, strict=True):
         if frac < 0.5:
             notes.append(
                 f"center c={c:+.3f} lies outside the object in {1 - frac:.0%} of the "
