@@ -263,3 +263,30 @@ def test_plan_pieces_are_the_planner_s_plans(batch_data, tmp_path) -> None:
     np.testing.assert_allclose(got, [p.probability for p in direct.plans], atol=1e-9)
     np.testing.assert_allclose(piece["theta1"].values, [p.theta1 for p in direct.plans])
     assert np.all((piece["lower"].values <= got + 0.05) & (got - 0.05 <= piece["upper"].values))
+
+
+def test_worker_threads_survive_a_compile_after_the_pool_started():
+    # A worker whose main module imported numba before NUMBA_NUM_THREADS was set, with a cold
+    # kernel cache: numba re-reads the variable when it compiles and refuses a changed value.
+    code = (
+        "import os, numba\n"
+        "from numba import njit, prange\n"
+        "@njit(parallel=True)\n"
+        "def f(n):\n"
+        "    s = 0\n"
+        "    for i in prange(n):\n"
+        "        s += i\n"
+        "    return s\n"
+        "f(10)\n"  # the thread pool starts
+        "os.environ.pop('NUMBA_NUM_THREADS', None)\n"
+        "from planargrasp.batch.tasks import limit_threads\n"
+        "limit_threads()\n"
+        "numba.core.config.reload_config()\n"  # what every compile does
+        "assert numba.get_num_threads() == 1\n"
+        "print(os.environ['NUMBA_NUM_THREADS'])\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_NUM_THREADS"}
+    env["NUMBA_NUM_THREADS"] = "1"  # pool of 1 ...
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "1"

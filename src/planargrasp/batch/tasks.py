@@ -133,6 +133,10 @@ def limit_threads() -> None:
             os.environ.setdefault(name, "1")
     import numba
 
+    # Numba re-reads NUMBA_NUM_THREADS whenever it compiles and refuses a value other than the
+    # one its thread pool started with (a cold cache in a worker whose main module imported
+    # numba before the variable was set): keep the variable equal to that value.
+    os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)
     numba.set_num_threads(1)
 
 
