@@ -181,6 +181,7 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
     col_any = np.zeros((rows, k), dtype=np.uint8)
     col_all = np.ones((rows, k), dtype=np.uint8)
     mixed = np.zeros(k, dtype=np.uint8)
+    cols = np.empty(k, dtype=np.int64)
     px = np.empty(k + 1)
     py = np.empty(k + 1)
     nx = np.empty(k + 1)
@@ -206,15 +207,20 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
             row = f[r - r0, r0:]
             for j in range(width):
                 row[j] = _closes(ax, ay, anx, any_, qx[j], qy[j], mx[j], my[j], mu)
-        refined = False
-        for j in range(k):
+        # Refined column intervals j >= r0 (the others keep the neutral flags 0 / 1).
+        n_cols = 0
+        for j in range(r0, k):
             if eidx[m, j] != neutral:
-                refined = True
-                break
+                cols[n_cols] = j
+                n_cols += 1
+        refined = n_cols > 0
         if refined:
+            col_any[:, r0:] = 0
+            col_all[:, r0:] = 1
             for r in range(rows):
                 rk = (r0 + r) % k
-                for j in range(r0, k):
+                for c in range(n_cols):
+                    j = cols[c]
                     col_any[r, j] = e_any[eidx[m, j], rk]
                     col_all[r, j] = e_all[eidx[m, j], rk]
         for i in range(r0, r1):

@@ -1,11 +1,11 @@
 """Numba kernels of the multi-center grid estimator (`planargrasp.estimators.multicenter`).
 
 The same arithmetic as `planargrasp.estimators._grid_nodes.grid_contacts` and the kernels of
-`planargrasp.estimators._grid_kernels`, packed so that one (shape, center) pair is one call that
-holds no Python lock (``nogil``): the contacts on the ``K`` grid directions (the angle-binned
-ray trace of `planargrasp.shape._kernels`, its span bins built once and reused for the nodes),
-the tangent rays, the subdivision plan, the node contacts, and the remaining node rays. Centers
-then run on several threads at once.
+`planargrasp.estimators._grid_kernels`, packed so that one center is one call over all the
+shapes that holds no Python lock (``nogil``, `center_map`): per shape, the contacts on the
+``K`` grid directions (the angle-binned ray trace of `planargrasp.shape._kernels`, its span bins
+built once and reused for the nodes), the tangent rays, the subdivision plan, the node contacts,
+and the remaining node rays, then the accumulation. Centers then run on several threads at once.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from planargrasp.estimators._grid_nodes import (
 from planargrasp.estimators._profiles import tangency_angles
 from planargrasp.shape._kernels import _center_ray, _span_bins, _write_contact
 
-__all__ = ["accumulate_center", "accumulate_jaw", "shape_center_contacts"]
+__all__ = ["accumulate_center", "center_jaw_map", "center_map", "shape_center_contacts"]
 
 
 @njit(cache=True, nogil=True)
@@ -112,12 +112,6 @@ def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k,
 
 
 @njit(cache=True, nogil=True)
-def accumulate_jaw(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell):
-    """`planargrasp.estimators._grid_kernels.accumulate_parallel` without the Python lock."""
-    accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell)
-
-
-@njit(cache=True, nogil=True)
 def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block):
     """Add the independent-finger maps of ``M`` shapes at one center (upper triangle).
 
@@ -138,3 +132,78 @@ def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
     e_any, e_all = edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu)
     _accumulate_serial(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell,
                        block)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _shape_at(m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
+              parallel):  # fmt: skip
+    """`shape_center_contacts` of packed shape ``m``."""
+    return shape_center_contacts(
+        np.ascontiguousarray(polys[poff[m] : poff[m + 1]]),
+        np.ascontiguousarray(ctrl[coff[m] : coff[m + 1]]),
+        knot_spacing[m], period[m],
+        np.ascontiguousarray(profile[proff[m] : proff[m + 1]]),
+        cx, cy, k, parallel, n_bins[m],
+    )  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def center_map(
+    polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, weight, cx, cy, k, mu,
+    raw, cell, block,
+):  # fmt: skip
+    """Add the weighted independent-finger maps of ``M`` shapes at one center, in one call.
+
+    Shape ``m`` is rows ``poff[m]:poff[m + 1]`` of ``polys`` (its (n, 4, 2) span polynomials),
+    ``coff[m]:coff[m + 1]`` of ``ctrl`` and ``proff[m]:proff[m + 1]`` of ``profile``. The
+    contacts of all shapes are stacked (as `planargrasp.estimators._grid_nodes.stacked` does)
+    and accumulated together by `accumulate_center`, block by block of rows, so each block of
+    the maps stays in cache over the shapes. ``raw``, ``cell``: (K, K), upper triangle.
+    """
+    n = weight.shape[0]
+    pt = np.empty((n, k, 2))
+    nr = np.empty((n, k, 2))
+    nsub = np.empty((n, k), dtype=np.int64)
+    start = np.empty((n, k), dtype=np.int64)
+    node_points = []
+    node_normals = []
+    total = 0
+    for m in range(n):
+        p, q, ns, st, a, b = _shape_at(
+            m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
+            False,
+        )  # fmt: skip
+        pt[m] = p
+        nr[m] = q
+        nsub[m] = ns
+        for i in range(k):
+            start[m, i] = st[i] + total if st[i] >= 0 else -1
+        node_points.append(a)
+        node_normals.append(b)
+        total += a.shape[0]
+    qp = np.empty((total, 2))
+    qn = np.empty((total, 2))
+    row = 0
+    for m in range(n):
+        size = node_points[m].shape[0]
+        qp[row : row + size] = node_points[m]
+        qn[row : row + size] = node_normals[m]
+        row += size
+    accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
+
+
+@njit(cache=True, nogil=True)
+def center_jaw_map(
+    polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, weight, cx, cy, k, mu,
+    raw, cell,
+):  # fmt: skip
+    """`center_map` for the parallel jaw: ``raw``, ``cell`` of shape (K,)."""
+    one = np.empty(1)
+    for m in range(weight.shape[0]):
+        one[0] = weight[m]
+        pt, nr, nsub, start, qp, qn = _shape_at(
+            m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
+            True,
+        )  # fmt: skip
+        accumulate_parallel(pt.reshape((1, k, 2)), nr.reshape((1, k, 2)), nsub.reshape((1, k)),
+                            start.reshape((1, k)), qp, qn, mu, one, raw, cell)  # fmt: skip

@@ -3,9 +3,10 @@
 The maps are those of `planargrasp.estimators.grid.probability_map` (the same contacts, nodes,
 cell averages and noise convolution, bit for bit at the grid points), computed for many centers
 with what does not depend on the center shared: the shapes' spans, turning profiles and the
-compiled kernels. Each (shape, center) pair is one Numba call that releases the Python lock
-(`planargrasp.estimators._multi_kernels`), so the centers run on ``threads`` threads at once;
-the per-center Python work is a few array stacks and one FFT. No discretization-error map is
+compiled kernels. Each center is one Numba call over all the shapes (packed into flat arrays
+once) that releases the Python lock (`planargrasp.estimators._multi_kernels.center_map`), so
+the centers run on ``threads`` threads at once; the per-center Python work is one FFT and the
+peak search. No discretization-error map is
 computed here: the planner asks `probability_map` for it at the plans it returns.
 
 What is kept per center is small: the best probability (the "where to grasp" value), its
@@ -23,13 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import maximum_filter
 
-from planargrasp.estimators._grid_maps import _BLOCK, _SHAPE_CHUNK
-from planargrasp.estimators._grid_nodes import GridContacts, shape_profile, stacked
-from planargrasp.estimators._multi_kernels import (
-    accumulate_center,
-    accumulate_jaw,
-    shape_center_contacts,
-)
+from planargrasp.estimators._grid_maps import _BLOCK
+from planargrasp.estimators._grid_nodes import shape_profile
+from planargrasp.estimators._multi_kernels import center_jaw_map, center_map
 from planargrasp.estimators._smoothing import _mirror, _smooth
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
@@ -102,25 +99,54 @@ def _peaks(p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     return values, cells
 
 
-def _one_center(shapes, center, k, parallel, mu, variance) -> np.ndarray:
+@dataclass(frozen=True, eq=False)
+class _Packed:
+    """Shapes packed into flat arrays for `center_map` (one kernel call per center)."""
+
+    polys: np.ndarray
+    poff: np.ndarray
+    ctrl: np.ndarray
+    coff: np.ndarray
+    knot_spacing: np.ndarray
+    period: np.ndarray
+    profile: np.ndarray
+    proff: np.ndarray
+    n_bins: np.ndarray
+    weight: np.ndarray
+
+
+def _pack(shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]) -> _Packed:
+    def offsets(sizes: list[int]) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+
+    splines = [s for s, _, _, _ in shapes]
+    return _Packed(
+        polys=np.ascontiguousarray(np.concatenate([s.polys for s in splines]), dtype=np.float64),
+        poff=offsets([s.polys.shape[0] for s in splines]),
+        ctrl=np.ascontiguousarray(np.concatenate([s.coef for s in splines]), dtype=np.float64),
+        coff=offsets([s.coef.shape[0] for s in splines]),
+        knot_spacing=np.array([s.knot_spacing for s in splines], dtype=np.float64),
+        period=np.array([s.period for s in splines], dtype=np.float64),
+        profile=np.ascontiguousarray(np.concatenate([p for _, _, p, _ in shapes]), dtype=float),
+        proff=offsets([p.size for _, _, p, _ in shapes]),
+        n_bins=np.array([b for _, _, _, b in shapes], dtype=np.int64),
+        weight=np.array([w for _, w, _, _ in shapes], dtype=np.float64),
+    )
+
+
+def _one_center(packed: _Packed, center, k, parallel, mu, variance) -> np.ndarray:
     """The probability map at one center (as `probability_map` at ``error_estimate=False``)."""
     shape = (k,) if parallel else (k, k)
     raw, cell = np.zeros(shape), np.zeros(shape)
-    for lo in range(0, len(shapes), _SHAPE_CHUNK):
-        chunk = shapes[lo : lo + _SHAPE_CHUNK]
-        parts = []
-        for spline, _, profile, bins in chunk:
-            out = shape_center_contacts(
-                spline.polys, spline.coef, spline.knot_spacing, spline.period, profile,
-                center[0], center[1], k, parallel, bins,
-            )  # fmt: skip
-            parts.append(GridContacts(*out))
-        weights = np.array([w for _, w, _, _ in chunk])
-        arrays = stacked(parts)
-        if parallel:
-            accumulate_jaw(*arrays, mu, weights, raw, cell)
-        else:
-            accumulate_center(*arrays, mu, weights, raw, cell, _BLOCK)
+    args = (
+        packed.polys, packed.poff, packed.ctrl, packed.coff, packed.knot_spacing, packed.period,
+        packed.profile, packed.proff, packed.n_bins, packed.weight, float(center[0]),
+        float(center[1]), k, mu, raw, cell,
+    )  # fmt: skip
+    if parallel:
+        center_jaw_map(*args)
+    else:
+        center_map(*args, _BLOCK)
     if not parallel:
         raw, cell = _mirror(raw), _mirror(cell)
     return _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
@@ -181,13 +207,16 @@ def center_maps(
     c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
     h = 2 * np.pi / k
 
+    packed = _pack(shapes)
+    singles = [_pack([(s, 1.0, pr, b)]) for s, _, pr, b in shapes] if per_shape else []
+
     def work(x0: np.ndarray):
         if per_shape:
-            each = np.stack([_one_center([(s, 1.0, pr, b)], x0, k, parallel, mu, noise.variance)
-                             for s, _, pr, b in shapes])  # fmt: skip
-            p = np.tensordot(np.array([w for _, w, _, _ in shapes]), each, axes=1)
+            each = np.stack([_one_center(one, x0, k, parallel, mu, noise.variance)
+                             for one in singles])  # fmt: skip
+            p = np.tensordot(packed.weight, each, axes=1)
         else:
-            p = _one_center(shapes, x0, k, parallel, mu, noise.variance)
+            p = _one_center(packed, x0, k, parallel, mu, noise.variance)
         values, cells = _peaks(p, peaks)
         kept = each if per_shape else (p if keep_maps else None)
         return kept, float(np.max(p)), values, cells
