@@ -153,13 +153,21 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     two_pi = 2.0 * np.pi
     lo_bin = np.empty(n, dtype=np.int64)
     width = np.empty(n, dtype=np.int64)
+    # Viewing angle and distance of each control point, once (a span uses 4 consecutive ones).
+    point_angle = np.empty(n)
+    point_reach = np.empty(n)
+    for j in range(n):
+        a = np.arctan2(ctrl[j, 1] - cy, ctrl[j, 0] - cx)
+        point_angle[j] = a if a >= 0.0 else a + two_pi
+        point_reach[j] = np.hypot(ctrl[j, 0] - cx, ctrl[j, 1] - cy)
     ang = np.empty(4)
     for i in range(n):
         for k in range(4):
-            j = (i + k) % n
-            a = np.arctan2(ctrl[j, 1] - cy, ctrl[j, 0] - cx)
-            ang[k] = a if a >= 0.0 else a + two_pi
-        ang.sort()
+            ang[k] = point_angle[(i + k) % n]
+        # Sorting network for four values.
+        for x, y in ((0, 1), (2, 3), (0, 2), (1, 3), (1, 2)):
+            if ang[y] < ang[x]:
+                ang[x], ang[y] = ang[y], ang[x]
         # The hull's angular extent is the circle minus the largest gap between the angles.
         gap = ang[0] + two_pi - ang[3]
         start = ang[0]
@@ -187,8 +195,7 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     reach = np.zeros(n)
     for i in range(n):
         for k in range(4):
-            j = (i + k) % n
-            reach[i] = max(reach[i], np.hypot(ctrl[j, 0] - cx, ctrl[j, 1] - cy))
+            reach[i] = max(reach[i], point_reach[(i + k) % n])
     # Fill the bins in order of decreasing reach, so the kernel can stop early.
     order = np.argsort(-reach)
     fill = counts[:-1].copy()
