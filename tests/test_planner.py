@@ -199,3 +199,20 @@ def test_bad_input_is_a_clear_error(ellipses):
         plan_grasps(model, epsilon=2.0, centers=[[0.0, 0.0]])
     gm = probability_map(ellipses[0], [0.0, 0.0], resolution=8)
     assert gm.probability.shape == (8, 8)
+
+
+def test_lattice_area_raster_equals_the_point_inside_test():
+    from planargrasp.planning.lattice import _raster_fraction, inside_fraction
+
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    star = np.c_[np.cos(t), np.sin(t)] * (1 + 0.4 * np.cos(5 * t))[:, None]  # not convex
+    from planargrasp.shape.outlines import contour_from_points
+
+    stars = [contour_from_points(star), contour_from_points(0.8 * star[::-1])]
+    splines = [_spline(stars[0]), _spline(ellipse_points(1.5, 0.7)), _spline(stars[1])]
+    w = np.array([0.5, 0.3, 0.2])
+    lo, hi = np.array([-1.6, -1.5]), np.array([1.5, 1.45])
+    xs, ys = np.linspace(lo[0], hi[0], 256), np.linspace(lo[1], hi[1], 256)
+    ref = inside_fraction(splines, w, np.stack(np.meshgrid(xs, ys), axis=-1))
+    np.testing.assert_allclose(_raster_fraction(splines, w, lo, hi), ref, atol=1e-12)
+    assert 0.1 < (ref >= 0.5).mean() < 0.9

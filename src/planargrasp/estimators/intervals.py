@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import t as student_t
+from scipy.special import stdtrit  # Student's t quantile, without importing scipy.stats
 
 from planargrasp.errors import InputError
 from planargrasp.estimators.result import Estimate, wilson_interval
@@ -75,7 +75,7 @@ def t_wilson_interval(
         raise InputError(f"expected an integer >= 2, got {n!r}", source="n")
     if not (isinstance(confidence, float | int) and 0 < confidence < 1):
         raise InputError(f"expected a number in (0, 1), got {confidence!r}", source="confidence")
-    z = float(student_t.ppf(0.5 + confidence / 2, int(n) - 1))
+    z = float(stdtrit(int(n) - 1, 0.5 + confidence / 2))
     p, m = np.broadcast_arrays(np.asarray(p, float), np.asarray(n_effective, float))
     scale = 1 + z**2 / m
     center = (p + z**2 / (2 * m)) / scale

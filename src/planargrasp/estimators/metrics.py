@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from numbers import Real
 
 import numpy as np
-from scipy.stats import norm as _normal
+from scipy.special import ndtri  # the normal quantile, without importing scipy.stats
 
 from planargrasp.errors import InputError
 from planargrasp.estimators import _metric_kernels as mk
@@ -280,7 +280,7 @@ def mean_estimate(
     Estimate
         ``probability`` the mean, the lower bound clipped at 0.
     """
-    z = _normal.ppf(0.5 + confidence / 2)
+    z = ndtri(0.5 + confidence / 2)
     se = np.sqrt(np.clip(variance, 0.0, None) / n) if n > 1 else np.zeros(mean.shape)
     lower = np.clip(mean - z * se, 0.0, None)
     return Estimate(mean, se, lower, mean + z * se, n, method, confidence, extra)

@@ -96,34 +96,30 @@ def refine(
     """Move each candidate's center by a compass search below the lattice spacing.
 
     At level ``l = 1 .. levels`` the four neighbours at ``step / 2**l`` along x and y are
-    evaluated (inside at least one shape), and the candidate moves to the best one as long as
-    its map has a local maximum within ``radius`` of the candidate's directions that is higher.
+    evaluated (inside at least one shape), and the candidate moves to the best one if its map
+    has a local maximum within ``radius`` of the candidate's directions that is higher (one
+    move per level: the next level searches around the new center at half the step).
     """
     parallel = noise.gripper == "parallel"
     current = list(candidates)
     for level in range(1, levels + 1):
         s = step / 2**level
-        for _ in range(2):  # at most two moves per level
-            pts = np.concatenate([c.center + s * _NEIGHBOURS for c in current])
-            inside = inside_fraction(splines, weights, pts) > 0
-            if not inside.any():
-                break
-            cm = center_maps(splines, weights, pts[inside], resolution=resolution, mu=mu,
-                             noise=noise, peaks=_PEAKS, threads=threads)  # fmt: skip
-            values = np.full((len(pts), _PEAKS), -np.inf)
-            thetas = np.zeros((len(pts), _PEAKS, 2))
-            values[inside], thetas[inside] = cm.peak_value, cm.peak_theta
-            moved = False
-            for q, cand in enumerate(current):
-                best = cand
-                for r in range(q * 4, q * 4 + 4):
-                    v, th = _nearest_peak(values[r], thetas[r], cand.theta, parallel, radius)
-                    if v > best.value:
-                        best = Candidate(v, pts[r], th)
-                moved |= best is not cand
-                current[q] = best
-            if not moved:
-                break
+        pts = np.concatenate([c.center + s * _NEIGHBOURS for c in current])
+        inside = inside_fraction(splines, weights, pts) > 0
+        if not inside.any():
+            continue
+        cm = center_maps(splines, weights, pts[inside], resolution=resolution, mu=mu,
+                         noise=noise, peaks=_PEAKS, threads=threads)  # fmt: skip
+        values = np.full((len(pts), _PEAKS), -np.inf)
+        thetas = np.zeros((len(pts), _PEAKS, 2))
+        values[inside], thetas[inside] = cm.peak_value, cm.peak_theta
+        for q, cand in enumerate(current):
+            best = cand
+            for r in range(q * 4, q * 4 + 4):
+                v, th = _nearest_peak(values[r], thetas[r], cand.theta, parallel, radius)
+                if v > best.value:
+                    best = Candidate(v, pts[r], th)
+            current[q] = best
     return current
 
 

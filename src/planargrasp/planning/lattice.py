@@ -6,6 +6,10 @@ center of mass and the principal axis (``j = 0``) of an aligned class. Its spaci
 largest of ``d_0 0.9**n`` (``n = 0, 1, ...``) that puts at least ``n_centers`` lattice points in
 the region, with ``d_0 = sqrt(area / n_centers)`` and ``area`` the region's area (estimated on a
 fine raster): about ``n_centers`` to ``n_centers / 0.81`` candidates.
+
+Inside tests use each shape's outline sampled as a polygon of 512 vertices: ray crossing
+(`skimage.measure.points_in_poly`) for the lattice points, scan lines (even-odd rule, all rows
+at once in NumPy) for the area raster.
 """
 
 from __future__ import annotations
@@ -14,8 +18,8 @@ from dataclasses import dataclass
 from numbers import Integral
 
 import numpy as np
-from matplotlib.path import Path
 from numpy.typing import NDArray
+from skimage.measure import points_in_poly
 
 from planargrasp.errors import InputError
 from planargrasp.shape.spline import ClosedBSpline
@@ -63,8 +67,39 @@ def inside_fraction(
     frac = np.zeros(len(flat))
     for spline, w in zip(splines, weights, strict=True):
         if w > 0:
-            frac += w * Path(spline.sample(_OUTLINE_POINTS)).contains_points(flat)
+            frac += w * points_in_poly(flat, spline.sample(_OUTLINE_POINTS))
     return frac.reshape(pts.shape[:-1])
+
+
+def _raster_fraction(
+    splines: list[ClosedBSpline], weights: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> NDArray[np.float64]:
+    """`inside_fraction` at the ``_RASTER x _RASTER`` grid spanning ``[lo, hi]`` (rows: y).
+
+    Scan lines, even-odd rule: a grid point is inside a polygon when an odd number of its
+    edges cross the point's row to the left of it (an edge crosses row ``y`` when exactly one
+    of its ends has ``y_end <= y``).
+    """
+    n = _RASTER
+    step = (hi - lo) / (n - 1)
+    ys = lo[1] + step[1] * np.arange(n)
+    rows = np.arange(n)[:, None]
+    frac = np.zeros((n, n))
+    for spline, w in zip(splines, weights, strict=True):
+        if w <= 0:
+            continue
+        a = spline.sample(_OUTLINE_POINTS)
+        b = np.roll(a, -1, axis=0)
+        below_a = a[None, :, 1] <= ys[:, None]
+        crosses = below_a != (b[None, :, 1] <= ys[:, None])  # (rows, edges)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[:, 0] + (ys[:, None] - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        # A crossing at x counts for every grid point strictly to its right.
+        first = np.clip(np.floor((x - lo[0]) / step[0]) + 1, 0, n).astype(np.int64)
+        counts = np.zeros((n, n + 1), dtype=np.int64)
+        np.add.at(counts, (np.broadcast_to(rows, first.shape)[crosses], first[crosses]), 1)
+        frac += w * (np.cumsum(counts[:, :n], axis=1) % 2)
+    return frac
 
 
 def class_lattice(
@@ -89,10 +124,7 @@ def class_lattice(
         raise InputError(f"expected an integer >= 1, got {n_centers!r}", source="n_centers")
     outline = np.concatenate([s.sample(_OUTLINE_POINTS) for s in splines])
     lo, hi = outline.min(axis=0), outline.max(axis=0)
-    xs = np.linspace(lo[0], hi[0], _RASTER)
-    ys = np.linspace(lo[1], hi[1], _RASTER)
-    grid = np.stack(np.meshgrid(xs, ys), axis=-1)
-    inside = inside_fraction(splines, weights, grid) >= 0.5
+    inside = _raster_fraction(splines, weights, lo, hi) >= 0.5
     area = inside.mean() * float(np.prod(hi - lo))
     if area <= 0:
         raise InputError("the shapes have no common region (no point inside half of them)")

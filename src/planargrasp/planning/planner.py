@@ -9,9 +9,10 @@ shapes, exact) or a continuous shape model (PAC search, `planargrasp.planning.pa
    the jaw angle (parallel jaw), all centers at once (`planargrasp.estimators.multicenter`);
    each map's local maxima are the candidate plans, and the map's maximum is the "where to
    grasp" value of its center;
-3. the best candidates after non-maximum suppression are refined: the center by a compass
-   search down to a quarter of the lattice spacing, the directions on a grid twice (independent)
-   or four times (parallel) as fine, whose map also gives the discretization error;
+3. the best ``top + 2`` candidates after non-maximum suppression are refined: the center by a
+   compass search down to a quarter of the lattice spacing, the directions on a grid twice
+   (independent) or four times (parallel) as fine, whose map also gives the discretization
+   error;
 4. the ``top`` distinct plans, ranked by their grid probability (the number shown), each
    re-estimated by Monte Carlo with fresh draws (Wilson interval), with the contacts on every
    shape and, for each target image, in that image's pixel and metric frames
@@ -291,7 +292,7 @@ def plan_grasps(
         for p, v in enumerate(cm.peak_value[c])
         if np.isfinite(v)
     ]
-    chosen = suppress(pool, separation, parallel, 2 * top + 2 if refine_plans else top)
+    chosen = suppress(pool, separation, parallel, top + 2 if refine_plans else top)
     step = spacing if np.isfinite(spacing) else _user_step(cand_centers)
     if refine_plans and np.isfinite(step):
         chosen = refine(chosen, splines, weights, step=step, levels=2, resolution=k, mu=mu,
