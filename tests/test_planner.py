@@ -216,3 +216,33 @@ def test_lattice_area_raster_equals_the_point_inside_test():
     ref = inside_fraction(splines, w, np.stack(np.meshgrid(xs, ys), axis=-1))
     np.testing.assert_allclose(_raster_fraction(splines, w, lo, hi), ref, atol=1e-12)
     assert 0.1 < (ref >= 0.5).mean() < 0.9
+
+
+def test_map_peaks_are_the_periodic_local_maxima():
+    from scipy.ndimage import gaussian_filter, maximum_filter
+
+    from planargrasp.estimators.multicenter import _peaks
+
+    def reference(p, n):  # the same rule with scipy.ndimage on the whole map
+        if p.ndim == 2:
+            p = np.where(np.triu(np.ones(p.shape, dtype=bool)), p, -np.inf)
+            local = p >= maximum_filter(p, size=3, mode="wrap")
+        else:
+            local = p >= maximum_filter(p, size=3, mode="wrap")
+            local[p.shape[0] // 2 :] = False
+        flat = np.flatnonzero(local & np.isfinite(p))
+        idx = flat[np.argsort(-p.reshape(-1)[flat], kind="stable")[:n]]
+        return p.reshape(-1)[idx], idx
+
+    rng = np.random.default_rng(0)
+    for trial in range(60):
+        k = 2 * int(rng.integers(4, 30))
+        p = rng.random((k, k))
+        p = gaussian_filter(p, 2, mode="wrap") if trial % 2 else np.round(4 * p) / 4  # ties
+        for q in (p, p[0]):
+            values, cells = _peaks(q, 4)
+            ref_values, ref_idx = reference(q, 4)
+            np.testing.assert_array_equal(values[: ref_values.size], ref_values)
+            flat = cells[: ref_idx.size, 0] * (k if q.ndim == 2 else 1)
+            flat = flat + (cells[: ref_idx.size, 1] if q.ndim == 2 else 0)
+            np.testing.assert_array_equal(flat, ref_idx)

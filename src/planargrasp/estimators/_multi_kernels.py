@@ -30,7 +30,13 @@ from planargrasp.estimators._grid_nodes import (
 from planargrasp.estimators._profiles import tangency_angles
 from planargrasp.shape._kernels import _center_ray, _span_bins, _write_contact
 
-__all__ = ["accumulate_center", "center_jaw_map", "center_map", "shape_center_contacts"]
+__all__ = [
+    "accumulate_center",
+    "center_jaw_map",
+    "center_map",
+    "local_maxima",
+    "shape_center_contacts",
+]
 
 
 @njit(cache=True, nogil=True)
@@ -207,3 +213,50 @@ def center_jaw_map(
         )  # fmt: skip
         accumulate_parallel(pt.reshape((1, k, 2)), nr.reshape((1, k, 2)), nsub.reshape((1, k)),
                             start.reshape((1, k)), qp, qn, mu, one, raw, cell)  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def local_maxima(p, upper):
+    """Flat indices, ascending, of the finite local maxima of a periodic map.
+
+    A cell is a local maximum when it is ``>=`` each of its periodic neighbours (the 3 x 3
+    block of a (K, K) map, the 2 neighbours of a (K,) map). ``upper`` (2-D only): only cells
+    with ``j >= i`` count, and cells with ``j < i`` are no neighbours (the lower triangle is the
+    same grasps with the fingers swapped). 1-D: only the first half (the jaw at ``theta + pi``
+    is the same grasp).
+    """
+    if p.ndim == 1:
+        k = p.shape[0]
+        out = np.empty(k // 2, dtype=np.int64)
+        n = 0
+        for i in range(k // 2):
+            v = p.flat[i]
+            if np.isfinite(v) and v >= p.flat[(i - 1) % k] and v >= p.flat[(i + 1) % k]:
+                out[n] = i
+                n += 1
+        return out[:n]
+    k = p.shape[0]
+    q = p.reshape((k, k))
+    out = np.empty(k * k, dtype=np.int64)
+    n = 0
+    for i in range(k):
+        for j in range(i if upper else 0, k):
+            v = q[i, j]
+            if not np.isfinite(v):
+                continue
+            ok = True
+            for di in (-1, 0, 1):
+                a = (i + di) % k
+                for dj in (-1, 0, 1):
+                    b = (j + dj) % k
+                    if (upper and b < a) or (di == 0 and dj == 0):
+                        continue
+                    if q[a, b] > v:
+                        ok = False
+                        break
+                if not ok:
+                    break
+            if ok:
+                out[n] = i * k + j
+                n += 1
+    return out[:n]

@@ -22,11 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import maximum_filter
 
 from planargrasp.estimators._grid_maps import _BLOCK
 from planargrasp.estimators._grid_nodes import shape_profile
-from planargrasp.estimators._multi_kernels import center_jaw_map, center_map
+from planargrasp.estimators._multi_kernels import center_jaw_map, center_map, local_maxima
 from planargrasp.estimators._smoothing import _mirror, _smooth
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
@@ -77,15 +76,13 @@ class CenterMaps:
 
 
 def _peaks(p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The ``n`` largest local maxima (periodic 3 x 3 or 3 neighbourhood) and their indices."""
-    if p.ndim == 2:  # exchangeable fingers: theta1 <= theta2
-        p = np.where(np.triu(np.ones(p.shape, dtype=bool)), p, -np.inf)
-        local = p >= maximum_filter(p, size=3, mode="wrap")
-    else:  # the jaw at theta1 + pi is the same grasp: theta1 in [0, pi)
-        local = p >= maximum_filter(p, size=3, mode="wrap")
-        local[p.shape[0] // 2 :] = False
-    local &= np.isfinite(p)
-    flat = np.flatnonzero(local)
+    """The ``n`` largest local maxima (periodic 3 x 3 or 3 neighbourhood) and their indices.
+
+    Independent fingers: only ``theta1 <= theta2`` (the fingers are exchangeable); parallel
+    jaw: only ``theta1 < pi`` (the jaw at ``theta1 + pi`` is the same grasp). Ties go to the
+    lower flat index.
+    """
+    flat = local_maxima(np.ascontiguousarray(p), True)
     order = np.argsort(-p.reshape(-1)[flat], kind="stable")[:n]
     idx = flat[order]
     values = np.full(n, -np.inf)
