@@ -19,6 +19,7 @@ traced in one call.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numba
@@ -235,9 +236,20 @@ def _fill(polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes):
     return node_point, node_normal, pending
 
 
+_PROFILES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def shape_profile(spline: ClosedBSpline) -> np.ndarray:
-    """The `turning_profile` `grid_contacts` uses (it depends on the shape only)."""
-    return turning_profile(spline.polys, _TURNING_SAMPLES)
+    """The `turning_profile` `grid_contacts` uses (it depends on the shape only).
+
+    Kept (read-only) while the spline lives: the planner asks for it at every step.
+    """
+    profile = _PROFILES.get(spline)
+    if profile is None:
+        profile = turning_profile(spline.polys, _TURNING_SAMPLES)
+        profile.flags.writeable = False
+        _PROFILES[spline] = profile
+    return profile
 
 
 def grid_contacts(
