@@ -97,7 +97,7 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, scratch, nodes):
     return total / (si * sj)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu):
     """For each refined interval ``t``: does any / every interior node close with ``p_r``?
 
@@ -164,7 +164,7 @@ def _corners(px, py, nx, ny, i, j, mu):
     )  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1):
     """Rows ``r0 <= i < r1`` of `accumulate_independent`, for all shapes."""
     n_shapes = pt.shape[0]
@@ -329,7 +329,7 @@ def accumulate_independent(
     run(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, block)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> None:
     """Parallel jaw: the same maps along ``theta2 = theta1 + pi`` (``K`` even), shape (K,).
 

@@ -39,7 +39,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, knot_spacing):
     """Outermost hits of the rays from ``(cx, cy)``: s, point, normal (``(-t_y, t_x)``)."""
     r = theta.shape[0]
@@ -63,7 +63,7 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, knot_spacin
     return s_out, pt_out, normal
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k, parallel, n_bins):
     """Grid contacts and node contacts of one shape at one center.
 

@@ -243,7 +243,7 @@ def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
     return best, best_i, best_t
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     r = theta.shape[0]
     lam_out = np.full(r, np.nan)
