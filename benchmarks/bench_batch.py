@@ -1,11 +1,14 @@
 """Benchmark: the batch runner over a whole dataset, 1 and 2 Dask workers, against a serial loop.
 
 Run:  .venv/bin/python benchmarks/bench_batch.py [--data DIR] [--classes N] [--resolution 360]
+      [--plan]
 
 Work: every class of the folder (MPEG-7: 60 classes, 1200 images), 11 centers (c = -1 .. 1),
 both grippers at K = ``--resolution``: per class, fitting its images and 22 maps. The baseline
 measured in the same run is a serial loop in this process over `load_class` and
-`probability_maps` (a class that fails is skipped, as the batch records it and goes on). The
+`probability_maps` (a class that fails is skipped, as the batch records it and goes on).
+``--plan`` also times the batch with the planner's tasks (``plan=True``: one `plan_grasps` per
+class and gripper on top of the maps) on 2 workers. The
 batch figures include starting the local cluster, the workers' warm-up and writing the store.
 Per-task overhead = (workers x wall of the task phase - worker time in tasks) / tasks: the time
 a worker is not computing (scheduling, transfer, idle at the end).
@@ -68,6 +71,7 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--classes", type=int, default=None, help="first N classes (all)")
     parser.add_argument("--resolution", type=int, default=360)
+    parser.add_argument("--plan", action="store_true", help="also time the run with the planner")
     args = parser.parse_args()
     classes = discover_classes(args.data)[: args.classes]
     settings = batch_settings(
@@ -95,9 +99,17 @@ def main() -> None:
             f"{(fit + maps) / r['wall']:.2f}x the serial loop"
         )
     print(f"speed-up of 2 workers over 1: {runs[1]['wall'] / runs[2]['wall']:.2f}x")
+    if args.plan:
+        r = batch({**settings, "plan": True}, 2)
+        print(
+            f"batch with the planner, 2 workers: {r['wall']:.1f} s (warm-up {r['warm']:.1f} s), "
+            f"{r['tasks']} tasks, {r['failed']} classes failed, per-task overhead "
+            f"{r['overhead']:.3f} s"
+        )
     print(
         "command: .venv/bin/python benchmarks/bench_batch.py"
         + (f" --classes {args.classes}" if args.classes else "")
+        + (" --plan" if args.plan else "")
     )
 
 
