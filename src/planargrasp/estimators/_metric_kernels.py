@@ -196,8 +196,24 @@ def _line(kind, values, n):
 def _row(kind, ax, ay, anx, any_, grid, lo, hi, params, table, out):
     """``out[r] = f(a, grid r)`` for ``lo <= r < hi``; ``grid``: (4, K + 1) point, normal."""
     if kind == KIND_LAW:
+        # `_law` in two loops: the arithmetic (contiguous, vectorizes), then the table lookup.
+        px, py, qx, qy = grid[0], grid[1], grid[2], grid[3]
+        top = table.size - 1
         for r in range(lo, hi):
-            out[r] = _law(ax, ay, anx, any_, grid[0, r], grid[1, r], grid[2, r], grid[3, r], table)
+            dx = px[r] - ax
+            dy = py[r] - ay
+            normal1 = anx * dx + any_ * dy
+            tangent1 = abs(any_ * dx - anx * dy)
+            normal2 = -(qx[r] * dx + qy[r] * dy)
+            tangent2 = abs(qy[r] * dx - qx[r] * dy)
+            u1 = tangent1 / (normal1 + tangent1)
+            u2 = tangent2 / (normal2 + tangent2)
+            x = (u1 if u1 > u2 else u2) * top
+            out[r] = x if (normal1 > 0.0) & (normal2 > 0.0) & (x < top) else float(top)
+        for r in range(lo, hi):
+            x = out[r]
+            q = np.uint64(min(int(x), top - 1))  # unsigned: no negative-index wraparound
+            out[r] = table[q] + (x - q) * (table[q + np.uint64(1)] - table[q])
     else:
         for r in range(lo, hi):
             out[r] = _f(kind, ax, ay, anx, any_, grid[0, r], grid[1, r], grid[2, r], grid[3, r],
@@ -249,25 +265,41 @@ def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, c
                     line[r] += va[r]
             for r in range(k + 1):
                 line[r] /= n
+    # Cell (i, j): the corner rule, plus for a refined row (column) interval its 1-D rule
+    # minus the corner rule. Rows first (contiguous, vectorizes), then the refined columns.
     for i in prange(k):
+        g0 = g[i]
+        g1 = g[i + 1]
+        raw_row = raw[i]
+        cell_row = cell[i]
+        row_line = lines[i]
+        refined_row = nsub[m, i] > 1
         for j in range(i, k):
-            f00 = g[i, j]
-            f01 = g[i, j + 1]
+            f00 = g0[j]
+            f01 = g0[j + 1]
             # F(theta_i+1, theta_i) = F(theta_i, theta_i+1) on the diagonal (finger symmetry).
-            f10 = g[i + 1, j] if j > i else g[i, i + 1]
-            f11 = g[i + 1, j + 1]
+            f10 = g1[j] if j > i else g0[i + 1]
+            f11 = g1[j + 1]
             if margin:
-                raw[i, j] += w * (1.0 if f00 >= 0.0 else 0.0)
+                raw_row[j] += w * (1.0 if f00 >= 0.0 else 0.0)
                 corner = _square(f00, f10, f01, f11)
             else:
-                raw[i, j] += w * f00
+                raw_row[j] += w * f00
                 corner = 0.25 * (f00 + f10 + f01 + f11)
-            total = corner
-            if nsub[m, i] > 1:
-                total += 0.5 * (lines[i, j] + lines[i, j + 1]) - corner
-            if nsub[m, j] > 1:
-                total += 0.5 * (lines[j, i] + lines[j, i + 1]) - corner
-            cell[i, j] += w * total
+            if refined_row:
+                corner = 0.5 * (row_line[j] + row_line[j + 1])
+            cell_row[j] += w * corner
+    for j in range(k):
+        if nsub[m, j] == 1:
+            continue
+        line = lines[j]
+        for i in range(j + 1):
+            f00 = g[i, j]
+            f01 = g[i, j + 1]
+            f10 = g[i + 1, j] if j > i else g[i, i + 1]
+            f11 = g[i + 1, j + 1]
+            corner = _square(f00, f10, f01, f11) if margin else 0.25 * (f00 + f10 + f01 + f11)
+            cell[i, j] += w * (0.5 * (line[i] + line[i + 1]) - corner)
 
 
 _shape_serial = njit(cache=True, error_model="numpy")(_shape_kernel)
