@@ -1,4 +1,4 @@
-"""End-to-end command-line timings: ``--help``, a warm ``map`` on 20 bottles, a first run.
+"""End-to-end command-line timings: ``--help``, warm ``map`` and ``plan`` (20 bottles), a first run.
 
 Each command runs as a fresh process (what a user waits for); the baselines ``python -c pass``
 and ``python -c "import numpy"`` are measured in the same run, so the figures can be compared
@@ -41,7 +41,9 @@ def main() -> None:
     if len(bottles) != 20:
         sys.exit(f"expected 20 bottle-*.png in {args.data}, got {len(bottles)}")
     mapping = [*cli, "map", *bottles]
+    planning = [*cli, "plan", *bottles, "--top", "5"]
     _run(mapping)  # warm the Numba cache and the OS file cache
+    _run(planning)
     rows = {
         "python -c pass": median_time(lambda: _run([py, "-c", "pass"]), args.repeat),
         "python -c 'import numpy'": median_time(
@@ -49,6 +51,9 @@ def main() -> None:
         ),
         "planargrasp --help": median_time(lambda: _run([*cli, "--help"]), args.repeat),
         "planargrasp map (20 bottles, warm)": median_time(lambda: _run(mapping), args.repeat),
+        "planargrasp plan (20 bottles, --top 5, warm)": median_time(
+            lambda: _run(planning), args.repeat
+        ),
     }
     if args.busy:
         spinner = subprocess.Popen([py, "-c", SPIN])
