@@ -85,7 +85,8 @@ class ClosedBSpline:
     period: float
 
     def __post_init__(self) -> None:
-        coef = np.array(self.coef, dtype=float)
+        # C order always: the Numba kernels then compile (and cache) one signature only.
+        coef = np.array(self.coef, dtype=float, order="C")
         if coef.ndim != 2 or coef.shape[1] != 2 or coef.shape[0] < 4:
             raise InputError(f"expected shape (n >= 4, 2), got {coef.shape}", source="coef")
         if not np.all(np.isfinite(coef)):
@@ -119,7 +120,7 @@ class ClosedBSpline:
     def polys(self) -> np.ndarray:
         """Power-form span polynomials in local ``t`` in [0, 1], shape (n, 4, 2)."""
         idx = (np.arange(self.n_ctrl)[:, None] + np.arange(4)) % self.n_ctrl
-        return np.einsum("kj,ijd->ikd", _M, self.coef[idx])
+        return np.ascontiguousarray(np.einsum("kj,ijd->ikd", _M, self.coef[idx]))
 
     @cached_property
     def span_circles(self) -> np.ndarray:
