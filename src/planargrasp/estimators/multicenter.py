@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import maximum_filter
 
+from planargrasp.estimators import _multi_metrics
 from planargrasp.estimators._grid_maps import _BLOCK, _SHAPE_CHUNK
 from planargrasp.estimators._grid_nodes import GridContacts, shape_profile, stacked
 from planargrasp.estimators._multi_kernels import (
@@ -102,7 +103,7 @@ def _peaks(p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     return values, cells
 
 
-def _one_center(shapes, center, k, parallel, mu, variance) -> np.ndarray:
+def _one_center(shapes, center, k, parallel, mu, variance, metric=None) -> np.ndarray:
     """The probability map at one center (as `probability_map` at ``error_estimate=False``)."""
     shape = (k,) if parallel else (k, k)
     raw, cell = np.zeros(shape), np.zeros(shape)
@@ -117,13 +118,16 @@ def _one_center(shapes, center, k, parallel, mu, variance) -> np.ndarray:
             parts.append(GridContacts(*out))
         weights = np.array([w for _, w, _, _ in chunk])
         arrays = stacked(parts)
-        if parallel:
+        if metric is not None:  # friction law or epsilon: `_multi_metrics`
+            _multi_metrics.accumulate(arrays, weights, mu, metric, raw, cell)
+        elif parallel:
             accumulate_jaw(*arrays, mu, weights, raw, cell)
         else:
             accumulate_center(*arrays, mu, weights, raw, cell, _BLOCK)
     if not parallel:
         raw, cell = _mirror(raw), _mirror(cell)
-    return _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+    p = _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+    return p if metric is None else _multi_metrics.finish(p, mu, metric)
 
 
 def center_maps(
@@ -138,6 +142,7 @@ def center_maps(
     keep_maps: bool = False,
     per_shape: bool = False,
     threads: int | None = None,
+    metric: tuple | None = None,
 ) -> CenterMaps:
     """Grid maps of a finite weighted set of shapes at every center, summarized.
 
@@ -164,6 +169,9 @@ def center_maps(
         the summaries are then those of the weighted mean map).
     threads : int, optional
         Centers computed at once (default `default_threads`).
+    metric : tuple, optional
+        A friction law or epsilon metric (`planargrasp.estimators._multi_metrics.prepare`);
+        None: closure at ``mu``.
 
     Returns
     -------
@@ -183,16 +191,17 @@ def center_maps(
 
     def work(x0: np.ndarray):
         if per_shape:
-            each = np.stack([_one_center([(s, 1.0, pr, b)], x0, k, parallel, mu, noise.variance)
+            each = np.stack([_one_center([(s, 1.0, pr, b)], x0, k, parallel, mu, noise.variance,
+                                         metric)
                              for s, _, pr, b in shapes])  # fmt: skip
             p = np.tensordot(np.array([w for _, w, _, _ in shapes]), each, axes=1)
         else:
-            p = _one_center(shapes, x0, k, parallel, mu, noise.variance)
+            p = _one_center(shapes, x0, k, parallel, mu, noise.variance, metric)
         values, cells = _peaks(p, peaks)
         kept = each if per_shape else (p if keep_maps else None)
         return kept, float(np.max(p)), values, cells
 
-    n_threads = threads or default_threads()
+    n_threads = _multi_metrics.threads_for_centers(metric, threads or default_threads())
     if n_threads > 1 and len(c) > 1:
         with ThreadPoolExecutor(max_workers=n_threads) as pool:
             results = list(pool.map(work, c))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -92,12 +93,15 @@ def refine(
     noise: ExecutionNoise,
     radius: float,
     threads: int | None,
+    metric: Any = None,
 ) -> list[Candidate]:
     """Move each candidate's center by a compass search below the lattice spacing.
 
     At level ``l = 1 .. levels`` the four neighbours at ``step / 2**l`` along x and y are
     evaluated (inside at least one shape), and the candidate moves to the best one as long as
     its map has a local maximum within ``radius`` of the candidate's directions that is higher.
+    ``metric``: the ranked metric (`planargrasp.planning._plan_metrics.PlanMetric`), None for
+    closure at ``mu``.
     """
     parallel = noise.gripper == "parallel"
     current = list(candidates)
@@ -109,7 +113,8 @@ def refine(
             if not inside.any():
                 break
             cm = center_maps(splines, weights, pts[inside], resolution=resolution, mu=mu,
-                             noise=noise, peaks=_PEAKS, threads=threads)  # fmt: skip
+                             noise=noise, peaks=_PEAKS, threads=threads,
+                             metric=None if metric is None else metric.grid)  # fmt: skip
             values = np.full((len(pts), _PEAKS), -np.inf)
             thetas = np.zeros((len(pts), _PEAKS, 2))
             values[inside], thetas[inside] = cm.peak_value, cm.peak_theta
@@ -136,11 +141,13 @@ def fine_directions(
     factor: int,
     mu: float,
     noise: ExecutionNoise,
+    metric: Any = None,
 ) -> tuple[Candidate, float]:
     """The candidate's directions on a ``factor`` times finer grid at its center.
 
     The map on ``factor * resolution`` directions (with its discretization error from the map
-    on half as many) is searched within two coarse steps of the candidate's directions.
+    on half as many) is searched within two coarse steps of the candidate's directions;
+    ``metric`` as in `refine`.
 
     Returns
     -------
@@ -151,7 +158,8 @@ def fine_directions(
 
     k = factor * resolution
     gm = probability_map(ShapeSet(splines, weights), cand.center, mu=mu, noise=noise,
-                         resolution=k, error_estimate=True)  # fmt: skip
+                         resolution=k, error_estimate=True,
+                         **({} if metric is None else metric.kwargs))  # fmt: skip
     theta = gm.theta
     window = 2 * (2 * np.pi / resolution) + 1e-9
     parallel = noise.gripper == "parallel"

@@ -96,6 +96,7 @@ def pac_plans(
     threads: int | None,
     batch: int = 8,
     max_shapes: int = 4096,
+    metric: Any = None,
 ):
     """The PAC search of `plan_grasps` for a continuous model (see the module docstring).
 
@@ -116,6 +117,9 @@ def pac_plans(
         Shapes drawn per round.
     max_shapes : int
         Most shapes drawn before the search stops undecided.
+    metric : PlanMetric
+        The ranked metric (`planargrasp.planning._plan_metrics`): closure at ``mu`` or under a
+        friction law, or ``P(epsilon >= epsilon0)``; per-shape values in [0, 1].
 
     Returns
     -------
@@ -151,7 +155,8 @@ def pac_plans(
         drawn.extend(new[: max(0, _CONTACT_SHAPES - len(drawn))])
         idx = np.flatnonzero(active)
         cm = center_maps(new, np.full(batch, 1.0 / batch), cand[idx], resolution=k, mu=mu,
-                         noise=noise, peaks=1, per_shape=True, threads=threads)  # fmt: skip
+                         noise=noise, peaks=1, per_shape=True, threads=threads,
+                         metric=metric.grid)  # fmt: skip
         sums[idx] += cm.maps.sum(axis=1)
         counts[idx] += batch
         used += batch * idx.size
@@ -183,7 +188,7 @@ def pac_plans(
     plans = _finish(
         kept, [np.nan] * len(kept), model, drawn, None, None, mu=mu, noise=noise,
         mc_samples=mc_samples, confidence=confidence, rng=rng, n_shapes=_MC_SHAPES,
-        pac_lower=lcbs,
+        pac_lower=lcbs, metric=metric,
     )  # fmt: skip
     # The "where" value of a center: its largest mean over the shapes it was given.
     means = sums.reshape(len(cand), -1).max(axis=1) / np.maximum(counts, 1)
@@ -193,5 +198,5 @@ def pac_plans(
         plans=plans, where=where, centers=cand,
         spacing=float(spacing), gripper=noise.gripper, mu=mu, variance=noise.variance,
         resolution=k, confidence=confidence, method="pac", shape_samples=int(used),
-        uniform_samples=int(len(cand) * n_star), stopped=bool(stop),
+        uniform_samples=int(len(cand) * n_star), stopped=bool(stop), metric=metric.attrs,
     )  # fmt: skip

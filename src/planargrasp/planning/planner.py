@@ -16,12 +16,14 @@ shapes, exact) or a continuous shape model (PAC search, `planargrasp.planning.pa
    re-estimated by Monte Carlo with fresh draws (Wilson interval), with the contacts on every
    shape and, for each target image, in that image's pixel and metric frames
    (`planargrasp.planning.frames`).
+The ranked value is a metric: closure at ``mu`` or under a friction law, or the Ferrari-Canny
+epsilon (`planargrasp.planning._plan_metrics`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from numbers import Integral, Real
 from typing import Any
 
@@ -30,7 +32,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from planargrasp.errors import InputError
 from planargrasp.estimators._grid_args import _confidence, _mu, _resolution
-from planargrasp.estimators.mc import estimate_mc
 from planargrasp.estimators.multicenter import center_maps
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.planning._candidates import (
@@ -40,6 +41,7 @@ from planargrasp.planning._candidates import (
     refine,
     suppress,
 )
+from planargrasp.planning._plan_metrics import plan_metric
 from planargrasp.planning.frames import ImagePlan, plan_in_image
 from planargrasp.planning.lattice import class_lattice, inside_fraction
 from planargrasp.planning.where import _where
@@ -62,17 +64,20 @@ class GraspPlan:
     rank : 1 for the best.
     center : (2,) approach center.
     theta1, theta2 : finger directions (radians); the parallel jaw has ``theta2 = theta1 + pi``.
-    probability : grid probability of force closure (exact over a finite class, up to
-        ``discretization_error``); the ranking key.
+    probability : grid value of the metric (`PlanResult.metric`; by default the probability of
+        force closure), exact over a finite class up to ``discretization_error``; the ranking key.
     discretization_error : max difference of the map from the map on half as many directions.
-    mc_probability, mc_lower, mc_upper : independent Monte Carlo re-estimate and its Wilson
-        interval at the result's ``confidence``.
+    mc_probability, mc_lower, mc_upper : independent Monte Carlo re-estimate of the metric and
+        its interval (``mc_interval``) at the result's ``confidence``.
     mc_samples : executed approaches drawn in total for it.
     contact_point, contact_normal : (M, 2, 2) ``[shape, finger, xy]`` contacts and unit inward
         normals on every shape, NaN for a miss.
     images : one `ImagePlan` per target image.
     pac_lower : PAC search only: the lower confidence bound (level ``1 - delta``) of
         ``probability``, the mean over the drawn shapes; NaN for a finite class.
+    mc_interval : ``"wilson"``, ``"cluster-t"`` or ``"empirical-bernstein"`` (expected epsilon).
+    ladder, mu_needed : ``metric="min-friction"``: (L,) grid P(force closure) at each
+        `MU_LADDER` value, the smallest with P >= 0.5 (NaN above); else None, NaN.
     """
 
     rank: int
@@ -89,6 +94,9 @@ class GraspPlan:
     contact_normal: NDArray[np.float64]
     images: tuple[ImagePlan, ...]
     pac_lower: float = np.nan
+    mc_interval: str = "wilson"
+    ladder: NDArray[np.float64] | None = None
+    mu_needed: float = np.nan
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,6 +117,8 @@ class PlanResult:
         ``"grid"``), and the number a uniform allocation would need at the same
         ``(epsilon, delta)``.
     stopped : whether the PAC search met its stopping rule (False: it hit its shape budget).
+    metric : the metric and its parameters (``metric``, ``metric_value``, ``friction``, ``rho``,
+        ``epsilon_norm``, ``epsilon0``, ...; as `probability_maps` records them).
     """
 
     plans: tuple[GraspPlan, ...]
@@ -124,6 +134,7 @@ class PlanResult:
     shape_samples: int = 0
     uniform_samples: int = 0
     stopped: bool = True
+    metric: dict[str, Any] = field(default_factory=dict)
 
 
 def _separation(value: Any) -> tuple[float, float]:
@@ -207,6 +218,11 @@ def plan_grasps(
     epsilon: float = 0.05,
     delta: float = 0.05,
     threads: int | None = None,
+    friction: object = None,
+    metric: str = "closure",
+    rho: float | None = None,
+    epsilon0: float | None = None,
+    epsilon_norm: str = "l1",
 ) -> PlanResult:
     """The best distinct grasp plans of a shape class, in the class frame and image frames.
 
@@ -246,6 +262,10 @@ def plan_grasps(
         at least ``1 - delta``.
     threads : int, optional
         Centers computed at once.
+    friction, metric, rho, epsilon0, epsilon_norm
+        As in `planargrasp.planning.maps.probability_maps`: a law of ``mu`` (replaces ``mu``),
+        and ``"closure"``, ``"epsilon"`` (fixed ``mu``) or ``"min-friction"``; the plans are
+        ranked by this metric (`planargrasp.planning._plan_metrics`).
 
     Returns
     -------
@@ -266,15 +286,18 @@ def plan_grasps(
     separation = _separation(min_separation)
     parallel = noise.gripper == "parallel"
     rng = np.random.default_rng(rng)
+    pm = plan_metric(model, mu=mu, rng=rng, friction=friction, metric=metric, rho=rho,
+                     epsilon0=epsilon0, epsilon_norm=epsilon_norm)  # fmt: skip
+    mu = pm.mu
     attrs = {"frame": "class", "gripper": noise.gripper, "mu": mu, "variance": noise.variance,
-             "resolution": k, "units": "probability of force closure"}  # fmt: skip
+             "resolution": k, **pm.attrs, "units": pm.label}  # fmt: skip
     if not model.is_finite:
         from planargrasp.planning.pac import pac_plans
 
         return pac_plans(model, noise=noise, mu=mu, resolution=k, top=top, centers=centers,
                          n_centers=n_centers, separation=separation, confidence=confidence,
                          rng=rng, epsilon=epsilon, delta=delta, attrs=attrs,
-                         mc_samples=mc_samples, threads=threads)  # fmt: skip
+                         mc_samples=mc_samples, threads=threads, metric=pm)  # fmt: skip
     splines, weights = model.enumerate()
     splines, weights = list(splines), np.asarray(weights, dtype=np.float64)
     if centers is None:
@@ -284,7 +307,7 @@ def plan_grasps(
         lattice, spacing = None, np.nan
         cand_centers = _user_centers(centers, splines, weights)
     cm = center_maps(splines, weights, cand_centers, resolution=k, mu=mu, noise=noise,
-                     peaks=4, threads=threads)  # fmt: skip
+                     peaks=4, threads=threads, metric=pm.grid)  # fmt: skip
     pool = [
         Candidate(float(v), cm.centers[c], cm.peak_theta[c, p])
         for c in range(len(cm.centers))
@@ -295,12 +318,13 @@ def plan_grasps(
     step = spacing if np.isfinite(spacing) else _user_step(cand_centers)
     if refine_plans and np.isfinite(step):
         chosen = refine(chosen, splines, weights, step=step, levels=2, resolution=k, mu=mu,
-                        noise=noise, radius=separation[1] or np.pi, threads=threads)  # fmt: skip
+                        noise=noise, radius=separation[1] or np.pi, threads=threads,
+                        metric=pm)  # fmt: skip
     factor = (4 if parallel else 2) if refine_plans else 1
 
     def fine(c: Candidate) -> tuple[Candidate, float]:
         return fine_directions(c, splines, weights, resolution=k, factor=factor, mu=mu,
-                               noise=noise)  # fmt: skip
+                               noise=noise, metric=pm)  # fmt: skip
 
     # The fine maps (the costliest step) only for the plans kept; refined plans that merged
     # leave room for the next distinct ones, from the refined set, then from the lattice.
@@ -315,13 +339,14 @@ def plan_grasps(
     errors = {id(c): e for c, e in finals}
     plans = _finish(
         kept, [errors[id(c)] for c in kept], model, splines, aligned, targets,
-        mu=mu, noise=noise, mc_samples=mc_samples, confidence=confidence, rng=rng,
+        mu=mu, noise=noise, mc_samples=mc_samples, confidence=confidence, rng=rng, metric=pm,
+        weights=weights, resolution=k,
     )  # fmt: skip
     return PlanResult(
         plans=plans, where=_where(cm.best, cm.centers, lattice, attrs), centers=cm.centers,
         spacing=float(spacing),
         gripper=noise.gripper, mu=mu, variance=noise.variance, resolution=k,
-        confidence=confidence, method="grid",
+        confidence=confidence, method="grid", metric=pm.attrs,
     )  # fmt: skip
 
 
@@ -335,7 +360,8 @@ def _user_step(c: np.ndarray) -> float:
 
 
 def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_samples,
-            confidence, rng, n_shapes=None, pac_lower=None) -> tuple[GraspPlan, ...]:  # fmt: skip
+            confidence, rng, metric, n_shapes=None, pac_lower=None,
+            weights=None, resolution=None) -> tuple[GraspPlan, ...]:  # fmt: skip
     """Monte Carlo check, contacts and image frames of the kept candidates."""
     if not kept:
         return ()
@@ -343,13 +369,12 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
     centers = np.array([c.center for c in kept])
     t1 = np.array([c.theta[0] for c in kept])
     t2 = np.mod(t1 + np.pi, 2 * np.pi) if parallel else np.array([c.theta[1] for c in kept])
-    est = estimate_mc(model, centers, t1, t2, mu=mu, noise=noise, n_samples=mc_samples,
-                      rng=rng.spawn(1)[0], confidence=confidence, n_shapes=n_shapes)  # fmt: skip
-    n_mc = (
-        int(np.asarray(est.n_samples).reshape(-1)[0])
-        if np.ndim(est.n_samples)
-        else int(est.n_samples)
-    )
+    mc_p, mc_lo, mc_hi, n_mc, interval = metric.check(
+        model, centers, t1, t2, noise=noise, mc_samples=mc_samples, confidence=confidence,
+        rng=rng.spawn(1)[0], n_shapes=n_shapes,
+    )  # fmt: skip
+    ladder, needed = metric.ladder(splines, weights, centers, t1, t2, noise=noise,
+                                   resolution=resolution)  # fmt: skip
     targets = list(targets) if targets is not None else (aligned or [])
     members = {id(a): i for i, a in enumerate(aligned or [])}
     plans = []
@@ -364,9 +389,11 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
         plans.append(GraspPlan(
             rank=r + 1, center=np.asarray(cand.center, float), theta1=float(theta[0]),
             theta2=float(theta[1]), probability=float(cand.value),
-            discretization_error=float(errors[r]), mc_probability=float(est.probability[r]),
-            mc_lower=float(est.lower[r]), mc_upper=float(est.upper[r]), mc_samples=n_mc,
+            discretization_error=float(errors[r]), mc_probability=float(mc_p[r]),
+            mc_lower=float(mc_lo[r]), mc_upper=float(mc_hi[r]), mc_samples=n_mc,
             contact_point=pts, contact_normal=nrm, images=tuple(images),
-            pac_lower=np.nan if pac_lower is None else float(pac_lower[r]),
+            pac_lower=np.nan if pac_lower is None else float(pac_lower[r]), mc_interval=interval,
+            ladder=None if ladder is None else ladder[r], mu_needed=float(
+                np.nan if needed is None else needed[r]),
         ))  # fmt: skip
     return tuple(plans)

@@ -1,0 +1,189 @@
+"""The planner's metrics: friction laws, the Ferrari-Canny epsilon and minimum friction.
+
+`plan_grasps` ranks plans by the grid value of its metric (``PlanMetric``), the same quantity
+`planargrasp.planning.maps.probability_maps` maps with the same options:
+
+* ``metric="closure"``: P(force closure) at the fixed ``mu``, or under a friction law
+  ``E[S(mu*)]`` (`planargrasp.grasp.friction`; a point mass is the fixed ``mu``, bit for bit);
+* ``metric="epsilon"``: the expected Ferrari-Canny epsilon (``epsilon0`` None) or
+  ``P(epsilon >= epsilon0)``, at a fixed ``mu`` only (the exact grid needs one), torque scale
+  ``rho`` (default the class's ``sqrt(lambda1)``) about the class's center of mass;
+* ``metric="min-friction"``: ranked as ``"closure"``; each returned plan also gets its grid
+  P(force closure) at every ``mu`` of `MU_LADDER` (at the planner's resolution, interpolated at
+  the plan's directions) and ``mu_needed``, the smallest ladder value with P >= 0.5 (NaN above
+  the ladder), as the ``probability_ladder`` / ``mu_needed`` of the maps.
+
+The Monte Carlo re-check (`check`) estimates the same quantity with fresh draws: one ``mu`` per
+sample under a law, epsilon per sample. Probabilities get the Wilson interval (enumerated
+class) or the cluster-t interval (drawn shapes). The expected epsilon, a variable in
+``[0, R]``, ``R = Quality.bound(mu)``, gets the empirical-Bernstein interval of Maurer and
+Pontil (2009, Thm. 4), each side at level ``(1 - confidence) / 2``::
+
+    mean -+ (sqrt(2 V log(4 / a) / n) + 7 R log(4 / a) / (3 (n - 1))),   a = 1 - confidence,
+
+``V`` the sample variance of the ``n`` draws (an enumerated class: ``n`` of every shape's noise
+draws, independent; the pooled variance bounds the within-shape one, so the bound stays valid;
+unequal shape weights use Kish's effective size, an approximation), clipped to ``[0, R]``.
+
+Continuous shape models (the PAC search, `planargrasp.planning.pac`) take friction laws and
+``P(epsilon >= epsilon0)`` (per-shape values in [0, 1], as its Chernoff bounds need); the
+expected epsilon and ``min-friction`` are refused there with an `InputError` naming
+``metric``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from planargrasp.errors import InputError
+from planargrasp.estimators._multi_metrics import prepare
+from planargrasp.estimators.mc import estimate_mc
+from planargrasp.estimators.metrics import Quality, resolve_metric
+from planargrasp.grasp.friction import FrictionLaw
+from planargrasp.planning._metrics import METRICS, MU_LADDER, metric_setup
+
+__all__ = ["MU_LADDER", "PlanMetric", "plan_metric"]
+
+
+@dataclass(frozen=True, eq=False)
+class PlanMetric:
+    """What the planner ranks by, and how it is recorded.
+
+    Attributes
+    ----------
+    name : ``"closure"``, ``"epsilon"`` or ``"min-friction"``.
+    mu : the fixed friction coefficient (a law's median under a law).
+    law : the friction law, None for a fixed ``mu`` (a point mass included).
+    quality : the epsilon metric, or None.
+    attrs : NetCDF-safe attributes (`planargrasp.planning._metrics.metric_setup`), plus
+        ``metric_value`` (what the numbers are).
+    grid : the multi-center kernels' metric (`planargrasp.estimators._multi_metrics.prepare`),
+        None for closure at ``mu``.
+    """
+
+    name: str
+    mu: float
+    law: FrictionLaw | None
+    quality: Quality | None
+    attrs: dict[str, Any] = field(default_factory=dict)
+    grid: tuple | None = None
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        """``friction`` and ``quality`` for the single-center grid and Monte Carlo estimators."""
+        return {"friction": self.law, "quality": self.quality}
+
+    @property
+    def label(self) -> str:
+        """What a plan's value is, e.g. ``"P(force closure)"`` or ``"expected epsilon"``."""
+        return str(self.attrs["metric_value"])
+
+    def check(self, model, centers, t1, t2, *, noise, mc_samples, confidence, rng, n_shapes):
+        """Monte Carlo re-estimate of the plans ``(P,)``: ``(probability, lower, upper, n,
+        interval)`` (see the module docstring for the intervals)."""
+        est = estimate_mc(model, centers, t1, t2, mu=self.mu, noise=noise, n_samples=mc_samples,
+                          rng=rng, confidence=confidence, n_shapes=n_shapes,
+                          **self.kwargs)  # fmt: skip
+        n = float(np.asarray(est.n_samples).reshape(-1)[0])
+        n_draws = int(est.extra["n_shapes"]) * int(est.extra["n_samples_per_shape"])
+        if self.quality is None or not self.quality.is_mean:
+            return est.probability, est.lower, est.upper, n_draws, est.interval
+        r = self.quality.bound(self.mu)
+        variance = np.asarray(est.std_error) ** 2 * n
+        log = math.log(4.0 / (1.0 - confidence))
+        half = np.sqrt(2 * variance * log / n) + 7 * r * log / (3 * max(n - 1, 1))
+        lower = np.clip(est.probability - half, 0.0, r)
+        upper = np.clip(est.probability + half, 0.0, r)
+        return est.probability, lower, upper, n_draws, "empirical-bernstein"
+
+    def ladder(self, splines, weights, centers, t1, t2, *, noise, resolution):
+        """Grid P(force closure) at each `MU_LADDER` value, ``(P, L)``, and ``mu_needed``
+        ``(P,)`` (NaN above the ladder); None, None unless ``name == "min-friction"``."""
+        if self.name != "min-friction" or len(centers) == 0:
+            return None, None
+        from planargrasp.estimators.grid import grid_maps
+        from planargrasp.uncertainty.shapes import ShapeSet
+
+        model = ShapeSet(list(splines), np.asarray(weights))
+        values = np.empty((len(centers), len(MU_LADDER)))
+        for j, m in enumerate(MU_LADDER):
+            maps = grid_maps(model, centers, mu=m, noise=noise, resolution=resolution,
+                             error_estimate=False)  # fmt: skip
+            values[:, j] = [float(gm.at(a, b)) for gm, a, b in zip(maps, t1, t2, strict=True)]
+        reached = values >= 0.5
+        needed = np.where(reached.any(axis=1), np.asarray(MU_LADDER)[np.argmax(reached, 1)], np.nan)
+        return values, needed
+
+
+def plan_metric(
+    model: Any,
+    *,
+    mu: float,
+    friction: object,
+    metric: str,
+    rho: float | None,
+    epsilon0: float | None,
+    epsilon_norm: str,
+    rng: np.random.Generator,
+) -> PlanMetric:
+    """The planner's metric from `plan_grasps`'s options (checked here).
+
+    Parameters
+    ----------
+    model : ShapeDistribution
+        The shape class or model (its axis gives ``rho``'s default and the torque origin).
+    mu : float
+        Fixed friction coefficient (checked), used when ``friction`` is None.
+    friction : None, str, float or FrictionLaw
+        A friction law (`planargrasp.grasp.friction.parse_friction`).
+    metric : {"closure", "epsilon", "min-friction"}
+    rho, epsilon0, epsilon_norm
+        The epsilon metric's torque scale (None: ``sqrt(lambda1)``), threshold (None: the
+        expectation) and force bound (``"l1"`` or ``"linf"``).
+    rng : numpy.random.Generator
+        For the class axis of a continuous model (200 draws from a child spawned only then:
+        the epsilon metric under a continuous model).
+
+    Returns
+    -------
+    PlanMetric
+
+    Raises
+    ------
+    InputError
+        Naming ``metric``, ``friction``, ``rho``, ``epsilon0`` or ``epsilon_norm``, for a bad
+        value, ``epsilon0`` without ``metric="epsilon"``, epsilon under a friction law, or
+        the expected epsilon or ``min-friction`` under a continuous model.
+    """
+    if metric not in METRICS:
+        raise InputError(f"expected one of {METRICS}, got {metric!r}", source="metric")
+    if epsilon_norm not in ("l1", "linf"):
+        raise InputError(f"expected 'l1' or 'linf', got {epsilon_norm!r}", source="epsilon_norm")
+    lambda1, center = 1.0, np.zeros(2)
+    if metric == "epsilon":
+        from planargrasp.planning.centers import class_axis
+
+        axis = class_axis(model, rng=None if model.is_finite else rng.spawn(1)[0])
+        lambda1, center = float(axis.eigenvalues[0]), axis.center
+    kwargs, attrs = metric_setup(metric, friction, rho, epsilon0, epsilon_norm, lambda1, center)
+    mu, law, quality = resolve_metric(mu, kwargs["friction"], kwargs.get("quality"))
+    continuous = not model.is_finite
+    if quality is not None and law is not None:
+        raise InputError(
+            "expected a fixed friction (--mu, or fixed:MU) with the epsilon metric: the "
+            f"planner's exact grid needs one, got {law.spec}",
+            source="friction",
+        )
+    if continuous and (metric == "min-friction" or (quality is not None and quality.is_mean)):
+        raise InputError(
+            "expected 'closure' or 'epsilon' with epsilon0 for a continuous shape model (the "
+            f"PAC search needs values in [0, 1]), got {metric!r}"
+            + (" without epsilon0" if metric == "epsilon" else ""),
+            source="metric",
+        )
+    attrs.setdefault("metric_value", "P(force closure)")
+    return PlanMetric(metric, float(mu), law, quality, attrs, prepare(law, quality, float(mu)))
