@@ -69,6 +69,11 @@ def batch_settings(
     resolution: int = 180,
     seed: int = 0,
     fit: dict[str, Any] | None = None,
+    friction: object = None,
+    metric: str = "closure",
+    rho: float | None = None,
+    epsilon0: float | None = None,
+    epsilon_norm: str = "l1",
 ) -> dict[str, Any]:
     """Every setting that shapes a run's results, as stored in ``settings.json``.
 
@@ -93,14 +98,21 @@ def batch_settings(
     fit : dict, optional
         ``load_class`` options (``blur_order``, ``n_ctrl``, ``smoothing``, ``pixel_size``,
         ``threshold``, ``polarity``, ``strict_border``).
+    friction, metric, rho, epsilon0, epsilon_norm
+        What the maps and plans hold (`planargrasp.batch._metric.metric_settings`): a law of
+        ``mu`` (stored as its spec), ``"closure"``, ``"epsilon"`` or ``"min-friction"``, and
+        the epsilon metric's parameters.
 
     Returns
     -------
     dict
         JSON-ready settings.
     """
+    from planargrasp.batch._metric import metric_settings
     from planargrasp.shape.classes import class_files
 
+    metric_keys = metric_settings(friction=friction, metric=metric, rho=rho, epsilon0=epsilon0,
+                                  epsilon_norm=epsilon_norm)  # fmt: skip
     found = discover_classes(data)
     if classes is None:
         classes = found
@@ -129,5 +141,6 @@ def batch_settings(
         "variance": float(variance),
         "resolution": int(resolution),
         "seed": int(seed),
+        **metric_keys,
         "fit": {**fit_defaults, **(fit or {})},
     }

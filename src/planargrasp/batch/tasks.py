@@ -238,6 +238,7 @@ def maps_piece(
     fitted: FitResult, task: Task, settings: dict[str, Any], seed: np.random.SeedSequence
 ) -> xr.Dataset:
     """Probability maps of one class for one gripper at the run's centers (grid estimator)."""
+    from planargrasp.batch._metric import metric_args
     from planargrasp.planning.maps import probability_maps
 
     ds = probability_maps(
@@ -249,8 +250,10 @@ def maps_piece(
         resolution=settings["resolution"],
         rng=seed,
         attrs=_common_attrs(fitted, task, settings),
+        **metric_args(settings),
     )
-    out = ds[["probability", "discretization_error"]]
+    keep = ("probability", "discretization_error", "probability_ladder", "mu_needed")
+    out = ds[[name for name in keep if name in ds]]
     out["probability"] = out["probability"].astype(np.float32)
     out = out.assign(_typical_vars(fitted))
     out.attrs.update(interval="exact over the class (grid estimator): lower = upper = probability")
@@ -288,6 +291,8 @@ def plan_piece(
         from planargrasp.planning.planner import plan_grasps
     except ImportError as exc:
         raise InputError(f"the planner is not available ({exc})", source="--plan") from None
+    from planargrasp.batch._metric import metric_args
+
     result = plan_grasps(
         fitted.shapes,
         gripper=task.gripper,
@@ -296,8 +301,10 @@ def plan_piece(
         resolution=settings["resolution"],
         top=settings["top"],
         rng=np.random.default_rng(seed),
+        **metric_args(settings),
     )
     out = plans_dataset(result).assign(_typical_vars(fitted))
+    out.attrs.update(getattr(result, "metric", {}))
     out.attrs.update(
         {
             "gripper": task.gripper,

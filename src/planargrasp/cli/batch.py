@@ -14,6 +14,7 @@ from pathlib import Path
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._common import add_fit_options
+from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
 from planargrasp.errors import InputError
 
 __all__ = ["add_parser"]
@@ -89,6 +90,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
             "polarity": args.polarity,
             "strict_border": args.strict_border,
         },
+        **metric_kwargs(args),
     )
     show = sys.stderr.isatty() if args.progress is None else args.progress
     bar = _Bar() if show else None
@@ -158,6 +160,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=180,
         help="finger directions per axis",
     )
+    add_metric_options(p)
     p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0, help="run seed")
     p.add_argument(
         "--scheduler",

@@ -5,13 +5,17 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
     {"schema_version": 1,
      "settings": {"gripper", "mu", "variance", "resolution", "top", "confidence",
                   "min_separation": [center (class units), directions (rad)], "n_centers",
-                  "spacing" (class units), "images": [...], "target": ..., "pixel_size"},
+                  "spacing" (class units), "images": [...], "target": ..., "pixel_size",
+                  "metric", "metric_value", "friction" (law spec or null),
+                  "friction_median", "rho", "epsilon_norm", "epsilon0", "torque_origin",
+                  "mu_ladder"},                      (the metric keys its metric has)
      "frames": {"class": ..., "image": ..., "image_rc": ..., "metric": ...},   (descriptions)
      "units": {"class": ..., "image": "pixel", "metric": <unit of --pixel-size>,
                "angle": "rad", "probability": "1"},
      "plans": [{"rank", "probability", "discretization_error",
                 "check": {"method": "monte-carlo", "probability", "lower", "upper",
-                          "confidence", "n_samples"},
+                          "confidence", "n_samples", "interval"},
+                "ladder": [P at each mu_ladder value], "mu_needed",   (min-friction only)
                 "class": {"center": [x, y], "theta1", "theta2",
                           "contacts": [[x, y] | null, [x, y] | null]},
                 "image": {"source", "center": [x, y], "center_rc": [row, col], "theta1",
@@ -19,8 +23,12 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                           "normals": [...]},
                 "metric": {"center": [x, y], "contacts": [...], "width"}}, ...]}
 
-``probability`` is the ranking key (the exact-grid value over the class's shapes); ``check`` is
-an independent Monte Carlo re-estimate with fresh draws and its Wilson interval.
+``probability`` is the ranking key (the exact-grid value over the class's shapes of the metric
+``settings.metric_value``: P(force closure) at ``--mu`` or under ``--friction``, the expected
+epsilon, or P(epsilon >= ``--epsilon0``)); ``check`` is an independent Monte Carlo re-estimate
+of the same quantity with fresh draws and its interval (``interval``: ``wilson``, or
+``empirical-bernstein`` for the expected epsilon). Under ``--friction`` ``settings.mu`` is the
+law's median.
 """
 
 from __future__ import annotations
@@ -33,6 +41,7 @@ from pathlib import Path
 from planargrasp.cli._args import float_arg, int_arg
 from planargrasp.cli._common import EXIT_STATUS, add_fit_options, load_images_as_class
 from planargrasp.cli._json import dumps_strict
+from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
 
@@ -99,8 +108,28 @@ def target_shape(args: argparse.Namespace, shapes: list):
     return new, True
 
 
-def _plan_json(p, unit: str, confidence: float) -> dict:
+def _needed(mu: float) -> str:
+    return f"{mu:g}" if math.isfinite(mu) else "above the ladder"
+
+
+def _metric_json(attrs: dict) -> dict:
+    """The metric attributes of a plan result as strict JSON values (``"none"`` is null)."""
+    import numpy as np
+
+    out: dict = {"friction": None}
+    for key, value in attrs.items():
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        elif isinstance(value, np.generic):
+            value = value.item()
+        out[key] = None if value == "none" else value
+    return out
+
+
+def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
     im = p.images[0]
+    extra = {} if p.ladder is None else {"ladder": [float(v) for v in p.ladder],
+                                         "mu_needed": _num(p.mu_needed)}  # fmt: skip
     return {
         "rank": p.rank,
         "probability": p.probability,
@@ -112,7 +141,9 @@ def _plan_json(p, unit: str, confidence: float) -> dict:
             "upper": _num(p.mc_upper),
             "n_samples": p.mc_samples,
             "confidence": confidence,
+            "interval": interval,
         },  # fmt: skip
+        **extra,
         "class": {
             "center": _xy(p.center),
             "theta1": p.theta1,
@@ -141,6 +172,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from planargrasp.planning.planner import plan_grasps
     from planargrasp.planning.where import save_where
 
+    metric = metric_kwargs(args)  # a bad combination fails before anything is read or written
     outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
     for option, (path, suffixes) in outputs.items():
         if path:  # fail before the work if the output cannot be written (creates nothing)
@@ -152,7 +184,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     result = plan_grasps(
         shapes, gripper=args.gripper, mu=args.mu, variance=args.variance,
         resolution=args.resolution, top=args.top, rng=args.seed, targets=[target],
-        mc_samples=args.mc_samples, n_centers=args.n_centers,
+        mc_samples=args.mc_samples, n_centers=args.n_centers, **metric,
     )  # fmt: skip
     unit = "pixel" if args.pixel_size == 1.0 else f"{args.pixel_size:g} x pixel"
     fig = None
@@ -186,6 +218,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "images": [str(p) for p in args.images],
                 "target": target.source,
                 "pixel_size": args.pixel_size,
+                **_metric_json(result.metric),
             },  # fmt: skip
             "frames": FRAMES,
             "units": {
@@ -195,16 +228,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "angle": "rad",
                 "probability": "1",
             },  # fmt: skip
-            "plans": [_plan_json(p, unit, result.confidence) for p in result.plans],
+            "plans": [_plan_json(p, unit, result.confidence, p.mc_interval) for p in result.plans],
         }
         print(dumps_strict(doc))
         return 0
     level = int(round(100 * result.confidence))
+    law = result.metric.get("friction", f"mu={result.mu:g}")
     print(
-        f"best grasps ({result.gripper}, mu={result.mu:g}, variance={result.variance:g}) of "
+        f"best grasps ({result.gripper}, {law}, variance={result.variance:g}) of "
         f"{len(shapes)} shapes, {len(result.centers)} centers; target {target.source}"
     )
-    print(f"P: exact grid over the class (ranking); check: Monte Carlo, {level}% Wilson interval")
+    interval = result.plans[0].mc_interval if result.plans else "wilson"
+    print(f"P = {result.metric.get('metric_value', 'P(force closure)')}: exact grid over the "
+          f"class (ranking); check: Monte Carlo, {level}% {interval} interval")  # fmt: skip
     for p in result.plans:
         im = p.images[0]
         print(
@@ -213,6 +249,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"{p.center[0]:+.3f}, {p.center[1]:+.3f}) theta=({p.theta1:.3f}, {p.theta2:.3f})  "
             f"image (row, col)=({im.center_rc[0]:.1f}, {im.center_rc[1]:.1f}) theta=("
             f"{im.theta1:.3f}, {im.theta2:.3f}) width={im.width_metric:.2f} {unit}"
+            + ("" if p.ladder is None else f"  mu_needed={_needed(p.mu_needed)}")
         )
     return 0
 
@@ -248,6 +285,7 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         default=0,
         help="seed of the random draws (same seed, same numbers)",
     )
+    add_metric_options(p)
     p.add_argument("--json", action="store_true", help="machine-readable output (schema 1)")
     p.add_argument("--out", metavar="FILE.nc", help="write the 'where to grasp' map (NetCDF)")
     p.add_argument("--plot", metavar="FILE", help="draw the plans and the map (PNG, PDF, SVG)")

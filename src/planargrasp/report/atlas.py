@@ -6,7 +6,9 @@ each gripper with its probability: the planner's rank-1 plan where the store has
 (``--plan``), else the best cell of the maps over all centers (fingers exchangeable). The
 gallery draws each class's typical shape (its medoid,
 `planargrasp.planning.centers.typical_shape`) in the class frame with both best grasps.
-Angles are radians in the CSV and degrees in the Markdown table (stated in its header).
+Angles are radians in the CSV and degrees in the Markdown table (stated in its header). A store
+of another metric (``--friction``, ``--metric``) says what its numbers are: in the Markdown
+header and in a last CSV column ``metric``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from planargrasp.batch._metric import METRIC_DEFAULTS, metric_args, metric_label
 from planargrasp.batch.store import BatchStore
 
 __all__ = ["atlas_rows", "figure_gallery", "markdown_table", "write_atlas"]
@@ -110,7 +113,9 @@ def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
     return rows
 
 
-def _csv_text(rows: list[dict[str, Any]]) -> str:
+def _csv_text(rows: list[dict[str, Any]], label: str | None = None) -> str:
+    """The atlas as CSV; ``label`` (a store of another metric than closure at a fixed ``mu``)
+    adds a last column ``metric`` saying what the means and best values are."""
     centers = rows[0]["centers"] if rows else []
     header = ["class", "status", "n_shapes"]
     for g in _GRIPPERS:
@@ -122,7 +127,7 @@ def _csv_text(rows: list[dict[str, Any]]) -> str:
         ]
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
+    writer.writerow(header + (["metric"] if label else []))
     for r in rows:
         line: list[Any] = [r["class"], r["status"], r["n_shapes"]]
         for g in _GRIPPERS:
@@ -135,7 +140,7 @@ def _csv_text(rows: list[dict[str, Any]]) -> str:
                 if b
                 else [""] * 7
             )
-        writer.writerow(line)
+        writer.writerow(line + ([label] if label else []))
     return buf.getvalue()
 
 
@@ -173,7 +178,7 @@ def markdown_table(rows: list[dict[str, Any]], settings: dict[str, Any]) -> str:
         f"class's principal axis (units of sqrt(lambda1), + toward the thin end); "
         f"K = {settings['resolution']} finger directions, mu = {settings['mu']:g}, "
         f"variance = {settings['variance']:g} rad^2, shape model: {settings['shape_model']}. "
-        "Map mean = P(force closure) averaged over all finger directions (independent "
+        f"Map mean = {metric_label(settings)}, averaged over all finger directions (independent "
         "fingers); best plans over all centers, angles in degrees (CCW from +x of the "
         "aligned class frame). Full numbers: `atlas.csv` (radians).",
         "",
@@ -307,7 +312,10 @@ def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[s
     out = Path(out)
     rows = atlas_rows(store)
     paths = {"csv": out / "atlas.csv", "markdown": out / "atlas.md", "gallery": out / "gallery.png"}
-    paths["csv"].write_text(_csv_text(rows), encoding="utf-8")
+    settings = store.settings
+    default = metric_args(settings) == METRIC_DEFAULTS
+    paths["csv"].write_text(_csv_text(rows, None if default else metric_label(settings)),
+                            encoding="utf-8")  # fmt: skip
     paths["markdown"].write_text(markdown_table(rows, store.settings), encoding="utf-8")
     fig = figure_gallery(rows)
     try:
