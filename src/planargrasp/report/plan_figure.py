@@ -120,9 +120,11 @@ def plot_where(result: PlanResult, shape: AlignedShape, *, ax: Axes | None = Non
     size = (
         8.0 if not np.isfinite(result.spacing) else 2000 * result.spacing**2 / max(1, ok.sum()) * 4
     )
+    value = getattr(result, "metric", {}).get("metric_value", "P(force closure)")
+    top = (float(np.nanmax(vals)) or 1.0) if value == "expected epsilon" and ok.any() else 1.0
     art = ax.scatter(rc[:, 1], rc[:, 0], c=vals[ok], s=max(size, 6.0), marker="s",
-                     cmap="viridis", vmin=min(0.0, float(np.nanmin(vals))), vmax=1.0)  # fmt: skip
-    ax.figure.colorbar(art, ax=ax, label="best P(force closure) from this center")
+                     cmap="viridis", vmin=min(0.0, float(np.nanmin(vals))), vmax=top)  # fmt: skip
+    ax.figure.colorbar(art, ax=ax, label=f"best {value} from this center")
     ax.set_aspect("equal")
     ax.set_title("where to grasp", fontsize=9)
     ax.set_xlabel("col (pixels)")
