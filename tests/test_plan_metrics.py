@@ -91,9 +91,10 @@ def test_min_friction_ladder_and_mu_needed(ellipses):
         assert p.ladder.shape == (len(MU_LADDER),)
         assert np.all(np.diff(p.ladder) >= -1e-12)  # more friction never hurts
         reached = np.flatnonzero(p.ladder >= 0.5)
-        assert p.mu_needed == (MU_LADDER[reached[0]] if reached.size else np.nan) or (
-            not reached.size and np.isnan(p.mu_needed)
-        )
+        if reached.size:
+            assert p.mu_needed == MU_LADDER[reached[0]]
+        else:
+            assert np.isnan(p.mu_needed)
         # The ranked value is closure at mu = 0.5, between the ladder's 0.4 and 0.6.
         assert p.ladder[1] - 0.02 <= p.probability <= p.ladder[2] + 0.02
 
@@ -113,14 +114,21 @@ def test_metric_options_errors(ellipses):
             plan_grasps(model, metric=metric, centers=[[0.0, 0.0]], **FAST)
 
 
-def test_pac_search_under_a_friction_law(ellipses):
+@pytest.mark.parametrize(
+    "options", [{"friction": LAW}, {"metric": "epsilon", "epsilon0": 0.05, "mu": 0.5}]
+)
+def test_pac_search_under_a_metric(ellipses, options):
     model = AffineShapeSpace(ellipses[0], cov=np.diag([0, 0, 0.01, 0.01, 0, 0, 0, 0]))
-    res = plan_grasps(model, gripper="parallel", friction=LAW, centers=[[0.0, 0.0], [0.6, 0.0]],
-                      resolution=16, top=1, epsilon=0.2, delta=0.2, mc_samples=10,
-                      rng=0)  # fmt: skip
+    res = plan_grasps(model, gripper="parallel", centers=[[0.0, 0.0], [0.6, 0.0]], resolution=16,
+                      top=1, epsilon=0.2, delta=0.2, mc_samples=10, rng=0,
+                      **options)  # fmt: skip
     p = res.plans[0]
-    assert res.method == "pac" and res.metric["friction"] == LAW.spec
+    assert res.method == "pac" and res.where.attrs["metric"] == res.metric["metric"]
+    expected = "P(force closure)" if "friction" in options else "P(epsilon >= 0.05)"
+    assert res.metric["metric_value"] == expected
+    assert res.metric.get("friction") == (LAW.spec if "friction" in options else None)
     assert 0 <= p.pac_lower <= p.probability <= 1 and p.mc_interval == "cluster-t"
+    assert p.mc_lower <= p.mc_probability <= p.mc_upper
 
 
 # ----------------------------------------------------------------------------- CLI

@@ -1,4 +1,4 @@
-"""Metric options shared by the estimating subcommands (``map``, ``best``; also for ``plan`` and
+"""Metric options shared by the estimating subcommands (``map``, ``best``, ``plan`` and
 ``batch``): ``--friction``, ``--metric``, ``--epsilon0``, ``--rho``, ``--epsilon-norm``.
 
 `add_metric_options` adds them to a parser; `metric_kwargs` turns the parsed namespace into the
@@ -51,7 +51,8 @@ def add_metric_options(p: argparse.ArgumentParser) -> None:
         "--epsilon0",
         type=float_arg("--epsilon0", minimum=0.0, strict=True),
         default=None,
-        help="with --metric epsilon: map P(epsilon >= EPSILON0) instead of the expectation",
+        help="with --metric epsilon: P(epsilon >= EPSILON0) instead of the expectation "
+        "(default: the expectation)",
     )
     p.add_argument(
         "--rho",
@@ -64,7 +65,8 @@ def add_metric_options(p: argparse.ArgumentParser) -> None:
         "--epsilon-norm",
         choices=("l1", "linf"),
         default="l1",
-        help="epsilon's force bound: l1 (sum of normal forces <= 1) or linf (each <= 1)",
+        help="epsilon's force bound: l1 (sum of normal forces <= 1) or linf (each <= 1) "
+        "(default l1)",
     )
 
 
