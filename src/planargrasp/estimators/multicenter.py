@@ -23,9 +23,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from planargrasp.estimators._grid_maps import _BLOCK
-from planargrasp.estimators._grid_nodes import shape_profile
-from planargrasp.estimators._multi_kernels import center_jaw_map, center_map, local_maxima
+from planargrasp.estimators import _multi_metrics
+from planargrasp.estimators._grid_maps import _BLOCK, _SHAPE_CHUNK
+from planargrasp.estimators._grid_nodes import GridContacts, shape_profile, stacked
+from planargrasp.estimators._multi_kernels import (
+    center_jaw_map,
+    center_map,
+    local_maxima,
+    shape_center_contacts,
+)
 from planargrasp.estimators._smoothing import _mirror, _smooth
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
@@ -110,6 +116,7 @@ class _Packed:
     proff: np.ndarray
     n_bins: np.ndarray
     weight: np.ndarray
+    shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]  # (spline, weight, profile, bins)
 
 
 def _pack(shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]) -> _Packed:
@@ -128,13 +135,32 @@ def _pack(shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]) -> _Packed
         proff=offsets([p.size for _, _, p, _ in shapes]),
         n_bins=np.array([b for _, _, _, b in shapes], dtype=np.int64),
         weight=np.array([w for _, w, _, _ in shapes], dtype=np.float64),
+        shapes=shapes,
     )
 
 
-def _one_center(packed: _Packed, center, k, parallel, mu, variance) -> np.ndarray:
+def _metric_maps(shapes, center, k, parallel, mu, metric, raw, cell) -> None:
+    """The raw and cell maps under a friction law or epsilon (`_multi_metrics`)."""
+    for lo in range(0, len(shapes), _SHAPE_CHUNK):
+        chunk = shapes[lo : lo + _SHAPE_CHUNK]
+        parts = [
+            GridContacts(*shape_center_contacts(
+                spline.polys, spline.coef, spline.knot_spacing, spline.period, profile,
+                center[0], center[1], k, parallel, bins,
+            ))
+            for spline, _, profile, bins in chunk
+        ]  # fmt: skip
+        weights = np.array([w for _, w, _, _ in chunk])
+        _multi_metrics.accumulate(stacked(parts), weights, mu, metric, raw, cell)
+
+
+def _one_center(packed: _Packed, center, k, parallel, mu, variance, metric=None) -> np.ndarray:
     """The probability map at one center (as `probability_map` at ``error_estimate=False``)."""
     shape = (k,) if parallel else (k, k)
     raw, cell = np.zeros(shape), np.zeros(shape)
+    if metric is not None:
+        _metric_maps(packed.shapes, center, k, parallel, mu, metric, raw, cell)
+        return _finish_map(raw, cell, parallel, variance, mu, metric)
     args = (
         packed.polys, packed.poff, packed.ctrl, packed.coff, packed.knot_spacing, packed.period,
         packed.profile, packed.proff, packed.n_bins, packed.weight, float(center[0]),
@@ -144,9 +170,15 @@ def _one_center(packed: _Packed, center, k, parallel, mu, variance) -> np.ndarra
         center_jaw_map(*args)
     else:
         center_map(*args, _BLOCK)
+    return _finish_map(raw, cell, parallel, variance, mu, metric)
+
+
+def _finish_map(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
+    """The map from the accumulated upper triangle (or jaw line): mirrored, then smoothed."""
     if not parallel:
         raw, cell = _mirror(raw), _mirror(cell)
-    return _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+    p = _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+    return p if metric is None else _multi_metrics.finish(p, mu, metric)
 
 
 def center_maps(
@@ -161,6 +193,7 @@ def center_maps(
     keep_maps: bool = False,
     per_shape: bool = False,
     threads: int | None = None,
+    metric: tuple | None = None,
 ) -> CenterMaps:
     """Grid maps of a finite weighted set of shapes at every center, summarized.
 
@@ -187,6 +220,9 @@ def center_maps(
         the summaries are then those of the weighted mean map).
     threads : int, optional
         Centers computed at once (default `default_threads`).
+    metric : tuple, optional
+        A friction law or epsilon metric (`planargrasp.estimators._multi_metrics.prepare`);
+        None: closure at ``mu``.
 
     Returns
     -------
@@ -209,16 +245,16 @@ def center_maps(
 
     def work(x0: np.ndarray):
         if per_shape:
-            each = np.stack([_one_center(one, x0, k, parallel, mu, noise.variance)
+            each = np.stack([_one_center(one, x0, k, parallel, mu, noise.variance, metric)
                              for one in singles])  # fmt: skip
             p = np.tensordot(packed.weight, each, axes=1)
         else:
-            p = _one_center(packed, x0, k, parallel, mu, noise.variance)
+            p = _one_center(packed, x0, k, parallel, mu, noise.variance, metric)
         values, cells = _peaks(p, peaks)
         kept = each if per_shape else (p if keep_maps else None)
         return kept, float(np.max(p)), values, cells
 
-    n_threads = threads or default_threads()
+    n_threads = _multi_metrics.threads_for_centers(metric, threads or default_threads())
     if n_threads > 1 and len(c) > 1:
         with ThreadPoolExecutor(max_workers=n_threads) as pool:
             results = list(pool.map(work, c))
