@@ -20,7 +20,7 @@ from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
 
 _BLOCK = 16  # theta1 rows per kernel block
-_THREADED_PAIRS = 1 << 23  # pair tests per call from which the kernel uses Numba's threads
+_THREADED_PAIRS = 1 << 21  # pair tests per call from which the kernel uses Numba's threads
 _SHAPE_CHUNK = 16  # shapes traced and accumulated together
 
 
