@@ -305,6 +305,7 @@ def plan_piece(
         resolution=settings["resolution"],
         top=settings["top"],
         rng=np.random.default_rng(seed),
+        threads=1,  # the workers are one per core: centers one at a time in each
         **metric_args(settings),
     )
     out = plans_dataset(result).assign(_typical_vars(fitted))
