@@ -16,9 +16,8 @@ shapes, exact) or a continuous shape model (PAC search, `planargrasp.planning.pa
 4. the ``top`` distinct plans, ranked by their grid probability (the number shown), each
    re-estimated by Monte Carlo with fresh draws (Wilson interval), with the contacts on every
    shape and, for each target image, in that image's pixel and metric frames
-   (`planargrasp.planning.frames`).
-The ranked value is a metric: closure at ``mu`` or under a friction law, or the Ferrari-Canny
-epsilon (`planargrasp.planning._plan_metrics`).
+   (`planargrasp.planning.frames`). The ranked value is a metric: closure at ``mu`` or under a
+   friction law, or the Ferrari-Canny epsilon (`planargrasp.planning._plan_metrics`).
 """
 
 from __future__ import annotations
