@@ -106,8 +106,8 @@ class PlanResult:
     gripper, mu, variance, resolution, confidence : the settings.
     method : ``"grid"`` (finite class, exhaustive) or ``"pac"`` (continuous model).
     shape_samples, uniform_samples : shape-center maps computed by the PAC search (0 for
-        ``"grid"``), and the number a uniform allocation would need at the same
-        ``(epsilon, delta)``.
+        ``"grid"``), and the number the non-adaptive uniform allocation needs at the same
+        ``(epsilon, delta)`` (`planargrasp.planning.pac.fixed_budget` at every center).
     stopped : whether the PAC search met its stopping rule (False: it hit its shape budget).
     """
 
