@@ -8,10 +8,7 @@ Run:  .venv/bin/python benchmarks/bench_plan.py [--data DIR] [--threads 2] [--ba
   called once per center (as before the planner; with its default K/2 discretization check) on
   ``--baseline`` of the centers, per center.
 * The whole `plan_grasps` (lattice, maps, suppression, refinement, Monte Carlo check, frames).
-* PAC search under an affine shape model (keys, parallel jaw, 48 centers, K = 36): shape-center
-  maps used by successive elimination against uniform allocation to the same (epsilon, delta)
-  with the same bounds (every center sampled until the same stopping round) and against the
-  fixed budget that certifies epsilon whatever the data (worst-case Chernoff width).
+* The PAC search under an affine shape model is in `bench_pac.py`.
 """
 
 from __future__ import annotations
@@ -26,10 +23,8 @@ from _common import default_data_dir
 from planargrasp.estimators.grid import probability_map
 from planargrasp.estimators.multicenter import center_maps
 from planargrasp.planning.lattice import class_lattice
-from planargrasp.planning.pac import kl_bounds
 from planargrasp.planning.planner import plan_grasps
 from planargrasp.shape.classes import load_class
-from planargrasp.uncertainty.affine_space import AffineShapeSpace
 from planargrasp.uncertainty.noise import ExecutionNoise
 
 
@@ -79,49 +74,17 @@ def whole_planner(bottles, keys, threads: int) -> None:
               f"{p.mc_upper:.4f}]")  # fmt: skip
 
 
-def pac(keys, threads: int, runs: int) -> None:
-    model = AffineShapeSpace(keys[0].spline, cov=np.diag([0, 0, 0.01, 0.01, 0.004, 0.004, 0, 0]))
-    xs = np.linspace(-1.4, 1.8, 16)
-    centers = np.array([[x, y] for x in xs for y in (-0.15, 0.0, 0.15)])
-    eps, delta, k = 0.1, 0.1, 36
-    ratios, fixed = [], []
-    for seed in range(runs):
-        t, res = _timed(lambda seed=seed: plan_grasps(
-            model, gripper="parallel", mu=0.5, centers=centers, resolution=k, top=1,
-            epsilon=eps, delta=delta, rng=seed, mc_samples=20, threads=threads))  # fmt: skip
-        n_arms = len(centers) * k
-        # Fixed budget: the n at which the Chernoff-KL width at the worst mean (1/2) is eps/2.
-        n = 1
-        while True:
-            level = np.log(np.pi**2 * n_arms * n**2 / (3 * delta))
-            lo, up = kl_bounds(np.array([0.5]), n, level)
-            if up[0] - lo[0] <= eps:
-                break
-            n = int(n * 1.1) + 1
-        ratios.append(res.uniform_samples / res.shape_samples)
-        fixed.append(len(centers) * n / res.shape_samples)
-        print(f"PAC run {seed}: {t:.1f} s, {res.shape_samples} shape-center maps; uniform same "
-              f"rule {res.uniform_samples} ({ratios[-1]:.1f}x), uniform fixed budget "
-              f"{len(centers) * n} ({fixed[-1]:.1f}x); stopped {res.stopped}; plan at "
-              f"({res.plans[0].center[0]:+.2f}, {res.plans[0].center[1]:+.2f}) P "
-              f"{res.plans[0].probability:.4f} (lower {res.plans[0].pac_lower:.4f})")  # fmt: skip
-    print(f"PAC: median ratio vs uniform (same rule) {np.median(ratios):.1f}x, vs fixed budget "
-          f"{np.median(fixed):.1f}x over {runs} runs (epsilon {eps}, delta {delta})")  # fmt: skip
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(default_data_dir()))
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--baseline", type=int, default=40, help="centers timed in the baseline")
-    ap.add_argument("--pac-runs", type=int, default=3)
     args = ap.parse_args()
     bottles, keys = _load(args.data, "bottle"), _load(args.data, "key")
     exhaustive(bottles, args.threads, args.baseline)
     whole_planner(bottles, keys, args.threads)
-    pac(keys, args.threads, args.pac_runs)
     print(f"command: .venv/bin/python benchmarks/bench_plan.py --threads {args.threads} "
-          f"--baseline {args.baseline} --pac-runs {args.pac_runs}")  # fmt: skip
+          f"--baseline {args.baseline}")  # fmt: skip
 
 
 if __name__ == "__main__":
