@@ -6,10 +6,10 @@ import pytest
 from planargrasp.errors import InputError
 from planargrasp.planning.pac import fixed_budget, search_arms
 
-# 20 centers x 3 arms with known values: one clearly best center (0.8), one within epsilon of
-# it (0.75), one just outside (0.65), the rest poor (0.3); every center's other arms 0.1 lower.
-_BEST = np.array([0.8, 0.75, 0.65] + [0.3] * 17)
-_VALUES = _BEST[:, None] - np.array([0.0, 0.1, 0.1])
+# 20 centers x 3 arms with known values: the best center (0.8), one within epsilon of it (0.75),
+# four just outside (0.68), the rest poor (0.3); every center's other two arms 0.15 lower.
+_BEST = np.array([0.8, 0.75] + [0.68] * 4 + [0.3] * 14)
+_VALUES = _BEST[:, None] - np.array([0.0, 0.15, 0.15])
 _EPS, _DELTA, _RUNS = 0.1, 0.1, 20
 
 
@@ -35,20 +35,18 @@ def test_lucb_is_epsilon_optimal_and_cheaper_than_uniform_with_the_same_rule():
     for runs in (lucb, uniform):
         assert all(r.stopped for r in runs)
         good = [_VALUES[r.center, r.cell] >= _VALUES.max() - _EPS for r in runs]
-        # The guarantee is P(good) >= 1 - delta; a search that stopped on too few samples (e.g.
-        # comparing bounds of the wrong level, or forgetting the best center's own other arms)
-        # returns the 0.65 center or a 0.7 arm in many runs.
+        # The guarantee is P(good) >= 1 - delta. A search that stops after its first batch
+        # is good in 72% of the runs here (200 seeds), so this fails it with probability 0.96.
         assert np.mean(good) >= 1 - _DELTA
         # On the event of valid bounds the returned arm's lower bound is below its value.
         assert np.mean([r.lower[r.center] <= _BEST[r.center] for r in runs]) >= 1 - _DELTA
     ratio = np.array([u.samples / a.samples for a, u in zip(lucb, uniform, strict=True)])
     # Uniform spends the round count of the hardest pair (0.8 vs 0.75, about 1300 shapes) at
-    # all 20 centers; LUCB about as much at those two and a few batches (8 to 40 shapes) at the
-    # poor 17, out of reach of the best's lower bound: about 20 / (2.6 + 17 * 25 / 1300) ~ 7x
-    # (8x measured). 2x is far below every seed's ratio and still fails an allocation that
-    # samples every center, or that keeps sampling the poor ones.
+    # all 20 centers; LUCB about as much at those two, a few hundred at the 0.68 ones and a few
+    # batches at the poor 14: 4.4x to 14x over 20 seeds, median 6.6x. 2x fails an allocation
+    # that samples every center, or that keeps sampling the poor ones.
     assert ratio.min() >= 2.0, ratio
-    # Both fall below the non-adaptive fixed budget (the anytime bounds adapt to the values).
+    # LUCB also stays below the non-adaptive fixed budget.
     n_fixed = _VALUES.shape[0] * fixed_budget(_VALUES.size, _EPS, _DELTA)
     assert max(r.samples for r in lucb) < n_fixed
 
