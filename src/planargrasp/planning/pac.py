@@ -18,8 +18,9 @@ Each side fails with probability at most ``exp(-L(n)) = 3 delta / (pi**2 N n**2)
 over both sides, all ``n >= 1`` (``sum 1/n**2 = pi**2 / 6``) and all ``N`` arms, the event E
 "every arm's true value lies in its bounds at every count" has probability at least
 ``1 - delta``. The bounds are anytime: they stay valid whatever rule chose which centers to
-sample, since each center's shapes are an i.i.d. sequence and the rule only decides how far
-into it we read. A center's bounds of its best arm are those of its largest mean (``kl_bounds``
+sample, since each center's shapes are an i.i.d. sequence (each drawn fresh when it is given)
+and the rule only decides how far into it we read; the centers sampled in one round share that
+round's shapes, which the union bound does not mind. A center's bounds of its best arm are those of its largest mean (``kl_bounds``
 is monotone in the mean).
 
 **Stopping rule** (both allocations): with ``b`` the center of the largest empirical mean and
