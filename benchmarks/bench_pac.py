@@ -91,7 +91,7 @@ def one_class(folder, name: str, args) -> dict:
         t0 = time.perf_counter()
         sample, _ = arm_sampler(model, centers, rng=np.random.default_rng(seed).spawn(1)[0], **kw)
         uni = search_arms(sample, len(centers), theta.shape[0], epsilon=EPS, delta=DELTA,
-                          allocation="uniform", max_shapes=100_000)  # fmt: skip
+                          allocation="uniform")  # fmt: skip
         t_uni = time.perf_counter() - t0
         row = dict(lucb=res.shape_samples, uniform=uni.samples, stopped=res.stopped and uni.stopped,
                    ok=bool(ref[c, a] >= best - EPS), value=float(ref[c, a]),

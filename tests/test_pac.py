@@ -26,7 +26,7 @@ def _bernoulli_sampler(seed: int):
 
 
 def _runs(allocation: str):
-    kw = dict(epsilon=_EPS, delta=_DELTA, allocation=allocation, max_shapes=100_000)
+    kw = dict(epsilon=_EPS, delta=_DELTA, allocation=allocation)
     return [search_arms(_bernoulli_sampler(s), *_VALUES.shape, **kw) for s in range(_RUNS)]
 
 

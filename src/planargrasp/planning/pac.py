@@ -20,15 +20,20 @@ over both sides, all ``n >= 1`` (``sum 1/n**2 = pi**2 / 6``) and all ``N`` arms,
 ``1 - delta``. The bounds are anytime: they stay valid whatever rule chose which centers to
 sample, since each center's shapes are an i.i.d. sequence (each drawn fresh when it is given)
 and the rule only decides how far into it we read; the centers sampled in one round share that
-round's shapes, which the union bound does not mind. A center's bounds of its best arm are those of its largest mean (``kl_bounds``
-is monotone in the mean).
+round's shapes, which the union bound does not mind. A center's bounds of its best arm are
+those of its largest mean (``kl_bounds`` is monotone in the mean).
 
 **Stopping rule** (both allocations): with ``b`` the center of the largest empirical mean and
 ``a*`` its best arm, stop when ``LCB(a*) >= UCB(a) - epsilon`` for every other arm ``a`` (the
 other arms of ``b`` included: the UCB of its second-largest mean). On E the returned arm's value
 is at least ``LCB(a*)`` and every other arm's at most its ``UCB``, so the returned plan is within
 ``epsilon`` of the best candidate: with probability at least ``1 - delta``, whatever the
-allocation. Hitting ``max_shapes`` at a center stops the search undecided (``stopped`` False).
+allocation. The rule holds at the latest once ``b`` and its challenger both have ``n_max``
+shapes, the least count at which every arm's bounds are within ``epsilon / 2`` of its mean at
+any mean (then ``LCB(a*) >= m_b - epsilon / 2 >= m_a - epsilon / 2 >= UCB(a) - epsilon``), so
+either allocation ends by its rule within about ``2 C n_max`` maps (``n_max`` grows like
+``log(N / delta) / epsilon**2``); an optional ``max_shapes`` per center stops it earlier,
+undecided (``stopped`` False).
 
 **Allocations.** ``"lucb"`` (Kalyanakrishnan et al. 2012 with the KL bounds, i.e. KL-LUCB,
 Kaufmann and Kalyanakrishnan 2013): after one batch at every center, each round samples only
@@ -162,7 +167,7 @@ def search_arms(
     delta: float,
     allocation: str = "lucb",
     batch: int = 8,
-    max_shapes: int = 4096,
+    max_shapes: int | None = None,
 ) -> ArmSearch:
     """PAC best-arm search over centers whose arms are sampled together (module docstring).
 
@@ -178,8 +183,9 @@ def search_arms(
         Which centers each round samples (`ALLOCATIONS`).
     batch : int
         Shapes per sampled center per round.
-    max_shapes : int
-        Most shapes at one center before the search stops undecided.
+    max_shapes : int, optional
+        Most shapes at one center before the search stops undecided (default: no cap; the
+        rule ends the search, see the module docstring).
 
     Returns
     -------
@@ -205,7 +211,7 @@ def search_arms(
         others[b] = ucb[-1]
         lcb, ucb = lcb[:-1], ucb[:-1]
         stopped = bool(lcb[b] >= others.max() - epsilon)
-        if stopped or counts.max() >= max_shapes:
+        if stopped or (max_shapes is not None and counts.max() >= max_shapes):
             break
         if allocation == "uniform":
             continue
@@ -293,7 +299,6 @@ def pac_plans(
     mc_samples: int,
     threads: int | None,
     batch: int = 8,
-    max_shapes: int = 4096,
 ):
     """The PAC search of `plan_grasps` for a continuous model (KL-LUCB, module docstring).
 
@@ -312,8 +317,6 @@ def pac_plans(
         Attributes for the "where to grasp" map.
     batch : int
         Shapes per sampled center per round.
-    max_shapes : int
-        Most shapes at one center before the search stops undecided.
 
     Returns
     -------
@@ -341,7 +344,7 @@ def pac_plans(
     sample, theta = arm_sampler(model, cand, resolution=resolution, mu=mu, noise=noise,
                                 rng=shape_rng, threads=threads)  # fmt: skip
     found = search_arms(sample, len(cand), len(theta), epsilon=epsilon, delta=delta,
-                        batch=batch, max_shapes=max_shapes)  # fmt: skip
+                        batch=batch)  # fmt: skip
     best = found.means.argmax(axis=1)
     pool = [Candidate(float(found.means[c, a]), cand[c], theta[a]) for c, a in enumerate(best)]
     # The PAC plan (the largest mean) first.

@@ -108,7 +108,8 @@ class PlanResult:
     shape_samples, uniform_samples : shape-center maps computed by the PAC search (0 for
         ``"grid"``), and the number the non-adaptive uniform allocation needs at the same
         ``(epsilon, delta)`` (`planargrasp.planning.pac.fixed_budget` at every center).
-    stopped : whether the PAC search met its stopping rule (False: it hit its shape budget).
+    stopped : whether the PAC search ended by its stopping rule (it does: the rule is bound to
+        hold after finitely many shapes, `planargrasp.planning.pac`).
     """
 
     plans: tuple[GraspPlan, ...]
