@@ -114,9 +114,10 @@ class PlanResult:
     gripper, mu, variance, resolution, confidence : the settings.
     method : ``"grid"`` (finite class, exhaustive) or ``"pac"`` (continuous model).
     shape_samples, uniform_samples : shape-center maps computed by the PAC search (0 for
-        ``"grid"``), and the number a uniform allocation would need at the same
-        ``(epsilon, delta)``.
-    stopped : whether the PAC search met its stopping rule (False: it hit its shape budget).
+        ``"grid"``), and the number the non-adaptive uniform allocation needs at the same
+        ``(epsilon, delta)`` (`planargrasp.planning.pac.fixed_budget` at every center).
+    stopped : whether the PAC search ended by its stopping rule (it does: the rule is bound to
+        hold after finitely many shapes, `planargrasp.planning.pac`).
     metric : the metric and its parameters (``metric``, ``metric_value``, ``friction``, ``rho``,
         ``epsilon_norm``, ``epsilon0``, ...; as `probability_maps` records them).
     """
