@@ -217,6 +217,8 @@ def _cli(capsys, *argv):
         (["--metric", "epsilon", "--epsilon0", "0.05", "--epsilon-norm", "linf"],
          {"epsilon0": 0.05, "epsilon_norm": "linf", "metric_value": "P(epsilon >= 0.05)"}),
         (["--metric", "min-friction"], {"metric": "min-friction"}),
+        (["--friction", "fixed:0.7", "--mu", "1"], {"friction": "fixed:0.7", "mu": 0.7}),
+        (["--friction", "uniform:0.4,0.8"], {"friction": "uniform:0.4,0.8", "mu": 0.6}),
     ],
 )  # fmt: skip
 def test_map_records_the_metric(capsys, key_images, tmp_path, options, attrs):
@@ -227,7 +229,7 @@ def test_map_records_the_metric(capsys, key_images, tmp_path, options, attrs):
     assert code == 0, err
     ds = load_maps(out)
     for key, value in attrs.items():
-        assert ds.attrs[key] == value
+        assert ds.attrs[key] == (pytest.approx(value) if isinstance(value, float) else value)
     if "min-friction" in options:
         ladder = ds["probability_ladder"].values
         assert ladder.shape[1] == 6 and np.all(np.diff(ladder, axis=1) >= -1e-12)

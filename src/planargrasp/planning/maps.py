@@ -180,6 +180,10 @@ def probability_maps(
         if progress is not None:
             progress(i + 1, c.size)
     extra = {"discretization_error": disc} if disc else None
+    if friction is not None:  # the mu used: a fixed law's own, a law's median (as the planner)
+        from planargrasp.estimators.metrics import resolve_metric
+
+        mu = resolve_metric(mu, friction, None)[0]
     meta = {
         "mu": float(mu),
         "variance": float(variance),
