@@ -170,10 +170,7 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
     n_shapes = pt.shape[0]
     k = pt.shape[1]
     rows = r1 - r0 + 1
-    s_max = 1
-    for m in range(n_shapes):
-        for i in range(k):
-            s_max = max(s_max, nsub[m, i])
+    s_max = max(1, nsub.max())
     scratch = np.empty((s_max + 1) * (s_max + 1))
     nodes = np.empty((2, s_max + 1, 4))
     f = np.zeros((rows, k + 1), dtype=np.uint8)
@@ -340,10 +337,7 @@ def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> N
     n_shapes = pt.shape[0]
     k = pt.shape[1]
     half = k // 2
-    s_max = 1
-    for m in range(n_shapes):
-        for i in range(k):
-            s_max = max(s_max, nsub[m, i])
+    s_max = max(1, nsub.max())
     nodes = np.empty((2, s_max + 1, 4))
     for m in range(n_shapes):
         w = weight[m]

@@ -352,10 +352,7 @@ def accumulate_metric_parallel(kind, params, table, pt, nr, nsub, start, qp, qn,
     n_shapes = pt.shape[0]
     k = pt.shape[1]
     half = k // 2
-    s_max = 1
-    for m in range(n_shapes):
-        for i in range(k):
-            s_max = max(s_max, nsub[m, i])
+    s_max = max(1, nsub.max())
     nodes = np.empty((2, s_max + 1, 4))
     values = np.empty(s_max + 1)
     for m in range(n_shapes):

@@ -28,7 +28,7 @@ from planargrasp.estimators._grid_nodes import (
     _plan,
 )
 from planargrasp.estimators._profiles import tangency_angles
-from planargrasp.shape._kernels import _center_ray, _span_bins, _write_contact
+from planargrasp.shape._kernels import _center_ray_at, _span_bins, _write_contact
 
 __all__ = [
     "accumulate_center",
@@ -46,14 +46,8 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, knot_spacin
     s_out = np.full(r, np.nan)
     pt_out = np.full((r, 2), np.nan)
     tan_out = np.full((r, 2), np.nan)
-    two_pi = 2.0 * np.pi
     for j in range(r):
-        th = theta[j]
-        w = th - two_pi * np.floor(th / two_pi)
-        b = int(w / two_pi * n_bins) % n_bins
-        best, i, t = _center_ray(
-            polys, ctrl, counts, spans, reach, cx, cy, np.cos(th), np.sin(th), b
-        )
+        best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
         if best > 0.0:
             s_out[j] = (i + t) * knot_spacing
             _write_contact(polys, i, t, j, pt_out, tan_out)

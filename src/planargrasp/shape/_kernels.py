@@ -243,6 +243,15 @@ def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
     return best, best_i, best_t
 
 
+@njit(cache=True, inline="always")
+def _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, th, n_bins):
+    """`_center_ray` for the ray at angle ``th`` (its span bin found from the angle)."""
+    two_pi = 2.0 * np.pi
+    w = th - two_pi * np.floor(th / two_pi)
+    b = int(w / two_pi * n_bins) % n_bins
+    return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, np.cos(th), np.sin(th), b)
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     r = theta.shape[0]
@@ -250,14 +259,8 @@ def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     s_out = np.full(r, np.nan)
     pt_out = np.full((r, 2), np.nan)
     tan_out = np.full((r, 2), np.nan)
-    two_pi = 2.0 * np.pi
     for j in prange(r):
-        th = theta[j]
-        w = th - two_pi * np.floor(th / two_pi)
-        b = int(w / two_pi * n_bins) % n_bins
-        best, i, t = _center_ray(
-            polys, ctrl, counts, spans, reach, cx, cy, np.cos(th), np.sin(th), b
-        )
+        best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
         if best > 0.0:
             lam_out[j] = best
             s_out[j] = i + t
