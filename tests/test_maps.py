@@ -301,3 +301,55 @@ def test_probability_maps_validation(ellipses):
         probability_maps(ellipses, [0.0], gripper="three")
     with pytest.raises(InputError, match="c: expected a 1-D array of finite offsets"):
         probability_maps(ellipses, [np.nan], estimator="mc")
+
+
+# ---------------------------------------------------------------- unlabelled map stacks
+def test_map_estimates_has_the_options_of_probability_maps():
+    import inspect
+
+    from planargrasp.planning.maps import map_estimates
+
+    a = inspect.signature(map_estimates).parameters
+    b = inspect.signature(probability_maps).parameters
+    assert list(a) == list(b)
+    assert all(a[k].default == b[k].default and a[k].kind == b[k].kind for k in a)
+
+
+@pytest.mark.parametrize(
+    ("gripper", "metric"),
+    [("independent", "closure"), ("parallel", "closure"), ("parallel", "min-friction")],
+)
+def test_map_stack_gives_the_dataset_and_its_score(ellipses, gripper, metric):
+    """The stack's dataset is `probability_maps`'s; its integrated score and attributes too."""
+    from planargrasp.planning.maps import map_estimates
+
+    options = dict(mu=0.3, gripper=gripper, resolution=36, metric=metric, rng=3)
+    c = [-3.0, -0.5, 0.0, 0.4]  # -3: outside every ellipse, rays miss (NaN cells possible)
+    stack = map_estimates(ellipses, c, **options)
+    ds = probability_maps(ellipses, c, **options)
+    xr.testing.assert_identical(stack.to_dataset(), ds)
+    np.testing.assert_array_equal(stack.integrated(), integrated_score(ds).values)
+    attrs = stack.dataset_attrs()
+    assert set(attrs) == set(ds.attrs)
+    for key, value in attrs.items():
+        np.testing.assert_array_equal(value, ds.attrs[key], err_msg=key)
+    np.testing.assert_array_equal(stack.centers, np.c_[ds["center_x"], ds["center_y"]])
+    assert ("probability_ladder" in ds) == (metric == "min-friction")
+
+
+def test_cli_map_without_outputs_imports_no_xarray(tmp_path):
+    """Printing the integrated scores needs no labels: xarray and Dask stay unimported."""
+    import subprocess
+    import sys
+
+    from planargrasp.shape.synthetic import write_class
+
+    paths = [str(p) for p in write_class(tmp_path, "bottle", n=3, rng=1, size=128)]
+    code = (
+        "import sys\n"
+        "from planargrasp.cli.main import main\n"
+        f"status = main(['map', *{paths!r}, '--resolution', '36'])\n"
+        "print(status, 'xarray' in sys.modules, 'dask' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split()[-3:] == ["0", "False", "False"]

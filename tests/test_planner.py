@@ -246,3 +246,22 @@ def test_map_peaks_are_the_periodic_local_maxima():
             flat = cells[: ref_idx.size, 0] * (k if q.ndim == 2 else 1)
             flat = flat + (cells[: ref_idx.size, 1] if q.ndim == 2 else 0)
             np.testing.assert_array_equal(flat, ref_idx)
+
+
+def test_cli_plan_without_outputs_imports_no_xarray(tmp_path):
+    """A printed plan needs no labelled map: xarray and Dask stay unimported (start-up time)."""
+    import subprocess
+    import sys
+
+    from planargrasp.shape.synthetic import write_class
+
+    paths = [str(p) for p in write_class(tmp_path, "bottle", n=3, rng=1, size=128)]
+    code = (
+        "import sys\n"
+        "from planargrasp.cli.main import main\n"
+        f"status = main(['plan', *{paths!r}, '--resolution', '36', '--n-centers', '20', "
+        "'--json'])\n"
+        "print(status, 'xarray' in sys.modules, 'dask' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split()[-3:] == ["0", "False", "False"]

@@ -24,13 +24,7 @@ as subpackages: ``pg.shape``, ``pg.uncertainty``, ``pg.grasp``, ``pg.estimators`
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
-
-try:
-    __version__ = version("planargrasp")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0"
 
 # Public name -> module that defines it. To publish a name, add one line here.
 _LAZY: dict[str, str] = {
@@ -77,8 +71,20 @@ _SUBPACKAGES = ("shape", "uncertainty", "grasp", "estimators", "planning", "repo
 __all__ = ["__version__", *_LAZY]
 
 
+def _version() -> str:
+    """The installed distribution's version (importlib.metadata costs about 40 ms: on use)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("planargrasp")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "0.0.0"
+
+
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
+    if name == "__version__":
+        value = _version()
+    elif name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
     elif name in _SUBPACKAGES:
         value = importlib.import_module(f"{__name__}.{name}")

@@ -18,7 +18,7 @@ import sys
 import threading
 from collections.abc import Sequence
 
-from planargrasp import __version__
+import planargrasp
 from planargrasp.cli import atlas, batch, fit, maps, plan, reproduce
 from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.errors import InputError
@@ -46,6 +46,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"planargrasp: error: {message}\n")
 
 
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (about 40 ms)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS) -> None:
+        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0,
+                         help="show the version and exit")  # fmt: skip
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        parser.exit(message=f"planargrasp {planargrasp.__version__}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``planargrasp`` command."""
     parser = _Parser(
@@ -54,7 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
         "under shape and contact uncertainty (Christopoulos & Schrater 2007).",
         epilog=EXIT_STATUS,
     )
-    parser.add_argument("--version", action="version", version=f"planargrasp {__version__}")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     fit.add_parser(sub)
     maps.add_map_parser(sub)

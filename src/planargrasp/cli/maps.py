@@ -25,17 +25,16 @@ from planargrasp.errors import InputError
 __all__ = ["add_best_parser", "add_map_parser"]
 
 
-def _center_warnings(ds, shapes: list) -> list[str]:
+def _center_warnings(stack, shapes: list) -> list[str]:
     """A warning for each center outside the object in most of the class's shapes."""
     import numpy as np
 
     from planargrasp.planning.lattice import inside_fraction
 
-    points = np.stack([ds["center_x"].values, ds["center_y"].values], axis=-1)
     splines = [s.spline for s in shapes]
-    fractions = inside_fraction(splines, np.full(len(splines), 1 / len(splines)), points)
+    fractions = inside_fraction(splines, np.full(len(splines), 1 / len(splines)), stack.centers)
     notes = []
-    for c, frac in zip(ds["center"].values, fractions, strict=True):
+    for c, frac in zip(stack.c, fractions, strict=True):
         if frac < 0.5:
             notes.append(
                 f"center c={c:+.3f} lies outside the object in {1 - frac:.0%} of the "
@@ -53,11 +52,15 @@ def _prepare(args: argparse.Namespace) -> ShapeInput:
 
 
 def _maps(args: argparse.Namespace, shapes: ShapeInput):
-    from planargrasp.planning.maps import probability_maps
+    """The maps at ``--center`` as a `planargrasp.planning.dataset.MapStack` and the warnings.
+
+    Unlabelled: printing the integrated scores needs no xarray (about 0.5 s at start-up).
+    """
+    from planargrasp.planning.maps import map_estimates
 
     progress = ProgressBar(len(args.center), "centers") if show_progress(args) else None
     try:
-        ds = probability_maps(
+        stack = map_estimates(
             shapes.distribution,
             args.center,
             mu=args.mu,
@@ -75,16 +78,22 @@ def _maps(args: argparse.Namespace, shapes: ShapeInput):
     finally:
         if progress is not None:
             progress.close()
-    notes = _center_warnings(ds, shapes.aligned) if shapes.aligned else []
+    notes = _center_warnings(stack, shapes.aligned) if shapes.aligned else []
     for note in notes:
         print(f"planargrasp: warning: {note}", file=sys.stderr)
+    return stack, notes
+
+
+def _dataset(stack, notes: list[str]):
+    """The labelled maps of `_maps`, the center warnings in the attributes."""
+    ds = stack.to_dataset()
     if notes:
         ds.attrs["center_warnings"] = "; ".join(notes)
     return ds
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
-    from planargrasp.planning.maps import integrated_score, save_maps
+    from planargrasp.planning.maps import save_maps
 
     outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
     for option, (target, suffixes) in outputs.items():
@@ -93,7 +102,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
     if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
         raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
     shapes = _prepare(args)
-    ds = _maps(args, shapes)
+    stack, notes = _maps(args, shapes)
+    ds = _dataset(stack, notes) if args.out or args.plot else None
     if args.out:
         with atomic_output(args.out, inputs=args.images, option="--out") as f:
             save_maps(ds, f)
@@ -111,29 +121,25 @@ def _cmd_map(args: argparse.Namespace) -> int:
                 fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
             fmt = Path(args.plot).suffix.lstrip(".").lower()
             fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
-    score = integrated_score(ds)
-    label = ds.attrs.get("metric_value", "P(force closure)")
+    score = stack.integrated()
+    attrs = stack.dataset_attrs()
+    label = attrs.get("metric_value", "P(force closure)")
     if args.json:
         keys = ("mu", "variance", "gripper", "estimator", "resolution", "metric", "friction")
         rows = [
             {"center": float(c), "center_xy": [float(x), float(y)], "integrated": float(v)}
-            for c, x, y, v in zip(
-                ds["center"].values, ds["center_x"].values, ds["center_y"].values,
-                score.values, strict=True,
-            )
-        ]  # fmt: skip
-        warnings = [f"skipped {p}: {r}" for p, r in shapes.skipped]
-        if "center_warnings" in ds.attrs:
-            warnings += ds.attrs["center_warnings"].split("; ")
+            for c, (x, y), v in zip(stack.c, stack.centers, score, strict=True)
+        ]
+        warnings = [f"skipped {p}: {r}" for p, r in shapes.skipped] + notes
         print(dumps_strict({
             "schema_version": 1,
-            "settings": {k: ds.attrs[k] for k in keys if k in ds.attrs},
+            "settings": {k: attrs[k] for k in keys if k in attrs},
             "frame": "class (aligned, lengths in sqrt(lambda1); docs/conventions.md)",
             "value": f"integrated {label}: the map's mean over the finger directions",
             "centers": rows, "warnings": warnings,
         }))  # fmt: skip
         return 0
-    for c, value in zip(ds["center"].values, score.values, strict=True):
+    for c, value in zip(stack.c, score, strict=True):
         print(f"center c={c:+.3f}: integrated {label} = {_number(value)}")
     return 0
 
@@ -188,7 +194,7 @@ def _map_rows(args: argparse.Namespace, shapes: ShapeInput) -> tuple[list[dict],
     """`best` from maps (Monte Carlo, or a sampled shape model): the best cells per center."""
     from planargrasp.planning.maps import best_plans
 
-    ds = _maps(args, shapes)
+    ds = _dataset(*_maps(args, shapes))
     best = best_plans(ds, k=args.top)
     if args.estimator == "grid" and args.check_samples and args.metric != "epsilon":
         best = _check_with_monte_carlo(best, shapes, args)

@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from planargrasp.errors import InputError
+
+if TYPE_CHECKING:  # xarray (with pandas) is imported on first use
+    import xarray as xr
 
 __all__ = ["MU_LADDER", "add_ladder", "metric_setup"]
 

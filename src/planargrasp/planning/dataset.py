@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from numbers import Integral
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planargrasp import __version__
 from planargrasp.errors import InputError
 from planargrasp.estimators.result import Estimate
 from planargrasp.uncertainty.noise import GRIPPERS
@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # xarray (with pandas) is imported on first use: about 0.5 s
     import xarray as xr
 
 
-__all__ = ["maps_from_estimates"]
+__all__ = ["MapStack", "maps_from_estimates"]
 
 _VARIABLES = ("probability", "std_error", "lower", "upper")
 
@@ -140,11 +140,104 @@ def maps_from_estimates(
     for name in ("lower", "upper"):
         ds[name].attrs.update(long_name=f"{name} confidence bound", confidence=confidence)
     interval = str(estimates[0].interval) if estimates else "wilson"
+    ds.attrs.update(_dataset_attrs(gripper, confidence, interval, attrs))
+    return ds
+
+
+def _dataset_attrs(
+    gripper: str, confidence: float, interval: str, attrs: dict[str, Any] | None
+) -> dict[str, Any]:
+    """The dataset attributes: the gripper, interval and version, then ``attrs``, NetCDF-safe."""
+    from planargrasp import __version__
+
     base = {
         "gripper": gripper,
         "confidence": confidence,
         "interval": interval,
         "planargrasp_version": __version__,
     }
-    ds.attrs.update({key: _netcdf_value(v) for key, v in {**base, **(attrs or {})}.items()})
-    return ds
+    return {key: _netcdf_value(v) for key, v in {**base, **(attrs or {})}.items()}
+
+
+@dataclass(frozen=True)
+class MapStack:
+    """Per-center map estimates before they are labelled: what a map dataset is built from.
+
+    `planargrasp.planning.maps.map_estimates` returns one; `to_dataset` gives the labelled
+    `xarray.Dataset` of `probability_maps`. Summaries that need no labels (the integrated
+    score, the attributes) are read here without importing xarray (about 0.5 s at start-up).
+
+    Attributes
+    ----------
+    estimates : list of Estimate
+        One per center, plan shape ``(K, K)`` or ``(K,)``.
+    theta : (K,) array
+        Finger directions (radians).
+    c : (m,) array
+        Center offsets (units of sqrt(lambda1)).
+    centers : (m, 2) array
+        Center points.
+    gripper : str
+        ``"independent"`` or ``"parallel"``.
+    attrs : dict
+        Dataset attributes (before the gripper, interval and version are added).
+    extra : dict
+        More per-center variables (`maps_from_estimates`).
+    ladder : dict or None
+        ``metric="min-friction"``: mu -> ``(m, ...)`` fixed-mu probability maps.
+    """
+
+    estimates: list[Estimate]
+    theta: np.ndarray
+    c: np.ndarray
+    centers: np.ndarray
+    gripper: str
+    attrs: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Sequence[ArrayLike]] | None = None
+    ladder: dict[float, np.ndarray] | None = None
+
+    def integrated(self) -> np.ndarray:
+        """The map mean over the finger directions at each center, NaN cells skipped, ``(m,)``.
+
+        Returns
+        -------
+        (m,) array
+            As `planargrasp.planning.maps.integrated_score` of `to_dataset`.
+        """
+        out = np.empty(len(self.estimates))
+        for i, est in enumerate(self.estimates):
+            p = np.asarray(est.probability, dtype=np.float64)
+            finite = np.isfinite(p)
+            out[i] = p[finite].mean() if finite.any() else np.nan
+        return out
+
+    def dataset_attrs(self) -> dict[str, Any]:
+        """The attributes `to_dataset` gives the dataset (NetCDF-safe).
+
+        Returns
+        -------
+        dict
+            Attribute name -> value.
+        """
+        confidence = float(self.estimates[0].confidence) if self.estimates else 0.95
+        interval = str(self.estimates[0].interval) if self.estimates else "wilson"
+        return _dataset_attrs(self.gripper, confidence, interval, self.attrs)
+
+    def to_dataset(self) -> xr.Dataset:
+        """The labelled maps (`maps_from_estimates`, plus the ladder for min-friction).
+
+        Returns
+        -------
+        xarray.Dataset
+            As `planargrasp.planning.maps.probability_maps`.
+        """
+        ds = maps_from_estimates(
+            self.estimates, theta=self.theta, c=self.c, centers=self.centers,
+            gripper=self.gripper, attrs=self.attrs, extra=self.extra,
+        )  # fmt: skip
+        if self.ladder is not None:
+            from planargrasp.planning._metrics import add_ladder
+
+            ladder = self.ladder
+            ds = add_ladder(ds, lambda m, i: ladder[m][i])
+        return ds

@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 from planargrasp.estimators.result import Estimate
-from planargrasp.planning._metrics import MU_LADDER, add_ladder, metric_setup
+from planargrasp.planning._metrics import MU_LADDER, metric_setup
 from planargrasp.planning.centers import (
     ClassAxis,
     class_axis,
@@ -34,13 +34,14 @@ from planargrasp.uncertainty.noise import ExecutionNoise
 
 if TYPE_CHECKING:  # xarray (with pandas) is imported on first use: about 0.5 s
     import xarray as xr
-from planargrasp.planning.dataset import _describe, _seed_attr, maps_from_estimates
+from planargrasp.planning.dataset import MapStack, _describe, _seed_attr
 
 __all__ = [
     "ESTIMATORS",
     "best_plans",
     "integrated_score",
     "load_maps",
+    "map_estimates",
     "probability_maps",
     "save_maps",
 ]
@@ -137,6 +138,57 @@ def probability_maps(
         ``resolution``, ``n_samples``, ``seed``, ``shape_model``, ``lambda1``, ``lambda2``,
         ``planargrasp_version``.
     """
+    return map_estimates(
+        shapes, c,
+        mu=mu, variance=variance, gripper=gripper, estimator=estimator, resolution=resolution,
+        n_samples=n_samples, n_shapes=n_shapes, rng=rng, confidence=confidence, axis=axis,
+        error_estimate=error_estimate, attrs=attrs, progress=progress, friction=friction,
+        metric=metric, rho=rho, epsilon0=epsilon0, epsilon_norm=epsilon_norm,
+    ).to_dataset()  # fmt: skip
+
+
+def map_estimates(
+    shapes: Any,
+    c: ArrayLike,
+    *,
+    mu: float = 1.0,
+    variance: float = 0.05,
+    gripper: Literal["independent", "parallel"] = "independent",
+    estimator: Literal["grid", "mc"] = "grid",
+    resolution: int | None = None,
+    n_samples: int = 100,
+    n_shapes: int | None = None,
+    rng: np.random.Generator | int | None = None,
+    confidence: float = 0.95,
+    axis: ClassAxis | None = None,
+    error_estimate: bool = True,
+    attrs: dict[str, Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    friction: object = None,
+    metric: str = "closure",
+    rho: float | None = None,
+    epsilon0: float | None = None,
+    epsilon_norm: str = "l1",
+) -> MapStack:
+    """The computation of `probability_maps` before labelling: the same options, a `MapStack`.
+
+    Summaries that need no labels (`MapStack.integrated`, the attributes) are read from it
+    without importing xarray; ``.to_dataset()`` is `probability_maps`'s result.
+
+    Parameters
+    ----------
+    shapes, c, mu, variance, gripper, estimator, resolution, n_samples, n_shapes, rng
+        As `probability_maps`.
+    confidence, axis, error_estimate, attrs, progress, friction, metric, rho, epsilon0
+        As `probability_maps`.
+    epsilon_norm
+        As `probability_maps`.
+
+    Returns
+    -------
+    MapStack
+        The per-center estimates, directions, centers and attributes.
+    """
     if estimator not in ESTIMATORS:
         raise InputError(f"expected one of {ESTIMATORS}, got {estimator!r}", source="estimator")
     noise = ExecutionNoise(variance=variance, gripper=gripper)
@@ -200,17 +252,17 @@ def probability_maps(
         **metric_attrs,
         **(attrs or {}),
     }
-    ds = maps_from_estimates(
-        estimates, theta=theta, c=c, centers=centers, gripper=gripper, attrs=meta, extra=extra
-    )
+    ladder = None
     if metric == "min-friction":  # one fixed-mu map per ladder value, same shapes and seed
         ladder_kw = dict(shapes=shape_model, c=c, variance=variance, gripper=gripper,
                          estimator=estimator, resolution=resolution, n_samples=n_samples,
                          n_shapes=n_shapes, rng=rng, confidence=confidence, axis=axis,
                          error_estimate=False)  # fmt: skip
-        ladder = {m: probability_maps(mu=m, **ladder_kw)["probability"].values for m in MU_LADDER}
-        ds = add_ladder(ds, lambda m, i: ladder[m][i])
-    return ds
+        ladder = {
+            m: np.stack([e.probability for e in map_estimates(mu=m, **ladder_kw).estimates])
+            for m in MU_LADDER
+        }
+    return MapStack(estimates, theta, c, centers, gripper, meta, extra, ladder)
 
 
 def integrated_score(ds: xr.Dataset) -> xr.DataArray:

@@ -333,8 +333,9 @@ def pac_plans(
         search computed, ``uniform_samples`` the `fixed_budget` of the non-adaptive uniform
         allocation to the same ``(epsilon, delta)``.
     """
-    from planargrasp.planning.planner import PlanResult, _finish, _user_centers
-    from planargrasp.planning.where import _where
+    from planargrasp.planning.planner import _finish, _user_centers
+    from planargrasp.planning.result import PlanResult
+    from planargrasp.planning.where import WhereValues
 
     for name, value in (("epsilon", epsilon), ("delta", delta)):
         if not (isinstance(value, float | int) and 0 < value < 1):
@@ -363,10 +364,11 @@ def pac_plans(
         mc_samples=mc_samples, confidence=confidence, rng=rng, n_shapes=_MC_SHAPES,
         pac_lower=[found.lower[center_of[id(p)]] for p in kept], metric=metric,
     )  # fmt: skip
-    where = _where(found.means.max(axis=1), cand, lattice, {**attrs, "method": "pac", "note":
-                   "mean over the shapes each center got in the search"})  # fmt: skip
+    note = "mean over the shapes each center got in the search"
+    where = WhereValues.of(found.means.max(axis=1), cand, lattice,
+                           {**attrs, "method": "pac", "note": note})  # fmt: skip
     return PlanResult(
-        plans=plans, where=where, centers=cand,
+        plans=plans, where_values=where, centers=cand,
         spacing=float(spacing), gripper=noise.gripper, mu=mu, variance=noise.variance,
         resolution=resolution, confidence=confidence, method="pac",
         shape_samples=found.samples,

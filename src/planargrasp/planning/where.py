@@ -2,25 +2,84 @@
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
+from numpy.typing import NDArray
 
-__all__ = ["save_where"]
+if TYPE_CHECKING:  # xarray (with pandas) is imported on first use: about 0.5 s
+    import xarray as xr
+
+__all__ = ["WhereValues", "save_where"]
 
 
-def _where(best, centers, lattice, attrs: dict[str, Any]) -> xr.DataArray:
-    if lattice is None:
+@dataclass(frozen=True, eq=False)
+class WhereValues:
+    """The "where to grasp" values of the candidate centers, before they are labelled.
+
+    `planargrasp.planning.result.PlanResult.where` builds the DataArray from them on first
+    use, so a plan that is only printed does not import xarray.
+
+    Attributes
+    ----------
+    best : (C,) best value reachable from each candidate center.
+    centers : (C, 2) candidate centers (class frame).
+    index : (C, 2) int lattice indices ``(i, j)`` (center ``(i d, j d)``), or None for user
+        centers.
+    spacing : the lattice spacing ``d`` (NaN for user centers).
+    attrs : the DataArray's attributes.
+    """
+
+    best: NDArray[np.float64]
+    centers: NDArray[np.float64]
+    index: NDArray[np.int64] | None
+    spacing: float
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, best, centers, lattice, attrs: dict[str, Any]) -> WhereValues:
+        """From the candidates' values and their `planargrasp.planning.lattice.Lattice`.
+
+        Parameters
+        ----------
+        best : (C,) array
+        centers : (C, 2) array
+        lattice : Lattice or None
+            None for user centers.
+        attrs : dict
+
+        Returns
+        -------
+        WhereValues
+        """
+        index = None if lattice is None else np.asarray(lattice.index)
+        spacing = np.nan if lattice is None else float(lattice.spacing)
+        return cls(np.asarray(best, float), np.asarray(centers, float), index, spacing, attrs)
+
+    def to_dataarray(self) -> xr.DataArray:
+        """The map over ``(y, x)`` (lattice; NaN off the region) or over ``center``.
+
+        Returns
+        -------
+        xarray.DataArray
+        """
+        return _where(self.best, self.centers, self.index, self.spacing, self.attrs)
+
+
+def _where(best, centers, index, spacing, attrs: dict[str, Any]) -> xr.DataArray:
+    import xarray as xr
+
+    if index is None:
         return xr.DataArray(
             best, dims=("center",),
             coords={"x": ("center", centers[:, 0]), "y": ("center", centers[:, 1])},
             name="where", attrs=attrs,
         )  # fmt: skip
-    i, j = lattice.index[:, 0], lattice.index[:, 1]
+    i, j = index[:, 0], index[:, 1]
     grid = np.full((j.max() - j.min() + 1, i.max() - i.min() + 1), np.nan)
     grid[j - j.min(), i - i.min()] = best
-    d = lattice.spacing
+    d = spacing
     return xr.DataArray(
         grid, dims=("y", "x"),
         coords={"y": d * np.arange(j.min(), j.max() + 1), "x": d * np.arange(i.min(), i.max() + 1)},

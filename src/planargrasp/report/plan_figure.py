@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from planargrasp.planning.planner import PlanResult
+    from planargrasp.planning.result import PlanResult
     from planargrasp.shape.classes import AlignedShape
 
 __all__ = ["figure_plans", "plot_plans", "plot_where"]

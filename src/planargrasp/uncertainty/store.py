@@ -25,7 +25,7 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from planargrasp import __version__
+import planargrasp
 from planargrasp.errors import InputError
 from planargrasp.shape.classes import AlignedShape
 from planargrasp.shape.fit import FitReport
@@ -170,7 +170,7 @@ def save_shapes(obj: Stored, path: str | os.PathLike[str] | BinaryIO) -> Path | 
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "kind": kind,
-        "planargrasp_version": __version__,
+        "planargrasp_version": planargrasp.__version__,
         **meta,
         "sha256": {name: _digest(v) for name, v in arrays.items()},
     }
@@ -197,8 +197,9 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         if version > FORMAT_VERSION:
             raise InputError(
                 f"written by planargrasp {meta.get('planargrasp_version', '?')} in format "
-                f"version {version}; this planargrasp ({__version__}) reads versions 1 to "
-                f"{FORMAT_VERSION}: upgrade planargrasp or re-save the file with this version",
+                f"version {version}; this planargrasp ({planargrasp.__version__}) reads "
+                f"versions 1 to {FORMAT_VERSION}: upgrade planargrasp or re-save the file with "
+                "this version",
                 source=str(path),
             )
         arrays = {name: archive[name] for name in archive.files if name != "metadata"}

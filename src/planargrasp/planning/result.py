@@ -1,0 +1,104 @@
+"""What the grasp planner returns: the plans and the result, frozen values (class frame)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planargrasp.planning.frames import ImagePlan
+from planargrasp.planning.where import WhereValues
+
+__all__ = ["GraspPlan", "PlanResult"]
+
+
+@dataclass(frozen=True, eq=False)
+class GraspPlan:
+    """One plan, class frame unless stated.
+
+    Attributes
+    ----------
+    rank : 1 for the best.
+    center : (2,) approach center.
+    theta1, theta2 : finger directions (radians); the parallel jaw has ``theta2 = theta1 + pi``.
+    probability : grid value of the metric (`PlanResult.metric`; by default the probability of
+        force closure), exact over a finite class up to ``discretization_error``; the ranking key.
+    discretization_error : max difference of the map from the map on half as many directions.
+    mc_probability, mc_lower, mc_upper : independent Monte Carlo re-estimate of the metric and
+        its interval (``mc_interval``) at the result's ``confidence``.
+    mc_samples : executed approaches drawn in total for it.
+    contact_point, contact_normal : (M, 2, 2) ``[shape, finger, xy]`` contacts and unit inward
+        normals on every shape, NaN for a miss.
+    images : one `ImagePlan` per target image.
+    pac_lower : PAC search only: the lower confidence bound (level ``1 - delta``) of
+        ``probability``, the mean over the drawn shapes; NaN for a finite class.
+    mc_interval : ``"wilson"``, ``"cluster-t"`` or ``"empirical-bernstein"`` (expected epsilon).
+    ladder, mu_needed : ``metric="min-friction"``: (L,) grid P(force closure) at each
+        `MU_LADDER` value, the smallest with P >= 0.5 (NaN above); else None, NaN.
+    """
+
+    rank: int
+    center: NDArray[np.float64]
+    theta1: float
+    theta2: float
+    probability: float
+    discretization_error: float
+    mc_probability: float
+    mc_lower: float
+    mc_upper: float
+    mc_samples: int
+    contact_point: NDArray[np.float64]
+    contact_normal: NDArray[np.float64]
+    images: tuple[ImagePlan, ...]
+    pac_lower: float = np.nan
+    mc_interval: str = "wilson"
+    ladder: NDArray[np.float64] | None = None
+    mu_needed: float = np.nan
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """What `plan_grasps` returns.
+
+    Attributes
+    ----------
+    plans : the top plans, best first.
+    where_values : the "where to grasp" values before labelling (`WhereValues`).
+    where : (property) "where to grasp" map: best probability reachable from each candidate
+        center, a DataArray over ``(y, x)`` (class frame; NaN off the region) for the default
+        lattice, over ``center`` (with ``x``, ``y`` coordinates) for user centers; built on
+        first use (xarray is not imported for a plan that is only printed).
+    centers : (C, 2) candidate centers.
+    spacing : lattice spacing (NaN for user centers).
+    gripper, mu, variance, resolution, confidence : the settings.
+    method : ``"grid"`` (finite class, exhaustive) or ``"pac"`` (continuous model).
+    shape_samples, uniform_samples : shape-center maps computed by the PAC search (0 for
+        ``"grid"``), and the number the non-adaptive uniform allocation needs at the same
+        ``(epsilon, delta)`` (`planargrasp.planning.pac.fixed_budget` at every center).
+    stopped : whether the PAC search ended by its stopping rule (it does: the rule is bound to
+        hold after finitely many shapes, `planargrasp.planning.pac`).
+    metric : the metric and its parameters (``metric``, ``metric_value``, ``friction``, ``rho``,
+        ``epsilon_norm``, ``epsilon0``, ...; as `probability_maps` records them).
+    """
+
+    plans: tuple[GraspPlan, ...]
+    where_values: WhereValues
+    centers: NDArray[np.float64]
+    spacing: float
+    gripper: str
+    mu: float
+    variance: float
+    resolution: int
+    confidence: float
+    method: str
+    shape_samples: int = 0
+    uniform_samples: int = 0
+    stopped: bool = True
+    metric: dict[str, Any] = field(default_factory=dict)
+
+    @cached_property
+    def where(self) -> Any:  # xarray.DataArray
+        return self.where_values.to_dataarray()
