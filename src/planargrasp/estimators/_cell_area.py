@@ -51,6 +51,22 @@ def _margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
 
 
 @njit(cache=True, inline="always")
+def _margin_sign(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+    """A value with the sign of `_margin` (``>= 0``, ``< 0`` or NaN alike), without its square
+    root and division: the unscaled margin, the tangential limit for coincident contacts."""
+    dx = p2x - p1x
+    dy = p2y - p1y
+    if mu > 1.0:
+        a = (n1x * dx + n1y * dy) - abs(n1y * dx - n1x * dy) / mu
+        b = (-(n2x * dx + n2y * dy)) - abs(n2y * dx - n2x * dy) / mu
+    else:
+        a = mu * (n1x * dx + n1y * dy) - abs(n1y * dx - n1x * dy)
+        b = mu * (-(n2x * dx + n2y * dy)) - abs(n2y * dx - n2x * dy)
+    lo = a if a < b else b
+    return -1.0 if dx * dx + dy * dy == 0.0 else lo
+
+
+@njit(cache=True)
 def _triangle(a, b, c):
     """Area fraction of a triangle where the linear interpolant of its vertex values is >= 0."""
     pa = a >= 0.0
@@ -74,7 +90,7 @@ def _triangle(a, b, c):
     return 1.0 - c * c / ((c - a) * (c - b))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _square(m00, m10, m01, m11):
     """Positive area fraction of a cell from its corner margins (NaN: mean corner indicator)."""
     if not (np.isfinite(m00) and np.isfinite(m10) and np.isfinite(m01) and np.isfinite(m11)):

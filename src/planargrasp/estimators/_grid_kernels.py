@@ -32,6 +32,7 @@ from numba import njit, prange
 from planargrasp.estimators._cell_area import (
     _closes,
     _margin,
+    _margin_sign,
     _segment,
     _square,
 )
@@ -63,38 +64,50 @@ def _nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
 
 
 @njit(cache=True, inline="always")
-def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, scratch, nodes):
+def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes):
     """Closing area fraction of the mixed cell (i, j) of shape ``m``.
 
-    ``scratch``: ((S + 1) * (S + 1),) margins; ``nodes``: (2, S + 1, 4) node contacts.
+    ``codes``: ((S + 1) * (S + 1),) uint8 sign codes; ``nodes``: (2, S + 1, 4) node contacts,
+    whose row side (``nodes[0]``, interval ``i``) the caller has loaded (once per row).
+    Each node pair gets a sign code from `_margin_sign` (no square root, no division): 1 for
+    a margin ``>= 0``, 2 for ``< 0``, 0 for NaN. A sub-cell whose corner codes AND to 1 closes,
+    to 2 does not; only the others (mixed, or NaN) compute the margins at their corners and
+    `_square` (the same arithmetic as the margin grid it replaces: the same areas, bit for bit).
     """
     si = nsub[m, i]
     sj = nsub[m, j]
-    _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
     _nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
     stride = sj + 1
     for a in range(si + 1):
         ax, ay, anx, any_ = nodes[0, a, 0], nodes[0, a, 1], nodes[0, a, 2], nodes[0, a, 3]
         for b in range(sj + 1):
-            scratch[a * stride + b] = _margin(
+            v = _margin_sign(
                 ax, ay, anx, any_, nodes[1, b, 0], nodes[1, b, 1], nodes[1, b, 2], nodes[1, b, 3],
                 mu,
             )  # fmt: skip
+            codes[a * stride + b] = np.uint8(v >= 0.0) | (np.uint8(v < 0.0) << np.uint8(1))
     total = 0.0
     for a in range(si):
         row = a * stride
         for b in range(sj):
-            m00 = scratch[row + b]
-            m01 = scratch[row + b + 1]
-            m10 = scratch[row + stride + b]
-            m11 = scratch[row + stride + b + 1]
-            if m00 >= 0.0 and m10 >= 0.0 and m01 >= 0.0 and m11 >= 0.0:
-                total += 1.0
-            elif m00 < 0.0 and m10 < 0.0 and m01 < 0.0 and m11 < 0.0:
-                continue
-            else:  # mixed or NaN
-                total += _square(m00, m10, m01, m11)
+            c = codes[row + b] & codes[row + b + 1] & codes[row + stride + b]
+            c &= codes[row + stride + b + 1]
+            total += 1.0 if c == 1 else 0.0
+            if c == 0:  # mixed or NaN
+                total += _square(
+                    _node_margin(nodes, a, b, mu), _node_margin(nodes, a + 1, b, mu),
+                    _node_margin(nodes, a, b + 1, mu), _node_margin(nodes, a + 1, b + 1, mu),
+                )  # fmt: skip
     return total / (si * sj)
+
+
+@njit(cache=True, inline="always")
+def _node_margin(nodes, a, b, mu):
+    """`_margin` of row node ``a`` and column node ``b``."""
+    return _margin(
+        nodes[0, a, 0], nodes[0, a, 1], nodes[0, a, 2], nodes[0, a, 3], nodes[1, b, 0],
+        nodes[1, b, 1], nodes[1, b, 2], nodes[1, b, 3], mu,
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
@@ -150,7 +163,7 @@ def edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu):
     return e_any, e_all
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _corners(px, py, nx, ny, i, j, mu):
     """Closing area fraction of cell (i, j) from its four corner margins (indices < K + 1)."""
     return _square(
@@ -171,7 +184,7 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
     k = pt.shape[1]
     rows = r1 - r0 + 1
     s_max = max(1, nsub.max())
-    scratch = np.empty((s_max + 1) * (s_max + 1))
+    codes = np.empty((s_max + 1) * (s_max + 1), dtype=np.uint8)
     nodes = np.empty((2, s_max + 1, 4))
     f = np.zeros((rows, k + 1), dtype=np.uint8)
     # Edge flags of the refined column intervals j >= r0 against block row r (transposed).
@@ -249,13 +262,17 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
                 for j in range(n):
                     mixed[j] = (t0[j] | t1[j] | b0[j] | b1[j]) ^ (t0[j] & t1[j] & b0[j] & b1[j])
             simple_row = nsub[m, i] == 1
+            row_nodes = False  # interval i's nodes in nodes[0], loaded on first use
             for j in range(n):
                 if mixed[j]:
                     jj = i + j
                     if simple_row and nsub[m, jj] == 1:
                         area = _corners(px, py, nx, ny, i, jj, mu)
                     else:
-                        area = _cell(i, jj, m, pt, nr, nsub, start, qp, qn, mu, scratch, nodes)
+                        if not row_nodes:
+                            _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
+                            row_nodes = True
+                        area = _cell(i, jj, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes)
                     cell_row[j] += w * (area - (t0[j] & t1[j] & b0[j] & b1[j]))
 
 
