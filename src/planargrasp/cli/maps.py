@@ -47,7 +47,11 @@ def _prepare(args: argparse.Namespace) -> ShapeInput:
     """Checks before the work, then the shapes (class or model) and the skipped files."""
     check_map_size(args)
     shapes = shapes_from_args(args)
-    compile_notice()
+    plain = args.estimator == "grid" and args.metric == "closure" and args.friction is None
+    if compile_notice() and plain:  # the first run: compile on both cores
+        from planargrasp.estimators._warm import compile_split
+
+        compile_split(args.gripper)
     return shapes
 
 

@@ -281,7 +281,7 @@ def grid_contacts(
         if k not in traced:
             if finest % k == 0:
                 step = finest // k
-                traced[k] = tuple(a[::step] for a in traced[finest])
+                traced[k] = tuple(np.ascontiguousarray(a[::step]) for a in traced[finest])
             else:
                 more = _trace(spline, center, (2 * np.pi / k) * np.arange(k))
                 traced[k] = (more.point, _unit(more.normal), more.s)

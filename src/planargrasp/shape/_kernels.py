@@ -222,8 +222,10 @@ def outermost_hits_from_center(
     n_bins : number of angle bins.
     """
     counts, spans, reach = _span_bins(ctrl, center[0], center[1], n_bins)
-    with _threads_for(theta.shape[0]):
-        return _center_loop(polys, ctrl, counts, spans, reach, center[0], center[1], theta, n_bins)
+    args = (polys, ctrl, counts, spans, reach, center[0], center[1], theta, n_bins)
+    if theta.shape[0] < PARALLEL_MIN_RAYS:  # one thread does it (and compiles 5x faster)
+        return _center_loop_serial(*args)
+    return _center_loop(*args)
 
 
 @njit(cache=True, inline="always")
@@ -260,6 +262,23 @@ def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     pt_out = np.full((r, 2), np.nan)
     tan_out = np.full((r, 2), np.nan)
     for j in prange(r):
+        best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
+        if best > 0.0:
+            lam_out[j] = best
+            s_out[j] = i + t
+            _write_contact(polys, i, t, j, pt_out, tan_out)
+    return lam_out, s_out, pt_out, tan_out
+
+
+@njit(cache=True, error_model="numpy")
+def _center_loop_serial(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
+    """`_center_loop` on one thread, for small batches (no parallel launch to compile or pay)."""
+    r = theta.shape[0]
+    lam_out = np.full(r, np.nan)
+    s_out = np.full(r, np.nan)
+    pt_out = np.full((r, 2), np.nan)
+    tan_out = np.full((r, 2), np.nan)
+    for j in range(r):
         best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
         if best > 0.0:
             lam_out[j] = best
