@@ -13,7 +13,15 @@ from planargrasp.planning.lattice import inside_fraction
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.noise import ExecutionNoise
 
-__all__ = ["Candidate", "angle_distance", "close", "fine_directions", "refine", "suppress"]
+__all__ = [
+    "Candidate",
+    "angle_distance",
+    "close",
+    "fine_directions",
+    "fine_directions_batch",
+    "refine",
+    "suppress",
+]
 
 _NEIGHBOURS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 _PEAKS = 8  # local maxima per neighbour map searched for the candidate's directions
@@ -156,22 +164,70 @@ def fine_directions(
     gm = probability_map(ShapeSet(splines, weights), cand.center, mu=mu, noise=noise,
                          resolution=k, error_estimate=True,
                          **({} if metric is None else metric.kwargs))  # fmt: skip
-    theta = gm.theta
+    found = _pick(cand, gm.theta, gm.probability, resolution, noise.gripper == "parallel")
+    return found, float(gm.discretization_error)
+
+
+def _pick(cand: Candidate, theta: np.ndarray, probability: np.ndarray, resolution: int,
+          parallel: bool) -> Candidate:  # fmt: skip
+    """The best cell of a fine map within two coarse steps of the candidate's directions."""
     window = 2 * (2 * np.pi / resolution) + 1e-9
-    parallel = noise.gripper == "parallel"
     if parallel:
         d = _wrapped(theta - cand.theta[0], np.pi)
-        p = np.where(d <= window, gm.probability, -np.inf)
+        p = np.where(d <= window, probability, -np.inf)
         i = int(np.argmax(p))
         t1 = np.mod(theta[i], np.pi)  # the same jaw as theta1 + pi: theta1 in [0, pi)
         th = np.array([t1, t1 + np.pi])
-        value = float(gm.probability[i])
+        value = float(probability[i])
     else:
         two_pi = 2 * np.pi
         d1 = _wrapped(theta - cand.theta[0], two_pi)
         d2 = _wrapped(theta - cand.theta[1], two_pi)
-        p = np.where((d1[:, None] <= window) & (d2[None, :] <= window), gm.probability, -np.inf)
+        p = np.where((d1[:, None] <= window) & (d2[None, :] <= window), probability, -np.inf)
         i, j = np.unravel_index(int(np.argmax(p)), p.shape)
         th = np.array([theta[i], theta[j]])
-        value = float(gm.probability[i, j])
-    return Candidate(value, cand.center, th), float(gm.discretization_error)
+        value = float(probability[i, j])
+    return Candidate(value, cand.center, th)
+
+
+def fine_directions_batch(
+    cands: list[Candidate],
+    splines: list[ClosedBSpline],
+    weights: np.ndarray,
+    *,
+    resolution: int,
+    factor: int,
+    mu: float,
+    noise: ExecutionNoise,
+    threads: int | None,
+) -> list[tuple[Candidate, float]]:
+    """`fine_directions` of several candidates (closure at ``mu``) on ``threads`` threads.
+
+    The fine maps and their comparison maps on half as many directions come from
+    `planargrasp.estimators.multicenter.center_maps` (the maps of `probability_map`, bit for
+    bit), all candidates' centers at once; the discretization error is `probability_map`'s
+    (the largest difference at the shared directions).
+
+    Returns
+    -------
+    list of (Candidate, float)
+        As `fine_directions`, in the order of ``cands``.
+    """
+    from planargrasp.estimators._grid_maps import _coarse_resolution
+
+    parallel = noise.gripper == "parallel"
+    k = factor * resolution
+    k2 = _coarse_resolution(k, parallel)
+    if not cands or k != 2 * k2:  # tiny grids compare with 2K: the single-center path
+        return [fine_directions(q, splines, weights, resolution=resolution, factor=factor,
+                                mu=mu, noise=noise) for q in cands]  # fmt: skip
+    centers = np.array([c.center for c in cands])
+    kw = dict(mu=mu, noise=noise, peaks=1, keep_maps=True, threads=threads)
+    fine = center_maps(splines, weights, centers, resolution=k, **kw).maps
+    coarse = center_maps(splines, weights, centers, resolution=k2, **kw).maps
+    theta = 2 * np.pi * np.arange(k) / k
+    out = []
+    for cand, f, c in zip(cands, fine, coarse, strict=True):
+        error = float(np.max(np.abs((f[::2] if parallel else f[::2, ::2]) - c)))
+        out.append((_pick(cand, theta, f, resolution, parallel), error))
+    return out

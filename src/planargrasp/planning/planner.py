@@ -37,6 +37,7 @@ from planargrasp.planning._candidates import (
     Candidate,
     close,
     fine_directions,
+    fine_directions_batch,
     refine,
     suppress,
 )
@@ -240,9 +241,12 @@ def plan_grasps(
                         metric=pm)  # fmt: skip
     factor = (4 if parallel else 2) if refine_plans else 1
 
-    def fine(c: Candidate) -> tuple[Candidate, float]:
-        return fine_directions(c, splines, weights, resolution=k, factor=factor, mu=mu,
-                               noise=noise, metric=pm)  # fmt: skip
+    def fine(cands: list[Candidate]) -> list[tuple[Candidate, float]]:
+        if pm.grid is None:  # closure at mu: the candidates' fine maps at once, on threads
+            return fine_directions_batch(cands, splines, weights, resolution=k, factor=factor,
+                                         mu=mu, noise=noise, threads=threads)  # fmt: skip
+        return [fine_directions(c, splines, weights, resolution=k, factor=factor, mu=mu,
+                                noise=noise, metric=pm) for c in cands]  # fmt: skip
 
     # The fine maps (the costliest step) only for the plans kept; refined plans that merged
     # leave room for the next distinct ones, from the refined set, then from the lattice.
@@ -252,7 +256,7 @@ def plan_grasps(
         if len(kept) == top:
             break
         rest = [c for c in source if not any(close(c, q, separation, parallel) for q in kept)]
-        finals += [fine(c) for c in suppress(rest, separation, parallel, top - len(kept))]
+        finals += fine(suppress(rest, separation, parallel, top - len(kept)))
     kept = suppress([c for c, _ in finals], separation, parallel, top)
     errors = {id(c): e for c, e in finals}
     plans = _finish(
