@@ -209,34 +209,50 @@ def center_jaw_map(
                             start.reshape((1, k)), qp, qn, mu, one, raw, cell)  # fmt: skip
 
 
+@njit(cache=True, inline="always")
+def _insert(values, cells, count, v, cell):
+    """Insert ``(v, cell)`` into the descending ``values[:count]`` (after equal values)."""
+    n = values.shape[0]
+    q = count if count < n else n - 1
+    while q > 0 and values[q - 1] < v:
+        if q < n:
+            values[q] = values[q - 1]
+            cells[q] = cells[q - 1]
+        q -= 1
+    values[q] = v
+    cells[q] = cell
+    return count + 1 if count < n else n
+
+
 @njit(cache=True, nogil=True)
-def local_maxima(p, upper):
-    """Flat indices, ascending, of the finite local maxima of a periodic map.
+def local_maxima(p, upper, n):
+    """Flat indices of the ``n`` largest finite local maxima of a periodic map, best first.
 
     A cell is a local maximum when it is ``>=`` each of its periodic neighbours (the 3 x 3
     block of a (K, K) map, the 2 neighbours of a (K,) map). ``upper`` (2-D only): only cells
     with ``j >= i`` count, and cells with ``j < i`` are no neighbours (the lower triangle is the
     same grasps with the fingers swapped). 1-D: only the first half (the jaw at ``theta + pi``
-    is the same grasp).
+    is the same grasp). Ties go to the lower flat index. A cell no higher than the ``n``-th
+    maximum found so far is not examined (it could not enter), so most cells cost one compare.
     """
+    values = np.full(n, -np.inf)
+    cells = np.zeros(n, dtype=np.int64)
+    count = 0
     if p.ndim == 1:
         k = p.shape[0]
-        out = np.empty(k // 2, dtype=np.int64)
-        n = 0
         for i in range(k // 2):
             v = p.flat[i]
-            if np.isfinite(v) and v >= p.flat[(i - 1) % k] and v >= p.flat[(i + 1) % k]:
-                out[n] = i
-                n += 1
-        return out[:n]
+            if not np.isfinite(v) or (count == n and v <= values[n - 1]):
+                continue
+            if v >= p.flat[(i - 1) % k] and v >= p.flat[(i + 1) % k]:
+                count = _insert(values, cells, count, v, i)
+        return cells[:count]
     k = p.shape[0]
     q = p.reshape((k, k))
-    out = np.empty(k * k, dtype=np.int64)
-    n = 0
     for i in range(k):
         for j in range(i if upper else 0, k):
             v = q[i, j]
-            if not np.isfinite(v):
+            if not np.isfinite(v) or (count == n and v <= values[n - 1]):
                 continue
             ok = True
             for di in (-1, 0, 1):
@@ -251,6 +267,5 @@ def local_maxima(p, upper):
                 if not ok:
                     break
             if ok:
-                out[n] = i * k + j
-                n += 1
-    return out[:n]
+                count = _insert(values, cells, count, v, i * k + j)
+    return cells[:count]

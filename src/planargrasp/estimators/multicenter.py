@@ -88,9 +88,7 @@ def _peaks(p: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     jaw: only ``theta1 < pi`` (the jaw at ``theta1 + pi`` is the same grasp). Ties go to the
     lower flat index.
     """
-    flat = local_maxima(np.ascontiguousarray(p), True)
-    order = np.argsort(-p.reshape(-1)[flat], kind="stable")[:n]
-    idx = flat[order]
+    idx = local_maxima(np.ascontiguousarray(p), True, n) if n > 0 else np.zeros(0, np.int64)
     values = np.full(n, -np.inf)
     values[: idx.size] = p.reshape(-1)[idx]
     cells = np.zeros((n, 2), dtype=np.int64)
@@ -175,9 +173,10 @@ def _one_center(packed: _Packed, center, k, parallel, mu, variance, metric=None)
 
 def _finish_map(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
     """The map from the accumulated upper triangle (or jaw line): mirrored, then smoothed."""
-    if not parallel:
-        raw, cell = _mirror(raw), _mirror(cell)
-    p = _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+    if variance > 0:  # the noise-free indicator map is not needed
+        p = _smooth(cell if parallel else _mirror(cell), variance)
+    else:
+        p = np.clip(raw if parallel else _mirror(raw), 0.0, 1.0)
     return p if metric is None else _multi_metrics.finish(p, mu, metric)
 
 
