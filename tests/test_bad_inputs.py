@@ -203,6 +203,38 @@ def test_limits_are_stated(capsys, bottles):
     assert code == 2 and "GiB" in err and "--resolution" in err
 
 
+PLAN_LIMITS = [  # plan: values that would exhaust memory or run for hours, refused up front
+    ("--variance", "1e15", "<= 100"),
+    ("--resolution", "100000", "<= 1440"),
+    ("--n-centers", "100000000", "<= 10000"),
+    ("--mc-samples", "1000000000", "<= 100000"),
+    ("--top", "100000000", "<= 1000"),
+]
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "limit"), PLAN_LIMITS, ids=[o for o, _, _ in PLAN_LIMITS]
+)
+def test_plan_and_batch_limits_are_stated(capsys, bottles, tmp_path, option, value, limit):
+    out = tmp_path / "where.nc"
+    code, _, err = run(capsys, "plan", *bottles, f"{option}={value}", "--out", out)
+    assert code == 2 and option in err and limit in err and not out.exists(), err
+    store = tmp_path / "store"
+    batch = {"--variance": ("1e15", "<= 100"), "--resolution": ("100000", "<= 4096"),
+             "--top": ("5000", "<= 1000")}  # fmt: skip
+    if option in batch:
+        code, _, err = run(capsys, "batch", bottles[0].parent, "--out", store,
+                           f"{option}={batch[option][0]}")  # fmt: skip
+        assert code == 2 and option in err and batch[option][1] in err and not store.exists()
+
+
+def test_batch_refuses_maps_over_the_memory_limit(capsys, bottles, tmp_path):
+    store = tmp_path / "store"
+    code, _, err = run(capsys, "batch", bottles[0].parent, "--out", store, "--resolution",
+                       "4096", "--center", "0,0.5,1")  # fmt: skip
+    assert code == 2 and "GiB" in err and "--resolution" in err and not store.exists()
+
+
 def test_huge_mu_is_a_half_plane_and_json_is_strict(capsys, bottles):
     def best(mu):
         code, out, err = run(capsys, "best", *bottles, "--mu", mu, "--resolution", "32",

@@ -13,7 +13,13 @@ import sys
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
-from planargrasp.cli._common import add_fit_options
+from planargrasp.cli._common import (
+    MAX_CENTER,
+    MAX_MAP_BYTES,
+    MAX_RESOLUTION,
+    MAX_VARIANCE,
+    add_fit_options,
+)
 from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
 from planargrasp.errors import InputError
 
@@ -67,6 +73,15 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         raise InputError(
             "the planner is not available (planargrasp.planning.planner cannot be imported)",
             source="--plan",
+        )
+    k = args.resolution
+    need = 8 * 8 * k * k * len(args.center)  # one independent-finger piece, as `map` counts
+    if "independent" in args.gripper and need > MAX_MAP_BYTES:
+        raise InputError(
+            f"expected maps of at most {MAX_MAP_BYTES / 2**30:.0f} GiB per class, got about "
+            f"{need / 2**30:.1f} GiB ({len(args.center)} centers x {k} x {k} directions); use "
+            "a lower --resolution or fewer centers",
+            source="--resolution",
         )
     classes = None if args.classes == "all" else [c for c in args.classes.split(",") if c]
     settings = batch_settings(
@@ -128,10 +143,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--classes", default="all", help="'all' or comma-separated class names")
     p.add_argument(
         "--center",
-        type=float_list_arg("--center"),
+        type=float_list_arg("--center", bound=MAX_CENTER),
         default=[0.0],
         help="approach centers on each class's principal axis, in units of sqrt(lambda1) "
-        "(comma-separated; 0 = center of mass; + toward the thin end)",
+        f"(comma-separated, each within +-{MAX_CENTER:g}; 0 = center of mass; + toward the "
+        "thin end)",
     )
     p.add_argument(
         "--gripper",
@@ -140,7 +156,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="comma-separated grippers: independent, parallel",
     )
     p.add_argument("--plan", action="store_true", help="also run the planner per class/gripper")
-    p.add_argument("--top", type=int_arg("--top"), default=5, help="plans kept (--plan)")
+    p.add_argument("--top", type=int_arg("--top", maximum=1000), default=5,
+                   help="plans kept (--plan), 1 to 1000")  # fmt: skip
     p.add_argument("--shape-model", choices=("class",), default="class", help="shape distribution")
     p.add_argument(
         "--mu",
@@ -150,15 +167,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--variance",
-        type=float_arg("--variance", minimum=0.0),
+        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
         default=0.05,
-        help="finger-direction noise variance, rad^2",
+        help=f"finger-direction noise variance, rad^2, 0 to {MAX_VARIANCE:g}",
     )
     p.add_argument(
         "--resolution",
-        type=int_arg("--resolution", minimum=8),
+        type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
         default=180,
-        help="finger directions per axis",
+        help=f"finger directions per axis, 8 to {MAX_RESOLUTION}",
     )
     add_metric_options(p)
     p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0, help="run seed")

@@ -39,13 +39,24 @@ import warnings
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, int_arg
-from planargrasp.cli._common import EXIT_STATUS, add_fit_options, load_images_as_class
+from planargrasp.cli._common import (
+    EXIT_STATUS,
+    MAX_VARIANCE,
+    add_fit_options,
+    load_images_as_class,
+)
 from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = ["add_parser", "target_shape"]
+
+# Upper limits of the options (memory and time stay bounded; a larger value is refused).
+MAX_PLAN_RESOLUTION = 1440  # the fine maps: (2 K)**2 floats per kept plan
+MAX_TOP = 1000
+MAX_LATTICE = 10_000  # about 10 ms per center at K = 360 on 20 shapes
+MAX_CHECK_SAMPLES = 100_000  # per shape and plan
 
 SCHEMA_VERSION = 1
 FRAMES = {
@@ -270,15 +281,20 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
     )
     p.add_argument("--mu", type=float_arg("--mu", minimum=0.0, strict=True), default=1.0,
                    help="friction coefficient (default 1)")  # fmt: skip
-    p.add_argument("--variance", type=float_arg("--variance", minimum=0.0), default=0.05,
-                   help="finger-direction noise variance, rad^2 (default 0.05)")  # fmt: skip
-    p.add_argument("--resolution", type=int_arg("--resolution", minimum=8), default=360,
-                   help="finger directions per axis (default 360)")  # fmt: skip
-    p.add_argument("--top", type=int_arg("--top"), default=5, help="plans (default 5)")
-    p.add_argument("--n-centers", type=int_arg("--n-centers"), default=200,
-                   help="least number of lattice centers (default 200)")  # fmt: skip
-    p.add_argument("--mc-samples", type=int_arg("--mc-samples"), default=200,
-                   help="Monte Carlo check: draws per shape and plan (default 200)")  # fmt: skip
+    p.add_argument("--variance", type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
+                   default=0.05, help=f"finger-direction noise variance, rad^2, 0 to "
+                   f"{MAX_VARIANCE:g} (default 0.05; uniform noise long before that)")  # fmt: skip
+    p.add_argument("--resolution", type=int_arg("--resolution", minimum=8,
+                   maximum=MAX_PLAN_RESOLUTION), default=360, help="finger directions per axis, "
+                   f"8 to {MAX_PLAN_RESOLUTION} (default 360; the plans' fine maps have 2 to 4 "
+                   "times as many)")  # fmt: skip
+    p.add_argument("--top", type=int_arg("--top", maximum=MAX_TOP), default=5,
+                   help=f"plans, 1 to {MAX_TOP} (default 5)")  # fmt: skip
+    p.add_argument("--n-centers", type=int_arg("--n-centers", maximum=MAX_LATTICE), default=200,
+                   help=f"least lattice centers, 1 to {MAX_LATTICE} (default 200)")  # fmt: skip
+    p.add_argument("--mc-samples", type=int_arg("--mc-samples", maximum=MAX_CHECK_SAMPLES),
+                   default=200, help="Monte Carlo check: draws per shape and plan, 1 to "
+                   f"{MAX_CHECK_SAMPLES} (default 200)")  # fmt: skip
     p.add_argument(
         "--seed",
         type=int_arg("--seed", minimum=0),

@@ -25,6 +25,7 @@ __all__ = [
 
 _NEIGHBOURS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 _PEAKS = 8  # local maxima per neighbour map searched for the candidate's directions
+_FINE_CHUNK = 8  # fine maps kept at once (8 x 2880**2 floats at the largest resolution)
 
 
 @dataclass(frozen=True)
@@ -221,13 +222,15 @@ def fine_directions_batch(
     if not cands or k != 2 * k2:  # tiny grids compare with 2K: the single-center path
         return [fine_directions(q, splines, weights, resolution=resolution, factor=factor,
                                 mu=mu, noise=noise) for q in cands]  # fmt: skip
-    centers = np.array([c.center for c in cands])
     kw = dict(mu=mu, noise=noise, peaks=1, keep_maps=True, threads=threads)
-    fine = center_maps(splines, weights, centers, resolution=k, **kw).maps
-    coarse = center_maps(splines, weights, centers, resolution=k2, **kw).maps
     theta = 2 * np.pi * np.arange(k) / k
     out = []
-    for cand, f, c in zip(cands, fine, coarse, strict=True):
-        error = float(np.max(np.abs((f[::2] if parallel else f[::2, ::2]) - c)))
-        out.append((_pick(cand, theta, f, resolution, parallel), error))
+    for lo in range(0, len(cands), _FINE_CHUNK):  # memory: _FINE_CHUNK maps at a time
+        chunk = cands[lo : lo + _FINE_CHUNK]
+        centers = np.array([c.center for c in chunk])
+        fine = center_maps(splines, weights, centers, resolution=k, **kw).maps
+        coarse = center_maps(splines, weights, centers, resolution=k2, **kw).maps
+        for cand, f, c in zip(chunk, fine, coarse, strict=True):
+            error = float(np.max(np.abs((f[::2] if parallel else f[::2, ::2]) - c)))
+            out.append((_pick(cand, theta, f, resolution, parallel), error))
     return out
