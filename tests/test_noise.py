@@ -182,3 +182,37 @@ def test_wrapped_normal_cdf_matches_sampled_wrapped_errors(sigma):
 def test_wrapped_normal_cdf_rejects_bad_sigma(sigma):
     with pytest.raises(InputError, match=r"^sigma: expected a finite real number >= 0"):
         wrapped_normal_cdf(0.0, sigma=sigma)
+
+
+@pytest.mark.parametrize("sigma", [1.5, 2.5, 3.1, 3.3, 5.0, 8.0])
+def test_wrapped_cdf_series_agree(monkeypatch, sigma):
+    """The method of images and the Fourier series give the same CDF (both exact)."""
+    from planargrasp.uncertainty import noise
+
+    x = np.linspace(-4.0, 4.0, 1201)
+    monkeypatch.setattr(noise, "_FOURIER_SIGMA", np.inf)
+    images = noise.wrapped_normal_cdf(x, sigma=sigma)
+    monkeypatch.setattr(noise, "_FOURIER_SIGMA", 0.0)
+    fourier = noise.wrapped_normal_cdf(x, sigma=sigma)
+    np.testing.assert_allclose(fourier, images, atol=2e-15)
+
+
+def test_huge_noise_is_uniform_and_cheap():
+    """Any finite variance: a huge one is the uniform angle (no memory for images)."""
+    from planargrasp.estimators.grid import probability_map
+    from planargrasp.shape.analytic import ellipse_points
+    from planargrasp.shape.fit import fit_closed_spline
+    from planargrasp.uncertainty.noise import ExecutionNoise
+    from planargrasp.uncertainty.shapes import ShapeSet
+
+    x = np.linspace(-np.pi, np.pi, 101)
+    np.testing.assert_allclose(wrapped_normal_cdf(x, sigma=3e7), (x + np.pi) / (2 * np.pi),
+                               atol=1e-15)  # fmt: skip
+    shape = ShapeSet([fit_closed_spline(ellipse_points(2.0, 1.0).points, n_ctrl=40)[0]])
+    huge = probability_map(shape, np.zeros(2), mu=0.5, resolution=36,
+                           noise=ExecutionNoise(variance=1e15))  # fmt: skip
+    free = probability_map(shape, np.zeros(2), mu=0.5, resolution=36,
+                           noise=ExecutionNoise(variance=0.0))  # fmt: skip
+    # Uniform noise on both fingers: every plan closes with the map's mean probability.
+    np.testing.assert_allclose(huge.probability, huge.probability.mean(), atol=1e-12)
+    assert huge.probability.mean() == pytest.approx(free.probability.mean(), abs=0.02)

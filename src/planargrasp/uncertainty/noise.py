@@ -148,12 +148,17 @@ class ExecutionNoise:
         return theta1_e, theta2_e, center_e
 
 
+_FOURIER_SIGMA = math.pi  # above it the Fourier series needs <= 3 terms, the images >= 6
+
+
 def wrapped_normal_cdf(x: ArrayLike, *, sigma: float) -> NDArray[np.float64]:
     """CDF of a zero-mean normal angle error wrapped to ``[-pi, pi)``.
 
     ``P(wrap(eps) <= x)`` for ``eps ~ N(0, sigma**2)`` and ``wrap(a) = (a + pi) mod 2 pi - pi``,
     by the method of images: ``sum_k Phi((x + 2 pi k) / sigma) - Phi((2 pi k - pi) / sigma)``,
-    with enough terms ``k`` for double precision.
+    with enough terms ``k`` for double precision; for ``sigma > pi`` by the Fourier series
+    ``(x + pi) / (2 pi) + sum_n exp(-n**2 sigma**2 / 2) sin(n x) / (pi n)`` (terms while
+    ``n sigma <= 9``, so any finite ``sigma`` costs a few terms: a huge one is uniform).
 
     Parameters
     ----------
@@ -176,6 +181,10 @@ def wrapped_normal_cdf(x: ArrayLike, *, sigma: float) -> NDArray[np.float64]:
     inside = np.clip(x, -np.pi, np.pi)
     if sigma == 0:
         cdf = (inside >= 0).astype(np.float64)
+    elif sigma > _FOURIER_SIGMA:  # the Fourier series: a few terms (none for sigma > 9)
+        n = np.arange(1, math.ceil(9.0 / sigma) + 1)
+        weight = np.exp(-0.5 * (n * sigma) ** 2) / (np.pi * n)
+        cdf = (inside + np.pi) / (2 * np.pi) + np.sum(weight * np.sin(inside[..., None] * n), -1)
     else:
         k_max = math.ceil(9 * sigma / (2 * np.pi)) + 1
         k = np.arange(-k_max, k_max + 1)
