@@ -46,13 +46,13 @@ def _center_warnings(stack, shapes: list) -> list[str]:
 def _prepare(args: argparse.Namespace) -> ShapeInput:
     """Checks before the work, then the shapes (class or model) and the skipped files."""
     check_map_size(args)
-    shapes = shapes_from_args(args)
     plain = args.estimator == "grid" and args.metric == "closure" and args.friction is None
-    if compile_notice() and plain:  # the first run: compile on both cores
-        from planargrasp.estimators._warm import compile_split
+    if not (compile_notice() and plain):
+        return shapes_from_args(args)
+    from planargrasp.estimators._warm import compiling_in_parallel
 
-        compile_split(args.gripper)
-    return shapes
+    with compiling_in_parallel(args.gripper):  # the first run: compile on both cores
+        return shapes_from_args(args)
 
 
 def _maps(args: argparse.Namespace, shapes: ShapeInput):

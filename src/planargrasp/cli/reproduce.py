@@ -48,7 +48,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             netcdf=not args.no_netcdf,
             strict_border=args.strict_border,
             on_error="skip" if args.skip_bad else "raise",
-            before_compute=compile_notice,
+            before_compute=_first_run,
         )
     source = args.data if args.data else "built-in synthetic classes"
     for path, reason in results["config"].get("skipped", []):
@@ -66,6 +66,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         mark = "holds" if claim["holds"] else "does not hold"
         print(f"  claim ({claim['id']}) {claim['class']}: {claim['claim']}: {mark}")
     return 0
+
+
+def _first_run() -> None:
+    """Before the maps: on a cold cache, the notice and the kernels compiled on both cores."""
+    if compile_notice():
+        from planargrasp.estimators._warm import compile_split
+
+        compile_split("independent")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
