@@ -123,12 +123,15 @@ def fit_closed_spline(
     h = length / n_ctrl
     penalty = smoothing * (n_pts / n_ctrl) * _PENALTY
     spline = None
+    from planargrasp.shape import _fit_kernels
+
+    pts = np.ascontiguousarray(pts)
     for _ in range(n_iter + 1):
-        bands, rhs = _normal_equations(u / h, pts, n_ctrl)
+        bands, rhs = _fit_kernels.normal_equations(u / h, pts, n_ctrl)
         bands += penalty[:, None]
         coef = _solve_cyclic(bands, rhs, source)
         spline = ClosedBSpline(coef, length)
-        u = _project(spline, pts, u)
+        u = _project_fast(spline, pts, u)
     if spline.area < 0:
         raise InputError(
             "expected a counter-clockwise chain (positive signed area), got a clockwise one",
@@ -208,6 +211,12 @@ def _solve_cyclic(bands: np.ndarray, rhs: np.ndarray, source: str | None) -> np.
             return np.linalg.solve(_dense(bands), rhs)
         except np.linalg.LinAlgError:
             raise _singular(source) from None
+    from planargrasp.shape._fit_kernels import solve_cyclic
+
+    coef, ok = solve_cyclic(bands, rhs)
+    if not ok:
+        raise _singular(source)
+    return coef
     m = n - _BAND
     upper = np.zeros((_BAND + 1, m))
     for d in range(_BAND + 1):
@@ -266,3 +275,9 @@ def _project(spline: ClosedBSpline, pts: np.ndarray, u: np.ndarray, steps: int =
         step = np.where(hess > 0, g / np.where(hess > 0, hess, 1.0), 0.0)
         u = u - np.clip(step, -h, h)
     return np.mod(u, spline.period)
+
+
+def _project_fast(spline: ClosedBSpline, pts: np.ndarray, u: np.ndarray, steps: int = 4) -> np.ndarray:
+    from planargrasp.shape._fit_kernels import project
+
+    return project(spline.polys, np.ascontiguousarray(pts), np.ascontiguousarray(u, dtype=float), spline.period, steps)

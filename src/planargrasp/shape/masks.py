@@ -100,35 +100,45 @@ def clean_mask(
     from scipy import ndimage
 
     mask = _check_mask(mask, source)
-    labels, n_comp = ndimage.label(mask)
+    # Label only the box around every object pixel (nothing outside it is a component), and
+    # find holes as the background components of the object's box that do not reach its edge:
+    # the same components and holes as labelling the whole image and
+    # ``ndimage.binary_fill_holes``, at a fraction of the cost.
+    rows, cols = _nonzero_range(mask.any(axis=1)), _nonzero_range(mask.any(axis=0))
+    box = np.s_[rows[0] : rows[1], cols[0] : cols[1]]
+    labels, n_comp = ndimage.label(mask[box])
     if n_comp > 1:
         sizes = np.bincount(labels.ravel())[1:]
-        keep = labels == 1 + int(np.argmax(sizes))
+        inner = labels == 1 + int(np.argmax(sizes))
         warnings.warn(
             f"{_name(source)}dropped {n_comp - 1} extra component(s) ({mask.sum() - sizes.max()}"
             f" px); kept the largest ({sizes.max()} px)",
             ShapeWarning,
             stacklevel=2,
         )
+        r, c = _nonzero_range(inner.any(axis=1)), _nonzero_range(inner.any(axis=0))
+        inner = inner[r[0] : r[1], c[0] : c[1]]
+        rows, cols = rows[0] + r, cols[0] + c
+        box = np.s_[rows[0] : rows[1], cols[0] : cols[1]]
     else:
-        keep = mask.copy()
-    rows, cols = np.nonzero(keep.any(axis=1))[0], np.nonzero(keep.any(axis=0))[0]
-    box = np.s_[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+        inner = mask[box]
     # Holes: background regions (8-connected) inside the bounding box that do not reach its
     # edge; outside the box, the background is connected to the image border.
-    inner = keep[box]
-    filled = ndimage.binary_fill_holes(inner, structure=np.ones((3, 3), bool))
-    holes = filled & ~inner
-    if holes.any():
-        n_holes = ndimage.label(holes, structure=np.ones((3, 3), bool))[1]
-        keep[box] = filled
+    background, n_bg = ndimage.label(
+        np.pad(~inner, 1, constant_values=True), structure=np.ones((3, 3), bool)
+    )
+    holes = background[1:-1, 1:-1] > 1  # label 1 is the padding's (its corner comes first)
+    keep = np.zeros_like(mask)
+    filled = inner | holes
+    keep[box] = filled
+    if n_bg > 1:
         warnings.warn(
-            f"{_name(source)}filled {n_holes} hole(s) ({holes.sum()} px)",
+            f"{_name(source)}filled {n_bg - 1} hole(s) ({np.count_nonzero(holes)} px)",
             ShapeWarning,
             stacklevel=2,
         )
     n_pixels = int(np.count_nonzero(filled))
-    height, width = int(rows[-1] - rows[0]) + 1, int(cols[-1] - cols[0]) + 1
+    height, width = int(rows[1] - rows[0]), int(cols[1] - cols[0])
     if n_pixels < MIN_PIXELS or min(height, width) < MIN_EXTENT:
         raise InputError(
             f"object too small: {n_pixels} pixels, bounding box {height} x {width}; expected at"
@@ -293,6 +303,12 @@ def blur_mask(
     offset = np.full(2, _MARGIN + reach / 2) - (top, left)
     offset.flags.writeable = False
     return Silhouette(image, offset, mask.shape, source, int(order), info)
+
+
+def _nonzero_range(flags: np.ndarray) -> np.ndarray:
+    """``[first, last + 1]`` of the True entries of a 1-D boolean array (some True), (2,) int."""
+    idx = np.flatnonzero(flags)
+    return np.array([idx[0], idx[-1] + 1])
 
 
 def _check_mask(mask: np.ndarray, source: str | None) -> np.ndarray:

@@ -1,0 +1,188 @@
+"""Numba kernels of the spline fit: normal equations, cyclic-banded solve, closest-point Newton.
+
+Each kernel is one pass over its arrays, single-threaded (``nogil``, no BLAS), so the fit's speed
+depends neither on BLAS threads nor on other processes competing for them. They compute the same
+formulas as the NumPy reference (`tests/test_fit_kernels.py` checks them against it): the
+uniform cubic B-spline weights, ``bands[d, j] = (A^T A)[j, (j + d) % n]``, and Newton steps
+on ``|B(u) - p|^2`` in the power form of each span.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["normal_equations", "project", "solve_cyclic"]
+
+_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+
+@njit(**_OPTS)
+def normal_equations(x: np.ndarray, pts: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bands ``(4, n)`` and right-hand side ``(n, 2)`` of ``A^T A a = A^T P``, ``x`` in knots."""
+    bands = np.zeros((4, n))
+    rhs = np.zeros((n, 2))
+    w = np.empty(4)
+    for p in range(x.shape[0]):
+        i = min(int(x[p]), n - 1)
+        t = x[p] - i
+        s = 1.0 - t
+        t2 = t * t
+        t3 = t2 * t
+        w[0] = s * s * s / 6
+        w[1] = (3 * t3 - 6 * t2 + 4) / 6
+        w[2] = (-3 * t3 + 3 * t2 + 3 * t + 1) / 6
+        w[3] = t3 / 6
+        for a in range(4):
+            col = (i + a) % n
+            rhs[col, 0] += w[a] * pts[p, 0]
+            rhs[col, 1] += w[a] * pts[p, 1]
+            for d in range(4 - a):
+                bands[d, col] += w[a] * w[a + d]
+    return bands, rhs
+
+
+@njit(**_OPTS)
+def _entry(bands: np.ndarray, r: int, c: int) -> float:
+    """``M[r, c]`` of the symmetric cyclic-banded matrix with bands ``(4, n)``."""
+    n = bands.shape[1]
+    ahead = (c - r) % n
+    if ahead <= 3:
+        return bands[ahead, r]
+    if n - ahead <= 3:
+        return bands[n - ahead, c]
+    return 0.0
+
+
+@njit(**_OPTS)
+def solve_cyclic(bands: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Solve the SPD cyclic-banded system ``M a = rhs`` (``n >= 7``); ``ok`` False if singular.
+
+    The first ``m = n - 3`` unknowns form a banded SPD block (bandwidth 3), factored in place by
+    Cholesky (``L L^T``); the last three (every wrap-around coupling involves them) follow from
+    their 3 x 3 Schur complement, also by Cholesky.
+    """
+    n = bands.shape[1]
+    m = n - 3
+    # lo[k, j] = L[j + k, j] of the banded block, k = 0..3.
+    lo = np.zeros((4, m))
+    for j in range(m):
+        diag = bands[0, j]
+        for k in range(1, 4):
+            if j - k >= 0:
+                diag -= lo[k, j - k] * lo[k, j - k]
+        if not diag > 0:
+            return np.zeros((n, 2)), False
+        ljj = np.sqrt(diag)
+        lo[0, j] = ljj
+        for k in range(1, 4):
+            if j + k >= m:
+                break
+            v = bands[k, j]
+            # subtract sum over l < j of L[j+k, l] L[j, l]
+            for q in range(1, 4 - k):
+                if j - q >= 0:
+                    v -= lo[k + q, j - q] * lo[q, j - q]
+            lo[k, j] = v / ljj
+    # Right-hand sides: the 3 border columns M[:m, m:] and the 2 data columns.
+    y = np.zeros((m, 5))
+    for j in range(m):
+        for c in range(3):
+            y[j, c] = _entry(bands, j, m + c)
+        y[j, 3] = rhs[j, 0]
+        y[j, 4] = rhs[j, 1]
+    border = y[:, :3].copy()
+    for j in range(m):  # forward: L y = b
+        for k in range(1, 4):
+            if j - k >= 0:
+                for c in range(5):
+                    y[j, c] -= lo[k, j - k] * y[j - k, c]
+        for c in range(5):
+            y[j, c] /= lo[0, j]
+    for j in range(m - 1, -1, -1):  # backward: L^T y = y
+        for k in range(1, 4):
+            if j + k < m:
+                for c in range(5):
+                    y[j, c] -= lo[k, j] * y[j + k, c]
+        for c in range(5):
+            y[j, c] /= lo[0, j]
+    schur = np.empty((3, 3))
+    b = np.empty((3, 2))
+    for r in range(3):
+        for c in range(3):
+            v = _entry(bands, m + r, m + c)
+            for j in range(m):
+                v -= border[j, r] * y[j, c]
+            schur[r, c] = v
+        for k in range(2):
+            v = rhs[m + r, k]
+            for j in range(m):
+                v -= border[j, r] * y[j, 3 + k]
+            b[r, k] = v
+    # 3 x 3 Cholesky of the (SPD) Schur complement, then the two solves.
+    ls = np.zeros((3, 3))
+    for j in range(3):
+        diag = schur[j, j]
+        for q in range(j):
+            diag -= ls[j, q] * ls[j, q]
+        if not diag > 0:
+            return np.zeros((n, 2)), False
+        ls[j, j] = np.sqrt(diag)
+        for r in range(j + 1, 3):
+            v = schur[r, j]
+            for q in range(j):
+                v -= ls[r, q] * ls[j, q]
+            ls[r, j] = v / ls[j, j]
+    for k in range(2):
+        for r in range(3):
+            v = b[r, k]
+            for q in range(r):
+                v -= ls[r, q] * b[q, k]
+            b[r, k] = v / ls[r, r]
+        for r in range(2, -1, -1):
+            v = b[r, k]
+            for q in range(r + 1, 3):
+                v -= ls[q, r] * b[q, k]
+            b[r, k] = v / ls[r, r]
+    coef = np.empty((n, 2))
+    for j in range(m):
+        for k in range(2):
+            coef[j, k] = y[j, 3 + k] - (y[j, 0] * b[0, k] + y[j, 1] * b[1, k] + y[j, 2] * b[2, k])
+    for r in range(3):
+        coef[m + r, 0] = b[r, 0]
+        coef[m + r, 1] = b[r, 1]
+    return coef, True
+
+
+@njit(**_OPTS)
+def project(
+    polys: np.ndarray, pts: np.ndarray, u: np.ndarray, period: float, steps: int
+) -> np.ndarray:
+    """``steps`` Newton steps per point toward its closest curve point; parameters mod period.
+
+    ``polys`` is the spline's power form ``(n, 4, 2)``; each step is clipped to one knot
+    spacing and skipped where the second derivative of the squared distance is not positive.
+    """
+    n = polys.shape[0]
+    h = period / n
+    out = np.empty_like(u)
+    for p in range(u.shape[0]):
+        up = u[p]
+        px, py = pts[p, 0], pts[p, 1]
+        for _ in range(steps):
+            x = (up % period) / h
+            i = min(int(x), n - 1)
+            t = x - i
+            c = polys[i]
+            rx = c[0, 0] + t * (c[1, 0] + t * (c[2, 0] + t * c[3, 0])) - px
+            ry = c[0, 1] + t * (c[1, 1] + t * (c[2, 1] + t * c[3, 1])) - py
+            d1x = (c[1, 0] + t * (2 * c[2, 0] + 3 * t * c[3, 0])) / h
+            d1y = (c[1, 1] + t * (2 * c[2, 1] + 3 * t * c[3, 1])) / h
+            d2x = (2 * c[2, 0] + 6 * t * c[3, 0]) / (h * h)
+            d2y = (2 * c[2, 1] + 6 * t * c[3, 1]) / (h * h)
+            g = rx * d1x + ry * d1y
+            hess = (d1x * d1x + d1y * d1y) + (rx * d2x + ry * d2y)
+            step = g / hess if hess > 0 else 0.0
+            up -= min(max(step, -h), h)
+        out[p] = up % period
+    return out
