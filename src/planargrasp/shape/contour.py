@@ -15,8 +15,6 @@ from functools import cached_property
 from typing import Literal
 
 import numpy as np
-from skimage import measure
-
 from planargrasp.errors import InputError, ShapeWarning
 from planargrasp.shape.images import MaskInfo, mask_from_file
 from planargrasp.shape.masks import Silhouette, blur_mask, border_sides, clean_mask
@@ -186,8 +184,8 @@ def contour_from_image(
     Returns
     -------
     Contour
-        The closed chain (from :func:`skimage.measure.find_contours`) enclosing the largest area:
-        the outer boundary. Repeated consecutive points removed, counter-clockwise.
+        The closed chain (marching squares: the chains of :func:`skimage.measure.find_contours`,
+        point for point, traced in compiled code) enclosing the largest area: the outer boundary. Repeated consecutive points removed, counter-clockwise.
 
     Warns
     -----
@@ -212,7 +210,9 @@ def contour_from_image(
             f" got {level!r}",
             source="level",
         )
-    chains = [c for c in measure.find_contours(arr, level) if len(c) > 3]
+    from planargrasp.shape._marching import level_chains
+
+    chains = [c for c in level_chains(arr, level) if len(c) > 3]
     closed = [c[:-1] for c in chains if np.array_equal(c[0], c[-1])]
     if not closed:
         raise InputError(

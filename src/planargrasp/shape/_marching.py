@@ -1,0 +1,246 @@
+"""Marching squares in one compiled pass: the chains of ``skimage.measure.find_contours``.
+
+:func:`level_chains` returns, point for point, the chains that
+``skimage.measure.find_contours(image, level)`` returns with its defaults
+(``fully_connected="low"``, ``positive_orientation="low"``, no mask): the same segments per
+2 x 2 cell (a pixel above ``level`` counts as high, NaN cells are skipped, the saddles 6 and 9
+joined around the low pixels) linked in the same order, so each chain starts at the same point
+and runs the same way. scikit-image links the segments in Python, which costs more than the
+rest of the pipeline for an image chain; here the segment ends are integer keys (a grid edge,
+or a pixel where the image is exactly ``level``) and the chains are linked lists of points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["level_chains"]
+
+_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+
+def level_chains(image: np.ndarray, level: float) -> list[np.ndarray]:
+    """Iso-level chains of an image, as ``skimage.measure.find_contours(image, level)``.
+
+    Parameters
+    ----------
+    image : (H, W) array_like of float
+        The image; NaN pixels are missing data.
+    level : float
+        The iso-level.
+
+    Returns
+    -------
+    list of (M, 2) float ndarray
+        (row, col) points of each chain, in scikit-image's order; a closed chain repeats its
+        first point at the end.
+    """
+    arr = np.ascontiguousarray(image, dtype=np.float64)
+    if arr.shape[0] < 2 or arr.shape[1] < 2:
+        return []
+    points, bounds = _chains(arr, float(level))
+    return [points[bounds[k] : bounds[k + 1]] for k in range(len(bounds) - 1)]
+
+
+@njit(**_OPTS)
+def _fraction(from_value: float, to_value: float, level: float) -> float:
+    if to_value == from_value:
+        return 0.0
+    return (level - from_value) / (to_value - from_value)
+
+
+@njit(**_OPTS)
+def _cases(a: np.ndarray, level: float) -> np.ndarray:
+    """Marching-squares case of each 2 x 2 cell ``(H - 1, W - 1)``; 0 where a pixel is NaN."""
+    h, w = a.shape
+    high = np.empty((h, w), np.uint8)  # 1 above the level, 0 at or below, 16 NaN
+    for r in range(h):
+        for c in range(w):
+            v = a[r, c]
+            high[r, c] = 1 if v > level else (16 if np.isnan(v) else 0)
+    cases = np.empty((h - 1, w - 1), np.uint8)
+    for r in range(h - 1):
+        for c in range(w - 1):
+            k = high[r, c] + 2 * high[r, c + 1] + 4 * high[r + 1, c] + 8 * high[r + 1, c + 1]
+            cases[r, c] = k if k < 16 else 0
+    return cases
+
+
+@njit(**_OPTS)
+def _segments(a: np.ndarray, level: float) -> np.ndarray:
+    """Segments ``(S, 4)`` (from row, from col, to row, to col) in scikit-image's order."""
+    cases = _cases(a, level)
+    count = 0
+    for r in range(cases.shape[0]):
+        for c in range(cases.shape[1]):
+            k = cases[r, c]
+            count += 2 if (k == 6 or k == 9) else (0 if (k == 0 or k == 15) else 1)
+    seg = np.empty((count, 4))
+    s = 0
+    for r in range(cases.shape[0]):
+        for c in range(cases.shape[1]):
+            k = cases[r, c]
+            if k == 0 or k == 15:
+                continue
+            ul, ur, ll, lr = a[r, c], a[r, c + 1], a[r + 1, c], a[r + 1, c + 1]
+            # The four edge points: 0 top, 1 bottom, 2 left, 3 right, as (row, col).
+            rf, cf = float(r), float(c)
+            pr = (rf, rf + 1.0, rf + _fraction(ul, ll, level), rf + _fraction(ur, lr, level))
+            pc = (cf + _fraction(ul, ur, level), cf + _fraction(ll, lr, level), cf, cf + 1.0)
+            # (from, to) edge pairs of each case; the saddles give two segments.
+            if k == 1:
+                f0, t0, f1, t1 = 0, 2, -1, -1
+            elif k == 2:
+                f0, t0, f1, t1 = 3, 0, -1, -1
+            elif k == 3:
+                f0, t0, f1, t1 = 3, 2, -1, -1
+            elif k == 4:
+                f0, t0, f1, t1 = 2, 1, -1, -1
+            elif k == 5:
+                f0, t0, f1, t1 = 0, 1, -1, -1
+            elif k == 6:
+                f0, t0, f1, t1 = 3, 0, 2, 1
+            elif k == 7:
+                f0, t0, f1, t1 = 3, 1, -1, -1
+            elif k == 8:
+                f0, t0, f1, t1 = 1, 3, -1, -1
+            elif k == 9:
+                f0, t0, f1, t1 = 0, 2, 1, 3
+            elif k == 10:
+                f0, t0, f1, t1 = 1, 0, -1, -1
+            elif k == 11:
+                f0, t0, f1, t1 = 1, 2, -1, -1
+            elif k == 12:
+                f0, t0, f1, t1 = 2, 3, -1, -1
+            elif k == 13:
+                f0, t0, f1, t1 = 0, 3, -1, -1
+            else:
+                f0, t0, f1, t1 = 2, 0, -1, -1
+            seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3] = pr[f0], pc[f0], pr[t0], pc[t0]
+            s += 1
+            if f1 >= 0:
+                seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3] = pr[f1], pc[f1], pr[t1], pc[t1]
+                s += 1
+    return seg
+
+
+@njit(**_OPTS)
+def _key(row: float, col: float, h: int, w: int) -> int:
+    """Integer key of a segment end: equal keys iff equal points (vertex, or edge by its cell)."""
+    r, c = int(np.floor(row)), int(np.floor(col))
+    if row == r and col == c:
+        return r * w + c
+    if col == c:  # on a vertical grid edge, strictly between rows r and r + 1
+        return h * w + r * w + c
+    return 2 * h * w + r * w + c  # on a horizontal grid edge
+
+
+@njit(**_OPTS)
+def _slot(table: np.ndarray, key: int) -> int:
+    """Slot of ``key`` in an open-addressing table (size a power of 2, -1 free), inserted."""
+    mask = table.shape[0] - 1
+    i = (key * 40503) & mask
+    while table[i] != key:
+        if table[i] < 0:
+            table[i] = key
+            break
+        i = (i + 1) & mask
+    return i
+
+
+@njit(**_OPTS)
+def _chains(a: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
+    """Link the segments into chains as scikit-image's ``_assemble_contours`` does.
+
+    Returns all chain points ``(M, 2)`` and the chain bounds ``(K + 1,)`` into them, chains in
+    order of creation (the first segment of each).
+    """
+    h, w = a.shape
+    seg = _segments(a, level)
+    n_seg = seg.shape[0]
+    # Segment ends as slots of a small open-addressing table of their keys (a table over every
+    # possible key would be touched sparsely: page faults cost more than the linking).
+    size = 1
+    while size < 4 * n_seg:
+        size *= 2
+    table = np.full(size, -1, np.int64)
+    slot_from = np.empty(n_seg, np.int64)
+    slot_to = np.empty(n_seg, np.int64)
+    for s in range(n_seg):
+        slot_from[s] = _slot(table, _key(seg[s, 0], seg[s, 1], h, w))
+        slot_to[s] = _slot(table, _key(seg[s, 2], seg[s, 3], h, w))
+    starts = np.full(size, -1, np.int64)  # slot -> chain that starts there
+    ends = np.full(size, -1, np.int64)  # slot -> chain that ends there
+    node_pt = np.empty((2 * n_seg, 2))
+    node_key = np.empty(2 * n_seg, np.int64)
+    node_next = np.full(2 * n_seg, -1, np.int64)
+    first = np.empty(n_seg, np.int64)
+    last = np.empty(n_seg, np.int64)
+    alive = np.zeros(n_seg, np.bool_)
+    n_nodes = 0
+    n_chains = 0
+    for s in range(n_seg):
+        fr, fc, tr, tc = seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3]
+        if fr == tr and fc == tc:  # degenerate: one vertex exactly at the level
+            continue
+        kf, kt = slot_from[s], slot_to[s]
+        tail = starts[kt]
+        starts[kt] = -1
+        head = ends[kf]
+        ends[kf] = -1
+        if tail >= 0 and head >= 0:
+            if tail == head:  # close the chain
+                node_pt[n_nodes, 0], node_pt[n_nodes, 1], node_key[n_nodes] = tr, tc, kt
+                node_next[last[head]] = n_nodes
+                last[head] = n_nodes
+                n_nodes += 1
+            elif tail > head:  # append tail to head
+                node_next[last[head]] = first[tail]
+                last[head] = last[tail]
+                alive[tail] = False
+                starts[node_key[first[head]]] = head
+                ends[node_key[last[head]]] = head
+            else:  # prepend head to tail
+                node_next[last[head]] = first[tail]
+                first[tail] = first[head]
+                alive[head] = False
+                starts[node_key[first[tail]]] = tail
+                ends[node_key[last[tail]]] = tail
+        elif tail < 0 and head < 0:  # a new chain
+            node_pt[n_nodes, 0], node_pt[n_nodes, 1], node_key[n_nodes] = fr, fc, kf
+            node_pt[n_nodes + 1, 0], node_pt[n_nodes + 1, 1] = tr, tc
+            node_key[n_nodes + 1] = kt
+            node_next[n_nodes] = n_nodes + 1
+            first[n_chains], last[n_chains], alive[n_chains] = n_nodes, n_nodes + 1, True
+            starts[kf] = n_chains
+            ends[kt] = n_chains
+            n_nodes += 2
+            n_chains += 1
+        elif head < 0:  # prepend the from point to tail
+            node_pt[n_nodes, 0], node_pt[n_nodes, 1], node_key[n_nodes] = fr, fc, kf
+            node_next[n_nodes] = first[tail]
+            first[tail] = n_nodes
+            starts[kf] = tail
+            n_nodes += 1
+        else:  # append the to point to head
+            node_pt[n_nodes, 0], node_pt[n_nodes, 1], node_key[n_nodes] = tr, tc, kt
+            node_next[last[head]] = n_nodes
+            last[head] = n_nodes
+            ends[kt] = head
+            n_nodes += 1
+    points = np.empty((n_nodes, 2))
+    bounds = np.zeros(n_chains + 1, np.int64)
+    m = 0
+    k = 0
+    for c in range(n_chains):
+        if not alive[c]:
+            continue
+        node = first[c]
+        while node >= 0:
+            points[m, 0], points[m, 1] = node_pt[node, 0], node_pt[node, 1]
+            m += 1
+            node = node_next[node]
+        k += 1
+        bounds[k] = m
+    return points[:m], bounds[: k + 1]
