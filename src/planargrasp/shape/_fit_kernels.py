@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["normal_equations", "project", "solve_cyclic"]
+__all__ = ["distances", "normal_equations", "power_form", "project", "solve_cyclic"]
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -162,27 +162,67 @@ def project(
 
     ``polys`` is the spline's power form ``(n, 4, 2)``; each step is clipped to one knot
     spacing and skipped where the second derivative of the squared distance is not positive.
+    The loop over points is inside the loop over steps, so that the points' independent steps
+    overlap in the processor (each step of one point waits for the previous one).
     """
     n = polys.shape[0]
     h = period / n
-    out = np.empty_like(u)
-    for p in range(u.shape[0]):
-        up = u[p]
-        px, py = pts[p, 0], pts[p, 1]
-        for _ in range(steps):
-            x = (up % period) / h
+    hh = h * h
+    out = u.copy()
+    for _ in range(steps):
+        for p in range(out.shape[0]):
+            up = out[p]
+            x = (up if 0.0 <= up < period else up % period) / h
             i = min(int(x), n - 1)
             t = x - i
-            c = polys[i]
-            rx = c[0, 0] + t * (c[1, 0] + t * (c[2, 0] + t * c[3, 0])) - px
-            ry = c[0, 1] + t * (c[1, 1] + t * (c[2, 1] + t * c[3, 1])) - py
-            d1x = (c[1, 0] + t * (2 * c[2, 0] + 3 * t * c[3, 0])) / h
-            d1y = (c[1, 1] + t * (2 * c[2, 1] + 3 * t * c[3, 1])) / h
-            d2x = (2 * c[2, 0] + 6 * t * c[3, 0]) / (h * h)
-            d2y = (2 * c[2, 1] + 6 * t * c[3, 1]) / (h * h)
+            c00, c01, c10, c11 = polys[i, 0, 0], polys[i, 0, 1], polys[i, 1, 0], polys[i, 1, 1]
+            c20, c21, c30, c31 = polys[i, 2, 0], polys[i, 2, 1], polys[i, 3, 0], polys[i, 3, 1]
+            rx = c00 + t * (c10 + t * (c20 + t * c30)) - pts[p, 0]
+            ry = c01 + t * (c11 + t * (c21 + t * c31)) - pts[p, 1]
+            d1x = (c10 + t * (2 * c20 + 3 * t * c30)) / h
+            d1y = (c11 + t * (2 * c21 + 3 * t * c31)) / h
+            d2x = (2 * c20 + 6 * t * c30) / hh
+            d2y = (2 * c21 + 6 * t * c31) / hh
             g = rx * d1x + ry * d1y
             hess = (d1x * d1x + d1y * d1y) + (rx * d2x + ry * d2y)
             step = g / hess if hess > 0 else 0.0
-            up -= min(max(step, -h), h)
-        out[p] = up % period
+            out[p] = up - min(max(step, -h), h)
+    for p in range(out.shape[0]):
+        if not 0.0 <= out[p] < period:
+            out[p] = out[p] % period
+    return out
+
+
+@njit(**_OPTS)
+def power_form(coef: np.ndarray) -> np.ndarray:
+    """Power-form span polynomials ``(n, 4, 2)`` of control points ``(n, 2)``.
+
+    The same as ``ClosedBSpline.polys``: ``P_i(t) = [1 t t^2 t^3] M c[i:i+4]`` (indices mod n).
+    """
+    n = coef.shape[0]
+    out = np.empty((n, 4, 2))
+    for i in range(n):
+        i1, i2, i3 = (i + 1) % n, (i + 2) % n, (i + 3) % n
+        for d in range(2):
+            a0, a1, a2, a3 = coef[i, d], coef[i1, d], coef[i2, d], coef[i3, d]
+            out[i, 0, d] = (a0 + 4.0 * a1 + a2) / 6.0
+            out[i, 1, d] = (-3.0 * a0 + 3.0 * a2) / 6.0
+            out[i, 2, d] = (3.0 * a0 - 6.0 * a1 + 3.0 * a2) / 6.0
+            out[i, 3, d] = (-a0 + 3.0 * a1 - 3.0 * a2 + a3) / 6.0
+    return out
+
+
+@njit(**_OPTS)
+def distances(polys: np.ndarray, pts: np.ndarray, u: np.ndarray, period: float) -> np.ndarray:
+    """Distance ``(N,)`` from each point to the curve point at its parameter ``u`` (mod period)."""
+    n = polys.shape[0]
+    h = period / n
+    out = np.empty(u.shape[0])
+    for p in range(u.shape[0]):
+        x = (u[p] % period) / h
+        i = min(int(x), n - 1)
+        t = x - i
+        dx = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
+        dy = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
+        out[p] = np.hypot(dx - pts[p, 0], dy - pts[p, 1])
     return out

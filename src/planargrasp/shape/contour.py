@@ -15,6 +15,7 @@ from functools import cached_property
 from typing import Literal
 
 import numpy as np
+
 from planargrasp.errors import InputError, ShapeWarning
 from planargrasp.shape.images import MaskInfo, mask_from_file
 from planargrasp.shape.masks import Silhouette, blur_mask, border_sides, clean_mask
@@ -185,7 +186,8 @@ def contour_from_image(
     -------
     Contour
         The closed chain (marching squares: the chains of :func:`skimage.measure.find_contours`,
-        point for point, traced in compiled code) enclosing the largest area: the outer boundary. Repeated consecutive points removed, counter-clockwise.
+        point for point, traced in compiled code) enclosing the largest area: the outer
+        boundary. Repeated consecutive points removed, counter-clockwise.
 
     Warns
     -----
