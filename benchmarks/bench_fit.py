@@ -26,8 +26,26 @@ from planargrasp.errors import ShapeWarning
 from planargrasp.grasp.contacts import contacts_from_rays, outermost_hit
 from planargrasp.shape import classes
 from planargrasp.shape.classes import load_class
-from planargrasp.shape.fit import FitReport, _project
+from planargrasp.shape.fit import FitReport
 from planargrasp.shape.spline import ClosedBSpline, _local_basis
+
+
+def _project(spline, pts, u, steps=4):
+    """The previous closest-point Newton steps, in NumPy (part of the baseline)."""
+    h = spline.knot_spacing
+    for _ in range(steps):
+        x = np.mod(u, spline.period) / h
+        i = np.minimum(x.astype(np.intp), spline.n_ctrl - 1)
+        c0, c1, c2, c3 = spline.polys[i].transpose(1, 0, 2)
+        t = (x - i)[:, None]
+        r = c0 + t * (c1 + t * (c2 + t * c3)) - pts
+        d1 = (c1 + t * (2 * c2 + 3 * t * c3)) / h
+        d2 = (2 * c2 + 6 * t * c3) / (h * h)
+        g = np.einsum("nd,nd->n", r, d1)
+        hess = np.einsum("nd,nd->n", d1, d1) + np.einsum("nd,nd->n", r, d2)
+        step = np.where(hess > 0, g / np.where(hess > 0, hess, 1.0), 0.0)
+        u = u - np.clip(step, -h, h)
+    return np.mod(u, spline.period)
 
 
 def _dense_fit(points, *, n_ctrl=None, smoothing=1e-3, n_iter=2, source=None):
