@@ -22,7 +22,7 @@ from planargrasp.shape.classes import n_ctrl_for_contour
 from planargrasp.shape.contour import contour_from_file
 from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.shape.images import read_mask
-from planargrasp.shape.masks import blur_mask, clean_mask
+from planargrasp.shape.masks import binomial_kernel, blur_mask, clean_mask
 from planargrasp.shape.spline import ClosedBSpline, _local_basis
 
 # ---------------------------------------------------------------- references
@@ -237,3 +237,35 @@ def test_clean_mask_hole_count_and_corner_hole():
     m[8, 8] = False  # a second hole
     with pytest.warns(ShapeWarning, match=r"filled 2 hole\(s\) \(4 px\)"):
         np.testing.assert_array_equal(clean_mask(m), _reference_clean(m))
+
+
+# ---------------------------------------------------------------- blur
+
+
+def _reference_blur(box: np.ndarray, kernel: np.ndarray, pad: int) -> np.ndarray:
+    """SciPy's correlate1d along axis 0 then 1 of the padded box, cropped where it is full."""
+    image = np.pad(box.astype(float), pad)
+    reach, start = kernel.size - 1, kernel.size // 2
+    for axis in (0, 1):
+        full = ndimage.correlate1d(image, kernel, axis=axis, mode="constant")
+        n = image.shape[axis] - reach
+        image = full.take(np.arange(start, start + n), axis=axis)
+    return image
+
+
+@pytest.mark.parametrize("order", [0, 1, 2, 5, 16, 22, 39])
+def test_blur_is_bitwise_scipy(order):
+    """Odd and even kernels, exact dyadic ones and cut, renormalized ones (rounding)."""
+    rng = np.random.default_rng(order)
+    box = ndimage.binary_opening(rng.random((37, 52)) < 0.6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ShapeWarning)
+        silhouette = blur_mask(np.pad(box, 3), order=order)
+    kernel = binomial_kernel(order)
+    cut = max(0, int((order - 4 * np.sqrt(order)) // 2))
+    if cut:
+        kernel = kernel[cut:-cut] / kernel[cut:-cut].sum()
+    rows, cols = np.flatnonzero(box.any(axis=1)), np.flatnonzero(box.any(axis=0))
+    tight = box[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    expected = _reference_blur(tight, kernel, 2 + kernel.size - 1)
+    np.testing.assert_array_equal(silhouette.image, expected)

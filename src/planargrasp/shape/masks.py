@@ -278,7 +278,7 @@ def blur_mask(
     moves inward by about ``sigma**2 * curvature / 2`` (``sigma**2 = order / 4`` px**2), so the
     half-level outline encloses about ``pixel count - pi * order / 4`` px**2.
     """
-    from scipy.ndimage import correlate1d
+    from planargrasp.shape._blur import blur_box
 
     mask = _check_mask(mask, source)
     if order is None:
@@ -290,15 +290,11 @@ def blur_mask(
     if cut:
         kernel = kernel[cut:-cut] / kernel[cut:-cut].sum()
     reach = kernel.size - 1
-    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+    rows, cols = _nonzero_range(mask.any(axis=1)), _nonzero_range(mask.any(axis=0))
     top, left = int(rows[0]), int(cols[0])
-    pad = _MARGIN + reach
-    image = np.pad(mask[top : rows[-1] + 1, left : cols[-1] + 1].astype(float), pad)
-    start = kernel.size // 2
-    for axis in (0, 1):
-        n = image.shape[axis] - reach
-        full = correlate1d(image, kernel, axis=axis, mode="constant")
-        image = full.take(np.arange(start, start + n), axis=axis)
+    # The correlation along axis 0, then axis 1, of the box padded by _MARGIN + reach, where the
+    # kernel fully covers it (bitwise scipy.ndimage.correlate1d, mode="constant", and a crop).
+    image = blur_box(mask[top : rows[1], left : cols[1]], kernel, _MARGIN + reach)
     image.flags.writeable = False
     offset = np.full(2, _MARGIN + reach / 2) - (top, left)
     offset.flags.writeable = False
