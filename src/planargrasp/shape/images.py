@@ -141,13 +141,21 @@ def mask_from_file(
     try:
         with Image.open(source) as img:
             img.load()
-            gray, channel = _gray_from_image(img)
+            coded = _coded_gray(img)
+            gray, channel = _gray_from_image(img) if coded is None else (None, "gray")
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError, EOFError) as exc:
         raise InputError(
             f"cannot read image (expected PNG, GIF, BMP, TIFF or JPEG; got a corrupted, truncated"
             f" or non-image file: {exc})",
             source=source,
         ) from None
+    if coded is not None:
+        _check_polarity(polarity)
+        codes, levels, counts = coded
+        split = _split_levels(levels, counts, threshold, source)
+        if split is not None:
+            return _mask_from_split(codes, levels, *split, polarity, source)
+        gray = levels[codes]  # a photo: Otsu's threshold of the gray image
     mask, info = mask_from_gray(gray, threshold=threshold, polarity=polarity, source=source)
     return mask, replace(info, channel=channel)
 
@@ -198,8 +206,7 @@ def mask_from_gray(
     info : MaskInfo
         With ``channel="gray"``.
     """
-    if polarity not in POLARITIES:
-        raise InputError(f"expected one of {POLARITIES}, got {polarity!r}", source="polarity")
+    _check_polarity(polarity)
     gray = np.asarray(gray, dtype=float)
     if gray.ndim != 2 or not np.isfinite(gray).all():
         raise InputError(
@@ -208,8 +215,7 @@ def mask_from_gray(
         )
     lo, hi = float(gray.min()), float(gray.max())
     if threshold is not None:
-        if not _is_finite_number(threshold):
-            raise InputError(f"expected a finite number, got {threshold!r}", source="threshold")
+        _check_threshold(threshold)
         method = "given"
     elif lo == hi:
         raise InputError(f"image is constant (every pixel is {lo:g}); no object", source=source)
@@ -220,6 +226,86 @@ def mask_from_gray(
 
         threshold, method = float(threshold_otsu(gray)), "otsu"
     above = gray > threshold
+    return _mask_from_above(above, float(threshold), method, (lo, hi), polarity, source, 3)
+
+
+def _check_polarity(polarity: str) -> None:
+    if polarity not in POLARITIES:
+        raise InputError(f"expected one of {POLARITIES}, got {polarity!r}", source="polarity")
+
+
+def _check_threshold(threshold: object) -> None:
+    if not _is_finite_number(threshold):
+        raise InputError(f"expected a finite number, got {threshold!r}", source="threshold")
+
+
+def _coded_gray(img: Image.Image) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """8-bit gray or opaque palette image as codes ``(H, W)`` uint8, their gray levels ``(256,)``
+    and how often each code occurs ``(256,)``; None for any other image.
+
+    Masks and silhouettes are such images: reading them through their codes replaces passes
+    over a float image by passes over 256 levels (the same gray values as `_gray_from_image`).
+    """
+    if img.mode == "P" and "transparency" not in img.info:
+        palette = np.asarray(img.getpalette("RGB"), dtype=float).reshape(-1, 3)
+        levels = np.zeros(256)
+        levels[: len(palette)] = palette @ _LUMA
+    elif img.mode == "L":
+        levels = np.arange(256.0)
+    else:
+        return None
+    from planargrasp.shape._mask_kernels import code_counts
+
+    codes = np.asarray(img)
+    return codes, levels, code_counts(codes)
+
+
+def _split_levels(
+    levels: np.ndarray, counts: np.ndarray, threshold: float | None, source: str | None
+) -> tuple[float, str, tuple[float, float]] | None:
+    """Threshold, method and gray range of a coded image; None where Otsu's threshold applies."""
+    used = levels[counts > 0]
+    lo, hi = float(used.min()), float(used.max())
+    if threshold is not None:
+        _check_threshold(threshold)
+        return float(threshold), "given", (lo, hi)
+    if lo == hi:
+        raise InputError(f"image is constant (every pixel is {lo:g}); no object", source=source)
+    if np.all((used == lo) | (used == hi)):
+        return (lo + hi) / 2, "two-level", (lo, hi)
+    return None
+
+
+def _mask_from_split(
+    codes: np.ndarray,
+    levels: np.ndarray,
+    threshold: float,
+    method: str,
+    gray_range: tuple[float, float],
+    polarity: str,
+    source: str | None,
+) -> tuple[np.ndarray, MaskInfo]:
+    """`_mask_from_above` of a coded image, the comparison done once per level."""
+    from planargrasp.shape._mask_kernels import lookup
+
+    above = lookup(levels > threshold, codes)
+    return _mask_from_above(above, threshold, method, gray_range, polarity, source, 4)
+
+
+def _mask_from_above(
+    above: np.ndarray,
+    threshold: float,
+    method: str,
+    gray_range: tuple[float, float],
+    polarity: str,
+    source: str | None,
+    stacklevel: int,
+) -> tuple[np.ndarray, MaskInfo]:
+    """Object mask and `MaskInfo` from the pixels above the threshold (polarity applied).
+
+    ``stacklevel`` of the inversion warning: the public function's caller.
+    """
+    lo, hi = gray_range
     n = int(np.count_nonzero(above))
     if n == 0 or n == above.size:
         side = "no pixel is" if n == 0 else "every pixel is"
@@ -240,26 +326,26 @@ def mask_from_gray(
                 f" border pixels are above threshold {threshold:g}): inverted; pass"
                 " polarity='bright' (CLI: --polarity bright) to keep the bright part",
                 ShapeWarning,
-                stacklevel=2,
+                stacklevel=stacklevel,
             )
     mask = ~above if polarity == "dark" else above
     info = MaskInfo(
         polarity=polarity,
         polarity_from=polarity_from,
-        threshold=float(threshold),
+        threshold=threshold,
         method=method,
         channel="gray",
         gray_range=(lo, hi),
-        image_shape=(int(gray.shape[0]), int(gray.shape[1])),
+        image_shape=(int(above.shape[0]), int(above.shape[1])),
     )
     return mask, info
 
 
 def _gray_from_image(img: Image.Image) -> tuple[np.ndarray, Literal["gray", "alpha"]]:
-    """Gray float image of a loaded Pillow image and its channel (alpha as in `mask_from_file`)."""
-    if img.mode == "P" and "transparency" not in img.info:
-        palette = np.asarray(img.getpalette("RGB"), dtype=float).reshape(-1, 3)
-        return (palette @ _LUMA)[np.asarray(img)], "gray"
+    """Gray float image of a loaded Pillow image and its channel (alpha as in `mask_from_file`).
+
+    Opaque palette and 8-bit gray images are read by `_coded_gray` instead.
+    """
     if img.mode == "P":
         img = img.convert("RGBA")
     elif img.mode not in _NATIVE_MODES and not img.mode.startswith("I;"):

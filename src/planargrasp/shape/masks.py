@@ -278,7 +278,7 @@ def blur_mask(
     moves inward by about ``sigma**2 * curvature / 2`` (``sigma**2 = order / 4`` px**2), so the
     half-level outline encloses about ``pixel count - pi * order / 4`` px**2.
     """
-    from planargrasp.shape._blur import blur_box
+    from planargrasp.shape._mask_kernels import blur_box
 
     mask = _check_mask(mask, source)
     if order is None:

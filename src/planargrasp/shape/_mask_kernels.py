@@ -1,7 +1,8 @@
-"""Separable blur of a cropped mask in one compiled pass, bit for bit SciPy's ``correlate1d``.
+"""Compiled passes over images and masks: code histograms and lookups, the separable blur.
 
-:func:`blur_box` pads a boolean box with background and correlates it with a kernel along axis 0,
-then along axis 1, keeping the part the kernel fully covers: what
+:func:`code_counts` and :func:`lookup` read 8-bit coded images (palette or gray) through their
+256 codes. :func:`blur_box` pads a boolean box with background and correlates it with a kernel
+along axis 0, then along axis 1, keeping the part the kernel fully covers: what
 ``scipy.ndimage.correlate1d(..., mode="constant")`` along axis 0 then axis 1 and a crop give. Each
 output value is computed with SciPy's operations in SciPy's order (for an odd-length symmetric
 kernel the centre tap first, then each pair of mirrored taps summed before weighting; otherwise
@@ -14,10 +15,45 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["blur_box"]
+__all__ = ["blur_box", "code_counts", "lookup"]
+
+_OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(**_OPTS)
+def code_counts(codes: np.ndarray) -> np.ndarray:
+    """How often each value 0..255 occurs in a 2-D uint8 array, ``(256,)`` int64.
+
+    Counted by runs of equal values (silhouettes are long runs), not one increment per pixel
+    of a table entry that the next pixel increments again.
+    """
+    counts = np.zeros(256, np.int64)
+    for i in range(codes.shape[0]):
+        prev = codes[i, 0]
+        run = 0
+        for j in range(codes.shape[1]):
+            v = codes[i, j]
+            if v == prev:
+                run += 1
+            else:
+                counts[prev] += run
+                prev = v
+                run = 1
+        counts[prev] += run
+    return counts
+
+
+@njit(**_OPTS)
+def lookup(table: np.ndarray, codes: np.ndarray) -> np.ndarray:
+    """``table[codes]`` for a ``(256,)`` bool table and a 2-D uint8 array of codes."""
+    out = np.empty(codes.shape, np.bool_)
+    for i in range(codes.shape[0]):
+        for j in range(codes.shape[1]):
+            out[i, j] = table[codes[i, j]]
+    return out
+
+
+@njit(**_OPTS)
 def blur_box(box: np.ndarray, kernel: np.ndarray, pad: int) -> np.ndarray:
     """Correlate ``box`` padded by ``pad`` zeros with ``kernel`` along both axes, valid part.
 
