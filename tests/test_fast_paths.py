@@ -12,6 +12,7 @@ import warnings
 
 import numpy as np
 import pytest
+from PIL import Image
 from scipy import ndimage
 from skimage import measure
 
@@ -21,7 +22,7 @@ from planargrasp.shape._marching import level_chains
 from planargrasp.shape.classes import n_ctrl_for_contour
 from planargrasp.shape.contour import contour_from_file
 from planargrasp.shape.fit import fit_closed_spline
-from planargrasp.shape.images import read_mask
+from planargrasp.shape.images import mask_from_file, mask_from_gray, read_mask
 from planargrasp.shape.masks import binomial_kernel, blur_mask, clean_mask
 from planargrasp.shape.spline import ClosedBSpline, _local_basis
 
@@ -269,3 +270,53 @@ def test_blur_is_bitwise_scipy(order):
     tight = box[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
     expected = _reference_blur(tight, kernel, 2 + kernel.size - 1)
     np.testing.assert_array_equal(silhouette.image, expected)
+
+
+# ---------------------------------------------------------------- reading coded images
+
+
+def _reference_read(path, **options):
+    """The float path: the palette's (or pixels') luma as a float image, then `mask_from_gray`."""
+    with Image.open(path) as img:
+        if img.mode == "P":
+            palette = np.asarray(img.getpalette("RGB"), dtype=float).reshape(-1, 3)
+            gray = (palette @ np.array([0.299, 0.587, 0.114]))[np.asarray(img)]
+        else:
+            gray = np.asarray(img, dtype=float)
+    return mask_from_gray(gray, source=str(path), **options)
+
+
+@pytest.mark.parametrize("kind", ["P-mask", "P-photo", "L-mask", "L-photo", "L-dark"])
+@pytest.mark.parametrize("options", [{}, {"threshold": 100.0}, {"polarity": "dark"}])
+def test_coded_read_equals_float_path(tmp_path, kind, options):
+    rng = np.random.default_rng(4)
+    obj = np.zeros((30, 40), bool)
+    obj[8:22, 10:31] = True
+    if kind.endswith("photo"):  # shaded, noisy: Otsu's threshold
+        values = np.where(obj, 200, 60) + rng.integers(-40, 40, obj.shape)
+    else:
+        values = np.where(obj, 255, 0) if kind != "L-dark" else np.where(obj, 0, 255)
+    img = Image.fromarray(values.clip(0, 255).astype(np.uint8))
+    if kind.startswith("P"):
+        img = img.convert("P", palette=Image.Palette.ADAPTIVE, colors=64)
+    path = tmp_path / f"{kind}.png"
+    img.save(path)
+    with warnings.catch_warnings(record=True) as got_warnings:
+        warnings.simplefilter("always")
+        mask, info = mask_from_file(path, **options)
+    with warnings.catch_warnings(record=True) as ref_warnings:
+        warnings.simplefilter("always")
+        ref_mask, ref_info = _reference_read(path, **options)
+    np.testing.assert_array_equal(mask, ref_mask)
+    assert info == ref_info
+    assert [str(w.message) for w in got_warnings] == [str(w.message) for w in ref_warnings]
+
+
+def test_coded_read_of_mpeg7_equals_float_path(mpeg7_dir):
+    for name in ("key-1", "rat-09", "Bone-1", "device9-3"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ShapeWarning)
+            mask, info = mask_from_file(mpeg7_dir / f"{name}.png")
+            ref_mask, ref_info = _reference_read(mpeg7_dir / f"{name}.png")
+        np.testing.assert_array_equal(mask, ref_mask)
+        assert info == ref_info
