@@ -1,13 +1,15 @@
-"""Compiled passes over images and masks: code histograms and lookups, the separable blur.
+"""Compiled passes over images and masks: code histograms and lookups, components, the blur.
 
 :func:`code_counts` and :func:`lookup` read 8-bit coded images (palette or gray) through their
-256 codes. :func:`blur_box` pads a boolean box with background and correlates it with a kernel
-along axis 0, then along axis 1, keeping the part the kernel fully covers: what
-``scipy.ndimage.correlate1d(..., mode="constant")`` along axis 0 then axis 1 and a crop give. Each
-output value is computed with SciPy's operations in SciPy's order (for an odd-length symmetric
-kernel the centre tap first, then each pair of mirrored taps summed before weighting; otherwise
-the last tap first, then the others in order), so the result is bitwise SciPy's, with the loop
-over the contiguous axis innermost.
+256 codes. :func:`clean_box` keeps the largest 4-connected component of a mask and fills its
+8-connected holes, by union-find over the runs of each row (the components and holes of
+``ndimage.label`` and ``ndimage.binary_fill_holes``). :func:`blur_box` pads a boolean box with
+background and correlates it with a kernel along axis 0, then along axis 1, keeping the part the
+kernel fully covers: what ``scipy.ndimage.correlate1d(..., mode="constant")`` along axis 0 then
+axis 1 and a crop give. Each output value is computed with SciPy's operations in SciPy's order
+(for an odd-length symmetric kernel the centre tap first, then each pair of mirrored taps summed
+before weighting; otherwise the last tap first, then the others in order), so the result is
+bitwise SciPy's, with the loop over the contiguous axis innermost.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["blur_box", "code_counts", "lookup"]
+__all__ = ["blur_box", "clean_box", "code_counts", "lookup"]
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
@@ -127,3 +129,122 @@ def blur_box(box: np.ndarray, kernel: np.ndarray, pad: int) -> np.ndarray:
                 for j in range(n1):
                     out[j] += src[j + c + jj] * wk
     return second
+
+
+@njit(**_OPTS)
+def _row_runs(mask: np.ndarray, value: bool) -> np.ndarray:
+    """Runs ``(R, 3)`` (row, start, stop) of ``value`` in each row, in raster order."""
+    h, w = mask.shape
+    n = 0
+    for i in range(h):
+        inside = False
+        for j in range(w):
+            v = mask[i, j] == value
+            if v and not inside:
+                n += 1
+            inside = v
+    runs = np.empty((n, 3), np.int64)
+    k = 0
+    for i in range(h):
+        j = 0
+        while j < w:
+            if mask[i, j] == value:
+                start = j
+                while j < w and mask[i, j] == value:
+                    j += 1
+                runs[k, 0], runs[k, 1], runs[k, 2] = i, start, j
+                k += 1
+            else:
+                j += 1
+    return runs
+
+
+@njit(**_OPTS)
+def _root(parent: np.ndarray, k: int) -> int:
+    while parent[k] != k:
+        parent[k] = parent[parent[k]]
+        k = parent[k]
+    return k
+
+
+@njit(**_OPTS)
+def _components(runs: np.ndarray, h: int, eight: bool) -> tuple[np.ndarray, int]:
+    """Component of each run ``(R,)``, numbered in raster order of first pixels, and their count.
+
+    Runs of consecutive rows connect when their columns overlap (4-connectivity) or overlap or
+    touch at a corner (8-connectivity, ``eight``).
+    """
+    n = runs.shape[0]
+    parent = np.arange(n)
+    first = np.zeros(h + 1, np.int64)  # runs of row i: first[i] .. first[i + 1]
+    for k in range(n):
+        first[runs[k, 0] + 1] += 1
+    for i in range(h):
+        first[i + 1] += first[i]
+    slack = 1 if eight else 0
+    for i in range(1, h):
+        p, q = first[i - 1], first[i]
+        while p < first[i] and q < first[i + 1]:
+            if runs[p, 1] < runs[q, 2] + slack and runs[q, 1] < runs[p, 2] + slack:
+                a, b = _root(parent, p), _root(parent, q)
+                if a != b:  # the earlier run stays the root
+                    parent[max(a, b)] = min(a, b)
+            if runs[p, 2] < runs[q, 2]:
+                p += 1
+            elif runs[q, 2] < runs[p, 2]:
+                q += 1
+            else:
+                p += 1
+                q += 1
+    comp = np.empty(n, np.int64)
+    count = 0
+    for k in range(n):
+        r = _root(parent, k)
+        if r == k:
+            comp[k] = count
+            count += 1
+        else:
+            comp[k] = comp[r]
+    return comp, count
+
+
+@njit(**_OPTS)
+def clean_box(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Largest 4-connected component of ``box`` (the first in raster order on ties), holes filled.
+
+    Returns the filled component cropped to its bounding box, and ``(9,)`` int64 figures:
+    ``top, bottom, left, right`` of that box in ``box`` (stops exclusive), the number of
+    components, the pixels of the kept one and of all, the number of holes (8-connected
+    background regions that do not reach the crop's edge) and their pixels.
+    """
+    runs = _row_runs(box, True)
+    comp, n_comp = _components(runs, box.shape[0], False)
+    sizes = np.zeros(n_comp, np.int64)
+    for k in range(runs.shape[0]):
+        sizes[comp[k]] += runs[k, 2] - runs[k, 1]
+    best = np.argmax(sizes)
+    top, bottom, left, right = box.shape[0], 0, box.shape[1], 0
+    for k in range(runs.shape[0]):
+        if comp[k] == best:
+            top, bottom = min(top, runs[k, 0]), max(bottom, runs[k, 0] + 1)
+            left, right = min(left, runs[k, 1]), max(right, runs[k, 2])
+    inner = np.zeros((bottom - top, right - left), np.bool_)
+    for k in range(runs.shape[0]):
+        if comp[k] == best:
+            inner[runs[k, 0] - top, runs[k, 1] - left : runs[k, 2] - left] = True
+    h, w = inner.shape
+    gaps = _row_runs(inner, False)
+    gap_comp, n_gap = _components(gaps, h, True)
+    outside = np.zeros(n_gap, np.bool_)
+    for k in range(gaps.shape[0]):
+        if gaps[k, 0] == 0 or gaps[k, 0] == h - 1 or gaps[k, 1] == 0 or gaps[k, 2] == w:
+            outside[gap_comp[k]] = True
+    hole_px = 0
+    for k in range(gaps.shape[0]):
+        if not outside[gap_comp[k]]:
+            inner[gaps[k, 0], gaps[k, 1] : gaps[k, 2]] = True
+            hole_px += gaps[k, 2] - gaps[k, 1]
+    figures = np.array(
+        [top, bottom, left, right, n_comp, sizes[best], sizes.sum(), n_gap - outside.sum(), hole_px]
+    )
+    return inner, figures

@@ -97,47 +97,34 @@ def clean_mask(
         object too small (fewer than ``MIN_PIXELS`` pixels or a bounding box under
         ``MIN_EXTENT`` pixels).
     """
-    from scipy import ndimage
+    from planargrasp.shape._mask_kernels import clean_box
 
     mask = _check_mask(mask, source)
-    # Label only the box around every object pixel (nothing outside it is a component), and
-    # find holes as the background components of the object's box that do not reach its edge:
-    # the same components and holes as labelling the whole image and
-    # ``ndimage.binary_fill_holes``, at a fraction of the cost.
+    # Components and holes of the box around every object pixel (nothing outside it is a
+    # component), by union-find over row runs: the components of ``ndimage.label`` and the
+    # holes of ``ndimage.binary_fill_holes`` (8-connected background regions inside the kept
+    # component's bounding box that do not reach its edge; outside the box, the background is
+    # connected to the image border).
     rows, cols = _nonzero_range(mask.any(axis=1)), _nonzero_range(mask.any(axis=0))
-    box = np.s_[rows[0] : rows[1], cols[0] : cols[1]]
-    labels, n_comp = ndimage.label(mask[box])
+    filled, figures = clean_box(mask[rows[0] : rows[1], cols[0] : cols[1]])
+    top, bottom, left, right, n_comp, kept, total, n_holes, hole_px = (int(v) for v in figures)
     if n_comp > 1:
-        sizes = np.bincount(labels.ravel())[1:]
-        inner = labels == 1 + int(np.argmax(sizes))
         warnings.warn(
-            f"{_name(source)}dropped {n_comp - 1} extra component(s) ({mask.sum() - sizes.max()}"
-            f" px); kept the largest ({sizes.max()} px)",
+            f"{_name(source)}dropped {n_comp - 1} extra component(s) ({total - kept}"
+            f" px); kept the largest ({kept} px)",
             ShapeWarning,
             stacklevel=2,
         )
-        r, c = _nonzero_range(inner.any(axis=1)), _nonzero_range(inner.any(axis=0))
-        inner = inner[r[0] : r[1], c[0] : c[1]]
-        rows, cols = rows[0] + r, cols[0] + c
-        box = np.s_[rows[0] : rows[1], cols[0] : cols[1]]
-    else:
-        inner = mask[box]
-    # Holes: background regions (8-connected) inside the bounding box that do not reach its
-    # edge; outside the box, the background is connected to the image border.
-    background, n_bg = ndimage.label(
-        np.pad(~inner, 1, constant_values=True), structure=np.ones((3, 3), bool)
-    )
-    holes = background[1:-1, 1:-1] > 1  # label 1 is the padding's (its corner comes first)
+    if n_holes:
+        warnings.warn(
+            f"{_name(source)}filled {n_holes} hole(s) ({hole_px} px)",
+            ShapeWarning,
+            stacklevel=2,
+        )
+    rows, cols = rows[0] + np.array([top, bottom]), cols[0] + np.array([left, right])
     keep = np.zeros_like(mask)
-    filled = inner | holes
-    keep[box] = filled
-    if n_bg > 1:
-        warnings.warn(
-            f"{_name(source)}filled {n_bg - 1} hole(s) ({np.count_nonzero(holes)} px)",
-            ShapeWarning,
-            stacklevel=2,
-        )
-    n_pixels = int(np.count_nonzero(filled))
+    keep[rows[0] : rows[1], cols[0] : cols[1]] = filled
+    n_pixels = kept + hole_px
     height, width = int(rows[1] - rows[0]), int(cols[1] - cols[0])
     if n_pixels < MIN_PIXELS or min(height, width) < MIN_EXTENT:
         raise InputError(
