@@ -260,10 +260,10 @@ def class_files(directory: str | os.PathLike[str], name: str) -> list[Path]:
         raise InputError(
             f"expected a folder of images, got {folder!s} (not a folder)", source="data"
         )
-    pattern = re.compile(rf"^{re.escape(name)}-(\d+)$", re.IGNORECASE)
-    files = [
-        p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and pattern.match(p.stem)
-    ]
+    suffixes = "|".join(re.escape(suffix) for suffix in IMAGE_SUFFIXES)
+    pattern = re.compile(rf"{re.escape(name)}-(\d+)({suffixes})\Z", re.IGNORECASE)
+    with os.scandir(folder) as entries:  # one match per name; a Path only for the class's files
+        files = [folder / entry.name for entry in entries if pattern.match(entry.name)]
     if not files:
         found = sorted({p.stem.rsplit("-", 1)[0] for p in folder.iterdir() if "-" in p.stem})
         raise InputError(

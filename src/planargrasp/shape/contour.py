@@ -92,7 +92,7 @@ class Contour:
     @cached_property
     def centroid(self) -> np.ndarray:
         """(2,) centroid of the enclosed polygon."""
-        p, q = self.points, np.roll(self.points, -1, axis=0)
+        p, q = self.points, _shifted(self.points, 1)
         cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
         c = ((p + q) * cross[:, None]).sum(axis=0) / (6 * self.area)
         c.flags.writeable = False
@@ -100,7 +100,7 @@ class Contour:
 
     @cached_property
     def _edge_lengths(self) -> np.ndarray:
-        return np.linalg.norm(np.roll(self.points, -1, axis=0) - self.points, axis=1)
+        return np.linalg.norm(_shifted(self.points, 1) - self.points, axis=1)
 
 
 def points_from_image_coords(
@@ -234,10 +234,10 @@ def contour_from_image(
             stacklevel=2,
         )
     rc = closed[best] - offset
-    rc = rc[np.linalg.norm(rc - np.roll(rc, 1, axis=0), axis=1) > 1e-9]
+    rc = rc[np.linalg.norm(rc - _shifted(rc, -1), axis=1) > 1e-9]
     points = points_from_image_coords(rc, image_shape=shape, pixel_size=pixel_size)
     if _signed_area(points) < 0:
-        points = np.roll(points[::-1], 1, axis=0)
+        points = _shifted(points[::-1], -1)
     return Contour(points, source=source, info=info)
 
 
@@ -286,7 +286,13 @@ def contour_from_file(
 def _signed_area(p: np.ndarray) -> float:
     """Shoelace signed area of a closed polygon ``(N, 2)``; positive when counter-clockwise."""
     x, y = p[:, 0], p[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x, _shifted(y, 1)) - np.dot(_shifted(x, 1), y))
+
+
+def _shifted(a: np.ndarray, k: int) -> np.ndarray:
+    """``np.roll(a, -k, axis=0)`` without its overhead: element ``i`` is ``a[(i + k) % len(a)]``."""
+    k %= len(a)
+    return np.concatenate((a[k:], a[:k]))
 
 
 def _check_positive(value: float, name: str) -> None:
