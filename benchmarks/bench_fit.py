@@ -3,9 +3,10 @@
 Run:  .venv/bin/python benchmarks/bench_fit.py [--data DIR]
 
 Loading: images/s of ``load_class`` (read, clean, blur, trace, fit, align) on the 20 MPEG-7 keys
-and bottles, idle and with the other core busy (a busy-loop process); the baseline in the same
-run is the same pipeline with the previous dense spline fit (a dense N x n design matrix and a
-dense solve per iteration, kept below as ``_dense_fit``). Contacts: the baseline is a pure-NumPy
+and bottles, idle and with the other core busy (a busy-loop process), the median of ``--repeat``
+rounds that alternate idle and busy; the baseline in the same run is the same pipeline with the
+previous dense spline fit (a dense N x n design matrix, a dense solve and NumPy closest-point
+steps per iteration, kept below as ``_dense_fit``). Contacts: the baseline is a pure-NumPy
 outermost hit against the spline sampled as a dense polyline (the brute force the tests check
 against); the figure of merit is the ratio.
 """
@@ -14,6 +15,8 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing
+import statistics
+import time
 import warnings
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
@@ -78,6 +81,7 @@ def _spin() -> None:
 def _other_core_busy():
     proc = multiprocessing.Process(target=_spin, daemon=True)
     proc.start()
+    time.sleep(0.05)  # let it start spinning
     try:
         yield
     finally:
@@ -90,13 +94,22 @@ def _loading_rows(data: Path, repeat: int) -> list[tuple[str, str, str]]:
     for name in ("key", "bottle"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ShapeWarning)
-            load_class(data, name)  # warm caches (imports)
-            times = {}
-            for busy in (False, True):
-                with _other_core_busy() if busy else nullcontext():
-                    times["new", busy] = median_time(lambda n=name: load_class(data, n), repeat)
-                    with mock.patch.object(classes, "fit_closed_spline", _dense_fit):
-                        times["old", busy] = median_time(lambda n=name: load_class(data, n), repeat)
+            load_class(data, name)  # warm caches (imports, compiled kernels)
+            samples = {(k, busy): [] for k in ("new", "old", "cpu") for busy in (False, True)}
+            # Idle and busy rounds alternate, so that a change in the machine's other load
+            # reaches both sides of the ratio.
+            for _ in range(repeat):
+                for busy in (False, True):
+                    with _other_core_busy() if busy else nullcontext():
+                        cpu = time.process_time()
+                        new = median_time(lambda n=name: load_class(data, n), 1)
+                        samples["new", busy].append(new)
+                        samples["cpu", busy].append(time.process_time() - cpu)
+                        with mock.patch.object(classes, "fit_closed_spline", _dense_fit):
+                            old = median_time(lambda n=name: load_class(data, n), 1)
+                        samples["old", busy].append(old)
+                        time.sleep(0.3)  # BLAS threads of the dense solve stop spinning
+        times = {key: statistics.median(values) for key, values in samples.items()}
         for busy in (False, True):
             t, t_old = times["new", busy], times["old", busy]
             what = f"load + fit + align 20 {name}s" + (", other core busy" if busy else "")
@@ -106,6 +119,17 @@ def _loading_rows(data: Path, repeat: int) -> list[tuple[str, str, str]]:
         slow_old = times["old", True] / times["old", False]
         rows.append(
             (f"slowdown, other core busy, {name}s", f"{slow:.2f}x", f"dense: {slow_old:.2f}x")
+        )
+        # CPU time of this process (all its threads) per load: the same idle and busy, and
+        # equal to the wall time when idle, means one thread and no spinning thread pools, so
+        # that a wall-time slowdown is the machine's other load, not ours.
+        cpu_idle, cpu_busy = times["cpu", False], times["cpu", True]
+        rows.append(
+            (
+                f"CPU time per load, {name}s (idle / busy)",
+                f"{cpu_idle:.3f} s / {cpu_busy:.3f} s",
+                f"{cpu_busy / cpu_idle:.2f}x; CPU / wall idle {cpu_idle / times['new', False]:.2f}",
+            )
         )
     return rows
 

@@ -18,6 +18,28 @@ from numba import njit
 __all__ = ["level_chains"]
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+# (from, to) edges of each case's segments (-1: none), edges 0 top, 1 bottom, 2 left, 3 right;
+# a segment runs with the low pixels on its left, the saddles 6 and 9 joined around them.
+_CASES = np.array(
+    [
+        [-1, -1, -1, -1],
+        [0, 2, -1, -1],
+        [3, 0, -1, -1],
+        [3, 2, -1, -1],
+        [2, 1, -1, -1],
+        [0, 1, -1, -1],
+        [3, 0, 2, 1],
+        [3, 1, -1, -1],
+        [1, 3, -1, -1],
+        [0, 2, 1, 3],
+        [1, 0, -1, -1],
+        [1, 2, -1, -1],
+        [2, 3, -1, -1],
+        [0, 3, -1, -1],
+        [2, 0, -1, -1],
+        [-1, -1, -1, -1],
+    ]
+)
 
 
 def level_chains(image: np.ndarray, level: float) -> list[np.ndarray]:
@@ -77,6 +99,8 @@ def _segments(a: np.ndarray, level: float) -> np.ndarray:
             k = cases[r, c]
             count += 2 if (k == 6 or k == 9) else (0 if (k == 0 or k == 15) else 1)
     seg = np.empty((count, 4))
+    er = np.empty(4)  # the four edge points of a cell: 0 top, 1 bottom, 2 left, 3 right
+    ec = np.empty(4)
     s = 0
     for r in range(cases.shape[0]):
         for c in range(cases.shape[1]):
@@ -84,44 +108,15 @@ def _segments(a: np.ndarray, level: float) -> np.ndarray:
             if k == 0 or k == 15:
                 continue
             ul, ur, ll, lr = a[r, c], a[r, c + 1], a[r + 1, c], a[r + 1, c + 1]
-            # The four edge points: 0 top, 1 bottom, 2 left, 3 right, as (row, col).
-            rf, cf = float(r), float(c)
-            pr = (rf, rf + 1.0, rf + _fraction(ul, ll, level), rf + _fraction(ur, lr, level))
-            pc = (cf + _fraction(ul, ur, level), cf + _fraction(ll, lr, level), cf, cf + 1.0)
-            # (from, to) edge pairs of each case; the saddles give two segments.
-            if k == 1:
-                f0, t0, f1, t1 = 0, 2, -1, -1
-            elif k == 2:
-                f0, t0, f1, t1 = 3, 0, -1, -1
-            elif k == 3:
-                f0, t0, f1, t1 = 3, 2, -1, -1
-            elif k == 4:
-                f0, t0, f1, t1 = 2, 1, -1, -1
-            elif k == 5:
-                f0, t0, f1, t1 = 0, 1, -1, -1
-            elif k == 6:
-                f0, t0, f1, t1 = 3, 0, 2, 1
-            elif k == 7:
-                f0, t0, f1, t1 = 3, 1, -1, -1
-            elif k == 8:
-                f0, t0, f1, t1 = 1, 3, -1, -1
-            elif k == 9:
-                f0, t0, f1, t1 = 0, 2, 1, 3
-            elif k == 10:
-                f0, t0, f1, t1 = 1, 0, -1, -1
-            elif k == 11:
-                f0, t0, f1, t1 = 1, 2, -1, -1
-            elif k == 12:
-                f0, t0, f1, t1 = 2, 3, -1, -1
-            elif k == 13:
-                f0, t0, f1, t1 = 0, 3, -1, -1
-            else:
-                f0, t0, f1, t1 = 2, 0, -1, -1
-            seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3] = pr[f0], pc[f0], pr[t0], pc[t0]
-            s += 1
-            if f1 >= 0:
-                seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3] = pr[f1], pc[f1], pr[t1], pc[t1]
-                s += 1
+            er[0], ec[0] = r, c + _fraction(ul, ur, level)
+            er[1], ec[1] = r + 1.0, c + _fraction(ll, lr, level)
+            er[2], ec[2] = r + _fraction(ul, ll, level), c
+            er[3], ec[3] = r + _fraction(ur, lr, level), c + 1.0
+            for pair in range(2):  # the saddles 6 and 9 give two segments
+                f, t = _CASES[k, 2 * pair], _CASES[k, 2 * pair + 1]
+                if f >= 0:
+                    seg[s, 0], seg[s, 1], seg[s, 2], seg[s, 3] = er[f], ec[f], er[t], ec[t]
+                    s += 1
     return seg
 
 

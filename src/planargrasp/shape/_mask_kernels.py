@@ -132,8 +132,11 @@ def blur_box(box: np.ndarray, kernel: np.ndarray, pad: int) -> np.ndarray:
 
 
 @njit(**_OPTS)
-def _row_runs(mask: np.ndarray, value: bool) -> np.ndarray:
-    """Runs ``(R, 3)`` (row, start, stop) of ``value`` in each row, in raster order."""
+def _row_runs(mask: np.ndarray, value: np.int64) -> np.ndarray:
+    """Runs ``(R, 3)`` (row, start, stop) of ``value`` (1 or 0) in each row, in raster order.
+
+    Flags are passed as ``np.int64`` values, not literals, so that one compiled version serves.
+    """
     h, w = mask.shape
     n = 0
     for i in range(h):
@@ -168,11 +171,11 @@ def _root(parent: np.ndarray, k: int) -> int:
 
 
 @njit(**_OPTS)
-def _components(runs: np.ndarray, h: int, eight: bool) -> tuple[np.ndarray, int]:
+def _components(runs: np.ndarray, h: int, slack: np.int64) -> tuple[np.ndarray, int]:
     """Component of each run ``(R,)``, numbered in raster order of first pixels, and their count.
 
-    Runs of consecutive rows connect when their columns overlap (4-connectivity) or overlap or
-    touch at a corner (8-connectivity, ``eight``).
+    Runs of consecutive rows connect when their columns overlap (``slack`` 0: 4-connectivity)
+    or overlap or touch at a corner (``slack`` 1: 8-connectivity).
     """
     n = runs.shape[0]
     parent = np.arange(n)
@@ -181,7 +184,6 @@ def _components(runs: np.ndarray, h: int, eight: bool) -> tuple[np.ndarray, int]
         first[runs[k, 0] + 1] += 1
     for i in range(h):
         first[i + 1] += first[i]
-    slack = 1 if eight else 0
     for i in range(1, h):
         p, q = first[i - 1], first[i]
         while p < first[i] and q < first[i + 1]:
@@ -217,12 +219,16 @@ def clean_box(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     components, the pixels of the kept one and of all, the number of holes (8-connected
     background regions that do not reach the crop's edge) and their pixels.
     """
-    runs = _row_runs(box, True)
-    comp, n_comp = _components(runs, box.shape[0], False)
+    runs = _row_runs(box, np.int64(1))
+    comp, n_comp = _components(runs, box.shape[0], np.int64(0))
     sizes = np.zeros(n_comp, np.int64)
     for k in range(runs.shape[0]):
         sizes[comp[k]] += runs[k, 2] - runs[k, 1]
-    best = np.argmax(sizes)
+    best, total = 0, 0
+    for c in range(n_comp):
+        total += sizes[c]
+        if sizes[c] > sizes[best]:
+            best = c
     top, bottom, left, right = box.shape[0], 0, box.shape[1], 0
     for k in range(runs.shape[0]):
         if comp[k] == best:
@@ -231,20 +237,26 @@ def clean_box(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     inner = np.zeros((bottom - top, right - left), np.bool_)
     for k in range(runs.shape[0]):
         if comp[k] == best:
-            inner[runs[k, 0] - top, runs[k, 1] - left : runs[k, 2] - left] = True
+            for j in range(runs[k, 1], runs[k, 2]):
+                inner[runs[k, 0] - top, j - left] = True
     h, w = inner.shape
-    gaps = _row_runs(inner, False)
-    gap_comp, n_gap = _components(gaps, h, True)
+    gaps = _row_runs(inner, np.int64(0))
+    gap_comp, n_gap = _components(gaps, h, np.int64(1))
     outside = np.zeros(n_gap, np.bool_)
     for k in range(gaps.shape[0]):
         if gaps[k, 0] == 0 or gaps[k, 0] == h - 1 or gaps[k, 1] == 0 or gaps[k, 2] == w:
             outside[gap_comp[k]] = True
+    n_holes = 0
+    for c in range(n_gap):
+        n_holes += not outside[c]
     hole_px = 0
     for k in range(gaps.shape[0]):
         if not outside[gap_comp[k]]:
-            inner[gaps[k, 0], gaps[k, 1] : gaps[k, 2]] = True
+            for j in range(gaps[k, 1], gaps[k, 2]):
+                inner[gaps[k, 0], j] = True
             hole_px += gaps[k, 2] - gaps[k, 1]
-    figures = np.array(
-        [top, bottom, left, right, n_comp, sizes[best], sizes.sum(), n_gap - outside.sum(), hole_px]
-    )
+    figures = np.empty(9, np.int64)
+    figures[0], figures[1], figures[2], figures[3] = top, bottom, left, right
+    figures[4], figures[5], figures[6] = n_comp, sizes[best], total
+    figures[7], figures[8] = n_holes, hole_px
     return inner, figures

@@ -106,7 +106,7 @@ def clean_mask(
     # component's bounding box that do not reach its edge; outside the box, the background is
     # connected to the image border).
     rows, cols = _nonzero_range(mask.any(axis=1)), _nonzero_range(mask.any(axis=0))
-    filled, figures = clean_box(mask[rows[0] : rows[1], cols[0] : cols[1]])
+    filled, figures = clean_box(np.ascontiguousarray(mask[rows[0] : rows[1], cols[0] : cols[1]]))
     top, bottom, left, right, n_comp, kept, total, n_holes, hole_px = (int(v) for v in figures)
     if n_comp > 1:
         warnings.warn(
@@ -281,7 +281,9 @@ def blur_mask(
     top, left = int(rows[0]), int(cols[0])
     # The correlation along axis 0, then axis 1, of the box padded by _MARGIN + reach, where the
     # kernel fully covers it (bitwise scipy.ndimage.correlate1d, mode="constant", and a crop).
-    image = blur_box(mask[top : rows[1], left : cols[1]], kernel, _MARGIN + reach)
+    image = blur_box(
+        np.ascontiguousarray(mask[top : rows[1], left : cols[1]]), kernel, _MARGIN + reach
+    )
     image.flags.writeable = False
     offset = np.full(2, _MARGIN + reach / 2) - (top, left)
     offset.flags.writeable = False
