@@ -1,6 +1,6 @@
 """Benchmark: load, fit and align a 20-image class; outermost-hit queries per second.
 
-Run:  .venv/bin/python benchmarks/bench_fit.py [--data DIR]
+Run:  .venv/bin/python benchmarks/bench_fit.py [--data DIR] [--repeat N] [--baseline-src SRC]
 
 Loading: images/s of ``load_class`` (read, clean, blur, trace, fit, align) on the 20 MPEG-7 keys
 and bottles, idle and with the other core busy (a busy-loop process), the median of ``--repeat``
@@ -8,14 +8,18 @@ rounds that alternate idle and busy; the baseline in the same run is the same pi
 previous dense spline fit (a dense N x n design matrix, a dense solve and NumPy closest-point
 steps per iteration, kept below as ``_dense_fit``). Contacts: the baseline is a pure-NumPy
 outermost hit against the spline sampled as a dense polyline (the brute force the tests check
-against); the figure of merit is the ratio.
+against); the figure of merit is the ratio. ``--baseline-src`` (another checkout's ``src``, e.g.
+of ``main``) adds idle rows timing ``load_class`` there and here, in fresh processes alternately.
 """
 
 from __future__ import annotations
 
 import argparse
 import multiprocessing
+import os
 import statistics
+import subprocess
+import sys
 import time
 import warnings
 from contextlib import contextmanager, nullcontext
@@ -134,6 +138,44 @@ def _loading_rows(data: Path, repeat: int) -> list[tuple[str, str, str]]:
     return rows
 
 
+_TIME_LOADS = """
+import statistics, sys, time, warnings
+warnings.simplefilter("ignore")
+from planargrasp.shape.classes import load_class
+data, name, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+load_class(data, name)
+times = []
+for _ in range(n):
+    t = time.perf_counter()
+    load_class(data, name)
+    times.append(time.perf_counter() - t)
+print(statistics.median(times))
+"""
+
+
+def _checkout_rows(data: Path, source: Path, repeat: int) -> list[tuple[str, str, str]]:
+    """Idle ``load_class`` here against another checkout's ``src``: fresh processes, alternating."""
+    here = Path(__file__).resolve().parents[1] / "src"
+    rows = []
+    for name in ("key", "bottle"):
+        times = {here: [], source: []}
+        for _ in range(repeat):
+            for src in (source, here):
+                env = {**os.environ, "PYTHONPATH": str(src)}
+                cmd = [sys.executable, "-c", _TIME_LOADS, str(data), name, "5"]
+                out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+                times[src].append(float(out.stdout))
+        t_new, t_old = statistics.median(times[here]), statistics.median(times[source])
+        rows.append(
+            (
+                f"load + fit + align 20 {name}s, this checkout vs {source}",
+                f"{t_new:.3f} s vs {t_old:.3f} s",
+                f"{t_old / t_new:.1f}x ({20 / t_new:.0f} vs {20 / t_old:.0f} images/s)",
+            )
+        )
+    return rows
+
+
 def brute_outermost(poly: np.ndarray, origin: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """Outermost crossing of each ray with a closed polyline, pure NumPy (the baseline)."""
     a, e = poly, np.roll(poly, -1, axis=0) - poly
@@ -151,9 +193,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument(
+        "--baseline-src",
+        type=Path,
+        help="also time load_class idle from this other checkout's src folder (e.g. main's)",
+    )
     args = parser.parse_args()
 
     rows = _loading_rows(args.data, args.repeat)
+    if args.baseline_src is not None:
+        rows += _checkout_rows(args.data, args.baseline_src.resolve(), args.repeat)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)
         spline = load_class(args.data, "bottle")[0].spline
@@ -186,7 +235,11 @@ def main() -> None:
     print("| what | time / rate | ratio |\n|---|---|---|")
     for row in rows:
         print("| " + " | ".join(row) + " |")
-    print(f"\nreproduce: .venv/bin/python benchmarks/bench_fit.py --data {args.data}")
+    extra = "" if args.baseline_src is None else f" --baseline-src {args.baseline_src}"
+    print(
+        f"\nreproduce: .venv/bin/python benchmarks/bench_fit.py --data {args.data}"
+        f" --repeat {args.repeat}{extra}"
+    )
 
 
 if __name__ == "__main__":
