@@ -1,19 +1,26 @@
 """Benchmark: load, fit and align a 20-image class; outermost-hit queries per second.
 
-Run:  .venv/bin/python benchmarks/bench_fit.py [--data DIR]
+Run:  .venv/bin/python benchmarks/bench_fit.py [--data DIR] [--repeat N] [--baseline-src SRC]
 
 Loading: images/s of ``load_class`` (read, clean, blur, trace, fit, align) on the 20 MPEG-7 keys
-and bottles, idle and with the other core busy (a busy-loop process); the baseline in the same
-run is the same pipeline with the previous dense spline fit (a dense N x n design matrix and a
-dense solve per iteration, kept below as ``_dense_fit``). Contacts: the baseline is a pure-NumPy
+and bottles, idle and with the other core busy (a busy-loop process), the median of ``--repeat``
+rounds that alternate idle and busy; the baseline in the same run is the same pipeline with the
+previous dense spline fit (a dense N x n design matrix, a dense solve and NumPy closest-point
+steps per iteration, kept below as ``_dense_fit``). Contacts: the baseline is a pure-NumPy
 outermost hit against the spline sampled as a dense polyline (the brute force the tests check
-against); the figure of merit is the ratio.
+against); the figure of merit is the ratio. ``--baseline-src`` (another checkout's ``src``, e.g.
+of ``main``) adds idle rows timing ``load_class`` there and here, in fresh processes alternately.
 """
 
 from __future__ import annotations
 
 import argparse
 import multiprocessing
+import os
+import statistics
+import subprocess
+import sys
+import time
 import warnings
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
@@ -26,8 +33,26 @@ from planargrasp.errors import ShapeWarning
 from planargrasp.grasp.contacts import contacts_from_rays, outermost_hit
 from planargrasp.shape import classes
 from planargrasp.shape.classes import load_class
-from planargrasp.shape.fit import FitReport, _project
+from planargrasp.shape.fit import FitReport
 from planargrasp.shape.spline import ClosedBSpline, _local_basis
+
+
+def _project(spline, pts, u, steps=4):
+    """The previous closest-point Newton steps, in NumPy (part of the baseline)."""
+    h = spline.knot_spacing
+    for _ in range(steps):
+        x = np.mod(u, spline.period) / h
+        i = np.minimum(x.astype(np.intp), spline.n_ctrl - 1)
+        c0, c1, c2, c3 = spline.polys[i].transpose(1, 0, 2)
+        t = (x - i)[:, None]
+        r = c0 + t * (c1 + t * (c2 + t * c3)) - pts
+        d1 = (c1 + t * (2 * c2 + 3 * t * c3)) / h
+        d2 = (2 * c2 + 6 * t * c3) / (h * h)
+        g = np.einsum("nd,nd->n", r, d1)
+        hess = np.einsum("nd,nd->n", d1, d1) + np.einsum("nd,nd->n", r, d2)
+        step = np.where(hess > 0, g / np.where(hess > 0, hess, 1.0), 0.0)
+        u = u - np.clip(step, -h, h)
+    return np.mod(u, spline.period)
 
 
 def _dense_fit(points, *, n_ctrl=None, smoothing=1e-3, n_iter=2, source=None):
@@ -60,6 +85,7 @@ def _spin() -> None:
 def _other_core_busy():
     proc = multiprocessing.Process(target=_spin, daemon=True)
     proc.start()
+    time.sleep(0.05)  # let it start spinning
     try:
         yield
     finally:
@@ -72,13 +98,22 @@ def _loading_rows(data: Path, repeat: int) -> list[tuple[str, str, str]]:
     for name in ("key", "bottle"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ShapeWarning)
-            load_class(data, name)  # warm caches (imports)
-            times = {}
-            for busy in (False, True):
-                with _other_core_busy() if busy else nullcontext():
-                    times["new", busy] = median_time(lambda n=name: load_class(data, n), repeat)
-                    with mock.patch.object(classes, "fit_closed_spline", _dense_fit):
-                        times["old", busy] = median_time(lambda n=name: load_class(data, n), repeat)
+            load_class(data, name)  # warm caches (imports, compiled kernels)
+            samples = {(k, busy): [] for k in ("new", "old", "cpu") for busy in (False, True)}
+            # Idle and busy rounds alternate, so that a change in the machine's other load
+            # reaches both sides of the ratio.
+            for _ in range(repeat):
+                for busy in (False, True):
+                    with _other_core_busy() if busy else nullcontext():
+                        cpu = time.process_time()
+                        new = median_time(lambda n=name: load_class(data, n), 1)
+                        samples["new", busy].append(new)
+                        samples["cpu", busy].append(time.process_time() - cpu)
+                        with mock.patch.object(classes, "fit_closed_spline", _dense_fit):
+                            old = median_time(lambda n=name: load_class(data, n), 1)
+                        samples["old", busy].append(old)
+                        time.sleep(0.3)  # BLAS threads of the dense solve stop spinning
+        times = {key: statistics.median(values) for key, values in samples.items()}
         for busy in (False, True):
             t, t_old = times["new", busy], times["old", busy]
             what = f"load + fit + align 20 {name}s" + (", other core busy" if busy else "")
@@ -88,6 +123,55 @@ def _loading_rows(data: Path, repeat: int) -> list[tuple[str, str, str]]:
         slow_old = times["old", True] / times["old", False]
         rows.append(
             (f"slowdown, other core busy, {name}s", f"{slow:.2f}x", f"dense: {slow_old:.2f}x")
+        )
+        # CPU time of this process (all its threads) per load: the same idle and busy, and
+        # equal to the wall time when idle, means one thread and no spinning thread pools, so
+        # that a wall-time slowdown is the machine's other load, not ours.
+        cpu_idle, cpu_busy = times["cpu", False], times["cpu", True]
+        rows.append(
+            (
+                f"CPU time per load, {name}s (idle / busy)",
+                f"{cpu_idle:.3f} s / {cpu_busy:.3f} s",
+                f"{cpu_busy / cpu_idle:.2f}x; CPU / wall idle {cpu_idle / times['new', False]:.2f}",
+            )
+        )
+    return rows
+
+
+_TIME_LOADS = """
+import statistics, sys, time, warnings
+warnings.simplefilter("ignore")
+from planargrasp.shape.classes import load_class
+data, name, n = sys.argv[1], sys.argv[2], int(sys.argv[3])
+load_class(data, name)
+times = []
+for _ in range(n):
+    t = time.perf_counter()
+    load_class(data, name)
+    times.append(time.perf_counter() - t)
+print(statistics.median(times))
+"""
+
+
+def _checkout_rows(data: Path, source: Path, repeat: int) -> list[tuple[str, str, str]]:
+    """Idle ``load_class`` here against another checkout's ``src``: fresh processes, alternating."""
+    here = Path(__file__).resolve().parents[1] / "src"
+    rows = []
+    for name in ("key", "bottle"):
+        times = {here: [], source: []}
+        for _ in range(repeat):
+            for src in (source, here):
+                env = {**os.environ, "PYTHONPATH": str(src)}
+                cmd = [sys.executable, "-c", _TIME_LOADS, str(data), name, "5"]
+                out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+                times[src].append(float(out.stdout))
+        t_new, t_old = statistics.median(times[here]), statistics.median(times[source])
+        rows.append(
+            (
+                f"load + fit + align 20 {name}s, this checkout vs {source}",
+                f"{t_new:.3f} s vs {t_old:.3f} s",
+                f"{t_old / t_new:.1f}x ({20 / t_new:.0f} vs {20 / t_old:.0f} images/s)",
+            )
         )
     return rows
 
@@ -109,9 +193,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument(
+        "--baseline-src",
+        type=Path,
+        help="also time load_class idle from this other checkout's src folder (e.g. main's)",
+    )
     args = parser.parse_args()
 
     rows = _loading_rows(args.data, args.repeat)
+    if args.baseline_src is not None:
+        rows += _checkout_rows(args.data, args.baseline_src.resolve(), args.repeat)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)
         spline = load_class(args.data, "bottle")[0].spline
@@ -144,7 +235,11 @@ def main() -> None:
     print("| what | time / rate | ratio |\n|---|---|---|")
     for row in rows:
         print("| " + " | ".join(row) + " |")
-    print(f"\nreproduce: .venv/bin/python benchmarks/bench_fit.py --data {args.data}")
+    extra = "" if args.baseline_src is None else f" --baseline-src {args.baseline_src}"
+    print(
+        f"\nreproduce: .venv/bin/python benchmarks/bench_fit.py --data {args.data}"
+        f" --repeat {args.repeat}{extra}"
+    )
 
 
 if __name__ == "__main__":

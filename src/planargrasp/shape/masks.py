@@ -97,38 +97,35 @@ def clean_mask(
         object too small (fewer than ``MIN_PIXELS`` pixels or a bounding box under
         ``MIN_EXTENT`` pixels).
     """
-    from scipy import ndimage
+    from planargrasp.shape._mask_kernels import clean_box
 
     mask = _check_mask(mask, source)
-    labels, n_comp = ndimage.label(mask)
+    # Components and holes of the box around every object pixel (nothing outside it is a
+    # component), by union-find over row runs: the components of ``ndimage.label`` and the
+    # holes of ``ndimage.binary_fill_holes`` (8-connected background regions inside the kept
+    # component's bounding box that do not reach its edge; outside the box, the background is
+    # connected to the image border).
+    rows, cols = _nonzero_range(mask.any(axis=1)), _nonzero_range(mask.any(axis=0))
+    filled, figures = clean_box(np.ascontiguousarray(mask[rows[0] : rows[1], cols[0] : cols[1]]))
+    top, bottom, left, right, n_comp, kept, total, n_holes, hole_px = (int(v) for v in figures)
     if n_comp > 1:
-        sizes = np.bincount(labels.ravel())[1:]
-        keep = labels == 1 + int(np.argmax(sizes))
         warnings.warn(
-            f"{_name(source)}dropped {n_comp - 1} extra component(s) ({mask.sum() - sizes.max()}"
-            f" px); kept the largest ({sizes.max()} px)",
+            f"{_name(source)}dropped {n_comp - 1} extra component(s) ({total - kept}"
+            f" px); kept the largest ({kept} px)",
             ShapeWarning,
             stacklevel=2,
         )
-    else:
-        keep = mask.copy()
-    rows, cols = np.nonzero(keep.any(axis=1))[0], np.nonzero(keep.any(axis=0))[0]
-    box = np.s_[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
-    # Holes: background regions (8-connected) inside the bounding box that do not reach its
-    # edge; outside the box, the background is connected to the image border.
-    inner = keep[box]
-    filled = ndimage.binary_fill_holes(inner, structure=np.ones((3, 3), bool))
-    holes = filled & ~inner
-    if holes.any():
-        n_holes = ndimage.label(holes, structure=np.ones((3, 3), bool))[1]
-        keep[box] = filled
+    if n_holes:
         warnings.warn(
-            f"{_name(source)}filled {n_holes} hole(s) ({holes.sum()} px)",
+            f"{_name(source)}filled {n_holes} hole(s) ({hole_px} px)",
             ShapeWarning,
             stacklevel=2,
         )
-    n_pixels = int(np.count_nonzero(filled))
-    height, width = int(rows[-1] - rows[0]) + 1, int(cols[-1] - cols[0]) + 1
+    rows, cols = rows[0] + np.array([top, bottom]), cols[0] + np.array([left, right])
+    keep = np.zeros_like(mask)
+    keep[rows[0] : rows[1], cols[0] : cols[1]] = filled
+    n_pixels = kept + hole_px
+    height, width = int(rows[1] - rows[0]), int(cols[1] - cols[0])
     if n_pixels < MIN_PIXELS or min(height, width) < MIN_EXTENT:
         raise InputError(
             f"object too small: {n_pixels} pixels, bounding box {height} x {width}; expected at"
@@ -268,7 +265,7 @@ def blur_mask(
     moves inward by about ``sigma**2 * curvature / 2`` (``sigma**2 = order / 4`` px**2), so the
     half-level outline encloses about ``pixel count - pi * order / 4`` px**2.
     """
-    from scipy.ndimage import correlate1d
+    from planargrasp.shape._mask_kernels import blur_box
 
     mask = _check_mask(mask, source)
     if order is None:
@@ -280,19 +277,23 @@ def blur_mask(
     if cut:
         kernel = kernel[cut:-cut] / kernel[cut:-cut].sum()
     reach = kernel.size - 1
-    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+    rows, cols = _nonzero_range(mask.any(axis=1)), _nonzero_range(mask.any(axis=0))
     top, left = int(rows[0]), int(cols[0])
-    pad = _MARGIN + reach
-    image = np.pad(mask[top : rows[-1] + 1, left : cols[-1] + 1].astype(float), pad)
-    start = kernel.size // 2
-    for axis in (0, 1):
-        n = image.shape[axis] - reach
-        full = correlate1d(image, kernel, axis=axis, mode="constant")
-        image = full.take(np.arange(start, start + n), axis=axis)
+    # The correlation along axis 0, then axis 1, of the box padded by _MARGIN + reach, where the
+    # kernel fully covers it (bitwise scipy.ndimage.correlate1d, mode="constant", and a crop).
+    image = blur_box(
+        np.ascontiguousarray(mask[top : rows[1], left : cols[1]]), kernel, _MARGIN + reach
+    )
     image.flags.writeable = False
     offset = np.full(2, _MARGIN + reach / 2) - (top, left)
     offset.flags.writeable = False
     return Silhouette(image, offset, mask.shape, source, int(order), info)
+
+
+def _nonzero_range(flags: np.ndarray) -> np.ndarray:
+    """``[first, last + 1]`` of the True entries of a 1-D boolean array (some True), (2,) int."""
+    idx = np.flatnonzero(flags)
+    return np.array([idx[0], idx[-1] + 1])
 
 
 def _check_mask(mask: np.ndarray, source: str | None) -> np.ndarray:
