@@ -1,6 +1,7 @@
 """Benchmark: the grasp planner on the 20 MPEG-7 bottles (and keys), against the per-center loop.
 
 Run:  .venv/bin/python benchmarks/bench_plan.py [--data DIR] [--threads 2] [--baseline 40]
+      [--repeat 3]
 
 * Exhaustive maps over the default lattice (>= 200 centers x 360 x 360 independent directions;
   360 jaw angles): `planargrasp.estimators.multicenter.center_maps` on ``--threads`` threads,
@@ -40,7 +41,7 @@ def _timed(fn):
     return time.perf_counter() - t0, out
 
 
-def exhaustive(bottles, threads: int, n_baseline: int) -> None:
+def exhaustive(bottles, threads: int, n_baseline: int, repeat: int) -> None:
     splines = [s.spline for s in bottles]
     w = np.full(len(splines), 1 / len(splines))
     lattice = class_lattice(splines, w)
@@ -50,13 +51,17 @@ def exhaustive(bottles, threads: int, n_baseline: int) -> None:
         noise = ExecutionNoise(variance=0.05, gripper=gripper)
         center_maps(splines, w, c[:2], resolution=360, mu=1.0, noise=noise, threads=threads)
         probability_map(splines, c[0], noise=noise)  # warm both
-        t_new, cm = _timed(lambda noise=noise: center_maps(
-            splines, w, c, resolution=360, mu=1.0, noise=noise, threads=threads))  # fmt: skip
+        runs = [_timed(lambda noise=noise: center_maps(
+            splines, w, c, resolution=360, mu=1.0, noise=noise, threads=threads))
+            for _ in range(repeat)]  # fmt: skip
+        times = sorted(t for t, _ in runs)
+        t_new, cm = float(np.median(times)), runs[0][1]
         sub = c[:: max(1, len(c) // n_baseline)][:n_baseline]
         t_base, _ = _timed(lambda noise=noise, sub=sub: [
             probability_map(splines, x0, noise=noise) for x0 in sub])  # fmt: skip
         per_base, per_new = t_base / len(sub), t_new / len(c)
-        print(f"{gripper:11s}: multicenter {t_new:.2f} s for {len(c)} centers "
+        print(f"{gripper:11s}: multicenter {t_new:.2f} s (median of {repeat}; min "
+              f"{times[0]:.2f}, max {times[-1]:.2f}) for {len(c)} centers "
               f"({1e3 * per_new:.1f} ms/center, {threads} threads); per-center loop "
               f"{1e3 * per_base:.1f} ms/center (on {len(sub)}; {per_base * len(c):.2f} s for "
               f"all) -> {per_base / per_new:.1f}x; best {cm.best.max():.4f}")  # fmt: skip
@@ -79,12 +84,13 @@ def main() -> None:
     ap.add_argument("--data", default=str(default_data_dir()))
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--baseline", type=int, default=40, help="centers timed in the baseline")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of the exhaustive maps")
     args = ap.parse_args()
     bottles, keys = _load(args.data, "bottle"), _load(args.data, "key")
-    exhaustive(bottles, args.threads, args.baseline)
+    exhaustive(bottles, args.threads, args.baseline, args.repeat)
     whole_planner(bottles, keys, args.threads)
     print(f"command: .venv/bin/python benchmarks/bench_plan.py --threads {args.threads} "
-          f"--baseline {args.baseline}")  # fmt: skip
+          f"--baseline {args.baseline} --repeat {args.repeat}")  # fmt: skip
 
 
 if __name__ == "__main__":
