@@ -49,10 +49,12 @@ def _prepare(args: argparse.Namespace) -> ShapeInput:
     plain = args.estimator == "grid" and args.metric == "closure" and args.friction is None
     if not (compile_notice() and plain):
         return shapes_from_args(args)
-    from planargrasp.estimators._warm import compiling_in_parallel
+    from planargrasp.estimators._warm import compiling_in_parallel, parent_kernels
 
     with compiling_in_parallel(args.gripper):  # the first run: compile on both cores
-        return shapes_from_args(args)
+        shapes = shapes_from_args(args)
+        parent_kernels(fit=False)
+    return shapes
 
 
 def _maps(args: argparse.Namespace, shapes: ShapeInput):

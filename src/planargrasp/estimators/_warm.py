@@ -1,16 +1,17 @@
 """The first run's kernel compilation, split over two processes.
 
 A fresh install (or an edited kernel source) has no Numba cache, and compiling the kernels of
-one grid map takes about 17 s of one core. They fall into two independent halves of similar
-cost: the contact kernels (ray tracing, span bins, the subdivision plan and the node fill,
-about 9 s) and the accumulation kernels (edge flags and the cell-area kernel, about 8 s).
-`compiling_in_parallel` compiles the contact half in a child process (`contact_kernels`, run
-as ``python -m planargrasp.estimators._warm``) while this process loads and fits the images,
-then compiles the accumulation half on inputs of the same types (`accumulation_kernels`) and
-waits for the child; both write the
-on-disk cache, which the computation that follows then loads. On two cores the first run's
-compilation takes about half as long. If the child fails, nothing is lost: whatever it did not
-cache is compiled here on first use, as without the split.
+one ``map`` takes about 22 s of one core: reading and cleaning the images (about 5 s), the fit
+(1.5 s), the contacts (ray tracing, span bins, the subdivision plan and the node fill, about
+6 s) and the accumulation (edge flags and the cell-area kernel, about 8.5 s).
+`compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
+GRIPPER``, `child_kernels`) that compiles the turning profile, the span bins and the
+accumulation kernels, on inputs of the real types, while this process reads and fits the
+images and traces the contacts, compiling those kernels on first use; it then waits for the
+child. Both write the on-disk cache, which the rest of the computation loads: two halves of
+about 10 s each, so the first run's compilation takes about half as long on two cores. If the
+child fails, nothing is lost: what it did not cache is compiled here on first use, as without
+the split.
 """
 
 from __future__ import annotations
@@ -27,33 +28,41 @@ import numpy as np
 __all__ = [
     "Split",
     "accumulation_kernels",
+    "child_kernels",
     "compile_split",
     "compiling_in_parallel",
-    "contact_kernels",
+    "parent_kernels",
 ]
 
 _K = 16  # directions of the warm-up calls (the kernels' types do not depend on K)
 
 
 def _circle():
-    from planargrasp.shape.analytic import ellipse_points
-    from planargrasp.shape.fit import fit_closed_spline
+    """A closed spline on an ellipse's points, without a fit (whose kernels the parent compiles)."""
+    from planargrasp.shape.spline import ClosedBSpline
 
-    return fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)[0]
+    t = 2 * np.pi * np.arange(24) / 24
+    return ClosedBSpline(np.stack([np.cos(t), 0.7 * np.sin(t)], axis=-1), period=1.0)
 
 
-def contact_kernels() -> None:
-    """Compile (or load) the contact kernels of a grid map: both grippers, a map and its K/2.
+def child_kernels(gripper: str) -> None:
+    """The child's half: the turning profile, the span bins and the accumulation kernels.
+
+    Parameters
+    ----------
+    gripper : {"independent", "parallel"}
 
     Returns
     -------
     None
     """
-    from planargrasp.estimators._grid_nodes import grid_contacts, shape_profile
+    from planargrasp.estimators._grid_nodes import shape_profile
+    from planargrasp.shape._kernels import _span_bins
 
     spline = _circle()
-    for parallel in (False, True):
-        grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
+    shape_profile(spline)
+    _span_bins(spline.coef, 0.0, 0.0, 256)
+    accumulation_kernels(gripper)
 
 
 def accumulation_kernels(gripper: str) -> None:
@@ -96,18 +105,17 @@ class Split:
 
 @contextlib.contextmanager
 def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[Split]:
-    """Compile a grid map's kernels on two cores around the caller's own first work.
+    """Compile a grid map's kernels on two cores around the caller's first map.
 
-    The child process compiles the contact half as soon as the block starts; the block runs
-    (loading and fitting the images, whose kernels compile here meanwhile); then this process
-    compiles the accumulation half of ``gripper`` and waits for the child. On an error in the
-    block, or after ``timeout`` seconds of waiting, the child is stopped (this process then
-    compiles what is left on first use).
+    The child process (`child_kernels`) starts when the block starts; the block runs (reading
+    and fitting the images, the first contacts: their kernels compile here meanwhile); at its
+    end this process waits for the child. On an error in the block, or after ``timeout``
+    seconds of waiting, the child is stopped (what it did not cache compiles here on use).
 
     Parameters
     ----------
     gripper : {"independent", "parallel"}
-        The accumulation kernels compiled here.
+        The accumulation kernels the child compiles.
     timeout : float
         Seconds to wait for the child after the block.
 
@@ -118,13 +126,12 @@ def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[S
     """
     split = Split()
     child = subprocess.Popen(
-        [sys.executable, "-m", "planargrasp.estimators._warm"],
+        [sys.executable, "-m", "planargrasp.estimators._warm", gripper],
         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
         env={**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"},
     )  # fmt: skip
     try:
         yield split
-        accumulation_kernels(gripper)
         split.child_ok = child.wait(timeout=timeout) == 0
     except subprocess.TimeoutExpired:
         pass
@@ -135,7 +142,7 @@ def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[S
 
 
 def compile_split(gripper: str, *, timeout: float = 300.0) -> bool:
-    """`compiling_in_parallel` with nothing in between.
+    """Compile every kernel of a grid map of ``gripper``, on two cores (nothing else runs).
 
     Parameters
     ----------
@@ -148,9 +155,33 @@ def compile_split(gripper: str, *, timeout: float = 300.0) -> bool:
         Whether the child compiled its half.
     """
     with compiling_in_parallel(gripper, timeout=timeout) as split:
-        pass
+        parent_kernels()
     return split.child_ok
 
 
+def parent_kernels(*, fit: bool = True) -> None:
+    """The parent's half: the contact kernels (and the fit's, unless images were just fitted).
+
+    Parameters
+    ----------
+    fit : bool
+        Also compile the fit kernels (by fitting a small ellipse).
+
+    Returns
+    -------
+    None
+    """
+    from planargrasp.estimators._grid_nodes import grid_contacts, shape_profile
+
+    if fit:
+        from planargrasp.shape.analytic import ellipse_points
+        from planargrasp.shape.fit import fit_closed_spline
+
+        fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
+    spline = _circle()
+    for parallel in (False, True):
+        grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
+
+
 if __name__ == "__main__":
-    contact_kernels()
+    child_kernels(sys.argv[1] if len(sys.argv) > 1 else "independent")

@@ -146,6 +146,29 @@ def all_hits(
     return lam_out, s_out, count
 
 
+@njit(cache=True, inline="always")
+def _by_decreasing(x: np.ndarray) -> np.ndarray:
+    """Indices that sort ``x`` by decreasing value, ties by index (a Shell sort: about 1 s less
+    to compile than ``np.argsort``, for the few hundred spans of a shape)."""
+    n = x.shape[0]
+    idx = np.arange(n)
+    gap = 1
+    while gap < n // 3:
+        gap = 3 * gap + 1
+    while gap > 0:
+        for i in range(gap, n):
+            v = idx[i]
+            j = i
+            while j >= gap and (
+                x[idx[j - gap]] < x[v] or (x[idx[j - gap]] == x[v] and idx[j - gap] > v)
+            ):
+                idx[j] = idx[j - gap]
+                j -= gap
+            idx[j] = v
+        gap //= 3
+    return idx
+
+
 @njit(cache=True)
 def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     """CSR lists of the spans whose control hull may be seen from (cx, cy) in each angle bin."""
@@ -197,7 +220,7 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
         for k in range(4):
             reach[i] = max(reach[i], point_reach[(i + k) % n])
     # Fill the bins in order of decreasing reach, so the kernel can stop early.
-    order = np.argsort(-reach)
+    order = _by_decreasing(reach)
     fill = counts[:-1].copy()
     spans = np.empty(counts[-1], dtype=np.int64)
     for q in range(n):
