@@ -23,6 +23,20 @@ __all__ = ["outermost_hits", "outermost_hits_from_center", "all_hits"]
 
 
 @njit(cache=True, inline="always")
+def _clear_of_line(c0, c1, c2, c3, tol) -> bool:
+    """Whether the span keeps off the line: its distance cubic's Bernstein coefficients (the
+    span's own Bezier hull, much tighter than the B-spline hull of four control points) are
+    all above ``2 tol`` or all below ``-2 tol``, so the cubic has no root, not even a tangent
+    one within ``tol``, on [0, 1] (`_span_roots` would find none: the same hits, sooner)."""
+    b1 = c0 + c1 / 3.0
+    b2 = c0 + (2.0 * c1 + c2) / 3.0
+    b3 = c0 + c1 + c2 + c3
+    lim = 2.0 * tol
+    above = c0 > lim and b1 > lim and b2 > lim and b3 > lim
+    return above or (c0 < -lim and b1 < -lim and b2 < -lim and b3 < -lim)
+
+
+@njit(cache=True, inline="always")
 def _farthest_on_span(polys, ctrl, i, px, py, ux, uy) -> tuple[float, float]:
     """Largest ``lam`` of the hits of the line on span ``i`` (-inf if none) and its ``t``."""
     best = -np.inf
@@ -30,6 +44,8 @@ def _farthest_on_span(polys, ctrl, i, px, py, ux, uy) -> tuple[float, float]:
     ok, tol = _span_may_cross(ctrl, i, px, py, ux, uy)
     if ok:
         c0, c1, c2, c3 = _line_coeffs(polys, i, px, py, ux, uy)
+        if _clear_of_line(c0, c1, c2, c3, tol):
+            return best, best_t
         m, r0, r1, r2 = _span_roots(c0, c1, c2, c3, tol)
         for k in range(m):
             t = r0 if k == 0 else (r1 if k == 1 else r2)
