@@ -28,26 +28,36 @@ from planargrasp.estimators._grid_nodes import (
     _plan,
 )
 from planargrasp.estimators._profiles import tangency_angles
-from planargrasp.shape._kernels import _center_ray_at, _span_bins, _write_contact
+from planargrasp.shape._kernels import _center_ray_dir, _span_bins, _write_contact
 
 __all__ = [
     "accumulate_center",
     "center_jaw_map",
     "center_map",
+    "grid_directions",
     "local_maxima",
     "shape_center_contacts",
 ]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, knot_spacing):
-    """Outermost hits of the rays from ``(cx, cy)``: s, point, normal (``(-t_y, t_x)``)."""
+def grid_directions(k):
+    """The grid directions ``2 pi i / K`` and their cosines and sines, (K,) each."""
+    theta = (2.0 * np.pi / k) * np.arange(k)
+    return theta, np.cos(theta), np.sin(theta)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bins, knot_spacing):
+    """Outermost hits of the rays from ``(cx, cy)`` at ``theta`` (directions ``cos_t, sin_t``):
+    s, point, normal (``(-t_y, t_x)``)."""
     r = theta.shape[0]
     s_out = np.full(r, np.nan)
     pt_out = np.full((r, 2), np.nan)
     tan_out = np.full((r, 2), np.nan)
     for j in range(r):
-        best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
+        best, i, t = _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, theta[j],
+                                     cos_t[j], sin_t[j], n_bins)  # fmt: skip
         if best > 0.0:
             s_out[j] = (i + t) * knot_spacing
             _write_contact(polys, i, t, j, pt_out, tan_out)
@@ -58,8 +68,11 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, knot_spacin
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k, parallel, n_bins):
+def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k, parallel, n_bins,
+                          directions):  # fmt: skip
     """Grid contacts and node contacts of one shape at one center.
+
+    ``directions``: `grid_directions` of ``k`` (shared by the shapes of a center).
 
     Returns
     -------
@@ -68,9 +81,9 @@ def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k,
     node_point, node_normal : (T, 2).
     """
     counts, spans, reach = _span_bins(ctrl, cx, cy, n_bins)
-    theta = (2.0 * np.pi / k) * np.arange(k)
-    s, point, normal = _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins,
-                              knot_spacing)  # fmt: skip
+    theta, cos_t, sin_t = directions
+    s, point, normal = _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t,
+                              n_bins, knot_spacing)  # fmt: skip
     for i in range(k):
         norm = np.sqrt(normal[i, 0] * normal[i, 0] + normal[i, 1] * normal[i, 1])
         normal[i, 0] /= norm
@@ -101,8 +114,8 @@ def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k,
                     rows[q] = r
                     angles[q] = h * (i + a / nsub[i])
                     q += 1
-        _, pp, pn = _trace(polys, ctrl, counts, spans, reach, cx, cy, angles, n_bins,
-                           knot_spacing)  # fmt: skip
+        _, pp, pn = _trace(polys, ctrl, counts, spans, reach, cx, cy, angles, np.cos(angles),
+                           np.sin(angles), n_bins, knot_spacing)  # fmt: skip
         for q in range(n_pending):
             node_point[rows[q], 0] = pp[q, 0]
             node_point[rows[q], 1] = pp[q, 1]
@@ -136,14 +149,14 @@ def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
 
 @njit(cache=True, inline="always")
 def _shape_at(m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
-              parallel):  # fmt: skip
+              parallel, directions):  # fmt: skip
     """`shape_center_contacts` of packed shape ``m``."""
     return shape_center_contacts(
         np.ascontiguousarray(polys[poff[m] : poff[m + 1]]),
         np.ascontiguousarray(ctrl[coff[m] : coff[m + 1]]),
         knot_spacing[m], period[m],
         np.ascontiguousarray(profile[proff[m] : proff[m + 1]]),
-        cx, cy, k, parallel, n_bins[m],
+        cx, cy, k, parallel, n_bins[m], directions,
     )  # fmt: skip
 
 
@@ -161,6 +174,7 @@ def center_map(
     the maps stays in cache over the shapes. ``raw``, ``cell``: (K, K), upper triangle.
     """
     n = weight.shape[0]
+    directions = grid_directions(k)  # once for all shapes
     pt = np.empty((n, k, 2))
     nr = np.empty((n, k, 2))
     nsub = np.empty((n, k), dtype=np.int64)
@@ -171,7 +185,7 @@ def center_map(
     for m in range(n):
         p, q, ns, st, a, b = _shape_at(
             m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
-            False,
+            False, directions,
         )  # fmt: skip
         pt[m] = p
         nr[m] = q
@@ -198,12 +212,13 @@ def center_jaw_map(
     raw, cell,
 ):  # fmt: skip
     """`center_map` for the parallel jaw: ``raw``, ``cell`` of shape (K,)."""
+    directions = grid_directions(k)  # once for all shapes
     one = np.empty(1)
     for m in range(weight.shape[0]):
         one[0] = weight[m]
         pt, nr, nsub, start, qp, qn = _shape_at(
             m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
-            True,
+            True, directions,
         )  # fmt: skip
         accumulate_parallel(pt.reshape((1, k, 2)), nr.reshape((1, k, 2)), nsub.reshape((1, k)),
                             start.reshape((1, k)), qp, qn, mu, one, raw, cell)  # fmt: skip

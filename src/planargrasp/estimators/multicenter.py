@@ -29,6 +29,7 @@ from planargrasp.estimators._grid_nodes import GridContacts, shape_profile, stac
 from planargrasp.estimators._multi_kernels import (
     center_jaw_map,
     center_map,
+    grid_directions,
     local_maxima,
     shape_center_contacts,
 )
@@ -139,12 +140,13 @@ def _pack(shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]) -> _Packed
 
 def _metric_maps(shapes, center, k, parallel, mu, metric, raw, cell) -> None:
     """The raw and cell maps under a friction law or epsilon (`_multi_metrics`)."""
+    directions = grid_directions(k)
     for lo in range(0, len(shapes), _SHAPE_CHUNK):
         chunk = shapes[lo : lo + _SHAPE_CHUNK]
         parts = [
             GridContacts(*shape_center_contacts(
                 spline.polys, spline.coef, spline.knot_spacing, spline.period, profile,
-                center[0], center[1], k, parallel, bins,
+                center[0], center[1], k, parallel, bins, directions,
             ))
             for spline, _, profile, bins in chunk
         ]  # fmt: skip

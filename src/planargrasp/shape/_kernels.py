@@ -287,10 +287,17 @@ def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
 @njit(cache=True, inline="always")
 def _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, th, n_bins):
     """`_center_ray` for the ray at angle ``th`` (its span bin found from the angle)."""
+    return _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, np.cos(th), np.sin(th),
+                           n_bins)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bins):
+    """`_center_ray_at` with the direction ``(ux, uy) = (cos th, sin th)`` given."""
     two_pi = 2.0 * np.pi
     w = th - two_pi * np.floor(th / two_pi)
     b = int(w / two_pi * n_bins) % n_bins
-    return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, np.cos(th), np.sin(th), b)
+    return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
