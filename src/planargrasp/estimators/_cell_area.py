@@ -31,21 +31,27 @@ def _one(flag):
 
 
 @njit(cache=True, inline="always")
-def _margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
-    """Scale-free closure margin; -1 (its tangential limit) for coincident contacts, NaN for
-    missing ones (a miss makes every coordinate NaN). For ``mu > 1`` it is divided by ``mu``
-    (``normal - tangent / mu``): the same sign and zero crossings, and finite for any finite
-    ``mu`` (``mu = 1e300`` is a half-plane cone, not an overflow)."""
+def _unscaled(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+    """The closure margin before its division by the contact distance, and ``d = p2 - p1``."""
     dx = p2x - p1x
     dy = p2y - p1y
-    length = np.sqrt(dx * dx + dy * dy)
     if mu > 1.0:
         a = (n1x * dx + n1y * dy) - abs(n1y * dx - n1x * dy) / mu
         b = (-(n2x * dx + n2y * dy)) - abs(n2y * dx - n2x * dy) / mu
     else:
         a = mu * (n1x * dx + n1y * dy) - abs(n1y * dx - n1x * dy)
         b = mu * (-(n2x * dx + n2y * dy)) - abs(n2y * dx - n2x * dy)
-    lo = a if a < b else b
+    return (a if a < b else b), dx, dy
+
+
+@njit(cache=True, inline="always")
+def _margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+    """Scale-free closure margin; -1 (its tangential limit) for coincident contacts, NaN for
+    missing ones (a miss makes every coordinate NaN). For ``mu > 1`` it is divided by ``mu``
+    (``normal - tangent / mu``): the same sign and zero crossings, and finite for any finite
+    ``mu`` (``mu = 1e300`` is a half-plane cone, not an overflow)."""
+    lo, dx, dy = _unscaled(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu)
+    length = np.sqrt(dx * dx + dy * dy)
     limit = -1.0 if mu <= 1.0 else -1.0 / mu
     return lo / length if length > 0.0 else (limit if length == 0.0 else np.nan)
 
@@ -54,15 +60,7 @@ def _margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
 def _margin_sign(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     """A value with the sign of `_margin` (``>= 0``, ``< 0`` or NaN alike), without its square
     root and division: the unscaled margin, the tangential limit for coincident contacts."""
-    dx = p2x - p1x
-    dy = p2y - p1y
-    if mu > 1.0:
-        a = (n1x * dx + n1y * dy) - abs(n1y * dx - n1x * dy) / mu
-        b = (-(n2x * dx + n2y * dy)) - abs(n2y * dx - n2x * dy) / mu
-    else:
-        a = mu * (n1x * dx + n1y * dy) - abs(n1y * dx - n1x * dy)
-        b = mu * (-(n2x * dx + n2y * dy)) - abs(n2y * dx - n2x * dy)
-    lo = a if a < b else b
+    lo, dx, dy = _unscaled(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu)
     return -1.0 if dx * dx + dy * dy == 0.0 else lo
 
 

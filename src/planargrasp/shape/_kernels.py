@@ -300,37 +300,37 @@ def _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bin
     return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b)
 
 
+@njit(cache=True, inline="always")
+def _center_outputs(r):
+    """``lam, s, point, tangent`` for ``r`` rays, NaN (a miss) until written."""
+    return np.full(r, np.nan), np.full(r, np.nan), np.full((r, 2), np.nan), np.full((r, 2), np.nan)
+
+
+@njit(cache=True, inline="always")
+def _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out):
+    """Trace ray ``j`` of ``theta`` and write its hit, if any, into ``out`` (`_center_outputs`)."""
+    best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
+    if best > 0.0:
+        out[0][j] = best
+        out[1][j] = i + t
+        _write_contact(polys, i, t, j, out[2], out[3])
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
 def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
-    r = theta.shape[0]
-    lam_out = np.full(r, np.nan)
-    s_out = np.full(r, np.nan)
-    pt_out = np.full((r, 2), np.nan)
-    tan_out = np.full((r, 2), np.nan)
-    for j in prange(r):
-        best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
-        if best > 0.0:
-            lam_out[j] = best
-            s_out[j] = i + t
-            _write_contact(polys, i, t, j, pt_out, tan_out)
-    return lam_out, s_out, pt_out, tan_out
+    out = _center_outputs(theta.shape[0])
+    for j in prange(theta.shape[0]):
+        _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out)
+    return out
 
 
 @njit(cache=True, error_model="numpy")
 def _center_loop_serial(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     """`_center_loop` on one thread, for small batches (no parallel launch to compile or pay)."""
-    r = theta.shape[0]
-    lam_out = np.full(r, np.nan)
-    s_out = np.full(r, np.nan)
-    pt_out = np.full((r, 2), np.nan)
-    tan_out = np.full((r, 2), np.nan)
-    for j in range(r):
-        best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
-        if best > 0.0:
-            lam_out[j] = best
-            s_out[j] = i + t
-            _write_contact(polys, i, t, j, pt_out, tan_out)
-    return lam_out, s_out, pt_out, tan_out
+    out = _center_outputs(theta.shape[0])
+    for j in range(theta.shape[0]):
+        _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out)
+    return out
 
 
 # Below this many rays one thread does the work: launching threads costs more than it saves,
