@@ -3,16 +3,18 @@
 Each command runs as a fresh process (what a user waits for); the baselines ``python -c pass``
 and ``python -c "import numpy"`` are measured in the same run, so the figures can be compared
 across machines and loads as ratios. ``--busy`` keeps one other core busy (a spinning process)
-during the warm ``map``; ``--cold`` also times a first run with an empty Numba cache
-(``NUMBA_CACHE_DIR`` set to a fresh folder: what a fresh install sees).
+during the warm ``map``; ``--cold N`` also times N first runs, each with an empty Numba cache
+(``NUMBA_CACHE_DIR`` set to a fresh folder: what a fresh install sees), and reports their
+median and slowest.
 
-Run: ``python benchmarks/bench_cli.py [--data DIR] [--repeat 5] [--busy] [--cold]``
+Run: ``python benchmarks/bench_cli.py [--data DIR] [--repeat 5] [--busy] [--cold 3]``
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -33,7 +35,10 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--busy", action="store_true", help="also time map with a core busy")
-    parser.add_argument("--cold", action="store_true", help="also time a first run")
+    parser.add_argument(
+        "--cold", type=int, nargs="?", const=1, default=0, metavar="N",
+        help="also time N first runs (1 if N is omitted)",
+    )  # fmt: skip
     args = parser.parse_args()
     py = sys.executable
     cli = [py, "-m", "planargrasp"]
@@ -65,16 +70,18 @@ def main() -> None:
         finally:
             spinner.kill()
     if args.cold:
-        with tempfile.TemporaryDirectory(prefix="bench-cli-") as cache:
-            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-            rows["planargrasp map (first run, empty cache)"] = median_time(
-                lambda: _run(mapping, env=env), 1
-            )
+        firsts = []
+        for _ in range(args.cold):
+            with tempfile.TemporaryDirectory(prefix="bench-cli-") as cache:
+                env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+                firsts.append(median_time(lambda env=env: _run(mapping, env=env), 1))
+        rows["planargrasp map (first run, empty cache)"] = statistics.median(firsts)
+        rows[f"planargrasp map (slowest of {args.cold} first runs)"] = max(firsts)
     base = rows["python -c 'import numpy'"]
     print(f"{'command':42s} {'median s':>9s} {'/ import numpy':>15s}")
     for name, seconds in rows.items():
         print(f"{name:42s} {seconds:9.3f} {seconds / base:15.1f}")
-    flags = " --busy" * args.busy + " --cold" * args.cold
+    flags = " --busy" * args.busy + f" --cold {args.cold}" * (args.cold > 0)
     print(f"command: python benchmarks/bench_cli.py --repeat {args.repeat}{flags}")
 
 

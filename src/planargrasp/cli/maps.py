@@ -53,7 +53,7 @@ def _prepare(args: argparse.Namespace) -> ShapeInput:
 
     with compiling_in_parallel(args.gripper):  # the first run: compile on both cores
         shapes = shapes_from_args(args)
-        parent_kernels(fit=False)
+        parent_kernels()
     return shapes
 
 

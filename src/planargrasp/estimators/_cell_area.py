@@ -70,7 +70,7 @@ def _triangle(a, b, c):
     pa = a >= 0.0
     pb = b >= 0.0
     pc = c >= 0.0
-    n = int(pa) + int(pb) + int(pc)
+    n = (1 if pa else 0) + (1 if pb else 0) + (1 if pc else 0)
     if n == 3:
         return 1.0
     if n == 0:

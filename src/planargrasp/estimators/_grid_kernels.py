@@ -41,6 +41,16 @@ __all__ = ["accumulate_independent", "accumulate_parallel", "edge_flags"]
 
 
 @njit(cache=True, inline="always")
+def _most_splits(nsub):
+    """``max(1, nsub.max())`` of an ``(M, K)`` array (a loop compiles 1 s faster than ``max``)."""
+    s_max = 1
+    for m in range(nsub.shape[0]):
+        for i in range(nsub.shape[1]):
+            s_max = nsub[m, i] if nsub[m, i] > s_max else s_max
+    return s_max
+
+
+@njit(cache=True, inline="always")
 def _nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
     """Contacts at ``theta_i + a h / S_i``, ``a = 0 .. S_i``, of shape ``m`` into ``out[side]``."""
     s = start[m, i]
@@ -64,7 +74,7 @@ def _nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
 
 
 @njit(cache=True, inline="always")
-def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes):
+def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
     """Closing area fraction of the mixed cell (i, j) of shape ``m``.
 
     ``codes``: ((S + 1) * (S + 1),) uint8 sign codes; ``nodes``: (2, S + 1, 4) node contacts,
@@ -94,10 +104,9 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes):
             c &= codes[row + stride + b + 1]
             total += 1.0 if c == 1 else 0.0
             if c == 0:  # mixed or NaN
-                total += _square(
-                    _node_margin(nodes, a, b, mu), _node_margin(nodes, a + 1, b, mu),
-                    _node_margin(nodes, a, b + 1, mu), _node_margin(nodes, a + 1, b + 1, mu),
-                )  # fmt: skip
+                for q in range(4):  # corners (a, b), (a + 1, b), (a, b + 1), (a + 1, b + 1)
+                    corner[q] = _node_margin(nodes, a + (q & 1), b + (q >> 1), mu)
+                total += _square(corner[0], corner[1], corner[2], corner[3])
     return total / (si * sj)
 
 
@@ -136,12 +145,14 @@ def edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu):
         for i in range(k):
             if nsub[m, i] > 1:
                 n_rows += 1
-    e_any = np.zeros((n_rows + 1, k + 1), dtype=np.uint8)
-    e_all = np.ones((n_rows + 1, k + 1), dtype=np.uint8)
-    px = np.empty(k + 1)
-    py = np.empty(k + 1)
-    nx = np.empty(k + 1)
-    ny = np.empty(k + 1)
+    e_any = np.empty((n_rows + 1, k + 1), np.uint8)
+    e_any[:] = 0
+    e_all = np.empty((n_rows + 1, k + 1), np.uint8)
+    e_all[:] = 1
+    px = np.empty(k + 1, np.float64)
+    py = np.empty(k + 1, np.float64)
+    nx = np.empty(k + 1, np.float64)
+    ny = np.empty(k + 1, np.float64)
     for m in range(n_shapes):
         for r in range(k + 1):
             px[r] = pt[m, r % k, 0]
@@ -164,17 +175,13 @@ def edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu):
 
 
 @njit(cache=True)
-def _corners(px, py, nx, ny, i, j, mu):
+def _corners(px, py, nx, ny, i, j, mu, corner):
     """Closing area fraction of cell (i, j) from its four corner margins (indices < K + 1)."""
-    return _square(
-        _margin(px[i], py[i], nx[i], ny[i], px[j], py[j], nx[j], ny[j], mu),
-        _margin(px[i + 1], py[i + 1], nx[i + 1], ny[i + 1], px[j], py[j], nx[j], ny[j], mu),
-        _margin(px[i], py[i], nx[i], ny[i], px[j + 1], py[j + 1], nx[j + 1], ny[j + 1], mu),
-        _margin(
-            px[i + 1], py[i + 1], nx[i + 1], ny[i + 1], px[j + 1], py[j + 1], nx[j + 1],
-            ny[j + 1], mu,
-        ),
-    )  # fmt: skip
+    for q in range(4):  # corners (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)
+        a = i + (q & 1)
+        b = j + (q >> 1)
+        corner[q] = _margin(px[a], py[a], nx[a], ny[a], px[b], py[b], nx[b], ny[b], mu)
+    return _square(corner[0], corner[1], corner[2], corner[3])
 
 
 @njit(cache=True, error_model="numpy")
@@ -183,19 +190,24 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
     n_shapes = pt.shape[0]
     k = pt.shape[1]
     rows = r1 - r0 + 1
-    s_max = max(1, nsub.max())
-    codes = np.empty((s_max + 1) * (s_max + 1), dtype=np.uint8)
-    nodes = np.empty((2, s_max + 1, 4))
-    f = np.zeros((rows, k + 1), dtype=np.uint8)
+    s_max = _most_splits(nsub)
+    codes = np.empty((s_max + 1) * (s_max + 1), np.uint8)
+    nodes = np.empty((2, s_max + 1, 4), np.float64)
+    corner = np.empty(4, np.float64)
+    f = np.empty((rows, k + 1), np.uint8)
+    f[:] = 0
     # Edge flags of the refined column intervals j >= r0 against block row r (transposed).
-    col_any = np.zeros((rows, k), dtype=np.uint8)
-    col_all = np.ones((rows, k), dtype=np.uint8)
-    mixed = np.zeros(k, dtype=np.uint8)
-    cols = np.empty(k, dtype=np.int64)
-    px = np.empty(k + 1)
-    py = np.empty(k + 1)
-    nx = np.empty(k + 1)
-    ny = np.empty(k + 1)
+    col_any = np.empty((rows, k), np.uint8)
+    col_any[:] = 0
+    col_all = np.empty((rows, k), np.uint8)
+    col_all[:] = 1
+    mixed = np.empty(k, np.uint8)
+    mixed[:] = 0
+    cols = np.empty(k, np.int64)
+    px = np.empty(k + 1, np.float64)
+    py = np.empty(k + 1, np.float64)
+    nx = np.empty(k + 1, np.float64)
+    ny = np.empty(k + 1, np.float64)
     neutral = e_any.shape[0] - 1
     for m in range(n_shapes):
         w = weight[m]
@@ -267,12 +279,14 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
                 if mixed[j]:
                     jj = i + j
                     if simple_row and nsub[m, jj] == 1:
-                        area = _corners(px, py, nx, ny, i, jj, mu)
+                        area = _corners(px, py, nx, ny, i, jj, mu, corner)
                     else:
                         if not row_nodes:
                             _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
                             row_nodes = True
-                        area = _cell(i, jj, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes)
+                        area = _cell(
+                            i, jj, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner
+                        )
                     cell_row[j] += w * (area - (t0[j] & t1[j] & b0[j] & b1[j]))
 
 
@@ -286,8 +300,8 @@ def _accumulate_threads(
         # Blocks 0, last, 1, last - 1, ...: contiguous chunks of q get equal triangular work.
         b = q // 2 if q % 2 == 0 else n_blocks - 1 - q // 2
         r0 = b * block
-        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0,
-               min(k, r0 + block))  # fmt: skip
+        r1 = r0 + block if r0 + block < k else k
+        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1)
 
 
 @njit(cache=True)
@@ -296,8 +310,8 @@ def _accumulate_serial(
 ):
     k = pt.shape[1]
     for r0 in range(0, k, block):
-        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0,
-               min(k, r0 + block))  # fmt: skip
+        r1 = r0 + block if r0 + block < k else k
+        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1)
 
 
 def accumulate_independent(
@@ -354,8 +368,8 @@ def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> N
     n_shapes = pt.shape[0]
     k = pt.shape[1]
     half = k // 2
-    s_max = max(1, nsub.max())
-    nodes = np.empty((2, s_max + 1, 4))
+    s_max = _most_splits(nsub)
+    nodes = np.empty((2, s_max + 1, 4), np.float64)
     for m in range(n_shapes):
         w = weight[m]
         if w == 0.0:

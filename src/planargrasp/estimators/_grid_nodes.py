@@ -97,14 +97,18 @@ def _plan(k, s, tangents, profile, samples, knot_spacing, parallel, turn, max_sp
     two_pi = 2.0 * np.pi
     n_profile = profile.size - 1
     total = profile[-1]
-    at = np.zeros(k)
+    at = np.empty(k, np.float64)
+    at[:] = 0.0
     for i in range(k):
         if np.isfinite(s[i]):
             x = s[i] / knot_spacing * samples
-            q = min(int(x), n_profile - 1)
+            q = np.int64(x)
+            q = q if q < n_profile - 1 else n_profile - 1
             at[i] = profile[q] + (x - q) * (profile[q + 1] - profile[q])
-    nsub = np.ones(k, dtype=np.int64)
-    jump = np.zeros(k, dtype=np.bool_)
+    nsub = np.empty(k, np.int64)
+    nsub[:] = 1
+    jump = np.empty(k, np.bool_)
+    jump[:] = False
     for i in range(k):
         i1 = i + 1 if i + 1 < k else 0
         hit0 = np.isfinite(s[i])
@@ -112,23 +116,26 @@ def _plan(k, s, tangents, profile, samples, knot_spacing, parallel, turn, max_sp
         if hit0 and hit1:
             # Absolute turning of the tangent from contact i to contact i + 1, forward along s.
             turning = at[i1] - at[i] + (total if s[i1] < s[i] else 0.0)
-            nsub[i] = min(max(int(np.ceil(turning * k / (two_pi * turn))), 1), max_split)
+            q = np.int64(np.ceil(turning * k / (two_pi * turn)))
+            q = q if q > 1 else 1
+            nsub[i] = q if q < max_split else max_split
         elif hit0 != hit1:
             jump[i] = True
     for t in range(tangents.size):
         x = tangents[t] * k / two_pi
         for guard in (-1e-9, 0.0, 1e-9):
-            jump[int(np.floor(x + guard)) % k] = True
+            jump[np.int64(np.floor(x + guard)) % k] = True
     for i in range(k):
         if jump[i]:
-            nsub[i] = max(nsub[i], jump_split)
+            nsub[i] = jump_split if jump_split > nsub[i] else nsub[i]
     if parallel:
         half = k // 2
         for i in range(half):
-            both = max(nsub[i], nsub[i + half])
+            both = nsub[i + half] if nsub[i + half] > nsub[i] else nsub[i]
             nsub[i] = both
             nsub[i + half] = both
-    start = np.full(k, -1, dtype=np.int64)
+    start = np.empty(k, np.int64)
+    start[:] = -1
     n_nodes = 0
     n_inner = 0
     for i in range(k):
@@ -144,7 +151,7 @@ def _ray_offset(polys, n, knot_spacing, s, cx, cy, ux, uy):
     """``g = (P(s) - c) x u`` (positive before the ray) and ``dg/ds``."""
     v = s / knot_spacing
     f = np.floor(v)
-    i = int(f) % n
+    i = np.int64(f) % n
     t = v - f
     x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
     y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
@@ -166,9 +173,12 @@ def _fill(polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes):
     n = polys.shape[0]
     knot_spacing = period / n
     h = 2.0 * np.pi / k
-    node_point = np.full((n_nodes, 2), np.nan)
-    node_normal = np.full((n_nodes, 2), np.nan)
-    pending = np.zeros(n_nodes, dtype=np.bool_)
+    node_point = np.empty((n_nodes, 2), np.float64)
+    node_point[:] = np.nan
+    node_normal = np.empty((n_nodes, 2), np.float64)
+    node_normal[:] = np.nan
+    pending = np.empty(n_nodes, np.bool_)
+    pending[:] = False
     for i in range(k):
         r = start[i]
         if r < 0:
@@ -218,7 +228,7 @@ def _fill(polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes):
                     break
             v = x / knot_spacing
             f = np.floor(v)
-            span = int(f) % n
+            span = np.int64(f) % n
             t = v - f
             px = polys[span, 0, 0] + t * (
                 polys[span, 1, 0] + t * (polys[span, 2, 0] + t * polys[span, 3, 0])

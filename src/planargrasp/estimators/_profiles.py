@@ -32,7 +32,7 @@ def tangency_angles(polys: np.ndarray, cx: float, cy: float, samples: int) -> np
     samples : sub-intervals per span.
     """
     n = polys.shape[0]
-    out = np.empty(n * samples)
+    out = np.empty(n * samples, np.float64)
     count = 0
     two_pi = 2.0 * np.pi
     for i in range(n):
@@ -79,7 +79,8 @@ def turning_profile(polys: np.ndarray, samples: int) -> np.ndarray:
     total absolute turning of the closed curve (``2 pi`` for a convex one).
     """
     n = polys.shape[0]
-    out = np.zeros(n * samples + 1)
+    out = np.empty(n * samples + 1, np.float64)
+    out[:] = 0.0
     prev = 0.0
     total = 0.0
     for q in range(n * samples + 1):

@@ -1,17 +1,18 @@
 """The first run's kernel compilation, split over two processes.
 
 A fresh install (or an edited kernel source) has no Numba cache, and compiling the kernels of
-one ``map`` takes about 22 s of one core: reading and cleaning the images (about 5 s), the fit
-(1.5 s), the contacts (ray tracing, span bins, the subdivision plan and the node fill, about
-6 s) and the accumulation (edge flags and the cell-area kernel, about 8.5 s).
+one ``map`` takes about 22 s of one core: reading and cleaning the images (about 6 s), the fit
+(2 s), the contacts (ray tracing, span bins, the subdivision plan and the node fill, about
+6 s) and the accumulation (edge flags and the cell-area kernel, about 7 s).
 `compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
-GRIPPER``, `child_kernels`) that compiles the turning profile, the span bins and the
-accumulation kernels, on inputs of the real types, while this process reads and fits the
-images and traces the contacts, compiling those kernels on first use; it then waits for the
-child. Both write the on-disk cache, which the rest of the computation loads: two halves of
-about 10 s each, so the first run's compilation takes about half as long on two cores. If the
-child fails, nothing is lost: what it did not cache is compiled here on first use, as without
-the split.
+GRIPPER``, `child_kernels`) that compiles the fit kernels (first: the parent needs them after
+reading, cleaning, blurring and tracing its first image), the turning profile, the span bins
+and the accumulation kernels, on inputs of the real types, while this process reads and fits
+the images and traces the contacts, compiling the other kernels on first use; it then waits for
+the child. Both write the on-disk cache, which the rest of the computation loads: two halves of
+about 11 s each, so the first run's compilation takes about half as long on two cores. If the
+child fails, or is late, nothing is lost: what it has not cached is compiled here on first use,
+as without the split.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def _circle():
 
 
 def child_kernels(gripper: str) -> None:
-    """The child's half: the turning profile, the span bins and the accumulation kernels.
+    """The child's half: the fit, the turning profile, the span bins and the accumulation.
 
     Parameters
     ----------
@@ -58,7 +59,10 @@ def child_kernels(gripper: str) -> None:
     """
     from planargrasp.estimators._grid_nodes import shape_profile
     from planargrasp.shape._kernels import _span_bins
+    from planargrasp.shape.analytic import ellipse_points
+    from planargrasp.shape.fit import fit_closed_spline
 
+    fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
     spline = _circle()
     shape_profile(spline)
     _span_bins(spline.coef, 0.0, 0.0, 256)
@@ -159,13 +163,8 @@ def compile_split(gripper: str, *, timeout: float = 300.0) -> bool:
     return split.child_ok
 
 
-def parent_kernels(*, fit: bool = True) -> None:
-    """The parent's half: the contact kernels (and the fit's, unless images were just fitted).
-
-    Parameters
-    ----------
-    fit : bool
-        Also compile the fit kernels (by fitting a small ellipse).
+def parent_kernels() -> None:
+    """The parent's half: the contact kernels (ray tracing, subdivision plan, node fill).
 
     Returns
     -------
@@ -173,11 +172,6 @@ def parent_kernels(*, fit: bool = True) -> None:
     """
     from planargrasp.estimators._grid_nodes import grid_contacts, shape_profile
 
-    if fit:
-        from planargrasp.shape.analytic import ellipse_points
-        from planargrasp.shape.fit import fit_closed_spline
-
-        fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
     spline = _circle()
     for parallel in (False, True):
         grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))

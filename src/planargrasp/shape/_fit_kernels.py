@@ -20,11 +20,14 @@ _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 @njit(**_OPTS)
 def normal_equations(x: np.ndarray, pts: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Bands ``(4, n)`` and right-hand side ``(n, 2)`` of ``A^T A a = A^T P``, ``x`` in knots."""
-    bands = np.zeros((4, n))
-    rhs = np.zeros((n, 2))
-    w = np.empty(4)
+    bands = np.empty((4, n), np.float64)
+    bands[:] = 0.0
+    rhs = np.empty((n, 2), np.float64)
+    rhs[:] = 0.0
+    w = np.empty(4, np.float64)
     for p in range(x.shape[0]):
-        i = min(int(x[p]), n - 1)
+        i = np.int64(x[p])
+        i = i if i < n - 1 else n - 1
         t = x[p] - i
         s = 1.0 - t
         t2 = t * t
@@ -64,15 +67,18 @@ def solve_cyclic(bands: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
     """
     n = bands.shape[1]
     m = n - 3
+    coef = np.empty((n, 2), np.float64)
+    coef[:] = 0.0  # what a singular system returns
     # lo[k, j] = L[j + k, j] of the banded block, k = 0..3.
-    lo = np.zeros((4, m))
+    lo = np.empty((4, m), np.float64)
+    lo[:] = 0.0
     for j in range(m):
         diag = bands[0, j]
         for k in range(1, 4):
             if j - k >= 0:
                 diag -= lo[k, j - k] * lo[k, j - k]
         if not diag > 0:
-            return np.zeros((n, 2)), False
+            return coef, False
         ljj = np.sqrt(diag)
         lo[0, j] = ljj
         for k in range(1, 4):
@@ -85,7 +91,7 @@ def solve_cyclic(bands: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
                     v -= lo[k + q, j - q] * lo[q, j - q]
             lo[k, j] = v / ljj
     # Right-hand sides: the 3 border columns M[:m, m:] and the 2 data columns.
-    y = np.zeros((m, 5))
+    y = np.empty((m, 5), np.float64)
     for j in range(m):
         for c in range(3):
             y[j, c] = _entry(bands, j, m + c)
@@ -106,8 +112,8 @@ def solve_cyclic(bands: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
                     y[j, c] -= lo[k, j] * y[j + k, c]
         for c in range(5):
             y[j, c] /= lo[0, j]
-    schur = np.empty((3, 3))
-    b = np.empty((3, 2))
+    schur = np.empty((3, 3), np.float64)
+    b = np.empty((3, 2), np.float64)
     for r in range(3):
         for c in range(3):
             v = _entry(bands, m + r, m + c)
@@ -120,13 +126,14 @@ def solve_cyclic(bands: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
                 v -= border[j, r] * y[j, 3 + k]
             b[r, k] = v
     # 3 x 3 Cholesky of the (SPD) Schur complement, then the two solves.
-    ls = np.zeros((3, 3))
+    ls = np.empty((3, 3), np.float64)
+    ls[:] = 0.0
     for j in range(3):
         diag = schur[j, j]
         for q in range(j):
             diag -= ls[j, q] * ls[j, q]
         if not diag > 0:
-            return np.zeros((n, 2)), False
+            return coef, False
         ls[j, j] = np.sqrt(diag)
         for r in range(j + 1, 3):
             v = schur[r, j]
@@ -144,7 +151,6 @@ def solve_cyclic(bands: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, bool]:
             for q in range(r + 1, 3):
                 v -= ls[q, r] * b[q, k]
             b[r, k] = v / ls[r, r]
-    coef = np.empty((n, 2))
     for j in range(m):
         for k in range(2):
             coef[j, k] = y[j, 3 + k] - (y[j, 0] * b[0, k] + y[j, 1] * b[1, k] + y[j, 2] * b[2, k])
@@ -173,7 +179,8 @@ def project(
         for p in range(out.shape[0]):
             up = out[p]
             x = (up if 0.0 <= up < period else up % period) / h
-            i = min(int(x), n - 1)
+            i = np.int64(x)
+            i = i if i < n - 1 else n - 1
             t = x - i
             c00, c01, c10, c11 = polys[i, 0, 0], polys[i, 0, 1], polys[i, 1, 0], polys[i, 1, 1]
             c20, c21, c30, c31 = polys[i, 2, 0], polys[i, 2, 1], polys[i, 3, 0], polys[i, 3, 1]
@@ -186,7 +193,8 @@ def project(
             g = rx * d1x + ry * d1y
             hess = (d1x * d1x + d1y * d1y) + (rx * d2x + ry * d2y)
             step = g / hess if hess > 0 else 0.0
-            out[p] = up - min(max(step, -h), h)
+            step = -h if -h > step else step
+            out[p] = up - (h if h < step else step)
     for p in range(out.shape[0]):
         if not 0.0 <= out[p] < period:
             out[p] = out[p] % period
@@ -200,7 +208,7 @@ def power_form(coef: np.ndarray) -> np.ndarray:
     The same as ``ClosedBSpline.polys``: ``P_i(t) = [1 t t^2 t^3] M c[i:i+4]`` (indices mod n).
     """
     n = coef.shape[0]
-    out = np.empty((n, 4, 2))
+    out = np.empty((n, 4, 2), np.float64)
     for i in range(n):
         i1, i2, i3 = (i + 1) % n, (i + 2) % n, (i + 3) % n
         for d in range(2):
@@ -217,10 +225,11 @@ def distances(polys: np.ndarray, pts: np.ndarray, u: np.ndarray, period: float) 
     """Distance ``(N,)`` from each point to the curve point at its parameter ``u`` (mod period)."""
     n = polys.shape[0]
     h = period / n
-    out = np.empty(u.shape[0])
+    out = np.empty(u.shape[0], np.float64)
     for p in range(u.shape[0]):
         x = (u[p] % period) / h
-        i = min(int(x), n - 1)
+        i = np.int64(x)
+        i = i if i < n - 1 else n - 1
         t = x - i
         dx = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
         dy = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))

@@ -113,10 +113,7 @@ def _general_ray(polys, ctrl, circles, px, py, ux, uy):
 @njit(cache=True, parallel=True)
 def _general_loop(polys, ctrl, circles, p, u):
     r = p.shape[0]
-    lam_out = np.full(r, np.nan)
-    s_out = np.full(r, np.nan)
-    pt_out = np.full((r, 2), np.nan)
-    tan_out = np.full((r, 2), np.nan)
+    lam_out, s_out, pt_out, tan_out = _center_outputs(r)
     for j in prange(r):
         best, i, t = _general_ray(polys, ctrl, circles, p[j, 0], p[j, 1], u[j, 0], u[j, 1])
         if best > 0.0:
@@ -137,9 +134,12 @@ def all_hits(
     """
     n = polys.shape[0]
     r = p.shape[0]
-    lam_out = np.full((r, cap), np.nan)
-    s_out = np.full((r, cap), np.nan)
-    count = np.zeros(r, dtype=np.int64)
+    lam_out = np.empty((r, cap), np.float64)
+    lam_out[:] = np.nan
+    s_out = np.empty((r, cap), np.float64)
+    s_out[:] = np.nan
+    count = np.empty(r, np.int64)
+    count[:] = 0
     for j in range(r):
         px = p[j, 0]
         py = p[j, 1]
@@ -167,7 +167,9 @@ def _by_decreasing(x: np.ndarray) -> np.ndarray:
     """Indices that sort ``x`` by decreasing value, ties by index (a Shell sort: about 1 s less
     to compile than ``np.argsort``, for the few hundred spans of a shape)."""
     n = x.shape[0]
-    idx = np.arange(n)
+    idx = np.empty(n, np.int64)
+    for i in range(n):
+        idx[i] = i
     gap = 1
     while gap < n // 3:
         gap = 3 * gap + 1
@@ -190,16 +192,16 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     """CSR lists of the spans whose control hull may be seen from (cx, cy) in each angle bin."""
     n = ctrl.shape[0]
     two_pi = 2.0 * np.pi
-    lo_bin = np.empty(n, dtype=np.int64)
-    width = np.empty(n, dtype=np.int64)
+    lo_bin = np.empty(n, np.int64)
+    width = np.empty(n, np.int64)
     # Viewing angle and distance of each control point, once (a span uses 4 consecutive ones).
-    point_angle = np.empty(n)
-    point_reach = np.empty(n)
+    point_angle = np.empty(n, np.float64)
+    point_reach = np.empty(n, np.float64)
     for j in range(n):
         a = np.arctan2(ctrl[j, 1] - cy, ctrl[j, 0] - cx)
         point_angle[j] = a if a >= 0.0 else a + two_pi
         point_reach[j] = np.hypot(ctrl[j, 0] - cx, ctrl[j, 1] - cy)
-    ang = np.empty(4)
+    ang = np.empty(4, np.float64)
     for i in range(n):
         for k in range(4):
             ang[k] = point_angle[(i + k) % n]
@@ -220,25 +222,28 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
             width[i] = n_bins
         else:
             extent = two_pi - gap
-            b0 = int(np.floor(start / two_pi * n_bins)) - 1
-            b1 = int(np.floor((start + extent) / two_pi * n_bins)) + 1
+            b0 = np.int64(np.floor(start / two_pi * n_bins)) - 1
+            b1 = np.int64(np.floor((start + extent) / two_pi * n_bins)) + 1
             lo_bin[i] = b0
-            width[i] = min(b1 - b0 + 1, n_bins)
-    counts = np.zeros(n_bins + 1, dtype=np.int64)
+            width[i] = b1 - b0 + 1 if b1 - b0 + 1 < n_bins else n_bins
+    counts = np.empty(n_bins + 1, np.int64)
+    counts[:] = 0
     for i in range(n):
         for w in range(width[i]):
             counts[(lo_bin[i] + w) % n_bins + 1] += 1
     for b in range(n_bins):
         counts[b + 1] += counts[b]
     # Farthest control point of each span from the centre bounds the distance of any hit on it.
-    reach = np.zeros(n)
+    reach = np.empty(n, np.float64)
+    reach[:] = 0.0
     for i in range(n):
         for k in range(4):
-            reach[i] = max(reach[i], point_reach[(i + k) % n])
+            v = point_reach[(i + k) % n]
+            reach[i] = v if v > reach[i] else reach[i]
     # Fill the bins in order of decreasing reach, so the kernel can stop early.
     order = _by_decreasing(reach)
     fill = counts[:-1].copy()
-    spans = np.empty(counts[-1], dtype=np.int64)
+    spans = np.empty(counts[-1], np.int64)
     for q in range(n):
         i = order[q]
         for w in range(width[i]):
@@ -296,14 +301,22 @@ def _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bin
     """`_center_ray_at` with the direction ``(ux, uy) = (cos th, sin th)`` given."""
     two_pi = 2.0 * np.pi
     w = th - two_pi * np.floor(th / two_pi)
-    b = int(w / two_pi * n_bins) % n_bins
+    b = np.int64(w / two_pi * n_bins) % n_bins
     return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b)
 
 
 @njit(cache=True, inline="always")
 def _center_outputs(r):
     """``lam, s, point, tangent`` for ``r`` rays, NaN (a miss) until written."""
-    return np.full(r, np.nan), np.full(r, np.nan), np.full((r, 2), np.nan), np.full((r, 2), np.nan)
+    lam = np.empty(r, np.float64)
+    lam[:] = np.nan
+    s = np.empty(r, np.float64)
+    s[:] = np.nan
+    point = np.empty((r, 2), np.float64)
+    point[:] = np.nan
+    tangent = np.empty((r, 2), np.float64)
+    tangent[:] = np.nan
+    return lam, s, point, tangent
 
 
 @njit(cache=True, inline="always")

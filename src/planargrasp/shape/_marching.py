@@ -98,9 +98,9 @@ def _segments(a: np.ndarray, level: float) -> np.ndarray:
         for c in range(cases.shape[1]):
             k = cases[r, c]
             count += 2 if (k == 6 or k == 9) else (0 if (k == 0 or k == 15) else 1)
-    seg = np.empty((count, 4))
-    er = np.empty(4)  # the four edge points of a cell: 0 top, 1 bottom, 2 left, 3 right
-    ec = np.empty(4)
+    seg = np.empty((count, 4), np.float64)
+    er = np.empty(4, np.float64)  # the four edge points of a cell: 0 top, 1 bottom, 2 left, 3 right
+    ec = np.empty(4, np.float64)
     s = 0
     for r in range(cases.shape[0]):
         for c in range(cases.shape[1]):
@@ -123,7 +123,7 @@ def _segments(a: np.ndarray, level: float) -> np.ndarray:
 @njit(**_OPTS)
 def _key(row: float, col: float, h: int, w: int) -> int:
     """Integer key of a segment end: equal keys iff equal points (vertex, or edge by its cell)."""
-    r, c = int(np.floor(row)), int(np.floor(col))
+    r, c = np.int64(np.floor(row)), np.int64(np.floor(col))
     if row == r and col == c:
         return r * w + c
     if col == c:  # on a vertical grid edge, strictly between rows r and r + 1
@@ -159,20 +159,25 @@ def _chains(a: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
     size = 1
     while size < 4 * n_seg:
         size *= 2
-    table = np.full(size, -1, np.int64)
+    table = np.empty(size, np.int64)
+    table[:] = -1
     slot_from = np.empty(n_seg, np.int64)
     slot_to = np.empty(n_seg, np.int64)
     for s in range(n_seg):
         slot_from[s] = _slot(table, _key(seg[s, 0], seg[s, 1], h, w))
         slot_to[s] = _slot(table, _key(seg[s, 2], seg[s, 3], h, w))
-    starts = np.full(size, -1, np.int64)  # slot -> chain that starts there
-    ends = np.full(size, -1, np.int64)  # slot -> chain that ends there
-    node_pt = np.empty((2 * n_seg, 2))
+    starts = np.empty(size, np.int64)  # slot -> chain that starts there
+    starts[:] = -1
+    ends = np.empty(size, np.int64)  # slot -> chain that ends there
+    ends[:] = -1
+    node_pt = np.empty((2 * n_seg, 2), np.float64)
     node_key = np.empty(2 * n_seg, np.int64)
-    node_next = np.full(2 * n_seg, -1, np.int64)
+    node_next = np.empty(2 * n_seg, np.int64)
+    node_next[:] = -1
     first = np.empty(n_seg, np.int64)
     last = np.empty(n_seg, np.int64)
-    alive = np.zeros(n_seg, np.bool_)
+    alive = np.empty(n_seg, np.bool_)
+    alive[:] = False
     n_nodes = 0
     n_chains = 0
     for s in range(n_seg):
@@ -224,8 +229,9 @@ def _chains(a: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
             last[head] = n_nodes
             ends[kt] = head
             n_nodes += 1
-    points = np.empty((n_nodes, 2))
-    bounds = np.zeros(n_chains + 1, np.int64)
+    points = np.empty((n_nodes, 2), np.float64)
+    bounds = np.empty(n_chains + 1, np.int64)
+    bounds[:] = 0
     m = 0
     k = 0
     for c in range(n_chains):

@@ -29,7 +29,8 @@ def code_counts(codes: np.ndarray) -> np.ndarray:
     Counted by runs of equal values (silhouettes are long runs), not one increment per pixel
     of a table entry that the next pixel increments again.
     """
-    counts = np.zeros(256, np.int64)
+    counts = np.empty(256, np.int64)
+    counts[:] = 0
     for i in range(codes.shape[0]):
         prev = codes[i, 0]
         run = 0
@@ -79,13 +80,14 @@ def blur_box(box: np.ndarray, kernel: np.ndarray, pad: int) -> np.ndarray:
     s2 = k - c - 1
     symmetric = k % 2 == 1
     rows, cols = h + 2 * pad, w + 2 * pad
-    padded = np.zeros((rows, cols))
+    padded = np.empty((rows, cols), np.float64)
+    padded[:] = 0.0
     for i in range(h):
         for j in range(w):
             if box[i, j]:
                 padded[pad + i, pad + j] = 1.0
     n0, n1 = rows - reach, cols - reach
-    first = np.empty((n0, cols))  # along axis 0
+    first = np.empty((n0, cols), np.float64)  # along axis 0
     for i in range(n0):
         out = first[i]
         if symmetric:
@@ -108,7 +110,7 @@ def blur_box(box: np.ndarray, kernel: np.ndarray, pad: int) -> np.ndarray:
                 src = padded[i + c + jj]
                 for j in range(cols):
                     out[j] += src[j] * wk
-    second = np.empty((n0, n1))  # along axis 1
+    second = np.empty((n0, n1), np.float64)  # along axis 1
     for i in range(n0):
         src = first[i]
         out = second[i]
@@ -178,8 +180,11 @@ def _components(runs: np.ndarray, h: int, slack: np.int64) -> tuple[np.ndarray, 
     or overlap or touch at a corner (``slack`` 1: 8-connectivity).
     """
     n = runs.shape[0]
-    parent = np.arange(n)
-    first = np.zeros(h + 1, np.int64)  # runs of row i: first[i] .. first[i + 1]
+    parent = np.empty(n, np.int64)
+    for k in range(n):
+        parent[k] = k
+    first = np.empty(h + 1, np.int64)  # runs of row i: first[i] .. first[i + 1]
+    first[:] = 0
     for k in range(n):
         first[runs[k, 0] + 1] += 1
     for i in range(h):
@@ -190,7 +195,7 @@ def _components(runs: np.ndarray, h: int, slack: np.int64) -> tuple[np.ndarray, 
             if runs[p, 1] < runs[q, 2] + slack and runs[q, 1] < runs[p, 2] + slack:
                 a, b = _root(parent, p), _root(parent, q)
                 if a != b:  # the earlier run stays the root
-                    parent[max(a, b)] = min(a, b)
+                    parent[a if a > b else b] = b if a > b else a
             if runs[p, 2] < runs[q, 2]:
                 p += 1
             elif runs[q, 2] < runs[p, 2]:
@@ -221,7 +226,8 @@ def clean_box(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     runs = _row_runs(box, np.int64(1))
     comp, n_comp = _components(runs, box.shape[0], np.int64(0))
-    sizes = np.zeros(n_comp, np.int64)
+    sizes = np.empty(n_comp, np.int64)
+    sizes[:] = 0
     for k in range(runs.shape[0]):
         sizes[comp[k]] += runs[k, 2] - runs[k, 1]
     best, total = 0, 0
@@ -232,9 +238,13 @@ def clean_box(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     top, bottom, left, right = box.shape[0], 0, box.shape[1], 0
     for k in range(runs.shape[0]):
         if comp[k] == best:
-            top, bottom = min(top, runs[k, 0]), max(bottom, runs[k, 0] + 1)
-            left, right = min(left, runs[k, 1]), max(right, runs[k, 2])
-    inner = np.zeros((bottom - top, right - left), np.bool_)
+            row, lo, hi = runs[k, 0], runs[k, 1], runs[k, 2]
+            top = row if row < top else top
+            bottom = row + 1 if row + 1 > bottom else bottom
+            left = lo if lo < left else left
+            right = hi if hi > right else right
+    inner = np.empty((bottom - top, right - left), np.bool_)
+    inner[:] = False
     for k in range(runs.shape[0]):
         if comp[k] == best:
             for j in range(runs[k, 1], runs[k, 2]):
@@ -242,7 +252,8 @@ def clean_box(box: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     h, w = inner.shape
     gaps = _row_runs(inner, np.int64(0))
     gap_comp, n_gap = _components(gaps, h, np.int64(1))
-    outside = np.zeros(n_gap, np.bool_)
+    outside = np.empty(n_gap, np.bool_)
+    outside[:] = False
     for k in range(gaps.shape[0]):
         if gaps[k, 0] == 0 or gaps[k, 0] == h - 1 or gaps[k, 1] == 0 or gaps[k, 2] == w:
             outside[gap_comp[k]] = True

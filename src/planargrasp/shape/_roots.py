@@ -146,9 +146,10 @@ def _span_may_cross(ctrl: np.ndarray, i: int, px: float, py: float, ux: float, u
         dx = ctrl[j, 0] - px
         dy = ctrl[j, 1] - py
         d = ux * dy - uy * dx
-        lo = min(lo, d)
-        hi = max(hi, d)
-        scale = max(scale, abs(dx) + abs(dy))
+        lo = d if d < lo else lo
+        hi = d if d > hi else hi
+        size = abs(dx) + abs(dy)
+        scale = size if size > scale else scale
     tol = _TANGENT_RTOL * scale
     return lo <= tol and hi >= -tol, tol
 
