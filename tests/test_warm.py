@@ -12,6 +12,7 @@ _MODULES = (
     "planargrasp.estimators._grid_kernels",
     "planargrasp.estimators._profiles",
     "planargrasp.estimators._cell_area",
+    "planargrasp.shape._fit_kernels",
 )
 
 # A grid map of each gripper (with its K/2 check) on a small class, then the cache misses.
@@ -61,7 +62,7 @@ def test_the_split_compiles_every_kernel_a_grid_map_needs(tmp_path):
     assert stats["misses"] == {}
     # The maps did run the kernels, from the cache (the statistics are not just empty).
     for kernel in (
-        "_grid_kernels._accumulate_serial",
+        "_grid_kernels._block",
         "_grid_kernels.accumulate_parallel",
         "_grid_nodes._plan",
         "_grid_nodes._fill",

@@ -255,12 +255,12 @@ class ProgressBar:
 
 # Rough compile times (s) of each kernel module on an idle core, for the first-run notice.
 _KERNEL_MODULES = {  # seconds of the first run's compilation (2 cores, split over 2 processes)
-    "planargrasp.shape._mask_kernels": 2,
-    "planargrasp.shape._marching": 2,
+    "planargrasp.shape._mask_kernels": 1,
+    "planargrasp.shape._marching": 1,
     "planargrasp.shape._fit_kernels": 1,
     "planargrasp.shape._kernels": 2,
-    "planargrasp.estimators._grid_nodes": 2,
-    "planargrasp.estimators._grid_kernels": 4,
+    "planargrasp.estimators._grid_nodes": 1,
+    "planargrasp.estimators._grid_kernels": 3,
     "planargrasp.estimators._profiles": 1,
 }
 

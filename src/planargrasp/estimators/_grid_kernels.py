@@ -304,16 +304,6 @@ def _accumulate_threads(
         _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1)
 
 
-@njit(cache=True)
-def _accumulate_serial(
-    pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, block
-):
-    k = pt.shape[1]
-    for r0 in range(0, k, block):
-        r1 = r0 + block if r0 + block < k else k
-        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1)
-
-
 def accumulate_independent(
     pt: np.ndarray,
     nr: np.ndarray,
@@ -353,8 +343,13 @@ def accumulate_independent(
     eidx = np.full(nsub.shape, np.count_nonzero(refined), dtype=np.int64)
     eidx[refined] = np.arange(np.count_nonzero(refined))
     e_any, e_all = edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu)
-    run = _accumulate_threads if threads else _accumulate_serial
-    run(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, block)
+    args = (pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell)
+    if threads:
+        _accumulate_threads(*args, block)
+        return
+    k = pt.shape[1]
+    for r0 in range(0, k, block):  # a Python loop: one kernel less to compile on a first run
+        _block(*args, r0, min(k, r0 + block))
 
 
 @njit(cache=True, error_model="numpy")

@@ -13,11 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planargrasp.estimators._grid_kernels import (
-    _accumulate_serial,
-    accumulate_parallel,
-    edge_flags,
-)
+from planargrasp.estimators._grid_kernels import _block, accumulate_parallel, edge_flags
 from planargrasp.estimators._grid_nodes import (
     _TANGENT_BRACKETS,
     _TURNING_SAMPLES,
@@ -143,8 +139,10 @@ def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
                 eidx[m, i] = q
                 q += 1
     e_any, e_all = edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu)
-    _accumulate_serial(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell,
-                       block)  # fmt: skip
+    k = pt.shape[1]
+    for r0 in range(0, k, block):
+        r1 = r0 + block if r0 + block < k else k
+        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1)
 
 
 @njit(cache=True, inline="always")

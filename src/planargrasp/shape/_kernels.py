@@ -290,18 +290,19 @@ def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
 
 
 @njit(cache=True, inline="always")
-def _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, th, n_bins):
-    """`_center_ray` for the ray at angle ``th`` (its span bin found from the angle)."""
-    return _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, np.cos(th), np.sin(th),
-                           n_bins)  # fmt: skip
-
-
-@njit(cache=True, inline="always")
-def _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bins):
-    """`_center_ray_at` with the direction ``(ux, uy) = (cos th, sin th)`` given."""
+def _angle_bin(th, n_bins):
+    """Span bin of the ray at angle ``th`` (`_span_bins` with ``n_bins`` bins)."""
     two_pi = 2.0 * np.pi
     w = th - two_pi * np.floor(th / two_pi)
-    b = np.int64(w / two_pi * n_bins) % n_bins
+    return np.int64(w / two_pi * n_bins) % n_bins
+
+
+# The callers of `_center_ray` call it directly, not through one another: each level of Numba
+# inlining costs about 0.2 s of compilation on a first run.
+@njit(cache=True, inline="always")
+def _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bins):
+    """`_center_ray` for the ray at angle ``th``, direction ``(ux, uy) = (cos th, sin th)``."""
+    b = _angle_bin(th, n_bins)
     return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b)
 
 
@@ -322,7 +323,9 @@ def _center_outputs(r):
 @njit(cache=True, inline="always")
 def _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out):
     """Trace ray ``j`` of ``theta`` and write its hit, if any, into ``out`` (`_center_outputs`)."""
-    best, i, t = _center_ray_at(polys, ctrl, counts, spans, reach, cx, cy, theta[j], n_bins)
+    th = theta[j]
+    b = _angle_bin(th, n_bins)
+    best, i, t = _center_ray(polys, ctrl, counts, spans, reach, cx, cy, np.cos(th), np.sin(th), b)
     if best > 0.0:
         out[0][j] = best
         out[1][j] = i + t
