@@ -1,10 +1,11 @@
 """Benchmark: the batch runner over a whole dataset, 1 and 2 Dask workers, against a serial loop.
 
 Run:  .venv/bin/python benchmarks/bench_batch.py [--data DIR] [--classes N] [--resolution 360]
-      [--plan]
+      [--error-estimate] [--plan]
 
 Work: every class of the folder (MPEG-7: 60 classes, 1200 images), 11 centers (c = -1 .. 1),
-both grippers at K = ``--resolution``: per class, fitting its images and 22 maps. The baseline
+both grippers at K = ``--resolution``: per class, fitting its images and 22 maps (with
+``--error-estimate``, each with its K/2 check, in the batch and the baseline alike). The baseline
 measured in the same run is a serial loop in this process over `load_class` and
 `probability_maps` (a class that fails is skipped, as the batch records it and goes on).
 ``--plan`` also times the batch with the planner's tasks (``plan=True``: one `plan_grasps` per
@@ -31,7 +32,9 @@ from planargrasp.planning.maps import probability_maps
 from planargrasp.shape.classes import load_class
 
 
-def serial(data: Path, classes: list[str], resolution: int) -> tuple[float, float, int]:
+def serial(
+    data: Path, classes: list[str], resolution: int, error_estimate: bool
+) -> tuple[float, float, int]:
     """Seconds fitting, seconds of maps, classes failed."""
     fit = maps = 0.0
     failed = 0
@@ -46,7 +49,10 @@ def serial(data: Path, classes: list[str], resolution: int) -> tuple[float, floa
             continue
         t1 = time.perf_counter()
         for gripper in ("independent", "parallel"):
-            probability_maps(shapes, WIDE_OFFSETS, gripper=gripper, resolution=resolution)
+            probability_maps(
+                shapes, WIDE_OFFSETS, gripper=gripper, resolution=resolution,
+                error_estimate=error_estimate,
+            )  # fmt: skip
         fit, maps = fit + t1 - t0, maps + time.perf_counter() - t1
     return fit, maps, failed
 
@@ -71,6 +77,7 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=default_data_dir())
     parser.add_argument("--classes", type=int, default=None, help="first N classes (all)")
     parser.add_argument("--resolution", type=int, default=360)
+    parser.add_argument("--error-estimate", action="store_true", help="maps with their K/2 check")
     parser.add_argument("--plan", action="store_true", help="also time the run with the planner")
     args = parser.parse_args()
     classes = discover_classes(args.data)[: args.classes]
@@ -79,14 +86,16 @@ def main() -> None:
         classes=classes,
         center=WIDE_OFFSETS.tolist(),
         resolution=args.resolution,
+        error_estimate=args.error_estimate,
         fit={},
     )
     probability_maps(load_class(args.data, classes[0]), [0.0], resolution=16)
     n_images = sum(1 for p in args.data.iterdir() if p.stem.rsplit("-", 1)[0] in classes)
     print(
         f"{len(classes)} classes ({n_images} images), 11 centers, 2 grippers, K = {args.resolution}"
+        + (", with the K/2 error check" if args.error_estimate else "")
     )
-    fit, maps, failed = serial(args.data, classes, args.resolution)
+    fit, maps, failed = serial(args.data, classes, args.resolution, args.error_estimate)
     print(
         f"serial loop (baseline): {fit + maps:.1f} s (fitting {fit:.1f} s, maps {maps:.1f} s), "
         f"{failed} classes failed"
@@ -109,6 +118,7 @@ def main() -> None:
     print(
         "command: .venv/bin/python benchmarks/bench_batch.py"
         + (f" --classes {args.classes}" if args.classes else "")
+        + (" --error-estimate" if args.error_estimate else "")
         + (" --plan" if args.plan else "")
     )
 

@@ -67,6 +67,7 @@ def batch_settings(
     mu: float = 1.0,
     variance: float = 0.05,
     resolution: int = 180,
+    error_estimate: bool = False,
     seed: int = 0,
     fit: dict[str, Any] | None = None,
     friction: object = None,
@@ -95,6 +96,11 @@ def batch_settings(
     mu, variance, resolution, seed
         Friction coefficient, finger-direction noise variance (rad**2), finger directions per
         axis, run seed.
+    error_estimate : bool
+        Also estimate each map's discretization error (`probability_maps`' check against the
+        map on ``K/2`` directions, stored as ``discretization_error``). Off by default: it
+        costs about 40 % more time per map and changes no probability (at ``K = 360`` the
+        error is about 1e-3).
     fit : dict, optional
         ``load_class`` options (``blur_order``, ``n_ctrl``, ``smoothing``, ``pixel_size``,
         ``threshold``, ``polarity``, ``strict_border``).
@@ -140,6 +146,7 @@ def batch_settings(
         "mu": float(mu),
         "variance": float(variance),
         "resolution": int(resolution),
+        "error_estimate": bool(error_estimate),
         "seed": int(seed),
         **metric_keys,
         "fit": {**fit_defaults, **(fit or {})},

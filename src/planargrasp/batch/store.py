@@ -18,8 +18,9 @@ NetCDF tool) reads alone, and h5netcdf is already a dependency. `BatchStore.maps
 pieces into one labelled dataset with dims ``(class, center, theta1[, theta2])``.
 
 Maps are stored as float32 ``probability`` (the grid estimator is exact over a finite class, so
-``lower = upper = probability`` and ``std_error = 0``; they are not repeated) and the
-per-center ``discretization_error``; all settings are attributes of each piece.
+``lower = upper = probability`` and ``std_error = 0``; they are not repeated) and, with the
+``error_estimate`` setting, the per-center ``discretization_error``; all settings are
+attributes of each piece.
 """
 
 from __future__ import annotations

@@ -121,12 +121,16 @@ def task_seed(seed: int, index: int) -> np.random.SeedSequence:
 
 
 def limit_threads() -> None:
-    """One thread per task for Numba (and the variables BLAS/OpenMP read when they start).
+    """One thread per task for Numba (and the variables BLAS/OpenMP read when they start), and
+    a C heap that reuses freed memory (`planargrasp.batch._heap`).
 
     Returns
     -------
     None
     """
+    from planargrasp.batch._heap import reuse_freed_memory
+
+    reuse_freed_memory()
     loaded = "numba" in sys.modules  # then NUMBA_NUM_THREADS must not change (numba refuses)
     for name in THREAD_VARIABLES:
         if not (loaded and name == "NUMBA_NUM_THREADS"):
@@ -252,11 +256,13 @@ def maps_piece(
         variance=settings["variance"],
         gripper=task.gripper,
         resolution=settings["resolution"],
+        error_estimate=settings.get("error_estimate", False),
         rng=seed,
         attrs=_common_attrs(fitted, task, settings),
         **metric_args(settings),
     )
-    keep = ("probability", "discretization_error", "probability_ladder", "mu_needed")
+    keep = ("probability", "probability_ladder", "mu_needed")
+    keep += ("discretization_error",) * bool(settings.get("error_estimate"))
     out = ds[[name for name in keep if name in ds]]
     out["probability"] = out["probability"].astype(np.float32)
     out = out.assign(_typical_vars(fitted))

@@ -95,6 +95,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         mu=args.mu,
         variance=args.variance,
         resolution=args.resolution,
+        error_estimate=args.error_estimate,
         seed=args.seed,
         fit={
             "blur_order": args.blur,
@@ -176,6 +177,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
         default=180,
         help=f"finger directions per axis, 8 to {MAX_RESOLUTION}",
+    )
+    p.add_argument(
+        "--error-estimate",
+        action="store_true",
+        help="also store each map's discretization error (a map on K/2 directions: ~40%% more "
+        "time)",
     )
     add_metric_options(p)
     p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0, help="run seed")

@@ -119,7 +119,7 @@ def _node_margin(nodes, a, b, mu):
     )  # fmt: skip
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu):
     """For each refined interval ``t``: does any / every interior node close with ``p_r``?
 
@@ -184,7 +184,7 @@ def _corners(px, py, nx, ny, i, j, mu, corner):
     return _square(corner[0], corner[1], corner[2], corner[3])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1):
     """Rows ``r0 <= i < r1`` of `accumulate_independent`, for all shapes."""
     n_shapes = pt.shape[0]
@@ -352,7 +352,7 @@ def accumulate_independent(
         _block(*args, r0, min(k, r0 + block))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> None:
     """Parallel jaw: the same maps along ``theta2 = theta1 + pi`` (``K`` even), shape (K,).
 

@@ -91,7 +91,7 @@ def _unit(normal: np.ndarray) -> np.ndarray:
         return normal / np.linalg.norm(normal, axis=-1, keepdims=True)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _plan(k, s, tangents, profile, samples, knot_spacing, parallel, turn, max_split, jump_split):
     """Sub-intervals ``nsub`` (K,), jumps (K,), node rows ``start`` (K,), node count."""
     two_pi = 2.0 * np.pi
@@ -160,7 +160,7 @@ def _ray_offset(polys, n, knot_spacing, s, cx, cy, ux, uy):
     return (x - cx) * uy - (y - cy) * ux, (dx * uy - dy * ux) / knot_spacing
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _fill(polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes):
     """Node contacts (T, 2), and the node rows a ray must still be traced for.
 

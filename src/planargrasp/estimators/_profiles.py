@@ -17,7 +17,7 @@ def _tangency(polys, i, t, cx, cy):
     return (x - cx) * dy - (y - cy) * dx
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def tangency_angles(polys: np.ndarray, cx: float, cy: float, samples: int) -> np.ndarray:
     """Directions (in [0, 2 pi)) of the rays from ``(cx, cy)`` tangent to the curve.
 
@@ -70,7 +70,7 @@ def tangency_angles(polys: np.ndarray, cx: float, cy: float, samples: int) -> np
     return out[:count]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def turning_profile(polys: np.ndarray, samples: int) -> np.ndarray:
     """Cumulative absolute turning of the tangent along the curve, shape (n * samples + 1,).
 

@@ -123,7 +123,7 @@ def _general_loop(polys, ctrl, circles, p, u):
     return lam_out, s_out, pt_out, tan_out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def all_hits(
     polys: np.ndarray, ctrl: np.ndarray, p: np.ndarray, u: np.ndarray, cap: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -187,7 +187,7 @@ def _by_decreasing(x: np.ndarray) -> np.ndarray:
     return idx
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     """CSR lists of the spans whose control hull may be seen from (cx, cy) in each angle bin."""
     n = ctrl.shape[0]
@@ -340,7 +340,7 @@ def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _center_loop_serial(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
     """`_center_loop` on one thread, for small batches (no parallel launch to compile or pay)."""
     out = _center_outputs(theta.shape[0])
