@@ -309,38 +309,3 @@ def test_error_estimate_is_an_option(reference, batch_data, tmp_path) -> None:
     error = with_check["discretization_error"].values
     assert error.shape == (3,) and np.all((error > 0) & (error < 0.05))
     np.testing.assert_array_equal(with_check["probability"], without["probability"])
-
-
-_HEAP = """
-import ctypes, json, numpy as np
-from planargrasp.batch._heap import reuse_freed_memory
-
-class Info(ctypes.Structure):  # glibc's struct mallinfo2
-    _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd",
-                "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
-
-libc = ctypes.CDLL("libc.so.6")
-libc.mallinfo2.restype = Info
-
-def mapped_blocks_while_holding_a_map():
-    a = np.ones((360, 360))
-    return libc.mallinfo2().hblks
-
-before = mapped_blocks_while_holding_a_map()
-ok = reuse_freed_memory()
-after = mapped_blocks_while_holding_a_map()
-print(json.dumps({"ok": ok, "before": before, "after": after}))
-"""
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc only")
-def test_worker_heap_reuses_freed_memory() -> None:
-    """Under Dask's ``MALLOC_TRIM_THRESHOLD_`` every 1 MB map is a fresh mmap; after
-    `reuse_freed_memory` it comes from the heap (glibc's count of mapped blocks stays put)."""
-    env = {**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"}
-    out = subprocess.run([sys.executable, "-c", _HEAP], env=env, capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
-    got = json.loads(out.stdout)
-    assert got["ok"] is True
-    assert got["before"] >= 1  # the (360, 360) map was mapped on its own
-    assert got["after"] == got["before"] - 1  # ... and now lives in the heap

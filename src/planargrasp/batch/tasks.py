@@ -122,13 +122,13 @@ def task_seed(seed: int, index: int) -> np.random.SeedSequence:
 
 def limit_threads() -> None:
     """One thread per task for Numba (and the variables BLAS/OpenMP read when they start), and
-    a C heap that reuses freed memory (`planargrasp.batch._heap`).
+    a C heap that reuses freed memory (`planargrasp._heap`).
 
     Returns
     -------
     None
     """
-    from planargrasp.batch._heap import reuse_freed_memory
+    from planargrasp._heap import reuse_freed_memory
 
     reuse_freed_memory()
     loaded = "numba" in sys.modules  # then NUMBA_NUM_THREADS must not change (numba refuses)
