@@ -17,9 +17,9 @@ again. Two cases made that costly here:
 
 `reuse_freed_memory` sets glibc's two thresholds explicitly (``mallopt``): allocations under
 32 MiB come from the heap, which is trimmed once 256 MiB are free at its top, so a process keeps
-up to that much freed memory for reuse. It is called by the command line, by every batch task
-and by `planargrasp.estimators.multicenter.center_maps` (once per process). Where the C library
-is not glibc it does nothing.
+up to that much freed memory for reuse. `reuse_freed_memory_once` makes them once per
+process; the command line, every batch task and `planargrasp.estimators.multicenter.center_maps`
+call it. Where the C library is not glibc it does nothing.
 """
 
 from __future__ import annotations

@@ -128,9 +128,9 @@ def limit_threads() -> None:
     -------
     None
     """
-    from planargrasp._heap import reuse_freed_memory
+    from planargrasp._heap import reuse_freed_memory_once
 
-    reuse_freed_memory()
+    reuse_freed_memory_once()
     loaded = "numba" in sys.modules  # then NUMBA_NUM_THREADS must not change (numba refuses)
     for name in THREAD_VARIABLES:
         if not (loaded and name == "NUMBA_NUM_THREADS"):

@@ -1,16 +1,17 @@
 """The first run's kernel compilation, split over two processes.
 
 A fresh install (or an edited kernel source) has no Numba cache, and compiling the kernels of
-one ``map`` takes about 22 s of one core: reading and cleaning the images (about 6 s), the fit
-(2 s), the contacts (ray tracing, span bins, the subdivision plan and the node fill, about
-6 s) and the accumulation (edge flags and the cell-area kernel, about 7 s).
+one ``map`` takes about 17 s of one core: reading, cleaning and tracing the images (about
+4.5 s), the fit (2 s), the contacts (ray tracing, span bins, the subdivision plan and the node
+fill, about 5.5 s) and the accumulation (edge flags and the cell-area kernel, about 5 s).
 `compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
 GRIPPER``, `child_kernels`) that compiles the fit kernels (first: the parent needs them after
 reading, cleaning, blurring and tracing its first image), the turning profile, the span bins
 and the accumulation kernels, on inputs of the real types, while this process reads and fits
 the images and traces the contacts, compiling the other kernels on first use; it then waits for
 the child. Both write the on-disk cache, which the rest of the computation loads: two halves of
-about 11 s each, so the first run's compilation takes about half as long on two cores. If the
+about 9 s each when they run side by side, so the first run's compilation takes about half
+as long on two cores. If the
 child fails, or is late, nothing is lost: what it has not cached is compiled here on first use,
 as without the split.
 """

@@ -200,7 +200,7 @@ def center_maps(
 
     The first call in a process sets glibc's malloc to reuse freed memory
     (`planargrasp._heap.reuse_freed_memory`): the threads' megabyte maps are then not unmapped
-    and faulted in again at every center (8 % of the planner's time on bottles).
+    and faulted in again at every center (5-8 % of the planner's time on bottles).
 
     Parameters
     ----------
