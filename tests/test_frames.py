@@ -119,3 +119,26 @@ def test_plan_cli_bad_input_exits_2_and_writes_nothing(capsys, images, tmp_path)
         assert code == 2, extra
         assert needle in err and "Traceback" not in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_target_outside_the_class_gets_its_own_contacts(images):
+    """`--target` with a new image: the plan's image contacts are that image's own ray hits
+    (its outline, in its pixels), not the class's; and the CLI states them."""
+    from planargrasp.grasp.contacts import contacts_from_rays
+
+    files = sorted(images.glob("bottle-*.png"))
+    shapes, target = _load(files[:1]), _load([images / "moved" / files[1].name])[0]
+    result = plan_grasps(shapes, gripper="independent", resolution=36, n_centers=20, top=2,
+                         mc_samples=20, rng=0, targets=[target])  # fmt: skip
+    for plan in result.plans:
+        im = plan.images[0]
+        assert im.source == target.source and im.contact_xy.shape == (2, 2)
+        hit = contacts_from_rays(target.spline, plan.center, np.array([plan.theta1, plan.theta2]))
+        expected = target.to_source(hit.point) / target.pixel_size
+        np.testing.assert_allclose(im.contact_xy, expected, atol=1e-9)
+        # On the target's outline, in its pixels.
+        own = target.to_source(target.spline.sample(4096)) / target.pixel_size
+        gaps = np.linalg.norm(im.contact_xy[:, None] - own[None], axis=-1).min(axis=1)
+        assert np.all(gaps < 0.5)
+    out = main(["plan", *map(str, files[:1]), "--target", str(target.source), *FAST, "--json"])
+    assert out == 0

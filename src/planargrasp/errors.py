@@ -26,7 +26,21 @@ class InputError(ValueError):
 
 
 class ShapeWarning(UserWarning):
-    """A silhouette was changed to be usable: extra components dropped or holes filled."""
+    """A silhouette was changed to be usable: extra components dropped or holes filled.
+
+    Parameters
+    ----------
+    message : str
+    share : float, optional
+        The pixels changed over the object's pixels (a dropped component against the kept one,
+        filled holes against the filled object); None where the change has no such size
+        (an object at the image border). The command line names each change of
+        ``share >= 0.05`` on its own line (`planargrasp.cli._common.report_cleaning`).
+    """
+
+    def __init__(self, message: str = "", *, share: float | None = None) -> None:
+        super().__init__(message)
+        self.share = share
 
 
 __all__ += ["ShapeWarning"]

@@ -8,7 +8,7 @@ import warnings
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._metric_options import add_metric_options
-from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.errors import InputError
 
 __all__ = [
     "add_progress_option",
@@ -144,12 +144,18 @@ def load_images_as_class(args: argparse.Namespace) -> list:
     return load_images_with_skipped(args)[0]
 
 
-def load_images_with_skipped(args: argparse.Namespace) -> tuple[list, list[tuple[str, str]]]:
-    """The aligned shapes of ``args.images`` and the files skipped (``--skip-bad``) with why.
+def load_images_with_skipped(
+    args: argparse.Namespace,
+) -> tuple[list, list[tuple[str, str]], list[str]]:
+    """The aligned shapes of ``args.images``, the files skipped (``--skip-bad``) with why, and
+    what the loading changed in the silhouettes (`planargrasp.cli._cleaning`).
 
     Without ``--skip-bad`` the first bad image raises its `InputError`; with it, bad images are
-    dropped with a warning on stderr, and at least two good ones must remain.
+    dropped with a warning on stderr, and at least two good ones must remain. The changes
+    (components dropped, holes filled, an object at the border) are told on stderr by
+    `planargrasp.cli._cleaning.report_cleaning`; their messages are returned for the outputs.
     """
+    from planargrasp.cli._cleaning import load_recording_cleaning, report_cleaning
     from planargrasp.shape.classes import load_class
 
     check_fit_limits(args)
@@ -163,21 +169,19 @@ def load_images_with_skipped(args: argparse.Namespace) -> tuple[list, list[tuple
             if not skip:
                 raise
             skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ShapeWarning)
-        loaded = load_class(
-            None,
-            "",
-            files=files,
-            blur_order=args.blur,
-            n_ctrl=args.n_ctrl,
-            smoothing=args.smoothing,
-            pixel_size=args.pixel_size,
-            threshold=args.threshold,
-            polarity=args.polarity,
-            strict_border=args.strict_border,
-            on_error="skip" if skip else "raise",
-        )
+    loaded, cleaned = load_recording_cleaning(lambda: load_class(
+        None,
+        "",
+        files=files,
+        blur_order=args.blur,
+        n_ctrl=args.n_ctrl,
+        smoothing=args.smoothing,
+        pixel_size=args.pixel_size,
+        threshold=args.threshold,
+        polarity=args.polarity,
+        strict_border=args.strict_border,
+        on_error="skip" if skip else "raise",
+    ))  # fmt: skip
     shapes, bad = loaded if skip else (loaded, [])
     skipped += bad
     for path, reason in skipped:
@@ -188,7 +192,7 @@ def load_images_with_skipped(args: argparse.Namespace) -> tuple[list, list[tuple
             "(every image was skipped)",
             source="images",
         )
-    return shapes, skipped
+    return shapes, skipped, report_cleaning(cleaned, len(files))
 
 
 def skipped_note(skipped: list[tuple[str, str]]) -> str:

@@ -68,6 +68,8 @@ class ShapeInput:
         The fitted or loaded class the distribution was built from (empty for a saved model).
     skipped : list of (str, str)
         Images dropped by ``--skip-bad``, with the reason.
+    cleaned : list of str
+        What the loading changed in the images (`planargrasp.cli._cleaning`), one message each.
     """
 
     distribution: object
@@ -76,6 +78,7 @@ class ShapeInput:
     attrs: dict
     aligned: list = field(default_factory=list)
     skipped: list = field(default_factory=list)
+    cleaned: list = field(default_factory=list)
 
 
 def add_shape_options(p: argparse.ArgumentParser) -> None:
@@ -246,14 +249,17 @@ def shapes_from_args(args: argparse.Namespace) -> ShapeInput:
     if args.shapes and args.images:
         raise InputError("give images or --shapes FILE, not both", source="--shapes")
     skipped: list = []
+    cleaned: list = []
     if args.shapes:
         stored = load_shapes(args.shapes)
         attrs = {"shapes_file": str(args.shapes)}
     elif args.images:
-        stored, skipped = load_images_with_skipped(args)
+        stored, skipped, cleaned = load_images_with_skipped(args)
         attrs = {"images": ", ".join(str(p) for p in args.images)}
         if skipped:
             attrs["skipped_images"] = skipped_note(skipped)
+        if cleaned:
+            attrs["shape_warnings"] = "; ".join(cleaned)
     else:
         raise InputError("expected images or --shapes FILE, got neither", source="images")
     if isinstance(stored, list):
@@ -273,7 +279,7 @@ def shapes_from_args(args: argparse.Namespace) -> ShapeInput:
     typical = stored[0].spline if from_class else _typical(dist)
     attrs["shape_model_option"] = args.shape_model
     aligned = stored if isinstance(stored, list) else []
-    return ShapeInput(dist, n_shapes, typical, attrs, aligned, skipped)
+    return ShapeInput(dist, n_shapes, typical, attrs, aligned, skipped, cleaned)
 
 
 def aligned_from_fits(fits: list[tuple[str, ClosedBSpline, object]], pixel_size: float) -> list:

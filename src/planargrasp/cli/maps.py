@@ -136,7 +136,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
             {"center": float(c), "center_xy": [float(x), float(y)], "integrated": float(v)}
             for c, (x, y), v in zip(stack.c, stack.centers, score, strict=True)
         ]
-        warnings = [f"skipped {p}: {r}" for p, r in shapes.skipped] + notes
+        warnings = [f"skipped {p}: {r}" for p, r in shapes.skipped] + shapes.cleaned + notes
         print(dumps_strict({
             "schema_version": 1,
             "settings": {k: attrs[k] for k in keys if k in attrs},
@@ -244,7 +244,7 @@ def _cmd_best(args: argparse.Namespace) -> int:
     else:
         rows, meta, notes = _map_rows(args, shapes)
     if args.json:
-        warnings = [f"skipped {p}: {r}" for p, r in skipped] + notes
+        warnings = [f"skipped {p}: {r}" for p, r in skipped] + shapes.cleaned + notes
         record = {"settings": meta, "plans": rows, "warnings": warnings}
         record["skipped"] = [{"file": p, "reason": r} for p, r in skipped]
         print(dumps_strict(record))

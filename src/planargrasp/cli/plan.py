@@ -21,7 +21,8 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                 "image": {"source", "center": [x, y], "center_rc": [row, col], "theta1",
                           "theta2", "contacts": [...], "contacts_rc": [...],
                           "normals": [...]},
-                "metric": {"center": [x, y], "contacts": [...], "width"}}, ...]}
+                "metric": {"center": [x, y], "contacts": [...], "width"}}, ...],
+     "warnings": ["<image>: what the loading changed", ...]}   (`planargrasp.cli._cleaning`)
 
 ``probability`` is the ranking key (the exact-grid value over the class's shapes of the metric
 ``settings.metric_value``: P(force closure) at ``--mu`` or under ``--friction``, the expected
@@ -35,7 +36,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import warnings
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, int_arg
@@ -43,12 +43,12 @@ from planargrasp.cli._common import (
     EXIT_STATUS,
     MAX_VARIANCE,
     add_fit_options,
-    load_images_as_class,
+    load_images_with_skipped,
 )
 from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
-from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.errors import InputError
 
 __all__ = ["add_parser", "target_shape"]
 
@@ -79,23 +79,29 @@ def _num(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
 
 
-def target_shape(args: argparse.Namespace, shapes: list):
-    """The target AlignedShape: one of the inputs, or a new image checked to be of the class."""
+def target_shape(args: argparse.Namespace, shapes: list, cleaned: list[str] | None = None):
+    """The target AlignedShape: one of the inputs, or a new image checked to be of the class.
+
+    What the loading changed in a new target image is told on stderr and added to ``cleaned``.
+    """
     import numpy as np
 
+    from planargrasp.cli._cleaning import load_recording_cleaning, report_cleaning
     from planargrasp.shape.classes import load_class
 
     target = Path(args.target)
     for s in shapes:
         if Path(s.source).resolve() == target.resolve():
             return s, False
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ShapeWarning)
-        new = load_class(
-            None, "", files=[target], blur_order=args.blur, n_ctrl=args.n_ctrl,
-            smoothing=args.smoothing, pixel_size=args.pixel_size, threshold=args.threshold,
-            polarity=args.polarity, strict_border=args.strict_border,
-        )[0]  # fmt: skip
+    loaded, caught = load_recording_cleaning(lambda: load_class(
+        None, "", files=[target], blur_order=args.blur, n_ctrl=args.n_ctrl,
+        smoothing=args.smoothing, pixel_size=args.pixel_size, threshold=args.threshold,
+        polarity=args.polarity, strict_border=args.strict_border,
+    ))  # fmt: skip
+    new = loaded[0]
+    messages = report_cleaning(caught, 1)
+    if cleaned is not None:
+        cleaned += messages
     # Radial profiles from the centroid: the target must be as close to the class medoid as the
     # farthest class member is (times 1.5), or it is not of this class.
     from planargrasp.grasp.contacts import contacts_from_rays
@@ -190,8 +196,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             check_output(path, inputs=args.images, suffixes=suffixes, option=option)
     if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
         raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
-    shapes = load_images_as_class(args)
-    target, _ = target_shape(args, shapes) if args.target else (shapes[0], False)
+    shapes, _, cleaned = load_images_with_skipped(args)
+    target, _ = target_shape(args, shapes, cleaned) if args.target else (shapes[0], False)
     result = plan_grasps(
         shapes, gripper=args.gripper, mu=args.mu, variance=args.variance,
         resolution=args.resolution, top=args.top, rng=args.seed, targets=[target],
@@ -240,6 +246,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "probability": "1",
             },  # fmt: skip
             "plans": [_plan_json(p, unit, result.confidence, p.mc_interval) for p in result.plans],
+            "warnings": cleaned,
         }
         print(dumps_strict(doc))
         return 0

@@ -307,7 +307,11 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
         images = []
         for tg in targets:
             i = members.get(id(tg))
-            p, n = (pts[i], nrm[i]) if i is not None else _contacts([tg.spline], cand.center, theta)
+            if i is None:  # a target outside the class: its own contacts, (2, 2) each
+                tp, tn = _contacts([tg.spline], cand.center, theta)
+                p, n = tp[0], tn[0]
+            else:
+                p, n = pts[i], nrm[i]
             images.append(plan_in_image(tg, cand.center, theta[0], theta[1], p, n))
         plans.append(GraspPlan(
             rank=r + 1, center=np.asarray(cand.center, float), theta1=float(theta[0]),

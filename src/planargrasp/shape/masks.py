@@ -110,15 +110,19 @@ def clean_mask(
     top, bottom, left, right, n_comp, kept, total, n_holes, hole_px = (int(v) for v in figures)
     if n_comp > 1:
         warnings.warn(
-            f"{_name(source)}dropped {n_comp - 1} extra component(s) ({total - kept}"
-            f" px); kept the largest ({kept} px)",
-            ShapeWarning,
+            ShapeWarning(
+                f"{_name(source)}dropped {n_comp - 1} extra component(s) ({total - kept}"
+                f" px); kept the largest ({kept} px)",
+                share=(total - kept) / kept,
+            ),
             stacklevel=2,
         )
     if n_holes:
         warnings.warn(
-            f"{_name(source)}filled {n_holes} hole(s) ({hole_px} px)",
-            ShapeWarning,
+            ShapeWarning(
+                f"{_name(source)}filled {n_holes} hole(s) ({hole_px} px)",
+                share=hole_px / (kept + hole_px),
+            ),
             stacklevel=2,
         )
     rows, cols = rows[0] + np.array([top, bottom]), cols[0] + np.array([left, right])
