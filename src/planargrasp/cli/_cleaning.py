@@ -29,6 +29,8 @@ _KINDS = (
     ("filled", "holes filled"),
     ("dropped", "extra components dropped"),
     ("extra piece", "extra boundary pieces dropped"),
+    ("repeated point", "repeated points removed"),
+    ("inverted", "dark objects inverted"),
 )
 
 
@@ -87,8 +89,8 @@ def report_cleaning(cleaned: list[ShapeWarning], n_images: int) -> list[str]:
         kinds = Counter(_kind(text) for text in minor)
         what = ", ".join(f"{label} {n}" for label, n in kinds.most_common())
         print(
-            f"planargrasp: warning: {len(images)} of {n_images} image(s) cleaned before the "
-            f"fit ({what}); 'planargrasp fit IMAGE...' reports each",
+            f"planargrasp: warning: {len(images)} of {n_images} input(s) cleaned before the "
+            f"fit ({what}); 'planargrasp fit FILE...' reports each",
             file=sys.stderr,
         )
     return messages
