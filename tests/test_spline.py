@@ -159,3 +159,14 @@ def test_line_through_knot_reported_once():
     lam, s = spline.line_intersections(np.zeros((50, 2)), knot_pts)
     assert np.all(np.sum(np.isfinite(lam), axis=1) == 2)
     np.testing.assert_allclose(lam[:, 1], 1.0, atol=1e-9)
+
+
+def test_fit_takes_a_contour_and_refuses_non_numbers_clearly():
+    from planargrasp.shape.analytic import ellipse_points
+
+    contour = ellipse_points(2.0, 1.0, n=400)
+    a, _ = fit_closed_spline(contour)
+    b, _ = fit_closed_spline(contour.points)
+    np.testing.assert_array_equal(a.coef, b.coef)
+    with pytest.raises(InputError, match="pts.csv: expected numeric points of shape"):
+        fit_closed_spline([["x", "y"], ["1", "a"]], source="pts.csv")

@@ -67,8 +67,9 @@ def fit_closed_spline(
 
     Parameters
     ----------
-    points : (N, 2) array_like of float
-        The closed chain (last point not repeated), counter-clockwise.
+    points : (N, 2) array_like of float, or Contour
+        The closed chain (last point not repeated), counter-clockwise; a
+        `planargrasp.shape.contour.Contour` gives its ``points`` (and its ``source``).
     n_ctrl : int, optional
         Number of control points ``n``. Default: one per 4 chain points (about 4 px on image
         chains), between 8 and 2000.
@@ -99,7 +100,16 @@ def fit_closed_spline(
     >>> round(spline.area, 4), report.max_error < 1e-4
     (3.1416, True)
     """
-    pts = np.asarray(points, dtype=float)
+    if hasattr(points, "points"):  # a Contour (image chain or analytic shape)
+        source = source if source is not None else getattr(points, "source", None)
+        points = points.points
+    try:
+        pts = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"expected numeric points of shape (N, 2) or a Contour, got {type(points).__name__}",
+            source=source,
+        ) from None
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise InputError(f"expected points of shape (N, 2), got {pts.shape}", source=source)
     if not np.all(np.isfinite(pts)):
