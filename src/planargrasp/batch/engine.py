@@ -202,18 +202,29 @@ def run_batch(
     BatchReport
     """
     start = time.perf_counter()
+    path = Path(store).absolute()
+    before = set(path.iterdir()) if path.is_dir() else None  # what a new store leaves alone
+    new = not (path / "settings.json").exists()
     bstore = BatchStore.create_or_resume(store, settings)
     tasks = task_list(settings["classes"], grippers=settings["gripper"], plan=settings["plan"])
-    with bstore.locked():
-        run = _Run(bstore, tasks, progress)
-        todo = [t for t in tasks if run.entries[t.key]["status"] != "done"]
-        n_before = len(tasks) - len(todo)
-        run.write_manifest()
-        run.report_progress()
-        warm, n_workers = 0.0, 0
-        if todo:
-            warm, n_workers = _compute(run, todo, settings, bstore, scheduler, workers)
-        run.write_manifest()
+    run = None
+    try:
+        with bstore.locked():
+            run = _Run(bstore, tasks, progress)
+            todo = [t for t in tasks if run.entries[t.key]["status"] != "done"]
+            n_before = len(tasks) - len(todo)
+            run.write_manifest()
+            run.report_progress()
+            warm, n_workers = 0.0, 0
+            if todo:
+                warm, n_workers = _compute(run, todo, settings, bstore, scheduler, workers)
+            run.write_manifest()
+    except BaseException:
+        # A new store that got no result (no cluster, interrupted during the warm-up) is
+        # removed: the folder is as it was. A store with results stays, to be resumed.
+        if new and (run is None or run.computed == 0):
+            _remove_new_store(path, before)
+        raise
     failed: dict[str, str] = {}
     for key, error in run.failures.items():
         failed.setdefault(run.entries[key]["class"], error)
@@ -229,6 +240,18 @@ def run_batch(
         task_seconds=run.task_seconds + sum(run.fit_seconds.values()),
         n_workers=n_workers,
     )
+
+
+def _remove_new_store(path: Path, before: set[Path] | None) -> None:
+    """Undo `BatchStore.create_or_resume` of a new store (``before``: the folder's entries then,
+    None when the run created the folder)."""
+    import shutil
+
+    for entry in list(path.iterdir()) if path.is_dir() else []:
+        if before is None or entry not in before:
+            shutil.rmtree(entry) if entry.is_dir() else entry.unlink(missing_ok=True)
+    if before is None and path.is_dir():
+        path.rmdir()
 
 
 def _compute(

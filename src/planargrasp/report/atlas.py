@@ -22,6 +22,7 @@ import numpy as np
 
 from planargrasp.batch._metric import METRIC_DEFAULTS, metric_args, metric_label
 from planargrasp.batch.store import BatchStore
+from planargrasp.errors import InputError
 
 __all__ = ["atlas_rows", "figure_gallery", "markdown_table", "write_atlas"]
 
@@ -306,11 +307,23 @@ def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[s
     -------
     dict
         ``"csv"``, ``"markdown"``, ``"gallery"`` -> path.
+
+    Raises
+    ------
+    InputError
+        When no class of the store has results yet (classes still missing or failed are
+        listed in a partial atlas).
     """
     import matplotlib.pyplot as plt
 
     out = Path(out)
     rows = atlas_rows(store)
+    if not any(r["status"] == "ok" for r in rows):
+        raise InputError(
+            f"expected a store with results, got none for its {len(rows)} classes (run the "
+            "batch command first, or again to finish it)",
+            source=str(store.path),
+        )
     paths = {"csv": out / "atlas.csv", "markdown": out / "atlas.md", "gallery": out / "gallery.png"}
     settings = store.settings
     default = metric_args(settings) == METRIC_DEFAULTS
