@@ -40,6 +40,7 @@ if TYPE_CHECKING:
 __all__ = [
     "SHAPE_MODELS",
     "ShapeInput",
+    "add_model_options",
     "add_shape_options",
     "aligned_from_fits",
     "shape_distribution",
@@ -89,14 +90,7 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
         metavar="FILE.npz",
         help="read the class or shape model saved by 'planargrasp fit --save' instead of images",
     )
-    g.add_argument(
-        "--shape-model",
-        choices=SHAPE_MODELS,
-        default="class",
-        help="class: the fitted shapes; affine: affine shape space (Eqs. 4-5) around the base "
-        "shape; matching: keypoint-matching errors of the base shape (Figs. 1-2); pca: PCA "
-        "shape model of the class (default: %(default)s)",
-    )
+    _add_model(g)
     g.add_argument(
         "--n-shapes",
         metavar="N",
@@ -105,6 +99,28 @@ def add_shape_options(p: argparse.ArgumentParser) -> None:
         help=f"shapes drawn from the model (default: the whole class enumerated; "
         f"{DEFAULT_MODEL_SHAPES} for affine, matching, pca)",
     )
+    _add_model_parameters(g)
+
+
+def add_model_options(p: argparse.ArgumentParser) -> None:
+    """Add ``--shape-model`` and the models' parameters (no ``--shapes``, ``--n-shapes``)."""
+    g = p.add_argument_group("shape uncertainty (lengths in units of sqrt(lambda1))")
+    _add_model(g)
+    _add_model_parameters(g)
+
+
+def _add_model(g: argparse._ArgumentGroup) -> None:
+    g.add_argument(
+        "--shape-model",
+        choices=SHAPE_MODELS,
+        default="class",
+        help="class: the fitted shapes; affine: affine shape space (Eqs. 4-5) around the base "
+        "shape; matching: keypoint-matching errors of the base shape (Figs. 1-2); pca: PCA "
+        "shape model of the class (default: %(default)s)",
+    )
+
+
+def _add_model_parameters(g: argparse._ArgumentGroup) -> None:
     g.add_argument(
         "--affine-sigma",
         metavar="S",

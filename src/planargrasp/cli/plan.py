@@ -8,7 +8,9 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                   "spacing" (class units), "images": [...], "target": ..., "pixel_size",
                   "metric", "metric_value", "friction" (law spec or null),
                   "friction_median", "rho", "epsilon_norm", "epsilon0", "torque_origin",
-                  "mu_ladder"},                      (the metric keys its metric has)
+                  "mu_ladder",                       (the metric keys its metric has)
+                  "shape_model", "method": "grid" | "pac",
+                  "epsilon", "delta", "shape_samples", "uniform_samples", "stopped"},  (pac)
      "frames": {"class": ..., "image": ..., "image_rc": ..., "metric": ...},   (descriptions)
      "units": {"class": ..., "image": "pixel", "metric": <unit of --pixel-size>,
                "angle": "rad", "probability": "1"},
@@ -16,6 +18,7 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                 "check": {"method": "monte-carlo", "probability", "lower", "upper",
                           "confidence", "n_samples", "interval"},
                 "ladder": [P at each mu_ladder value], "mu_needed",   (min-friction only)
+                "pac_lower",   (pac only: the search's lower confidence bound of the plan)
                 "class": {"center": [x, y], "theta1", "theta2",
                           "contacts": [[x, y] | null, [x, y] | null]},
                 "image": {"source", "center": [x, y], "center_rc": [row, col], "theta1",
@@ -47,6 +50,7 @@ from planargrasp.cli._common import (
 )
 from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
+from planargrasp.cli._shape_options import add_model_options
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError
 
@@ -143,6 +147,16 @@ def _metric_json(attrs: dict) -> dict:
     return out
 
 
+def _pac_json(args: argparse.Namespace, result) -> dict:
+    return {
+        "epsilon": args.epsilon,
+        "delta": args.delta,
+        "shape_samples": int(result.shape_samples),
+        "uniform_samples": int(result.uniform_samples),
+        "stopped": bool(result.stopped),
+    }
+
+
 def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
     im = p.images[0]
     extra = {} if p.ladder is None else {"ladder": [float(v) for v in p.ladder],
@@ -161,6 +175,7 @@ def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
             "interval": interval,
         },  # fmt: skip
         **extra,
+        **({} if math.isnan(p.pac_lower) else {"pac_lower": p.pac_lower}),
         "class": {
             "center": _xy(p.center),
             "theta1": p.theta1,
@@ -198,10 +213,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
     shapes, _, cleaned = load_images_with_skipped(args)
     target, _ = target_shape(args, shapes, cleaned) if args.target else (shapes[0], False)
+    model = shapes  # the class, exact; a sampled model runs the PAC search
+    if args.shape_model != "class":
+        from planargrasp.cli._shape_options import shape_distribution
+
+        model = shape_distribution(args, shapes)
     result = plan_grasps(
-        shapes, gripper=args.gripper, mu=args.mu, variance=args.variance,
+        model, gripper=args.gripper, mu=args.mu, variance=args.variance,
         resolution=args.resolution, top=args.top, rng=args.seed, targets=[target],
-        mc_samples=args.mc_samples, n_centers=args.n_centers, **metric,
+        mc_samples=args.mc_samples, n_centers=args.n_centers, epsilon=args.epsilon,
+        delta=args.delta, **metric,
     )  # fmt: skip
     unit = "pixel" if args.pixel_size == 1.0 else f"{args.pixel_size:g} x pixel"
     fig = None
@@ -235,6 +256,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "images": [str(p) for p in args.images],
                 "target": target.source,
                 "pixel_size": args.pixel_size,
+                "shape_model": args.shape_model,
+                "method": result.method,
+                **(_pac_json(args, result) if result.method == "pac" else {}),
                 **_metric_json(result.metric),
             },  # fmt: skip
             "frames": FRAMES,
@@ -252,17 +276,23 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         return 0
     level = int(round(100 * result.confidence))
     law = result.metric.get("friction", f"mu={result.mu:g}")
+    pac = result.method == "pac"
+    what = f"the {args.shape_model} shape model of" if pac else "the class of"
     print(
-        f"best grasps ({result.gripper}, {law}, variance={result.variance:g}) of "
+        f"best grasps ({result.gripper}, {law}, variance={result.variance:g}) of {what} "
         f"{len(shapes)} shapes, {len(result.centers)} centers; target {target.source}"
     )
     interval = result.plans[0].mc_interval if result.plans else "wilson"
-    print(f"P = {result.metric.get('metric_value', 'P(force closure)')}: exact grid over the "
-          f"class (ranking); check: Monte Carlo, {level}% {interval} interval")  # fmt: skip
+    how = (f"PAC search (the first plan within {args.epsilon:g} of the best candidate with "
+           f"probability >= {1 - args.delta:g}; {result.shape_samples} shape maps)" if pac
+           else "exact grid over the class")  # fmt: skip
+    print(f"P = {result.metric.get('metric_value', 'P(force closure)')}: {how} (ranking); "
+          f"check: Monte Carlo, {level}% {interval} interval")  # fmt: skip
     for p in result.plans:
         im = p.images[0]
+        error = f"PAC lower {p.pac_lower:.4f}" if pac else f"+-{p.discretization_error:.4f} grid"
         print(
-            f"#{p.rank} P={p.probability:.4f} (+-{p.discretization_error:.4f} grid) check "
+            f"#{p.rank} P={p.probability:.4f} ({error}) check "
             f"{p.mc_probability:.4f} [{p.mc_lower:.4f}, {p.mc_upper:.4f}]  class c=("
             f"{p.center[0]:+.3f}, {p.center[1]:+.3f}) theta=({p.theta1:.3f}, {p.theta2:.3f})  "
             f"image (row, col)=({im.center_rc[0]:.1f}, {im.center_rc[1]:.1f}) theta=("
@@ -309,6 +339,13 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         help="seed of the random draws (same seed, same numbers)",
     )
     add_metric_options(p)
+    add_model_options(p)
+    p.add_argument("--epsilon", type=float_arg("--epsilon", minimum=0.0, maximum=1.0,
+                   strict=True), default=0.05, help="sampled models (PAC search): the first "
+                   "plan is within EPSILON of the best candidate (default 0.05)")  # fmt: skip
+    p.add_argument("--delta", type=float_arg("--delta", minimum=0.0, maximum=1.0, strict=True),
+                   default=0.05, help="sampled models: ... with probability at least 1 - DELTA "
+                   "(default 0.05)")  # fmt: skip
     p.add_argument("--json", action="store_true", help="machine-readable output (schema 1)")
     p.add_argument("--out", metavar="FILE.nc", help="write the 'where to grasp' map (NetCDF)")
     p.add_argument("--plot", metavar="FILE", help="draw the plans and the map (PNG, PDF, SVG)")

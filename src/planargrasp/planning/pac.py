@@ -304,6 +304,7 @@ def pac_plans(
     threads: int | None,
     batch: int = 8,
     metric: Any = None,
+    targets: Any = None,
 ):
     """The PAC search of `plan_grasps` for a continuous model (KL-LUCB, module docstring).
 
@@ -325,6 +326,8 @@ def pac_plans(
     metric : PlanMetric
         The ranked metric (`planargrasp.planning._plan_metrics`): closure at ``mu`` or under a
         friction law, or ``P(epsilon >= epsilon0)``; per-shape values in [0, 1].
+    targets : sequence of AlignedShape, optional
+        Images to state the plans in (their own contacts).
 
     Returns
     -------
@@ -360,7 +363,7 @@ def pac_plans(
     kept = suppress(pool, separation, noise.gripper == "parallel", top)
     center_of = {id(p): c for c, p in enumerate(pool)}
     plans = _finish(
-        kept, [np.nan] * len(kept), model, drawn, None, None, mu=mu, noise=noise,
+        kept, [np.nan] * len(kept), model, drawn, None, targets, mu=mu, noise=noise,
         mc_samples=mc_samples, confidence=confidence, rng=rng, n_shapes=_MC_SHAPES,
         pac_lower=[found.lower[center_of[id(p)]] for p in kept], metric=metric,
     )  # fmt: skip

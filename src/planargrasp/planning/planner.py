@@ -175,7 +175,7 @@ def plan_grasps(
     mc_samples : int
         Noise draws per shape for each plan's Monte Carlo re-estimate.
     targets : sequence of AlignedShape, optional
-        Images to state the plans in (default: every input AlignedShape).
+        Images to state the plans in (default: every input AlignedShape; none for a model).
     epsilon, delta : float
         PAC search only: the plan is within ``epsilon`` of the best candidate with probability
         at least ``1 - delta``.
@@ -216,7 +216,8 @@ def plan_grasps(
         return pac_plans(model, noise=noise, mu=mu, resolution=k, top=top, centers=centers,
                          n_centers=n_centers, separation=separation, confidence=confidence,
                          rng=rng, epsilon=epsilon, delta=delta, attrs=attrs,
-                         mc_samples=mc_samples, threads=threads, metric=pm)  # fmt: skip
+                         mc_samples=mc_samples, threads=threads, metric=pm,
+                         targets=targets)  # fmt: skip
     splines, weights = model.enumerate()
     splines, weights = list(splines), np.asarray(weights, dtype=np.float64)
     if centers is None:
