@@ -1,8 +1,6 @@
 """``python -m planargrasp``: the same command line as ``planargrasp``."""
 
-import sys
-
-from planargrasp.cli.main import main
+from planargrasp.cli.main import run
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -13,6 +13,7 @@ failed or interrupted run leaves nothing half-written.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
@@ -23,7 +24,7 @@ from planargrasp.cli import atlas, batch, fit, maps, plan, reproduce
 from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.errors import InputError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "run"]
 
 
 class _HelpFormatter(argparse.HelpFormatter):
@@ -133,6 +134,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
             sys.unraisablehook = sys.__unraisablehook__
+
+
+def run() -> None:
+    """The console entry point (``planargrasp``, ``python -m planargrasp``): `main`, then exit.
+
+    When the command is over (its outputs written, fsynced and closed; a warm-up child waited
+    for), the interpreter's teardown (clearing every module, Numba's and LLVM's state) takes
+    0.2-0.3 s and does nothing for the user: once stdout and stderr are flushed the process
+    ends with ``os._exit``. It ends the normal way when a flush fails (a closed pipe: Python
+    reports it as usual) or a child process of ``multiprocessing`` is still alive.
+    """
+    status = main()
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except (OSError, ValueError):
+        sys.exit(status)
+    if "multiprocessing" in sys.modules and sys.modules["multiprocessing"].active_children():
+        sys.exit(status)
+    os._exit(status)
 
 
 def _catch_sigint():
