@@ -67,3 +67,36 @@ def test_bad_models_and_parameters_exit_2_and_write_nothing(bottles, tmp_path, c
 def test_pca_needs_two_shapes(bottles, tmp_path, capsys):
     assert main(["plan", bottles[0], "--shape-model", "pca", *FAST]) == 2
     assert "pca model needs at least 2 shapes" in capsys.readouterr().err
+
+
+def test_a_saved_class_plans_as_its_images(bottles, tmp_path, capsys):
+    saved = str(tmp_path / "class.npz")
+    assert main(["fit", *bottles, "--save", saved]) == 0
+    capsys.readouterr()
+    assert main(["plan", *bottles, *FAST, "--json"]) == 0
+    direct = json.loads(capsys.readouterr().out)
+    assert main(["plan", "--shapes", saved, *FAST, "--json"]) == 0
+    loaded = json.loads(capsys.readouterr().out)
+    assert loaded["settings"]["shapes_file"] == saved
+    assert loaded["settings"]["images"] == direct["settings"]["images"]
+    for a, b in zip(direct["plans"], loaded["plans"], strict=True):
+        assert a["probability"] == b["probability"] and a["class"] == b["class"]
+        assert a["image"]["contacts"] == b["image"]["contacts"]
+
+
+def test_saved_inputs_that_plan_cannot_take(bottles, tmp_path, capsys):
+    from planargrasp.shape.classes import load_class
+    from planargrasp.uncertainty.affine_space import AffineShapeSpace
+    from planargrasp.uncertainty.store import save_shapes
+
+    model = str(tmp_path / "model.npz")
+    base = load_class(None, "", files=bottles[:1])[0].spline
+    save_shapes(AffineShapeSpace(base, cov=np.eye(8) * 1e-4), model)
+    cases = [
+        (["--shapes", model], "saved AffineShapeSpace"),
+        (["--shapes", model, bottles[0]], "not both"),
+        ([], "expected images or --shapes FILE"),
+    ]
+    for extra, needle in cases:
+        assert main(["plan", *FAST, *extra]) == 2
+        assert needle in capsys.readouterr().err

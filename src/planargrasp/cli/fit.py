@@ -198,7 +198,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--save",
         metavar="FILE.npz",
         help="save the aligned class (splines, maps to the images, fit reports) for "
-        "'map --shapes FILE' and 'best --shapes FILE' (docs/file-formats.md)",
+        "'map --shapes FILE', 'best --shapes FILE' and 'plan --shapes FILE' (docs/file-formats.md)",
     )
     add_fit_options(p)
     p.set_defaults(func=_cmd_fit)

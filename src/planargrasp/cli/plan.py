@@ -95,7 +95,7 @@ def target_shape(args: argparse.Namespace, shapes: list, cleaned: list[str] | No
 
     target = Path(args.target)
     for s in shapes:
-        if Path(s.source).resolve() == target.resolve():
+        if s.source is not None and Path(s.source).resolve() == target.resolve():
             return s, False
     loaded, caught = load_recording_cleaning(lambda: load_class(
         None, "", files=[target], blur_order=args.blur, n_ctrl=args.n_ctrl,
@@ -145,6 +145,33 @@ def _metric_json(attrs: dict) -> dict:
             value = value.item()
         out[key] = None if value == "none" else value
     return out
+
+
+def _inputs(args: argparse.Namespace) -> list:
+    return [*args.images, *([args.shapes] if args.shapes else [])]
+
+
+def _class_from_args(args: argparse.Namespace) -> tuple[list, list[str]]:
+    """The class to plan for (images, or a class saved by ``fit --save``) and the cleaning
+    messages of its images."""
+    if args.shapes and args.images:
+        raise InputError("give images or --shapes FILE, not both", source="--shapes")
+    if not args.shapes:
+        if not args.images:
+            raise InputError("expected images or --shapes FILE, got neither", source="images")
+        shapes, _, cleaned = load_images_with_skipped(args)
+        return shapes, cleaned
+    from planargrasp.uncertainty.store import load_shapes
+
+    stored = load_shapes(args.shapes)
+    if not isinstance(stored, list):
+        raise InputError(
+            f"expected a saved class (planargrasp fit --save), got a saved "
+            f"{type(stored).__name__}: plan states its plans in the class's images, so give "
+            "the images (and --shape-model for a sampled model)",
+            source=args.shapes,
+        )
+    return stored, []
 
 
 def _pac_json(args: argparse.Namespace, result) -> dict:
@@ -208,10 +235,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
     for option, (path, suffixes) in outputs.items():
         if path:  # fail before the work if the output cannot be written (creates nothing)
-            check_output(path, inputs=args.images, suffixes=suffixes, option=option)
+            check_output(path, inputs=_inputs(args), suffixes=suffixes, option=option)
     if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
         raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
-    shapes, _, cleaned = load_images_with_skipped(args)
+    shapes, cleaned = _class_from_args(args)
     target, _ = target_shape(args, shapes, cleaned) if args.target else (shapes[0], False)
     model = shapes  # the class, exact; a sampled model runs the PAC search
     if args.shape_model != "class":
@@ -224,20 +251,21 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         mc_samples=args.mc_samples, n_centers=args.n_centers, epsilon=args.epsilon,
         delta=args.delta, **metric,
     )  # fmt: skip
-    unit = "pixel" if args.pixel_size == 1.0 else f"{args.pixel_size:g} x pixel"
+    size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
+    unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
     fig = None
     if args.plot:  # drawn before anything is written, so a failing plot leaves no --out file
         from planargrasp.report.plan_figure import figure_plans
 
         fig = figure_plans(result, target)
     if args.out:
-        with atomic_output(args.out, inputs=args.images, option="--out") as f:
+        with atomic_output(args.out, inputs=_inputs(args), option="--out") as f:
             save_where(result, f)
     if fig is not None:
         from planargrasp.report.figures import DEFAULT_DPI
 
         with atomic_output(
-            args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot"
+            args.plot, inputs=_inputs(args), suffixes=PLOT_SUFFIXES, option="--plot"
         ) as f:
             fmt = Path(args.plot).suffix.lstrip(".").lower()
             fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
@@ -253,9 +281,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "confidence": result.confidence,
                 "n_centers": len(result.centers),
                 "spacing": _num(result.spacing),
-                "images": [str(p) for p in args.images],
+                "images": [str(p) for p in args.images] or [a.source for a in shapes],
+                "shapes_file": args.shapes,
                 "target": target.source,
-                "pixel_size": args.pixel_size,
+                "pixel_size": size,
                 "shape_model": args.shape_model,
                 "method": result.method,
                 **(_pac_json(args, result) if result.method == "pac" else {}),
@@ -307,7 +336,9 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
     p = sub.add_parser(
         name, help="the best grasps over the whole object, in image coordinates", epilog=EXIT_STATUS
     )
-    p.add_argument("images", nargs="+", help="silhouettes of one shape class")
+    p.add_argument("images", nargs="*", help="silhouettes of one shape class")
+    p.add_argument("--shapes", metavar="FILE.npz", help="the class saved by 'planargrasp fit "
+                   "--save' instead of images (its images' frames are kept)")  # fmt: skip
     p.add_argument("--target", metavar="IMAGE", help="image to state the plans in (default: "
                    "the first input; another image must be of the class)")  # fmt: skip
     p.add_argument(
