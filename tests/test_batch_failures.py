@@ -64,3 +64,42 @@ def test_atlas_of_a_store_without_results_is_an_error(data, tmp_path, capsys):
     assert main(["atlas", str(out), "--out", str(tmp_path / "atlas")]) == 2
     assert "expected a store with results, got none" in capsys.readouterr().err
     assert not (tmp_path / "atlas").exists()
+
+
+def test_pieces_record_what_the_loading_changed(tmp_path):
+    """A class whose images were cleaned (a speck dropped) says so in its pieces' attributes;
+    a clean class records none."""
+    import os
+
+    import numba
+    import numpy as np
+    from PIL import Image
+
+    from planargrasp.batch.fitting import fit_class
+    from planargrasp.batch.tasks import compute_piece, task_list
+
+    data = tmp_path / "data"
+    data.mkdir()
+    write_class(data, "bottle", n=2, rng=1, size=96)
+    for i in (1, 2):
+        a = np.array(Image.open(data / f"bottle-0{i}.png").convert("L"))
+        a = np.pad(a, 4, constant_values=a[0, 0])  # keep the object off the border
+        a[1, 1] = 255 - a[0, 0]  # a one-pixel speck of object colour
+        Image.fromarray(a).save(data / f"specks-{i}.png")
+    settings = batch_settings(data, classes=["bottle", "specks"], resolution=16)
+    store = BatchStore.create_or_resume(tmp_path / "store", settings)
+    threads, env = numba.get_num_threads(), dict(os.environ)  # the tasks pin one thread
+    try:
+        attrs = {}
+        for name in ("bottle", "specks"):
+            fitted = fit_class(str(data), name, settings["fit"])
+            task = next(t for t in task_list([name], grippers=["parallel"], plan=False))
+            assert compute_piece(fitted, task, settings, str(store.path))["ok"]
+            attrs[name] = store.load_piece(task.piece).attrs
+    finally:
+        numba.set_num_threads(threads)
+        os.environ.clear()
+        os.environ.update(env)
+    assert attrs["bottle"]["n_cleaned_images"] == 0 and "shape_warnings" not in attrs["bottle"]
+    assert attrs["specks"]["n_cleaned_images"] == 2
+    assert attrs["specks"]["shape_warnings"].count("dropped 1 extra component(s) (1 px)") == 2

@@ -23,15 +23,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from planargrasp.batch.fitting import THREAD_VARIABLES, fit_class
 from planargrasp.batch.store import BatchStore
-from planargrasp.batch.tasks import (
-    THREAD_VARIABLES,
-    Task,
-    compute_piece,
-    fit_class,
-    task_list,
-    warm_up,
-)
+from planargrasp.batch.tasks import Task, compute_piece, task_list, warm_up
 from planargrasp.errors import InputError
 
 __all__ = ["BatchReport", "run_batch"]

@@ -4,8 +4,8 @@ A run is a list of `Task` values, one per (class, kind, gripper), in a fixed ord
 given, then kinds in `KINDS` order, then grippers), so a task's index does not depend on
 scheduling; task ``i`` gets the seed ``SeedSequence(seed, spawn_key=(i,))``, which is the
 ``i``-th child of ``SeedSequence(seed).spawn(...)``. Each class is fitted once per run
-(`fit_class`); its pieces are computed from that fit by `compute_piece`, which writes the piece
-into the store atomically and returns a small record.
+(`planargrasp.batch.fitting.fit_class`); its pieces are computed from that fit by
+`compute_piece`, which writes the piece into the store atomically and returns a small record.
 
 A new kind of piece is one function ``piece(shapes, task, settings, seed) -> xarray.Dataset``
 added to `PIECES` (and its name to `KINDS`).
@@ -14,8 +14,6 @@ added to `PIECES` (and its name to `KINDS`).
 from __future__ import annotations
 
 import json
-import os
-import sys
 import tempfile
 import time
 import warnings
@@ -27,16 +25,14 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from planargrasp.batch.fitting import FitResult, error_message, limit_threads
 from planargrasp.errors import InputError, ShapeWarning
 
 __all__ = [
     "KINDS",
     "PIECES",
-    "FitResult",
     "Task",
     "compute_piece",
-    "fit_class",
-    "limit_threads",
     "planner_available",
     "task_list",
     "task_seed",
@@ -45,12 +41,6 @@ __all__ = [
 
 KINDS: tuple[str, ...] = ("maps", "plan")
 _FOLDERS = {"maps": "maps", "plan": "plans"}
-THREAD_VARIABLES = (
-    "NUMBA_NUM_THREADS",
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-)
 
 
 @dataclass(frozen=True)
@@ -120,30 +110,6 @@ def task_seed(seed: int, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(index,))
 
 
-def limit_threads() -> None:
-    """One thread per task for Numba (and the variables BLAS/OpenMP read when they start), and
-    a C heap that reuses freed memory (`planargrasp._heap`).
-
-    Returns
-    -------
-    None
-    """
-    from planargrasp._heap import reuse_freed_memory_once
-
-    reuse_freed_memory_once()
-    loaded = "numba" in sys.modules  # then NUMBA_NUM_THREADS must not change (numba refuses)
-    for name in THREAD_VARIABLES:
-        if not (loaded and name == "NUMBA_NUM_THREADS"):
-            os.environ.setdefault(name, "1")
-    import numba
-
-    # Numba re-reads NUMBA_NUM_THREADS whenever it compiles and refuses a value other than the
-    # one its thread pool started with (a cold cache in a worker whose main module imported
-    # numba before the variable was set): keep the variable equal to that value.
-    os.environ["NUMBA_NUM_THREADS"] = str(numba.config.NUMBA_NUM_THREADS)
-    numba.set_num_threads(1)
-
-
 def planner_available() -> bool:
     """Whether `planargrasp.planning.planner` can be imported.
 
@@ -156,62 +122,6 @@ def planner_available() -> bool:
     except ImportError:
         return False
     return True
-
-
-@dataclass(frozen=True, eq=False)
-class FitResult:
-    """A fitted class, or the error that stopped it.
-
-    Attributes
-    ----------
-    class_name : str
-    shapes : list of AlignedShape, or None on error
-    typical : int
-        Index of the class's typical shape (`planargrasp.planning.centers.typical_shape`).
-    error : str or None
-    seconds : float
-    """
-
-    class_name: str
-    shapes: list | None
-    typical: int
-    error: str | None
-    seconds: float
-
-
-def _message(exc: BaseException) -> str:
-    return str(exc) if isinstance(exc, InputError) else f"{type(exc).__name__}: {exc}"
-
-
-def fit_class(data: str, class_name: str, fit: dict[str, Any]) -> FitResult:
-    """Load, fit and align one class (on a worker); errors are returned, not raised.
-
-    Parameters
-    ----------
-    data : str
-        Folder of silhouettes.
-    class_name : str
-    fit : dict
-        ``blur_order``, ``n_ctrl``, ``smoothing``, ``pixel_size``, ``threshold``, ``polarity``,
-        ``strict_border`` (`planargrasp.shape.classes.load_class`).
-
-    Returns
-    -------
-    FitResult
-    """
-    from planargrasp.planning.centers import typical_shape
-    from planargrasp.shape.classes import load_class
-
-    limit_threads()
-    start = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ShapeWarning)
-            shapes = load_class(data, class_name, **fit)
-        typical = typical_shape(shapes)
-    except Exception as exc:  # a bad image must not stop the other classes
-        return FitResult(class_name, None, 0, _message(exc), time.perf_counter() - start)
-    return FitResult(class_name, shapes, typical, None, time.perf_counter() - start)
 
 
 def _common_attrs(fitted: FitResult, task: Task, settings: dict[str, Any]) -> dict[str, Any]:
@@ -233,6 +143,10 @@ def _common_attrs(fitted: FitResult, task: Task, settings: dict[str, Any]) -> di
         "batch_settings": json.dumps(settings, sort_keys=True),
     }
     attrs.update({f"fit_{k}": v for k, v in settings["fit"].items() if v is not None})
+    # What the loading changed in the images (as `map` and `plan` tell; every message).
+    attrs["n_cleaned_images"] = len({m.split(": ", 1)[0] for m in fitted.cleaned})
+    if fitted.cleaned:
+        attrs["shape_warnings"] = "; ".join(fitted.cleaned)
     return attrs
 
 
@@ -341,7 +255,7 @@ def compute_piece(
     Parameters
     ----------
     fitted : FitResult
-        The task's class, fitted (`fit_class`).
+        The task's class, fitted (`planargrasp.batch.fitting.fit_class`).
     task : Task
     settings : dict
         The run's settings (`planargrasp.batch.settings.batch_settings`).
@@ -370,7 +284,7 @@ def compute_piece(
             ds = PIECES[task.kind](fitted, task, settings, task_seed(settings["seed"], task.index))
             atomic_write_dataset(ds, Path(store) / task.piece)
         except Exception as exc:  # recorded with the task; the run goes on
-            error = _message(exc)
+            error = error_message(exc)
     return {**record, "ok": error is None, "error": error, "seconds": time.perf_counter() - start}
 
 
