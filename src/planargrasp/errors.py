@@ -6,6 +6,10 @@ what was received. The CLI prints it without a traceback and exits with status 2
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Callable
+from typing import Any
+
 __all__ = ["InputError"]
 
 
@@ -43,4 +47,26 @@ class ShapeWarning(UserWarning):
         self.share = share
 
 
-__all__ += ["ShapeWarning"]
+def collect_shape_warnings(load: Callable[[], Any]) -> tuple[Any, list[ShapeWarning]]:
+    """Run ``load()`` collecting its shape warnings (`ShapeWarning`); others go on as usual.
+
+    Parameters
+    ----------
+    load : callable
+        Called without arguments (a class's loading).
+
+    Returns
+    -------
+    result, list of ShapeWarning
+        What ``load()`` returned, and the shape warnings in the order they were raised.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ShapeWarning)
+        result = load()
+    for w in caught:
+        if not isinstance(w.message, ShapeWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return result, [w.message for w in caught if isinstance(w.message, ShapeWarning)]
+
+
+__all__ += ["ShapeWarning", "collect_shape_warnings"]

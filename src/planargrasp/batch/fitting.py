@@ -9,11 +9,10 @@ from __future__ import annotations
 import os
 import sys
 import time
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
-from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.errors import InputError, collect_shape_warnings
 
 __all__ = ["THREAD_VARIABLES", "FitResult", "error_message", "fit_class", "limit_threads"]
 
@@ -111,11 +110,9 @@ def fit_class(data: str, class_name: str, fit: dict[str, Any]) -> FitResult:
     limit_threads()
     start = time.perf_counter()
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", ShapeWarning)
-            shapes = load_class(data, class_name, **fit)
+        shapes, caught = collect_shape_warnings(lambda: load_class(data, class_name, **fit))
         typical = typical_shape(shapes)
     except Exception as exc:  # a bad image must not stop the other classes
         return FitResult(class_name, None, 0, error_message(exc), time.perf_counter() - start)
-    cleaned = tuple(str(w.message) for w in caught if isinstance(w.message, ShapeWarning))
+    cleaned = tuple(str(w) for w in caught)
     return FitResult(class_name, shapes, typical, None, time.perf_counter() - start, cleaned)

@@ -13,14 +13,11 @@ JSON ``warnings`` and the NetCDF attribute ``shape_warnings`` hold every message
 from __future__ import annotations
 
 import sys
-import warnings
 from collections import Counter
-from collections.abc import Callable
-from typing import Any
 
 from planargrasp.errors import ShapeWarning
 
-__all__ = ["MAJOR_SHARE", "load_recording_cleaning", "report_cleaning"]
+__all__ = ["MAJOR_SHARE", "report_cleaning"]
 
 MAJOR_SHARE = 0.05  # a change of at least 5 % of the object's pixels gets its own line
 
@@ -41,31 +38,14 @@ def _kind(message: str) -> str:
     return "other fixes"
 
 
-def load_recording_cleaning(load: Callable[[], Any]) -> tuple[Any, list[ShapeWarning]]:
-    """Run ``load()`` recording its `ShapeWarning`s; other warnings go on as usual.
-
-    Returns
-    -------
-    result, list of ShapeWarning
-        What ``load()`` returned, and the shape warnings in the order they were raised.
-    """
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", ShapeWarning)
-        result = load()
-    shape = [w.message for w in caught if isinstance(w.message, ShapeWarning)]
-    for w in caught:
-        if not isinstance(w.message, ShapeWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return result, shape
-
-
 def report_cleaning(cleaned: list[ShapeWarning], n_images: int) -> list[str]:
     """Tell stderr what the loading changed (see the module docstring); every message.
 
     Parameters
     ----------
     cleaned : list of ShapeWarning
-        From `load_recording_cleaning`; each message starts with its image's name.
+        From `planargrasp.errors.collect_shape_warnings`; each message starts with its image's
+        name.
     n_images : int
         Images loaded.
 

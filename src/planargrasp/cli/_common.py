@@ -8,7 +8,7 @@ import warnings
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._metric_options import add_metric_options
-from planargrasp.errors import InputError
+from planargrasp.errors import InputError, collect_shape_warnings
 
 __all__ = [
     "add_progress_option",
@@ -26,6 +26,7 @@ __all__ = [
     "check_image",
     "check_map_size",
     "compile_notice",
+    "fit_options",
     "load_images_as_class",
     "load_images_with_skipped",
     "skipped_note",
@@ -139,6 +140,19 @@ def check_image(path: str) -> None:
         )
 
 
+def fit_options(args: argparse.Namespace) -> dict:
+    """The `add_fit_options` values as `planargrasp.shape.classes.load_class` keywords."""
+    return {
+        "blur_order": args.blur,
+        "n_ctrl": args.n_ctrl,
+        "smoothing": args.smoothing,
+        "pixel_size": args.pixel_size,
+        "threshold": args.threshold,
+        "polarity": args.polarity,
+        "strict_border": args.strict_border,
+    }
+
+
 def load_images_as_class(args: argparse.Namespace) -> list:
     """The aligned shapes of ``args.images`` (see `load_images_with_skipped`)."""
     return load_images_with_skipped(args)[0]
@@ -155,7 +169,7 @@ def load_images_with_skipped(
     (components dropped, holes filled, an object at the border) are told on stderr by
     `planargrasp.cli._cleaning.report_cleaning`; their messages are returned for the outputs.
     """
-    from planargrasp.cli._cleaning import load_recording_cleaning, report_cleaning
+    from planargrasp.cli._cleaning import report_cleaning
     from planargrasp.shape.classes import load_class
 
     check_fit_limits(args)
@@ -169,18 +183,8 @@ def load_images_with_skipped(
             if not skip:
                 raise
             skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
-    loaded, cleaned = load_recording_cleaning(lambda: load_class(
-        None,
-        "",
-        files=files,
-        blur_order=args.blur,
-        n_ctrl=args.n_ctrl,
-        smoothing=args.smoothing,
-        pixel_size=args.pixel_size,
-        threshold=args.threshold,
-        polarity=args.polarity,
-        strict_border=args.strict_border,
-        on_error="skip" if skip else "raise",
+    loaded, cleaned = collect_shape_warnings(lambda: load_class(
+        None, "", files=files, on_error="skip" if skip else "raise", **fit_options(args)
     ))  # fmt: skip
     shapes, bad = loaded if skip else (loaded, [])
     skipped += bad

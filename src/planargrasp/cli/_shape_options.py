@@ -45,6 +45,7 @@ __all__ = [
     "aligned_from_fits",
     "shape_distribution",
     "shapes_from_args",
+    "stored_from_args",
 ]
 
 SHAPE_MODELS = ("class", "affine", "matching", "pca")
@@ -247,6 +248,40 @@ def _typical(model: object) -> ClosedBSpline:
     return model.shapes[0]  # type: ignore[attr-defined]
 
 
+def stored_from_args(args: argparse.Namespace) -> tuple[object, dict, list, list]:
+    """What the images or ``--shapes FILE`` (one of them) give.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options (images, ``--shapes``, fit options).
+
+    Returns
+    -------
+    stored : list of AlignedShape, or a saved shape model
+    attrs : dict
+        Dataset attributes describing where the shapes came from.
+    skipped, cleaned : list
+        As `planargrasp.cli._common.load_images_with_skipped` gives them (empty for a file).
+    """
+    from planargrasp.cli._common import load_images_with_skipped, skipped_note
+    from planargrasp.uncertainty.store import load_shapes
+
+    if args.shapes and args.images:
+        raise InputError("give images or --shapes FILE, not both", source="--shapes")
+    if args.shapes:
+        return load_shapes(args.shapes), {"shapes_file": str(args.shapes)}, [], []
+    if not args.images:
+        raise InputError("expected images or --shapes FILE, got neither", source="images")
+    stored, skipped, cleaned = load_images_with_skipped(args)
+    attrs = {"images": ", ".join(str(p) for p in args.images)}
+    if skipped:
+        attrs["skipped_images"] = skipped_note(skipped)
+    if cleaned:
+        attrs["shape_warnings"] = "; ".join(cleaned)
+    return stored, attrs, skipped, cleaned
+
+
 def shapes_from_args(args: argparse.Namespace) -> ShapeInput:
     """Read ``--shapes`` or the images and build the ``--shape-model`` distribution.
 
@@ -259,25 +294,7 @@ def shapes_from_args(args: argparse.Namespace) -> ShapeInput:
     -------
     ShapeInput
     """
-    from planargrasp.cli._common import load_images_with_skipped, skipped_note
-    from planargrasp.uncertainty.store import load_shapes
-
-    if args.shapes and args.images:
-        raise InputError("give images or --shapes FILE, not both", source="--shapes")
-    skipped: list = []
-    cleaned: list = []
-    if args.shapes:
-        stored = load_shapes(args.shapes)
-        attrs = {"shapes_file": str(args.shapes)}
-    elif args.images:
-        stored, skipped, cleaned = load_images_with_skipped(args)
-        attrs = {"images": ", ".join(str(p) for p in args.images)}
-        if skipped:
-            attrs["skipped_images"] = skipped_note(skipped)
-        if cleaned:
-            attrs["shape_warnings"] = "; ".join(cleaned)
-    else:
-        raise InputError("expected images or --shapes FILE, got neither", source="images")
+    stored, attrs, skipped, cleaned = stored_from_args(args)
     if isinstance(stored, list):
         dist = shape_distribution(args, stored)
     elif args.shape_model != "class":

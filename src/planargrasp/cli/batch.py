@@ -19,6 +19,7 @@ from planargrasp.cli._common import (
     MAX_RESOLUTION,
     MAX_VARIANCE,
     add_fit_options,
+    fit_options,
 )
 from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
 from planargrasp.errors import InputError
@@ -97,15 +98,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         resolution=args.resolution,
         error_estimate=args.error_estimate,
         seed=args.seed,
-        fit={
-            "blur_order": args.blur,
-            "n_ctrl": args.n_ctrl,
-            "smoothing": args.smoothing,
-            "pixel_size": args.pixel_size,
-            "threshold": args.threshold,
-            "polarity": args.polarity,
-            "strict_border": args.strict_border,
-        },
+        fit=fit_options(args),
         **metric_kwargs(args),
     )
     show = sys.stderr.isatty() if args.progress is None else args.progress

@@ -46,13 +46,13 @@ from planargrasp.cli._common import (
     EXIT_STATUS,
     MAX_VARIANCE,
     add_fit_options,
-    load_images_with_skipped,
+    fit_options,
 )
 from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
-from planargrasp.cli._shape_options import add_model_options
+from planargrasp.cli._shape_options import add_model_options, stored_from_args
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
-from planargrasp.errors import InputError
+from planargrasp.errors import InputError, collect_shape_warnings
 
 __all__ = ["add_parser", "target_shape"]
 
@@ -90,18 +90,16 @@ def target_shape(args: argparse.Namespace, shapes: list, cleaned: list[str] | No
     """
     import numpy as np
 
-    from planargrasp.cli._cleaning import load_recording_cleaning, report_cleaning
+    from planargrasp.cli._cleaning import report_cleaning
     from planargrasp.shape.classes import load_class
 
     target = Path(args.target)
     for s in shapes:
         if s.source is not None and Path(s.source).resolve() == target.resolve():
             return s, False
-    loaded, caught = load_recording_cleaning(lambda: load_class(
-        None, "", files=[target], blur_order=args.blur, n_ctrl=args.n_ctrl,
-        smoothing=args.smoothing, pixel_size=args.pixel_size, threshold=args.threshold,
-        polarity=args.polarity, strict_border=args.strict_border,
-    ))  # fmt: skip
+    loaded, caught = collect_shape_warnings(
+        lambda: load_class(None, "", files=[target], **fit_options(args))
+    )
     new = loaded[0]
     messages = report_cleaning(caught, 1)
     if cleaned is not None:
@@ -154,16 +152,7 @@ def _inputs(args: argparse.Namespace) -> list:
 def _class_from_args(args: argparse.Namespace) -> tuple[list, list[str]]:
     """The class to plan for (images, or a class saved by ``fit --save``) and the cleaning
     messages of its images."""
-    if args.shapes and args.images:
-        raise InputError("give images or --shapes FILE, not both", source="--shapes")
-    if not args.shapes:
-        if not args.images:
-            raise InputError("expected images or --shapes FILE, got neither", source="images")
-        shapes, _, cleaned = load_images_with_skipped(args)
-        return shapes, cleaned
-    from planargrasp.uncertainty.store import load_shapes
-
-    stored = load_shapes(args.shapes)
+    stored, _, _, cleaned = stored_from_args(args)
     if not isinstance(stored, list):
         raise InputError(
             f"expected a saved class (planargrasp fit --save), got a saved "
@@ -171,7 +160,7 @@ def _class_from_args(args: argparse.Namespace) -> tuple[list, list[str]]:
             "the images (and --shape-model for a sampled model)",
             source=args.shapes,
         )
-    return stored, []
+    return stored, cleaned
 
 
 def _pac_json(args: argparse.Namespace, result) -> dict:
