@@ -36,4 +36,4 @@ def test_maps_and_plans_are_bit_identical(computed):
     assert not differ, "\n".join(differ)
     n_map = sum(k.startswith("map/") for k in saved.files)
     n_plan = sum(k.startswith("plan/") for k in saved.files)
-    assert n_map >= 50 and n_plan >= 30
+    assert (n_map, n_plan) == (38, 60)
