@@ -50,9 +50,12 @@ def serial(
         t1 = time.perf_counter()
         for gripper in ("independent", "parallel"):
             probability_maps(
-                shapes, WIDE_OFFSETS, gripper=gripper, resolution=resolution,
+                shapes,
+                WIDE_OFFSETS,
+                gripper=gripper,
+                resolution=resolution,
                 error_estimate=error_estimate,
-            )  # fmt: skip
+            )
         fit, maps = fit + t1 - t0, maps + time.perf_counter() - t1
     return fit, maps, failed
 

@@ -36,9 +36,14 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--busy", action="store_true", help="also time map with a core busy")
     parser.add_argument(
-        "--cold", type=int, nargs="?", const=1, default=0, metavar="N",
+        "--cold",
+        type=int,
+        nargs="?",
+        const=1,
+        default=0,
+        metavar="N",
         help="also time N first runs (1 if N is omitted)",
-    )  # fmt: skip
+    )
     args = parser.parse_args()
     py = sys.executable
     cli = [py, "-m", "planargrasp"]

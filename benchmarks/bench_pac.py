@@ -71,45 +71,81 @@ def one_class(folder, name: str, args) -> dict:
     c0, a0 = np.unravel_index(int(np.argmax(ref)), ref.shape)
     best = float(ref[c0, a0])
     n_arms = ref.size
-    print(f"{name}: {str(base.source).split('/')[-1]} (typical), {len(centers)} centers x "
-          f"{theta.shape[0]} arms; reference best {best:.4f} (SE {se[c0, a0]:.4f}, "
-          f"max SE {se.max():.4f}, {args.reference} shapes, {time.perf_counter() - t0:.0f} s) "
-          f"at ({centers[c0][0]:+.2f}, {centers[c0][1]:+.2f}); arms within epsilon "
-          f"{int((ref >= best - EPS).sum())}, centers within epsilon "
-          f"{int((ref.max(axis=1) >= best - EPS).sum())}")  # fmt: skip
+    print(
+        f"{name}: {str(base.source).split('/')[-1]} (typical), {len(centers)} centers x "
+        f"{theta.shape[0]} arms; reference best {best:.4f} (SE {se[c0, a0]:.4f}, "
+        f"max SE {se.max():.4f}, {args.reference} shapes, {time.perf_counter() - t0:.0f} s) "
+        f"at ({centers[c0][0]:+.2f}, {centers[c0][1]:+.2f}); arms within epsilon "
+        f"{int((ref >= best - EPS).sum())}, centers within epsilon "
+        f"{int((ref.max(axis=1) >= best - EPS).sum())}"
+    )
     rows = []
     for seed in range(args.runs):
         t0 = time.perf_counter()
-        res = plan_grasps(model, gripper=args.gripper, mu=args.mu, variance=0.05,
-                          centers=centers, resolution=K, top=1, epsilon=EPS, delta=DELTA,
-                          rng=seed, mc_samples=20, threads=args.threads)  # fmt: skip
+        res = plan_grasps(
+            model,
+            gripper=args.gripper,
+            mu=args.mu,
+            variance=0.05,
+            centers=centers,
+            resolution=K,
+            top=1,
+            epsilon=EPS,
+            delta=DELTA,
+            rng=seed,
+            mc_samples=20,
+            threads=args.threads,
+        )
         t_lucb = time.perf_counter() - t0
         p = res.plans[0]
         c = int(np.argmin(np.linalg.norm(centers - p.center, axis=1)))
-        a = int(np.argmin(np.abs(np.exp(1j * theta[:, 0]) - np.exp(1j * p.theta1))
-                          + np.abs(np.exp(1j * theta[:, 1]) - np.exp(1j * p.theta2))))  # fmt: skip
+        a = int(
+            np.argmin(
+                np.abs(np.exp(1j * theta[:, 0]) - np.exp(1j * p.theta1))
+                + np.abs(np.exp(1j * theta[:, 1]) - np.exp(1j * p.theta2))
+            )
+        )
         t0 = time.perf_counter()
         sample, _ = arm_sampler(model, centers, rng=np.random.default_rng(seed).spawn(1)[0], **kw)
-        uni = search_arms(sample, len(centers), theta.shape[0], epsilon=EPS, delta=DELTA,
-                          allocation="uniform")  # fmt: skip
+        uni = search_arms(
+            sample, len(centers), theta.shape[0], epsilon=EPS, delta=DELTA, allocation="uniform"
+        )
         t_uni = time.perf_counter() - t0
-        row = dict(lucb=res.shape_samples, uniform=uni.samples, stopped=res.stopped and uni.stopped,
-                   ok=bool(ref[c, a] >= best - EPS), value=float(ref[c, a]),
-                   ok_uniform=bool(ref[uni.center, uni.cell] >= best - EPS))  # fmt: skip
+        row = dict(
+            lucb=res.shape_samples,
+            uniform=uni.samples,
+            stopped=res.stopped and uni.stopped,
+            ok=bool(ref[c, a] >= best - EPS),
+            value=float(ref[c, a]),
+            ok_uniform=bool(ref[uni.center, uni.cell] >= best - EPS),
+        )
         rows.append(row)
-        print(f"  run {seed}: LUCB {row['lucb']} maps ({t_lucb:.0f} s), plan at "
-              f"({p.center[0]:+.2f}, {p.center[1]:+.2f}) reference {row['value']:.4f} "
-              f"(lower bound {p.pac_lower:.4f}) within epsilon {row['ok']}; uniform same rule "
-              f"{row['uniform']} ({t_uni:.0f} s, within epsilon {row['ok_uniform']}) -> "
-              f"{row['uniform'] / row['lucb']:.1f}x; stopped {row['stopped']}")  # fmt: skip
+        print(
+            f"  run {seed}: LUCB {row['lucb']} maps ({t_lucb:.0f} s), plan at "
+            f"({p.center[0]:+.2f}, {p.center[1]:+.2f}) reference {row['value']:.4f} "
+            f"(lower bound {p.pac_lower:.4f}) within epsilon {row['ok']}; uniform same rule "
+            f"{row['uniform']} ({t_uni:.0f} s, within epsilon {row['ok_uniform']}) -> "
+            f"{row['uniform'] / row['lucb']:.1f}x; stopped {row['stopped']}"
+        )
     fixed = len(centers) * fixed_budget(n_arms, EPS, DELTA)
     lucb = np.array([r["lucb"] for r in rows])
     uniform = np.array([r["uniform"] for r in rows])
-    return dict(name=name, centers=len(centers), arms=n_arms, best=best, se=float(se[c0, a0]),
-                ok=sum(r["ok"] for r in rows), ok_uniform=sum(r["ok_uniform"] for r in rows),
-                runs=len(rows), stopped=all(r["stopped"] for r in rows), lucb=lucb,
-                uniform=uniform, ratio=uniform / lucb, fixed=fixed,
-                ratio_fixed=fixed / lucb)  # fmt: skip
+    return dict(
+        name=name,
+        centers=len(centers),
+        arms=n_arms,
+        best=best,
+        se=float(se[c0, a0]),
+        ok=sum(r["ok"] for r in rows),
+        ok_uniform=sum(r["ok_uniform"] for r in rows),
+        runs=len(rows),
+        stopped=all(r["stopped"] for r in rows),
+        lucb=lucb,
+        uniform=uniform,
+        ratio=uniform / lucb,
+        fixed=fixed,
+        ratio_fixed=fixed / lucb,
+    )
 
 
 def main() -> None:
@@ -123,23 +159,31 @@ def main() -> None:
     ap.add_argument("--classes", nargs="+", default=["bottle", "key"])
     args = ap.parse_args()
     out = [one_class(args.data, name, args) for name in args.classes]
-    print(f"\n{args.gripper} jaw, mu = {args.mu}, K = {K}, epsilon = {EPS}, delta = {DELTA}, "
-          f"{args.runs} runs per class; counts are shape-center maps\n")  # fmt: skip
-    print("| class | centers x arms | reference best (SE) | LUCB within epsilon | uniform within "
-          "epsilon | LUCB maps, median (min-max) | uniform same rule, median | ratio, median "
-          "(min) | fixed budget | ratio to fixed, median (min) |")  # fmt: skip
+    print(
+        f"\n{args.gripper} jaw, mu = {args.mu}, K = {K}, epsilon = {EPS}, delta = {DELTA}, "
+        f"{args.runs} runs per class; counts are shape-center maps\n"
+    )
+    print(
+        "| class | centers x arms | reference best (SE) | LUCB within epsilon | uniform within "
+        "epsilon | LUCB maps, median (min-max) | uniform same rule, median | ratio, median "
+        "(min) | fixed budget | ratio to fixed, median (min) |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in out:
-        print(f"| {r['name']} | {r['centers']} x {r['arms'] // r['centers']} | {r['best']:.4f} "
-              f"({r['se']:.4f}) | {r['ok']}/{r['runs']} | {r['ok_uniform']}/{r['runs']} | "
-              f"{np.median(r['lucb']):.0f} ({r['lucb'].min()}-{r['lucb'].max()}) | "
-              f"{np.median(r['uniform']):.0f} | **{np.median(r['ratio']):.1f}x** "
-              f"({r['ratio'].min():.1f}x) | {r['fixed']} | {np.median(r['ratio_fixed']):.1f}x "
-              f"({r['ratio_fixed'].min():.1f}x) |")  # fmt: skip
+        print(
+            f"| {r['name']} | {r['centers']} x {r['arms'] // r['centers']} | {r['best']:.4f} "
+            f"({r['se']:.4f}) | {r['ok']}/{r['runs']} | {r['ok_uniform']}/{r['runs']} | "
+            f"{np.median(r['lucb']):.0f} ({r['lucb'].min()}-{r['lucb'].max()}) | "
+            f"{np.median(r['uniform']):.0f} | **{np.median(r['ratio']):.1f}x** "
+            f"({r['ratio'].min():.1f}x) | {r['fixed']} | {np.median(r['ratio_fixed']):.1f}x "
+            f"({r['ratio_fixed'].min():.1f}x) |"
+        )
     print(f"\nall runs stopped by the rule: {all(r['stopped'] for r in out)}")
-    print(f"command: .venv/bin/python benchmarks/bench_pac.py --runs {args.runs} --reference "
-          f"{args.reference} --mu {args.mu} --gripper {args.gripper} --threads {args.threads} "
-          f"--classes {' '.join(args.classes)}")  # fmt: skip
+    print(
+        f"command: .venv/bin/python benchmarks/bench_pac.py --runs {args.runs} --reference "
+        f"{args.reference} --mu {args.mu} --gripper {args.gripper} --threads {args.threads} "
+        f"--classes {' '.join(args.classes)}"
+    )
 
 
 if __name__ == "__main__":

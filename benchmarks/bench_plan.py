@@ -51,32 +51,45 @@ def exhaustive(bottles, threads: int, n_baseline: int, repeat: int) -> None:
         noise = ExecutionNoise(variance=0.05, gripper=gripper)
         center_maps(splines, w, c[:2], resolution=360, mu=1.0, noise=noise, threads=threads)
         probability_map(splines, c[0], noise=noise)  # warm both
-        runs = [_timed(lambda noise=noise: center_maps(
-            splines, w, c, resolution=360, mu=1.0, noise=noise, threads=threads))
-            for _ in range(repeat)]  # fmt: skip
+        runs = [
+            _timed(
+                lambda noise=noise: center_maps(
+                    splines, w, c, resolution=360, mu=1.0, noise=noise, threads=threads
+                )
+            )
+            for _ in range(repeat)
+        ]
         times = sorted(t for t, _ in runs)
         t_new, cm = float(np.median(times)), runs[0][1]
         sub = c[:: max(1, len(c) // n_baseline)][:n_baseline]
-        t_base, _ = _timed(lambda noise=noise, sub=sub: [
-            probability_map(splines, x0, noise=noise) for x0 in sub])  # fmt: skip
+        t_base, _ = _timed(
+            lambda noise=noise, sub=sub: [probability_map(splines, x0, noise=noise) for x0 in sub]
+        )
         per_base, per_new = t_base / len(sub), t_new / len(c)
-        print(f"{gripper:11s}: multicenter {t_new:.2f} s (median of {repeat}; min "
-              f"{times[0]:.2f}, max {times[-1]:.2f}) for {len(c)} centers "
-              f"({1e3 * per_new:.1f} ms/center, {threads} threads); per-center loop "
-              f"{1e3 * per_base:.1f} ms/center (on {len(sub)}; {per_base * len(c):.2f} s for "
-              f"all) -> {per_base / per_new:.1f}x; best {cm.best.max():.4f}")  # fmt: skip
+        print(
+            f"{gripper:11s}: multicenter {t_new:.2f} s (median of {repeat}; min "
+            f"{times[0]:.2f}, max {times[-1]:.2f}) for {len(c)} centers "
+            f"({1e3 * per_new:.1f} ms/center, {threads} threads); per-center loop "
+            f"{1e3 * per_base:.1f} ms/center (on {len(sub)}; {per_base * len(c):.2f} s for "
+            f"all) -> {per_base / per_new:.1f}x; best {cm.best.max():.4f}"
+        )
 
 
 def whole_planner(bottles, keys, threads: int) -> None:
-    for name, shapes, gripper in (("bottles", bottles, "independent"),
-                                  ("bottles", bottles, "parallel"),
-                                  ("keys", keys, "parallel")):  # fmt: skip
-        t, res = _timed(lambda s=shapes, g=gripper: plan_grasps(s, gripper=g, rng=0,
-                                                                 threads=threads))  # fmt: skip
+    for name, shapes, gripper in (
+        ("bottles", bottles, "independent"),
+        ("bottles", bottles, "parallel"),
+        ("keys", keys, "parallel"),
+    ):
+        t, res = _timed(
+            lambda s=shapes, g=gripper: plan_grasps(s, gripper=g, rng=0, threads=threads)
+        )
         p = res.plans[0]
-        print(f"plan_grasps {name} {gripper}: {t:.2f} s, best P = {p.probability:.4f} at "
-              f"({p.center[0]:+.3f}, {p.center[1]:+.3f}), MC [{p.mc_lower:.4f}, "
-              f"{p.mc_upper:.4f}]")  # fmt: skip
+        print(
+            f"plan_grasps {name} {gripper}: {t:.2f} s, best P = {p.probability:.4f} at "
+            f"({p.center[0]:+.3f}, {p.center[1]:+.3f}), MC [{p.mc_lower:.4f}, "
+            f"{p.mc_upper:.4f}]"
+        )
 
 
 def main() -> None:
@@ -89,8 +102,10 @@ def main() -> None:
     bottles, keys = _load(args.data, "bottle"), _load(args.data, "key")
     exhaustive(bottles, args.threads, args.baseline, args.repeat)
     whole_planner(bottles, keys, args.threads)
-    print(f"command: .venv/bin/python benchmarks/bench_plan.py --threads {args.threads} "
-          f"--baseline {args.baseline} --repeat {args.repeat}")  # fmt: skip
+    print(
+        f"command: .venv/bin/python benchmarks/bench_plan.py --threads {args.threads} "
+        f"--baseline {args.baseline} --repeat {args.repeat}"
+    )
 
 
 if __name__ == "__main__":

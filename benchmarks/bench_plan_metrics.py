@@ -59,33 +59,57 @@ def maps(splines, w, centers, k: int, threads: int) -> None:
             metric = prepare(law, quality, 0.5)
 
             def run(c=centers, metric=metric, noise=noise):
-                return center_maps(splines, w, c, resolution=k, mu=0.5, noise=noise,
-                                   threads=threads, metric=metric)  # fmt: skip
+                return center_maps(
+                    splines, w, c, resolution=k, mu=0.5, noise=noise, threads=threads, metric=metric
+                )
 
-            center_maps(splines, w, centers[:1], resolution=16, mu=0.5, noise=noise,
-                        metric=metric)  # fmt: skip  # compile / load the kernels
+            center_maps(
+                splines, w, centers[:1], resolution=16, mu=0.5, noise=noise, metric=metric
+            )  # compile / load the kernels
             t, cm = _timed(run)
             base = t if base is None else base
-            print(f"center_maps {gripper:11s} {name:20s}: {t:7.2f} s for {len(centers)} "
-                  f"centers ({1e3 * t / len(centers):6.1f} ms/center) = {t / base:4.2f}x fixed; "
-                  f"best {cm.best.max():.4f}")  # fmt: skip
+            print(
+                f"center_maps {gripper:11s} {name:20s}: {t:7.2f} s for {len(centers)} "
+                f"centers ({1e3 * t / len(centers):6.1f} ms/center) = {t / base:4.2f}x fixed; "
+                f"best {cm.best.max():.4f}"
+            )
 
 
 def planner(bottles, k: int, threads: int) -> None:
     for gripper in ("independent", "parallel"):
         for options in METRICS.values():  # warm: compile or load every kernel the planner uses
-            plan_grasps(bottles[:2], gripper=gripper, mu=0.5, resolution=16, n_centers=4, top=1,
-                        mc_samples=2, rng=0, **options)  # fmt: skip
+            plan_grasps(
+                bottles[:2],
+                gripper=gripper,
+                mu=0.5,
+                resolution=16,
+                n_centers=4,
+                top=1,
+                mc_samples=2,
+                rng=0,
+                **options,
+            )
         base = None
         for name, options in METRICS.items():
-            t, res = _timed(lambda g=gripper, o=options: plan_grasps(
-                bottles, gripper=g, mu=0.5, resolution=k, n_centers=100, rng=0, threads=threads,
-                **o))  # fmt: skip
+            t, res = _timed(
+                lambda g=gripper, o=options: plan_grasps(
+                    bottles,
+                    gripper=g,
+                    mu=0.5,
+                    resolution=k,
+                    n_centers=100,
+                    rng=0,
+                    threads=threads,
+                    **o,
+                )
+            )
             base = t if base is None else base
             p = res.plans[0]
-            print(f"plan_grasps {gripper:11s} {name:20s}: {t:7.2f} s = {t / base:4.2f}x fixed; "
-                  f"best {p.probability:.4f}, MC [{p.mc_lower:.4f}, {p.mc_upper:.4f}] "
-                  f"({p.mc_interval})")  # fmt: skip
+            print(
+                f"plan_grasps {gripper:11s} {name:20s}: {t:7.2f} s = {t / base:4.2f}x fixed; "
+                f"best {p.probability:.4f}, MC [{p.mc_lower:.4f}, {p.mc_upper:.4f}] "
+                f"({p.mc_interval})"
+            )
 
 
 def main() -> None:
@@ -103,9 +127,11 @@ def main() -> None:
     w = np.full(len(splines), 1 / len(splines))
     lattice = class_lattice(splines, w)
     c = lattice.centers[:: max(1, len(lattice.centers) // args.centers)][: args.centers]
-    print(f"20 bottles, {len(c)} centers, K = {args.k}, {args.threads} threads; command: "
-          f"python benchmarks/bench_plan_metrics.py --centers {args.centers} --k {args.k} "
-          f"--plan-k {args.plan_k} --threads {args.threads}")  # fmt: skip
+    print(
+        f"20 bottles, {len(c)} centers, K = {args.k}, {args.threads} threads; command: "
+        f"python benchmarks/bench_plan_metrics.py --centers {args.centers} --k {args.k} "
+        f"--plan-k {args.plan_k} --threads {args.threads}"
+    )
     maps(splines, w, c, args.k, args.threads)
     planner(bottles, args.plan_k, args.threads)
 

@@ -43,8 +43,10 @@ def main() -> None:
         np.array_equal(a.spline.coef, b.spline.coef) for a, b in zip(keys, back, strict=True)
     )
     t_fit = median_time(refit, args.repeat)
-    print(f"command: .venv/bin/python benchmarks/bench_store.py --data {args.data}"
-          f" --repeat {args.repeat}")  # fmt: skip
+    print(
+        f"command: .venv/bin/python benchmarks/bench_store.py --data {args.data}"
+        f" --repeat {args.repeat}"
+    )
     print(
         f"{len(keys)} keys, {sum(a.spline.n_ctrl for a in keys)} control points, "
         f"file {size / 1024:.0f} KiB, identical after load: {same}"
@@ -52,8 +54,10 @@ def main() -> None:
     print("| what | median time | ratio |")
     print("|---|---|---|")
     print(f"| baseline: refit the images (load_class) | {t_fit * 1e3:.1f} ms | 1x |")
-    print(f"| load the saved class (load_shapes) | {t_load * 1e3:.2f} ms | "
-          f"{t_fit / t_load:,.0f}x faster |")  # fmt: skip
+    print(
+        f"| load the saved class (load_shapes) | {t_load * 1e3:.2f} ms | "
+        f"{t_fit / t_load:,.0f}x faster |"
+    )
     print(f"| save the class (save_shapes) | {t_save * 1e3:.2f} ms | |")
 
 

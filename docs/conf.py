@@ -22,7 +22,13 @@ extensions = [
     "sphinx_gallery.gen_gallery",
 ]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "mpeg7-report", "atlas/README.md", "auto_examples/*.ipynb", "auto_examples/*.py"]
+exclude_patterns = [
+    "_build",
+    "mpeg7-report",
+    "atlas/README.md",
+    "auto_examples/*.ipynb",
+    "auto_examples/*.py",
+]
 default_role = "py:obj"  # `name` in docstrings links where it can, plain code otherwise
 autosummary_generate = True
 templates_path = ["_templates"]  # module pages: the module docstring and its __all__ in full

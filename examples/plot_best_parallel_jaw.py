@@ -44,8 +44,10 @@ c = [-0.5, 0.0, 0.5]
 ds = probability_maps(keys, c, mu=1.0, variance=0.05, gripper="parallel", resolution=180)
 top = best_plans(ds, k=1).isel(rank=0)
 for k, value in enumerate(c):
-    print(f"c = {value:+.1f}: best jaw direction {float(top['theta1'][k]):.3f} rad,"
-          f" P = {float(top['probability'][k]):.3f}")  # fmt: skip
+    print(
+        f"c = {value:+.1f}: best jaw direction {float(top['theta1'][k]):.3f} rad,"
+        f" P = {float(top['probability'][k]):.3f}"
+    )
 
 # %%
 # The best plan over all three centers, checked with 20 x 50 Monte Carlo draws per shape.
@@ -54,9 +56,11 @@ best_c, theta1 = c[i], float(top["theta1"][i])
 center = [float(top["center_x"][i]), float(top["center_y"][i])]
 noise = ExecutionNoise(variance=0.05, gripper="parallel")
 mc = estimate_mc(keys, center, theta1, theta1 + np.pi, mu=1.0, noise=noise, n_samples=50, rng=0)
-print(f"best: c = {best_c:+.1f}, theta1 = {theta1:.3f} rad, grid P = "
-      f"{float(top['probability'][i]):.3f}, Monte Carlo {float(mc.probability):.3f} "
-      f"[{float(mc.lower):.3f}, {float(mc.upper):.3f}] (n = {mc.n_samples})")  # fmt: skip
+print(
+    f"best: c = {best_c:+.1f}, theta1 = {theta1:.3f} rad, grid P = "
+    f"{float(top['probability'][i]):.3f}, Monte Carlo {float(mc.probability):.3f} "
+    f"[{float(mc.lower):.3f}, {float(mc.upper):.3f}] (n = {mc.n_samples})"
+)
 
 # %%
 # Left: a typical key with the best jaw pair. Right: the curves, the best plan's interval.
@@ -75,9 +79,16 @@ ax_s.plot(*axis_pts.T, "o", color="0.4", ms=4, zorder=0, label="centers c = -0.5
 ax_s.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
 ax_s.set_title(f"best jaw pair at c = {best_c:+.1f}: theta1 = {theta1:.2f} rad", fontsize="small")
 plot_parallel(ds, ax=ax)
-ax.errorbar(theta1, float(mc.probability), yerr=[[float(mc.probability - mc.lower)],
-            [float(mc.upper - mc.probability)]], fmt="*", color="k", ms=10, capsize=4,
-            label="best plan, Monte Carlo 95%")  # fmt: skip
+ax.errorbar(
+    theta1,
+    float(mc.probability),
+    yerr=[[float(mc.probability - mc.lower)], [float(mc.upper - mc.probability)]],
+    fmt="*",
+    color="k",
+    ms=10,
+    capsize=4,
+    label="best plan, Monte Carlo 95%",
+)
 ax.legend(
     fontsize="x-small",
     loc="center left",

@@ -76,8 +76,14 @@ handles = [
     Patch(color="tab:blue", alpha=0.2, label=f"friction cone, mu = {mu}"),
     Line2D([], [], color="tab:green", lw=1.8, label="pair in force closure"),
 ]
-ax.legend(handles=handles, fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.12),
-          ncol=4, frameon=False)  # fmt: skip
+ax.legend(
+    handles=handles,
+    fontsize="x-small",
+    loc="upper center",
+    bbox_to_anchor=(0.5, -0.12),
+    ncol=4,
+    frameon=False,
+)
 ax.set_title("8 fingers aimed at the center: contacts and cones", fontsize="small")
 
 ax_m.imshow(closes, cmap="Greens", vmin=0, vmax=1.3)

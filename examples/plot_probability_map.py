@@ -59,8 +59,10 @@ grid = ds["probability"].isel(center=0).interp(theta1=t1, theta2=t2, method="nea
 grid = np.diag(grid.values)
 print(f"{'plan':>9} {'theta1':>7} {'theta2':>7}   grid   Monte Carlo (95% Wilson)")
 for k, name in enumerate(plans):
-    print(f"{name:>9} {t1[k]:7.3f} {t2[k]:7.3f}  {grid[k]:.3f}  "
-          f"{mc.probability[k]:.3f} [{mc.lower[k]:.3f}, {mc.upper[k]:.3f}]")  # fmt: skip
+    print(
+        f"{name:>9} {t1[k]:7.3f} {t2[k]:7.3f}  {grid[k]:.3f}  "
+        f"{mc.probability[k]:.3f} [{mc.lower[k]:.3f}, {mc.upper[k]:.3f}]"
+    )
 
 # %%
 # Left: the map with the four plans. Right: grid value against the Monte Carlo interval.
@@ -74,8 +76,15 @@ ax.legend(fontsize="x-small", loc="upper left", framealpha=0.8)
 ax.set_title(f"P(force closure) at the center of mass, {len(bottles)} bottles", fontsize="small")
 x = np.arange(len(plans))
 err = np.vstack([mc.probability - mc.lower, mc.upper - mc.probability])
-ax_c.errorbar(x - 0.08, mc.probability, yerr=err, fmt="o", color="k", capsize=4,
-              label="Monte Carlo, 95% Wilson interval")  # fmt: skip
+ax_c.errorbar(
+    x - 0.08,
+    mc.probability,
+    yerr=err,
+    fmt="o",
+    color="k",
+    capsize=4,
+    label="Monte Carlo, 95% Wilson interval",
+)
 ax_c.plot(x + 0.08, grid, "D", color="tab:red", label="exact grid")
 ax_c.set(xticks=x, xticklabels=list(plans), ylim=(-0.02, 1.02), ylabel="P(force closure)")
 n_shapes, n_noise = mc.extra["n_shapes"], mc.extra["n_samples_per_shape"]

@@ -32,3 +32,15 @@ from hypothesis import settings  # noqa: E402
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI") == "true":
     settings.load_profile("ci")
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    """A soft report of long modules (tests/test_layout.py): information, not a failure."""
+    from test_layout import SOFT_LINES, long_modules
+
+    long = long_modules()
+    if long and config.option.verbose >= 0:
+        terminalreporter.write_line(
+            f"modules over {SOFT_LINES} lines (look for a second concept): "
+            + ", ".join(f"{m} ({n})" for m, n in long[:8])
+        )

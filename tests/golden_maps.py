@@ -53,9 +53,17 @@ def _plans(shapes, gripper: str, metric: dict) -> dict[str, np.ndarray]:
     from planargrasp.planning.planner import plan_grasps
 
     res = plan_grasps(
-        shapes, gripper=gripper, mu=1.0, variance=0.05, resolution=K_PLAN, top=3,
-        n_centers=60, mc_samples=50, rng=1, **metric,
-    )  # fmt: skip
+        shapes,
+        gripper=gripper,
+        mu=1.0,
+        variance=0.05,
+        resolution=K_PLAN,
+        top=3,
+        n_centers=60,
+        mc_samples=50,
+        rng=1,
+        **metric,
+    )
     return {
         "where": np.asarray(res.where_values.best, dtype=float),
         "center": np.array([p.center for p in res.plans]),

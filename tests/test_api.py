@@ -89,12 +89,28 @@ def test_top_level_names_resolve_to_their_modules():
 
 def test_main_entry_points_are_published():
     expected = {
-        "load_class", "fit_contour", "contour_from_file", "read_points", "contour_from_points",
-        "ClosedBSpline", "fit_closed_spline", "ShapeSet", "AffineShapeSpace",
-        "MatchingErrorModel", "PCAShapeModel", "ExecutionNoise", "estimate_mc",
-        "estimate_grid", "probability_maps", "best_plans", "reproduce", "force_closure",
-        "contacts_from_rays", "Estimate", "synthetic_class",
-    }  # fmt: skip
+        "load_class",
+        "fit_contour",
+        "contour_from_file",
+        "read_points",
+        "contour_from_points",
+        "ClosedBSpline",
+        "fit_closed_spline",
+        "ShapeSet",
+        "AffineShapeSpace",
+        "MatchingErrorModel",
+        "PCAShapeModel",
+        "ExecutionNoise",
+        "estimate_mc",
+        "estimate_grid",
+        "probability_maps",
+        "best_plans",
+        "reproduce",
+        "force_closure",
+        "contacts_from_rays",
+        "Estimate",
+        "synthetic_class",
+    }
     assert expected <= set(pg.__all__)
 
 
@@ -152,7 +168,7 @@ def test_one_default_grid_resolution():
             grid.estimate_grid,
             partners.shape_scores,
             reproduce.reproduce,
-        )  # fmt: skip
+        )
     }
     assert set(defaults.values()) == {180}, defaults
 

@@ -43,8 +43,12 @@ def store(tmp_path_factory: pytest.TempPathFactory) -> BatchStore:
         fits = {c: fit_class(settings["data"], c, settings["fit"]) for c in settings["classes"]}
         for t in task_list(settings["classes"], grippers=settings["gripper"], plan=False):
             rec = compute_piece(fits[t.class_name], t, settings, str(store.path))
-            entries[t.key] = {"class": t.class_name, "status": "done" if rec["ok"] else "failed",
-                              "error": rec["error"], "file": t.piece}  # fmt: skip
+            entries[t.key] = {
+                "class": t.class_name,
+                "status": "done" if rec["ok"] else "failed",
+                "error": rec["error"],
+                "file": t.piece,
+            }
     finally:
         numba.set_num_threads(threads)
         os.environ.clear()
@@ -63,8 +67,13 @@ def test_rows_state_shapes_means_and_best_plans(store) -> None:
     np.testing.assert_allclose(e["mean"]["independent"], ind.mean(axis=(1, 2)), rtol=1e-12)
     # Brute force over the exchangeable cells theta1 < theta2.
     theta = 2 * np.pi * np.arange(48) / 48
-    best = max((ind[k, i, j], k, i, j) for k in range(3) for i in range(48) for j in range(48)
-               if theta[i] < theta[j])  # fmt: skip
+    best = max(
+        (ind[k, i, j], k, i, j)
+        for k in range(3)
+        for i in range(48)
+        for j in range(48)
+        if theta[i] < theta[j]
+    )
     b = e["best"]["independent"]
     assert b["probability"] == pytest.approx(best[0])
     assert (b["c"], b["theta1"], b["theta2"]) == pytest.approx(

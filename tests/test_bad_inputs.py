@@ -220,25 +220,48 @@ def test_plan_and_batch_limits_are_stated(capsys, bottles, tmp_path, option, val
     code, _, err = run(capsys, "plan", *bottles, f"{option}={value}", "--out", out)
     assert code == 2 and option in err and limit in err and not out.exists(), err
     store = tmp_path / "store"
-    batch = {"--variance": ("1e15", "<= 100"), "--resolution": ("100000", "<= 4096"),
-             "--top": ("5000", "<= 1000")}  # fmt: skip
+    batch = {
+        "--variance": ("1e15", "<= 100"),
+        "--resolution": ("100000", "<= 4096"),
+        "--top": ("5000", "<= 1000"),
+    }
     if option in batch:
-        code, _, err = run(capsys, "batch", bottles[0].parent, "--out", store,
-                           f"{option}={batch[option][0]}")  # fmt: skip
+        code, _, err = run(
+            capsys, "batch", bottles[0].parent, "--out", store, f"{option}={batch[option][0]}"
+        )
         assert code == 2 and option in err and batch[option][1] in err and not store.exists()
 
 
 def test_batch_refuses_maps_over_the_memory_limit(capsys, bottles, tmp_path):
     store = tmp_path / "store"
-    code, _, err = run(capsys, "batch", bottles[0].parent, "--out", store, "--resolution",
-                       "4096", "--center", "0,0.5,1")  # fmt: skip
+    code, _, err = run(
+        capsys,
+        "batch",
+        bottles[0].parent,
+        "--out",
+        store,
+        "--resolution",
+        "4096",
+        "--center",
+        "0,0.5,1",
+    )
     assert code == 2 and "GiB" in err and "--resolution" in err and not store.exists()
 
 
 def test_huge_mu_is_a_half_plane_and_json_is_strict(capsys, bottles):
     def best(mu):
-        code, out, err = run(capsys, "best", *bottles, "--mu", mu, "--resolution", "32",
-                             "--json", "--check-samples", "0")  # fmt: skip
+        code, out, err = run(
+            capsys,
+            "best",
+            *bottles,
+            "--mu",
+            mu,
+            "--resolution",
+            "32",
+            "--json",
+            "--check-samples",
+            "0",
+        )
         assert code == 0, err
         return json.loads(out, parse_constant=lambda c: pytest.fail(f"non-strict JSON: {c}"))
 
@@ -251,8 +274,9 @@ def test_huge_mu_is_a_half_plane_and_json_is_strict(capsys, bottles):
 
 
 def test_center_outside_the_object_is_warned(capsys, bottles, tmp_path):
-    code, out, err = run(capsys, "map", *bottles, "--center", "50", "--resolution", "16",
-                         "--out", tmp_path / "m.nc")  # fmt: skip
+    code, out, err = run(
+        capsys, "map", *bottles, "--center", "50", "--resolution", "16", "--out", tmp_path / "m.nc"
+    )
     assert code == 0 and "outside the object" in err
     import xarray as xr
 
@@ -306,8 +330,17 @@ def test_existing_output_replaced_on_success_with_umask(capsys, bottles, tmp_pat
     target.write_text("old")
     old = os.umask(0o027)
     try:
-        code, _, err = run(capsys, "map", *bottles, "--resolution", "16", "--out", target,
-                           "--plot", tmp_path / "maps.png")  # fmt: skip
+        code, _, err = run(
+            capsys,
+            "map",
+            *bottles,
+            "--resolution",
+            "16",
+            "--out",
+            target,
+            "--plot",
+            tmp_path / "maps.png",
+        )
     finally:
         os.umask(old)
     assert code == 0, err
@@ -321,20 +354,34 @@ def test_full_disk_is_a_clear_error_with_nothing_left(capsys, bottles, tmp_path)
     mount.mkdir()
     if shutil.which("mount") is None:
         pytest.skip("no mount command")
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
-                          capture_output=True)  # fmt: skip
+    done = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)], capture_output=True
+    )
     if done.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {done.stderr.decode().strip()}")
     try:
         (mount / "precious.nc").write_text("precious")
-        code, _, err = run(capsys, "map", *bottles, "--resolution", "64",
-                           "--out", mount / "precious.nc")  # fmt: skip
+        code, _, err = run(
+            capsys, "map", *bottles, "--resolution", "64", "--out", mount / "precious.nc"
+        )
         assert code == 2 and "No space left" in err and "precious.nc" in err
         assert (mount / "precious.nc").read_text() == "precious"
         assert sorted(p.name for p in mount.iterdir()) == ["precious.nc"]
-        code, _, err = run(capsys, "reproduce", "--data", bottles[0].parent, "--classes",
-                           "bottle", "--resolution", "16", "--center", "0", "--no-progress",
-                           "--out", mount / "run")  # fmt: skip
+        code, _, err = run(
+            capsys,
+            "reproduce",
+            "--data",
+            bottles[0].parent,
+            "--classes",
+            "bottle",
+            "--resolution",
+            "16",
+            "--center",
+            "0",
+            "--no-progress",
+            "--out",
+            mount / "run",
+        )
         assert code == 2 and "No space left" in err
         assert sorted(p.name for p in mount.iterdir()) == ["precious.nc"]
     finally:
@@ -349,15 +396,26 @@ def test_bad_image_in_a_class_names_it_or_is_skipped(capsys, bottles, files, tmp
     code, _, err = run(capsys, "map", *bottles, bad, "--resolution", "16")
     assert code == 2 and "black.png" in err
     out = tmp_path / "m.nc"
-    code, _, err = run(capsys, "map", *bottles, bad, "--resolution", "16", "--skip-bad",
-                       "--out", out)  # fmt: skip
+    code, _, err = run(
+        capsys, "map", *bottles, bad, "--resolution", "16", "--skip-bad", "--out", out
+    )
     assert code == 0 and "skipped" in err and "black.png" in err
     import xarray as xr
 
     with xr.open_dataset(out, engine="h5netcdf") as ds:
         assert "black.png" in ds.attrs["skipped_images"]
-    code, out_text, err = run(capsys, "best", *bottles, bad, "--resolution", "16", "--skip-bad",
-                              "--json", "--check-samples", "0")  # fmt: skip
+    code, out_text, err = run(
+        capsys,
+        "best",
+        *bottles,
+        bad,
+        "--resolution",
+        "16",
+        "--skip-bad",
+        "--json",
+        "--check-samples",
+        "0",
+    )
     assert code == 0
     assert [Path(s["file"]).name for s in json.loads(out_text)["skipped"]] == ["black.png"]
     code, _, err = run(capsys, "map", bad, files / "notes.png", "--skip-bad")
@@ -365,12 +423,22 @@ def test_bad_image_in_a_class_names_it_or_is_skipped(capsys, bottles, files, tmp
 
 
 def test_unknown_class_and_missing_folder(capsys, bottles, tmp_path):
-    code, _, err = run(capsys, "reproduce", "--data", bottles[0].parent, "--classes", "nosuch",
-                       "--out", tmp_path / "run", "--no-progress")  # fmt: skip
+    code, _, err = run(
+        capsys,
+        "reproduce",
+        "--data",
+        bottles[0].parent,
+        "--classes",
+        "nosuch",
+        "--out",
+        tmp_path / "run",
+        "--no-progress",
+    )
     assert code == 2 and "nosuch" in err and "classes present: bottle" in err
     assert not (tmp_path / "run").exists()
-    code, _, err = run(capsys, "reproduce", "--data", tmp_path / "absent", "--out",
-                       tmp_path / "run")  # fmt: skip
+    code, _, err = run(
+        capsys, "reproduce", "--data", tmp_path / "absent", "--out", tmp_path / "run"
+    )
     assert code == 2 and "--data" in err and not (tmp_path / "run").exists()
     code, _, err = run(capsys, "reproduce", "--classes", ",", "--out", tmp_path / "run")
     assert code == 2 and "--classes" in err
@@ -381,9 +449,22 @@ def test_one_image_class_states_no_interval(capsys, bottles, tmp_path):
     data.mkdir()
     shutil.copy(bottles[0], data / "bottle-1.png")
     out = tmp_path / "run"
-    code, _, err = run(capsys, "reproduce", "--data", data, "--classes", "bottle",
-                       "--resolution", "16", "--center", "0", "--no-progress", "--no-netcdf",
-                       "--out", out)  # fmt: skip
+    code, _, err = run(
+        capsys,
+        "reproduce",
+        "--data",
+        data,
+        "--classes",
+        "bottle",
+        "--resolution",
+        "16",
+        "--center",
+        "0",
+        "--no-progress",
+        "--no-netcdf",
+        "--out",
+        out,
+    )
     assert code == 0, err
     report = (out / "report.md").read_text()
     assert "± 0.000" not in report and "n/a: one shape" in report
@@ -399,8 +480,21 @@ def test_reproduce_replaces_earlier_outputs_and_refuses_a_second_run(capsys, bot
     (out / "fig-old.png").write_text("stale")
     (out / "results.json").write_text(json.dumps({"files": ["fig-old.png", "results.json"]}))
     (out / LOCK_NAME).write_text(f"{os.getpid()}\n")  # a live run holds the folder
-    argv = ["reproduce", "--data", bottles[0].parent, "--classes", "bottle", "--resolution",
-            "16", "--center", "0", "--no-progress", "--no-netcdf", "--out", out]  # fmt: skip
+    argv = [
+        "reproduce",
+        "--data",
+        bottles[0].parent,
+        "--classes",
+        "bottle",
+        "--resolution",
+        "16",
+        "--center",
+        "0",
+        "--no-progress",
+        "--no-netcdf",
+        "--out",
+        out,
+    ]
     code, _, err = run(capsys, *argv)
     assert code == 2 and "another planargrasp run" in err
     assert (out / "fig-old.png").exists()
@@ -429,13 +523,35 @@ def test_sigint_and_concurrent_run_during_reproduce(capsys, bottles, tmp_path):
     # compiled kernels busy for far longer than the 3 s we wait (most of that time is spent in
     # them, so the signal arrives inside compiled code).
     data = str(bottles[0].parent)
-    argv = [sys.executable, "-m", "planargrasp", "reproduce", "--data", data, "--classes",
-            "bottle", "--resolution", "512", "--no-progress", "--out", str(out)]  # fmt: skip
+    argv = [
+        sys.executable,
+        "-m",
+        "planargrasp",
+        "reproduce",
+        "--data",
+        data,
+        "--classes",
+        "bottle",
+        "--resolution",
+        "512",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert _wait_for(lambda: (out / LOCK_NAME).exists(), 60), proc.communicate()
-        code, _, err = run(capsys, "reproduce", "--data", bottles[0].parent, "--classes",
-                           "bottle", "--out", out, "--no-progress")  # fmt: skip
+        code, _, err = run(
+            capsys,
+            "reproduce",
+            "--data",
+            bottles[0].parent,
+            "--classes",
+            "bottle",
+            "--out",
+            out,
+            "--no-progress",
+        )
         assert code == 2 and "another planargrasp run" in err
         time.sleep(3.0)
         proc.send_signal(signal.SIGINT)

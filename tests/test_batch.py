@@ -122,11 +122,23 @@ def test_external_cluster_gives_the_local_results(reference, batch_data, tmp_pat
     try:
         for _ in range(2):
             procs.append(
-                _start("worker", address, "--nthreads", "1", "--nworkers", "1",
-                       "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", "60")
-            )  # fmt: skip
-        rc, stdout, stderr = _run(batch_data, tmp_path / "store", "--scheduler", address,
-                                  "--workers", "2")  # fmt: skip
+                _start(
+                    "worker",
+                    address,
+                    "--nthreads",
+                    "1",
+                    "--nworkers",
+                    "1",
+                    "--host",
+                    "127.0.0.1",
+                    "--no-dashboard",
+                    "--death-timeout",
+                    "60",
+                )
+            )
+        rc, stdout, stderr = _run(
+            batch_data, tmp_path / "store", "--scheduler", address, "--workers", "2"
+        )
     finally:
         for proc in reversed(procs):
             os.killpg(proc.pid, signal.SIGTERM)
@@ -212,8 +224,11 @@ def test_bad_options(batch_data, tmp_path, capsys, argv, message) -> None:
 def test_task_order_and_seeds_do_not_depend_on_scheduling() -> None:
     tasks = task_list(["a", "b"], grippers=["independent", "parallel"], plan=True)
     assert [t.key for t in tasks[:4]] == [
-        "maps/a--independent", "maps/a--parallel", "plan/a--independent", "plan/a--parallel",
-    ]  # fmt: skip
+        "maps/a--independent",
+        "maps/a--parallel",
+        "plan/a--independent",
+        "plan/a--parallel",
+    ]
     assert [t.index for t in tasks] == list(range(8))
     children = np.random.SeedSequence(7).spawn(8)
     for t in tasks:
@@ -249,9 +264,19 @@ def test_plan_pieces_are_the_planner_s_plans(batch_data, tmp_path) -> None:
 
     out = tmp_path / "store"
     rc, _, stderr = _run(
-        batch_data, out, "--classes", "crown", "--gripper", "parallel", "--plan", "--top", "2",
-        "--workers", "1", "--no-progress",
-    )  # fmt: skip
+        batch_data,
+        out,
+        "--classes",
+        "crown",
+        "--gripper",
+        "parallel",
+        "--plan",
+        "--top",
+        "2",
+        "--workers",
+        "1",
+        "--no-progress",
+    )
     assert rc == 0, stderr
     store = BatchStore.open(out)
     assert store.pieces("plans") == ["plans/crown--parallel.nc"]
@@ -296,9 +321,17 @@ def test_error_estimate_is_an_option(reference, batch_data, tmp_path) -> None:
     """The K/2 check runs only with ``--error-estimate``; it changes no probability."""
     out = tmp_path / "store"
     rc, _, stderr = _run(
-        batch_data, out, "--classes", "crown", "--gripper", "independent", "--error-estimate",
-        "--workers", "1", "--no-progress",
-    )  # fmt: skip
+        batch_data,
+        out,
+        "--classes",
+        "crown",
+        "--gripper",
+        "independent",
+        "--error-estimate",
+        "--workers",
+        "1",
+        "--no-progress",
+    )
     assert rc == 0, stderr
     checked = BatchStore.open(out)
     assert checked.settings["error_estimate"] is True

@@ -106,8 +106,9 @@ def test_a_new_target_image_is_reported_too(images, tmp_path, capsys):
     yy, xx = np.mgrid[:120, :240]
     target |= (xx - 215) ** 2 + (yy - 60) ** 2 <= 12**2  # 452 px beside about 6600: 7 %
     path = _save(tmp_path / "target.png", target)
-    status = main(["plan", images["clean"], images["speck"], *FAST_PLAN, "--target", path,
-                   "--json"])  # fmt: skip
+    status = main(
+        ["plan", images["clean"], images["speck"], *FAST_PLAN, "--target", path, "--json"]
+    )
     out, err = capsys.readouterr()
     assert status == 0
     assert f"planargrasp: warning: {path}: dropped 1 extra component(s)" in err

@@ -96,9 +96,22 @@ def test_map_writes_netcdf_and_plot(capsys, bottles, tmp_path, estimator):
     files = sorted(bottles.glob("bottle-*.png"))
     nc, png = tmp_path / "maps.nc", tmp_path / "maps.png"
     code, out, err = run(
-        capsys, "map", *files, "--center", "-0.5,0", "--resolution", "12",
-        "--estimator", estimator, "--n-samples", "20", "--out", nc, "--plot", png,
-    )  # fmt: skip
+        capsys,
+        "map",
+        *files,
+        "--center",
+        "-0.5,0",
+        "--resolution",
+        "12",
+        "--estimator",
+        estimator,
+        "--n-samples",
+        "20",
+        "--out",
+        nc,
+        "--plot",
+        png,
+    )
     assert code == 0, err
     assert out.count("integrated P(force closure)") == 2
     ds = load_maps(nc)
@@ -112,9 +125,19 @@ def test_map_writes_netcdf_and_plot(capsys, bottles, tmp_path, estimator):
 def test_best_json_lists_plans_with_intervals(capsys, bottles):
     files = sorted(bottles.glob("key-*.png"))
     code, out, err = run(
-        capsys, "best", *files, "--gripper", "parallel", "--resolution", "16",
-        "--top", "2", "--json", "--center", "-0.5,0.5",
-    )  # fmt: skip
+        capsys,
+        "best",
+        *files,
+        "--gripper",
+        "parallel",
+        "--resolution",
+        "16",
+        "--top",
+        "2",
+        "--json",
+        "--center",
+        "-0.5,0.5",
+    )
     assert code == 0, err
     result = json.loads(out)
     assert result["settings"]["gripper"] == "parallel"
@@ -153,9 +176,17 @@ def test_map_and_best_bad_numbers(capsys, bottles, tmp_path):
 def test_reproduce_on_builtin_classes(capsys, tmp_path):
     out = tmp_path / "run"
     code, stdout, err = run(
-        capsys, "reproduce", "--out", out, "--resolution", "24", "--center", "0",
-        "--no-progress", "--no-netcdf",
-    )  # fmt: skip
+        capsys,
+        "reproduce",
+        "--out",
+        out,
+        "--resolution",
+        "24",
+        "--center",
+        "0",
+        "--no-progress",
+        "--no-netcdf",
+    )
     assert code == 0, err
     results = json.loads((out / "results.json").read_text())
     assert set(results["classes"]) == {"bottle", "key"}
@@ -188,9 +219,21 @@ def test_reproduce_bad_input(capsys, tmp_path):
 
 
 def test_reproduce_other_mpeg7_classes_with_strict_border(capsys, mpeg7_dir, tmp_path):
-    argv = ["reproduce", "--data", mpeg7_dir, "--classes", "Bone", "--resolution", "24",
-            "--center", "0", "--no-progress", "--no-netcdf",
-            "--out", tmp_path / "bone"]  # fmt: skip
+    argv = [
+        "reproduce",
+        "--data",
+        mpeg7_dir,
+        "--classes",
+        "Bone",
+        "--resolution",
+        "24",
+        "--center",
+        "0",
+        "--no-progress",
+        "--no-netcdf",
+        "--out",
+        tmp_path / "bone",
+    ]
     code, _, err = run(capsys, *argv, "--strict-border")
     assert code == 2 and "touches the image border" in err
     assert not (tmp_path / "bone").exists()

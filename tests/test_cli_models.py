@@ -40,8 +40,9 @@ def python_model(name: str, files) -> object:
         cov = np.diag([0.02**2] * 2 + [0.06**2] * 4 + [0.0] * 2)
         return AffineShapeSpace(aligned, cov=cov)
     pca = PCAShapeModel.fit(aligned, n_modes=2)
-    return PCAShapeModel(pca.mean, pca.modes, pca.variances * 1.5**2, pca.period,
-                         pca.total_variance)  # fmt: skip
+    return PCAShapeModel(
+        pca.mean, pca.modes, pca.variances * 1.5**2, pca.period, pca.total_variance
+    )
 
 
 OPTIONS = {
@@ -56,9 +57,23 @@ def test_map_with_a_shape_model_agrees_with_monte_carlo(capsys, tmp_path, images
     files = images[:1] if name != "pca" else images  # one image: the paper's single object
     nc = tmp_path / "maps.nc"
     code, out, err = run(
-        capsys, "map", *files, "--shape-model", name, *OPTIONS[name], "--n-shapes", "200",
-        "--resolution", K, "--center", "0.3", "--out", nc, "--seed", "3",
-    )  # fmt: skip
+        capsys,
+        "map",
+        *files,
+        "--shape-model",
+        name,
+        *OPTIONS[name],
+        "--n-shapes",
+        "200",
+        "--resolution",
+        K,
+        "--center",
+        "0.3",
+        "--out",
+        nc,
+        "--seed",
+        "3",
+    )
     assert code == 0, err
     ds = load_maps(nc)
     assert ds.attrs["interval"] == "cluster-t" and ds.attrs["n_shapes"] == 200
@@ -68,8 +83,16 @@ def test_map_with_a_shape_model_agrees_with_monte_carlo(capsys, tmp_path, images
     pick = (i < j) & (i % 6 == 0) & (j % 8 == 0)  # a spread of plans, each pair once
     cli = {v: ds[v].values[0][pick] for v in ("probability", "lower", "upper")}
     model = python_model(name, files)
-    mc = estimate_mc(model, center, theta[i[pick]], theta[j[pick]], noise=ExecutionNoise(),
-                     n_shapes=200, n_samples=40, rng=11)  # fmt: skip
+    mc = estimate_mc(
+        model,
+        center,
+        theta[i[pick]],
+        theta[j[pick]],
+        noise=ExecutionNoise(),
+        n_shapes=200,
+        n_samples=40,
+        rng=11,
+    )
     assert mc.interval == "cluster-t"
     # Two independent estimates of one value: their 95% intervals overlap, up to the grid's
     # discretization error (its K/2 check, an over-estimate), which the interval leaves out.
@@ -81,9 +104,19 @@ def test_map_with_a_shape_model_agrees_with_monte_carlo(capsys, tmp_path, images
 
 def test_best_with_matching_from_one_image(capsys, images):
     code, out, err = run(
-        capsys, "best", images[0], "--shape-model", "matching", "--n-shapes", "30",
-        "--resolution", K, "--check-samples", "20", "--json",
-    )  # fmt: skip
+        capsys,
+        "best",
+        images[0],
+        "--shape-model",
+        "matching",
+        "--n-shapes",
+        "30",
+        "--resolution",
+        K,
+        "--check-samples",
+        "20",
+        "--json",
+    )
     assert code == 0, err
     plans = json.loads(out)["plans"]
     assert "30 shapes" in plans[0]["interval_from"]

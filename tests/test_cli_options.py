@@ -17,9 +17,25 @@ RETIRED = {
     "--no-progress-bar": "--no-progress",
 }
 # Flags that mean the same in every subcommand that has them.
-SHARED = ("--center", "--gripper", "--mu", "--variance", "--resolution", "--seed", "--json",
-          "--plot", "--out", "--progress", "--pixel-size", "--strict-border", "--skip-bad",
-          "--friction", "--metric", "--shape-model", "--shapes")  # fmt: skip
+SHARED = (
+    "--center",
+    "--gripper",
+    "--mu",
+    "--variance",
+    "--resolution",
+    "--seed",
+    "--json",
+    "--plot",
+    "--out",
+    "--progress",
+    "--pixel-size",
+    "--strict-border",
+    "--skip-bad",
+    "--friction",
+    "--metric",
+    "--shape-model",
+    "--shapes",
+)
 
 
 def _subcommands() -> dict[str, argparse.ArgumentParser]:

@@ -55,8 +55,9 @@ def test_the_class_is_exact_and_says_so(bottles, capsys):
         (["--shape-model", "affine", "--affine-cov", "missing.npy"], "missing.npy"),
     ],
 )
-def test_bad_models_and_parameters_exit_2_and_write_nothing(bottles, tmp_path, capsys, extra,
-                                                            needle):  # fmt: skip
+def test_bad_models_and_parameters_exit_2_and_write_nothing(
+    bottles, tmp_path, capsys, extra, needle
+):
     out = ["--out", str(tmp_path / "w.nc"), "--plot", str(tmp_path / "p.png")]
     assert main(["plan", *bottles, *FAST, *out, *extra]) == 2
     err = capsys.readouterr().err

@@ -73,8 +73,9 @@ def test_monte_carlo_intervals_cover_under_two_stage_sampling(name):
     if isinstance(model, ShapeSet):  # the whole class, enumerated: exact over the shapes
         ref = estimate_mc(model, CENTER, THETA1, THETA2, n_samples=20_000, rng=10**6)
     else:
-        ref = estimate_mc(model, CENTER, THETA1, THETA2, n_shapes=4000, n_samples=N_SAMPLES,
-                          rng=10**6)  # fmt: skip
+        ref = estimate_mc(
+            model, CENTER, THETA1, THETA2, n_shapes=4000, n_samples=N_SAMPLES, rng=10**6
+        )
     runs = [
         estimate_mc(model, CENTER, THETA1, THETA2, n_shapes=N_SHAPES, n_samples=N_SAMPLES, rng=s)
         for s in range(RUNS)

@@ -24,17 +24,40 @@ def test_docs_build_with_warnings_as_errors(tmp_path):
         pytest.skip(f"needs the docs extra: pip install -e .[docs] (missing {', '.join(MISSING)})")
     # Build a fresh copy of docs/, so that the gallery runs every example (no cached results).
     source = tmp_path / "docs"
-    shutil.copytree(ROOT / "docs", source, ignore=shutil.ignore_patterns(
-        "auto_examples", "generated", "sg_execution_times.rst", "_build"))  # fmt: skip
+    shutil.copytree(
+        ROOT / "docs",
+        source,
+        ignore=shutil.ignore_patterns(
+            "auto_examples", "generated", "sg_execution_times.rst", "_build"
+        ),
+    )
     # The examples read PLANARGRASP_DATA or ../shared/data/mpeg7 and fall back to synthetic classes.
-    env = {**os.environ, "PLANARGRASP_ROOT": str(ROOT), "PLANARGRASP_EXAMPLES_OUT": str(tmp_path),
-           "MPLBACKEND": "Agg"}  # fmt: skip
+    env = {
+        **os.environ,
+        "PLANARGRASP_ROOT": str(ROOT),
+        "PLANARGRASP_EXAMPLES_OUT": str(tmp_path),
+        "MPLBACKEND": "Agg",
+    }
     out = tmp_path / "html"
     result = subprocess.run(
-        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html", str(source),
-         str(out)],
-        env=env, capture_output=True, text=True, timeout=600, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "sphinx",
+            "-W",
+            "--keep-going",
+            "-q",
+            "-b",
+            "html",
+            str(source),
+            str(out),
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-8000:]
     for page in ("index", "api", "conventions", "force_closure", "auto_examples/index"):
         assert (out / f"{page}.html").is_file(), page

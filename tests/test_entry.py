@@ -12,8 +12,13 @@ from planargrasp.shape.synthetic import write_class
 
 
 def _cli(*args: str, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "planargrasp", *args], capture_output=True,
-                          text=True, timeout=300, **kw)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "planargrasp", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        **kw,
+    )
 
 
 def test_output_is_complete_and_the_status_kept(tmp_path: Path):
@@ -23,8 +28,9 @@ def test_output_is_complete_and_the_status_kept(tmp_path: Path):
     records = json.loads(done.stdout)  # the whole document arrived
     assert len(records if isinstance(records, list) else records["records"]) == 12
     with open(tmp_path / "out.json", "w") as f:  # a file, fully buffered: flushed too
-        code = subprocess.run([sys.executable, "-m", "planargrasp", "fit", *images, "--json"],
-                              stdout=f, timeout=300).returncode  # fmt: skip
+        code = subprocess.run(
+            [sys.executable, "-m", "planargrasp", "fit", *images, "--json"], stdout=f, timeout=300
+        ).returncode
     assert code == 0 and json.loads((tmp_path / "out.json").read_text()) == records
     bad = _cli("map", str(tmp_path / "missing.png"))
     assert bad.returncode == 2 and "planargrasp: error:" in bad.stderr

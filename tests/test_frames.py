@@ -37,8 +37,9 @@ def _load(files):
 
 def test_rotated_and_shifted_image_moves_the_plan_rigidly(images):
     files = sorted(images.glob("bottle-*.png"))
-    kw = dict(gripper="parallel", mu=0.4, resolution=72, top=1, mc_samples=20, rng=0,
-              refine_plans=False)  # fmt: skip
+    kw = dict(
+        gripper="parallel", mu=0.4, resolution=72, top=1, mc_samples=20, rng=0, refine_plans=False
+    )
     a = plan_grasps(_load(files), n_centers=40, **kw).plans[0]
     moved = _load([images / "moved" / f.name for f in files])
     # The class frame does not see the motion: the same candidate center gives the same plan.
@@ -93,8 +94,9 @@ def test_plan_cli_writes_map_and_plot(capsys, images, tmp_path):
 
     files = sorted(images.glob("bottle-*.png"))
     nc, png = tmp_path / "where.nc", tmp_path / "plans.png"
-    code = main([*map(str, ["plan", *files, *FAST, "--out", nc, "--plot", png,
-                            "--target", files[1]])])  # fmt: skip
+    code = main(
+        [*map(str, ["plan", *files, *FAST, "--out", nc, "--plot", png, "--target", files[1]])]
+    )
     out, err = capsys.readouterr()
     assert code == 0, err
     assert "#1 P=" in out and files[1].name in out
@@ -128,8 +130,16 @@ def test_a_target_outside_the_class_gets_its_own_contacts(images):
 
     files = sorted(images.glob("bottle-*.png"))
     shapes, target = _load(files[:1]), _load([images / "moved" / files[1].name])[0]
-    result = plan_grasps(shapes, gripper="independent", resolution=36, n_centers=20, top=2,
-                         mc_samples=20, rng=0, targets=[target])  # fmt: skip
+    result = plan_grasps(
+        shapes,
+        gripper="independent",
+        resolution=36,
+        n_centers=20,
+        top=2,
+        mc_samples=20,
+        rng=0,
+        targets=[target],
+    )
     for plan in result.plans:
         im = plan.images[0]
         assert im.source == target.source and im.contact_xy.shape == (2, 2)

@@ -279,8 +279,9 @@ def test_sampled_shapes_report_their_standard_error(circle):
     assert gm.sampled and gm.n_shapes == 8
     np.testing.assert_allclose(gm.probability, each.mean(axis=0), atol=1e-12)
     np.testing.assert_allclose(gm.std_error, each.std(axis=0, ddof=1) / np.sqrt(8), atol=1e-12)
-    est = estimate_grid(dist, [0.0, 0.0], gm.theta[:5], gm.theta[10:15], resolution=48,
-                        n_shapes=8, rng=3)  # fmt: skip
+    est = estimate_grid(
+        dist, [0.0, 0.0], gm.theta[:5], gm.theta[10:15], resolution=48, n_shapes=8, rng=3
+    )
     np.testing.assert_allclose(est.std_error, gm.std_error[np.arange(5), np.arange(10, 15)])
     assert np.all(est.lower <= est.probability) and np.all(est.probability <= est.upper)
     assert np.any(est.upper > est.lower)
@@ -313,8 +314,9 @@ def test_estimate_grid_reads_the_maps(blobs):
     maps = grid_maps(blobs, centers, resolution=k)
     idx = np.array([0, 5, 17, 42])
     theta = 2 * np.pi * idx / k
-    est = estimate_grid(blobs, centers[:, None, :], theta[None, :], theta[::-1][None, :],
-                        resolution=k)  # fmt: skip
+    est = estimate_grid(
+        blobs, centers[:, None, :], theta[None, :], theta[::-1][None, :], resolution=k
+    )
     assert isinstance(est, Estimate) and est.method == "grid" and est.shape == (2, 4)
     for c, gm in enumerate(maps):
         np.testing.assert_allclose(est.probability[c], gm.probability[idx, idx[::-1]], atol=1e-12)

@@ -101,8 +101,11 @@ def test_read_mask_threshold(tmp_path):
     mask, info = mask_from_file(tmp_path / "g.png", threshold=35)
     np.testing.assert_array_equal(mask, gray > 35)
     assert (info.threshold, info.method, info.polarity, info.gray_range) == (
-        35.0, "given", "bright", (0.0, 70.0)
-    )  # fmt: skip
+        35.0,
+        "given",
+        "bright",
+        (0.0, 70.0),
+    )
     np.testing.assert_array_equal(read_mask(str(tmp_path / "g.png"), threshold=0), gray > 0)
     # A many-level image: Otsu's threshold (skimage), reported.
     from skimage.filters import threshold_otsu
@@ -119,8 +122,11 @@ def test_two_level_threshold_is_midway(tmp_path, shape_mask):
     mask, info = mask_from_file(tmp_path / "m.png")
     np.testing.assert_array_equal(mask, shape_mask)
     assert (info.method, info.threshold, info.polarity, info.polarity_from) == (
-        "two-level", 120.0, "bright", "auto"
-    )  # fmt: skip
+        "two-level",
+        120.0,
+        "bright",
+        "auto",
+    )
     assert info.channel == "gray" and info.image_shape == shape_mask.shape and not info.inverted
 
 

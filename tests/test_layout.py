@@ -1,28 +1,41 @@
-"""The package layout: small modules, and folders that match the README's pipeline table."""
+"""The package layout: folders that match the README's pipeline table, the formatter in charge.
+
+Module length is a soft report (the terminal summary lists modules over 400 lines), never a
+failure: a module grows until a second concept wants its own file.
+"""
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "planargrasp"
-MAX_LINES = 400
-# Issue 13: modules over the limit that other open changes split (spline, the grid kernels and
-# nodes) or that grew past it with their numpydoc sections (planning/maps.py, whose owner splits
-# it). The lead empties this set when those changes land.
+SOFT_LINES = 400  # reported by the conftest's terminal summary, never a failure
 MODULES = sorted(p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py"))
+PY_TREES = [ROOT / d for d in ("src", "tests", "benchmarks", "examples", "docs")]
+# `# fmt: skip` only with a reason on the same line (`# fmt: skip  # why`), and only a handful.
+MAX_FMT_SKIPS = 5
 
 
-def _lines(relative: str) -> int:
-    return len((PACKAGE / relative).read_text().splitlines())
+def long_modules() -> list[tuple[str, int]]:
+    """Modules over `SOFT_LINES` lines, longest first: a prompt to look for a second concept."""
+    sizes = [(m, len((PACKAGE / m).read_text().splitlines())) for m in MODULES]
+    return sorted(((m, n) for m, n in sizes if n > SOFT_LINES), key=lambda mn: -mn[1])
 
 
-@pytest.mark.parametrize("module", MODULES)
-def test_module_is_small(module):
-    assert _lines(module) <= MAX_LINES, f"{module}: {_lines(module)} lines > {MAX_LINES}"
+def test_formatter_is_not_bypassed_to_pack_lines():
+    skips = [
+        (p.relative_to(ROOT).as_posix(), i, line.strip())
+        for tree in PY_TREES
+        for p in tree.rglob("*.py")
+        if ".venv" not in p.parts and "_build" not in p.parts
+        for i, line in enumerate(p.read_text().splitlines(), start=1)
+        if re.search(r"#\s*fmt:\s*(skip|off)", line)
+    ]
+    unexplained = [s for s in skips if not re.search(r"fmt: (skip|off)\s+#\s*\S", s[2])]
+    assert not unexplained, unexplained
+    assert len(skips) <= MAX_FMT_SKIPS, skips
 
 
 def _readme_table() -> dict[str, set[str]]:

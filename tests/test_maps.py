@@ -175,8 +175,13 @@ def test_dataset_structure():
     ds = stub_dataset()
     assert ds["probability"].dims == ("center", "theta1", "theta2")
     assert ds["probability"].shape == (3, 6, 6)
-    assert set(ds.data_vars) == {"probability", "std_error", "lower", "upper",
-                                 "discretization_error"}  # fmt: skip
+    assert set(ds.data_vars) == {
+        "probability",
+        "std_error",
+        "lower",
+        "upper",
+        "discretization_error",
+    }
     assert ds["discretization_error"].dims == ("center",)
     np.testing.assert_allclose(ds["theta1"], 2 * np.pi * np.arange(6) / 6)
     assert ds["theta1"].attrs["units"] == "rad"
@@ -207,8 +212,9 @@ def test_dataset_validation():
     with pytest.raises(InputError, match="one estimate and one center per offset"):
         maps_from_estimates(est, theta=theta, c=[0.0], centers=[[0, 0]])
     with pytest.raises(InputError, match=r"plan shape \(4,\) for the parallel"):
-        maps_from_estimates(est, theta=theta, c=[0, 1], centers=[[0, 0], [1, 0]],
-                            gripper="parallel")  # fmt: skip
+        maps_from_estimates(
+            est, theta=theta, c=[0, 1], centers=[[0, 0], [1, 0]], gripper="parallel"
+        )
     with pytest.raises(InputError, match="gripper: expected one of"):
         maps_from_estimates(est, theta=theta, c=[0, 1], centers=[[0, 0], [1, 0]], gripper="x")
     with pytest.raises(InputError, match="resolution: expected an integer >= 2"):
@@ -262,18 +268,21 @@ def test_best_plans_parallel():
 
 # ---------------------------------------------------------------------------- estimators
 def test_probability_maps_mc(ellipses):
-    ds = probability_maps(ellipses[:2], [-0.5, 0.0], estimator="mc", resolution=8, n_samples=16,
-                          rng=1)  # fmt: skip
+    ds = probability_maps(
+        ellipses[:2], [-0.5, 0.0], estimator="mc", resolution=8, n_samples=16, rng=1
+    )
     assert ds["probability"].shape == (2, 8, 8)
     assert ds.attrs["estimator"] == "mc" and ds.attrs["n_samples"] == 16
     assert ds.attrs["seed"] == 1 and ds.attrs["resolution"] == 8
     assert ds.attrs["shape_model"] == "ShapeSet(2 shapes, equal weights)"
     np.testing.assert_allclose(ds["center_x"], [-0.5, 0.0], atol=1e-4)
-    again = probability_maps(ellipses[:2], [-0.5, 0.0], estimator="mc", resolution=8,
-                             n_samples=16, rng=1)  # fmt: skip
+    again = probability_maps(
+        ellipses[:2], [-0.5, 0.0], estimator="mc", resolution=8, n_samples=16, rng=1
+    )
     xr.testing.assert_identical(ds, again)  # seeded
-    par = probability_maps(ellipses[:2], [0.0], estimator="mc", gripper="parallel",
-                           resolution=8, n_samples=16, rng=1)  # fmt: skip
+    par = probability_maps(
+        ellipses[:2], [0.0], estimator="mc", gripper="parallel", resolution=8, n_samples=16, rng=1
+    )
     assert par["probability"].dims == ("center", "theta1")
     # Jaws across an ellipse's short axis close; along the long axis too (both are normals).
     assert float(par["probability"][0, 2]) > 0.9
@@ -282,8 +291,9 @@ def test_probability_maps_mc(ellipses):
 def test_probability_maps_grid_mean_is_noise_free(ellipses):
     pytest.importorskip("planargrasp.estimators.grid")
     ticks = []
-    ds = probability_maps(ellipses, [0.0, 0.5], resolution=32,
-                          progress=lambda i, n: ticks.append((i, n)))  # fmt: skip
+    ds = probability_maps(
+        ellipses, [0.0, 0.5], resolution=32, progress=lambda i, n: ticks.append((i, n))
+    )
     assert ticks == [(1, 2), (2, 2)]
     assert ds.attrs["estimator"] == "grid" and ds.attrs["lambda1"] == pytest.approx(1, rel=1e-4)
     assert ds["discretization_error"].dims == ("center",)

@@ -56,8 +56,12 @@ def test_law_table_is_accurate():
     u = np.linspace(0, 1, 100_001)[:-1]
     mu_star = u / (1 - u)
     # Smooth laws: O(step**2); a kink (uniform): one table step times the slope.
-    for spec, tol in (("normal:0.5,0.1", 1e-6), ("lognormal:0.6,0.4", 1e-6),
-                      ("normal:0.05,0.02", 1e-5), ("uniform:0.3,0.9", 1e-4)):  # fmt: skip
+    for spec, tol in (
+        ("normal:0.5,0.1", 1e-6),
+        ("lognormal:0.6,0.4", 1e-6),
+        ("normal:0.05,0.02", 1e-5),
+        ("uniform:0.3,0.9", 1e-4),
+    ):
         law = parse_friction(spec)
         table = mk.law_table(law.survival)
         got = np.interp(u, np.arange(table.size) / (table.size - 1), table)
@@ -167,8 +171,9 @@ def test_epsilon_map_properties(blobs):
 
 
 def test_mc_expected_epsilon_interval(blobs):
-    est = estimate_mc(blobs, [0.0, 0.0], [0.0, 1.0], [np.pi, 2.0], mu=0.5, quality=Quality(),
-                      n_samples=300, rng=1)  # fmt: skip
+    est = estimate_mc(
+        blobs, [0.0, 0.0], [0.0, 1.0], [np.pi, 2.0], mu=0.5, quality=Quality(), n_samples=300, rng=1
+    )
     assert np.all(est.lower <= est.probability) and np.all(est.probability <= est.upper)
     assert np.all(est.std_error > 0) and est.probability[0] > est.probability[1]
 
@@ -212,15 +217,19 @@ def _cli(capsys, *argv):
     ("options", "attrs"),
     [
         (["--friction", "normal:0.5,0.1"], {"metric": "closure", "friction": "normal:0.5,0.1"}),
-        (["--metric", "epsilon", "--rho", "2"],
-         {"metric": "epsilon", "rho": 2.0, "epsilon0": "none"}),
-        (["--metric", "epsilon", "--epsilon0", "0.05", "--epsilon-norm", "linf"],
-         {"epsilon0": 0.05, "epsilon_norm": "linf", "metric_value": "P(epsilon >= 0.05)"}),
+        (
+            ["--metric", "epsilon", "--rho", "2"],
+            {"metric": "epsilon", "rho": 2.0, "epsilon0": "none"},
+        ),
+        (
+            ["--metric", "epsilon", "--epsilon0", "0.05", "--epsilon-norm", "linf"],
+            {"epsilon0": 0.05, "epsilon_norm": "linf", "metric_value": "P(epsilon >= 0.05)"},
+        ),
         (["--metric", "min-friction"], {"metric": "min-friction"}),
         (["--friction", "fixed:0.7", "--mu", "1"], {"friction": "fixed:0.7", "mu": 0.7}),
         (["--friction", "uniform:0.4,0.8"], {"friction": "uniform:0.4,0.8", "mu": 0.6}),
     ],
-)  # fmt: skip
+)
 def test_map_records_the_metric(capsys, key_images, tmp_path, options, attrs):
     from planargrasp.planning.maps import load_maps
 
@@ -240,8 +249,18 @@ def test_map_records_the_metric(capsys, key_images, tmp_path, options, attrs):
 def test_best_json_records_the_metric(capsys, key_images):
     import json
 
-    code, out, err = _cli(capsys, "best", *key_images, "--resolution", "16", "--json",
-                          "--friction", "uniform:0.3,0.9", "--check-samples", "20")  # fmt: skip
+    code, out, err = _cli(
+        capsys,
+        "best",
+        *key_images,
+        "--resolution",
+        "16",
+        "--json",
+        "--friction",
+        "uniform:0.3,0.9",
+        "--check-samples",
+        "20",
+    )
     assert code == 0, err
     settings = json.loads(out)["settings"]
     assert settings["friction"] == "uniform:0.3,0.9" and settings["metric"] == "closure"

@@ -206,13 +206,16 @@ def test_huge_noise_is_uniform_and_cheap():
     from planargrasp.uncertainty.shapes import ShapeSet
 
     x = np.linspace(-np.pi, np.pi, 101)
-    np.testing.assert_allclose(wrapped_normal_cdf(x, sigma=3e7), (x + np.pi) / (2 * np.pi),
-                               atol=1e-15)  # fmt: skip
+    np.testing.assert_allclose(
+        wrapped_normal_cdf(x, sigma=3e7), (x + np.pi) / (2 * np.pi), atol=1e-15
+    )
     shape = ShapeSet([fit_closed_spline(ellipse_points(2.0, 1.0).points, n_ctrl=40)[0]])
-    huge = probability_map(shape, np.zeros(2), mu=0.5, resolution=36,
-                           noise=ExecutionNoise(variance=1e15))  # fmt: skip
-    free = probability_map(shape, np.zeros(2), mu=0.5, resolution=36,
-                           noise=ExecutionNoise(variance=0.0))  # fmt: skip
+    huge = probability_map(
+        shape, np.zeros(2), mu=0.5, resolution=36, noise=ExecutionNoise(variance=1e15)
+    )
+    free = probability_map(
+        shape, np.zeros(2), mu=0.5, resolution=36, noise=ExecutionNoise(variance=0.0)
+    )
     # Uniform noise on both fingers: every plan closes with the map's mean probability.
     np.testing.assert_allclose(huge.probability, huge.probability.mean(), atol=1e-12)
     assert huge.probability.mean() == pytest.approx(free.probability.mean(), abs=0.02)

@@ -62,8 +62,9 @@ def test_fixed_budget_is_the_hoeffding_size():
 
 
 def test_budget_exhausted_is_reported_and_bad_allocation_is_an_error():
-    r = search_arms(_bernoulli_sampler(0), *_VALUES.shape, epsilon=0.01, delta=_DELTA,
-                    max_shapes=64)  # fmt: skip
+    r = search_arms(
+        _bernoulli_sampler(0), *_VALUES.shape, epsilon=0.01, delta=_DELTA, max_shapes=64
+    )
     assert not r.stopped and r.counts.max() <= 64 + 8
     assert r.samples == r.counts.sum()
     with pytest.raises(InputError, match="allocation"):

@@ -57,10 +57,20 @@ def test_point_mass_law_gives_the_fixed_mu_plans_bit_for_bit(ellipses, gripper):
 def test_planner_argmax_equals_the_exhaustive_maps(ellipses, gripper, options):
     c = np.linspace(-0.8, 0.8, 5)
     centers = class_axis(ellipses).centers(c)
-    res = plan_grasps(ellipses, gripper=gripper, centers=centers, refine_plans=False,
-                      resolution=36, top=1, mc_samples=20, rng=0, **options)  # fmt: skip
-    ds = probability_maps(ellipses, c, gripper=gripper, resolution=36, error_estimate=False,
-                          **options)  # fmt: skip
+    res = plan_grasps(
+        ellipses,
+        gripper=gripper,
+        centers=centers,
+        refine_plans=False,
+        resolution=36,
+        top=1,
+        mc_samples=20,
+        rng=0,
+        **options,
+    )
+    ds = probability_maps(
+        ellipses, c, gripper=gripper, resolution=36, error_estimate=False, **options
+    )
     p = ds["probability"].values.reshape(len(c), -1)
     best = res.plans[0]
     assert best.probability == pytest.approx(float(p.max()), abs=1e-12)
@@ -75,8 +85,17 @@ def test_planner_argmax_equals_the_exhaustive_maps(ellipses, gripper, options):
 
 def test_monte_carlo_check_of_the_top_plan_contains_the_grid_value(ellipses):
     for options in ({"friction": LAW}, {"metric": "epsilon", "mu": 0.5}):
-        res = plan_grasps(ellipses, gripper="independent", resolution=72, n_centers=20, top=1,
-                          mc_samples=1500, confidence=0.99, rng=3, **options)  # fmt: skip
+        res = plan_grasps(
+            ellipses,
+            gripper="independent",
+            resolution=72,
+            n_centers=20,
+            top=1,
+            mc_samples=1500,
+            confidence=0.99,
+            rng=3,
+            **options,
+        )
         p = res.plans[0]
         assert p.mc_lower <= p.probability <= p.mc_upper, (options, p)
         assert p.mc_lower <= p.mc_probability <= p.mc_upper
@@ -119,9 +138,18 @@ def test_metric_options_errors(ellipses):
 )
 def test_pac_search_under_a_metric(ellipses, options):
     model = AffineShapeSpace(ellipses[0], cov=np.diag([0, 0, 0.01, 0.01, 0, 0, 0, 0]))
-    res = plan_grasps(model, gripper="parallel", centers=[[0.0, 0.0], [0.6, 0.0]], resolution=16,
-                      top=1, epsilon=0.2, delta=0.2, mc_samples=10, rng=0,
-                      **options)  # fmt: skip
+    res = plan_grasps(
+        model,
+        gripper="parallel",
+        centers=[[0.0, 0.0], [0.6, 0.0]],
+        resolution=16,
+        top=1,
+        epsilon=0.2,
+        delta=0.2,
+        mc_samples=10,
+        rng=0,
+        **options,
+    )
     p = res.plans[0]
     assert res.method == "pac" and res.where.attrs["metric"] == res.metric["metric"]
     expected = "P(force closure)" if "friction" in options else "P(epsilon >= 0.05)"
@@ -152,8 +180,9 @@ def test_plan_cli_records_the_metric(capsys, keys, tmp_path):
     import xarray as xr
 
     nc = tmp_path / "where.nc"
-    code, out, err = _plan(capsys, *keys, *CLI_FAST, "--friction", "normal:0.5,0.1", "--json",
-                           "--out", nc)  # fmt: skip
+    code, out, err = _plan(
+        capsys, *keys, *CLI_FAST, "--friction", "normal:0.5,0.1", "--json", "--out", nc
+    )
     assert code == 0, err
     doc = json.loads(out)
     s = doc["settings"]
@@ -163,8 +192,20 @@ def test_plan_cli_records_the_metric(capsys, keys, tmp_path):
     assert all(p["check"]["interval"] == "wilson" for p in doc["plans"])
     attrs = xr.load_dataset(nc).attrs
     assert attrs["friction"] == "normal:0.5,0.1" and attrs["metric"] == "closure"
-    code, out, err = _plan(capsys, *keys, *CLI_FAST, "--metric", "epsilon", "--rho", "0.5",
-                           "--epsilon-norm", "linf", "--json", "--out", nc)  # fmt: skip
+    code, out, err = _plan(
+        capsys,
+        *keys,
+        *CLI_FAST,
+        "--metric",
+        "epsilon",
+        "--rho",
+        "0.5",
+        "--epsilon-norm",
+        "linf",
+        "--json",
+        "--out",
+        nc,
+    )
     assert code == 0, err
     s = json.loads(out)["settings"]
     assert s["metric"] == "epsilon" and s["metric_value"] == "expected epsilon"

@@ -34,10 +34,10 @@ def test_multicenter_maps_equal_the_per_center_grid(ellipses):
     w = np.full(3, 1 / 3)
     for gripper in ("independent", "parallel"):
         noise = ExecutionNoise(variance=0.05, gripper=gripper)
-        cm = center_maps(ellipses, w, centers, resolution=36, mu=0.5, noise=noise,
-                         keep_maps=True, threads=2)  # fmt: skip
-        ref = grid_maps(ellipses, centers, mu=0.5, noise=noise, resolution=36,
-                               error_estimate=False)  # fmt: skip
+        cm = center_maps(
+            ellipses, w, centers, resolution=36, mu=0.5, noise=noise, keep_maps=True, threads=2
+        )
+        ref = grid_maps(ellipses, centers, mu=0.5, noise=noise, resolution=36, error_estimate=False)
         for m, r in zip(cm.maps, ref, strict=True):
             np.testing.assert_allclose(m, r.probability, rtol=0, atol=1e-12)
         np.testing.assert_allclose(cm.best, [r.probability.max() for r in ref], atol=1e-12)
@@ -45,9 +45,17 @@ def test_multicenter_maps_equal_the_per_center_grid(ellipses):
 
 def test_best_plan_is_the_exhaustive_argmax_and_mc_agrees(ellipses):
     res = plan_grasps(
-        ellipses, gripper="independent", mu=0.5, resolution=36, n_centers=30,
-        refine_plans=False, top=3, mc_samples=3000, confidence=0.99, rng=1,
-    )  # fmt: skip
+        ellipses,
+        gripper="independent",
+        mu=0.5,
+        resolution=36,
+        n_centers=30,
+        refine_plans=False,
+        top=3,
+        mc_samples=3000,
+        confidence=0.99,
+        rng=1,
+    )
     assert len(res.centers) >= 30
     maps = grid_maps(ellipses, res.centers, mu=0.5, resolution=36, error_estimate=False)
     values = np.array([m.probability.max() for m in maps])
@@ -81,8 +89,17 @@ def test_refinement_never_loses_and_where_map_saves(ellipses, tmp_path):
 
 def test_ellipse_parallel_jaw_grasps_across_the_short_axis_through_the_center():
     ellipse = _spline(ellipse_points(2.0, 1.0), n_ctrl=64)
-    res = plan_grasps([ellipse], gripper="parallel", mu=0.3, variance=0.05, resolution=72,
-                      n_centers=60, top=1, mc_samples=50, rng=0)  # fmt: skip
+    res = plan_grasps(
+        [ellipse],
+        gripper="parallel",
+        mu=0.3,
+        variance=0.05,
+        resolution=72,
+        n_centers=60,
+        top=1,
+        mc_samples=50,
+        rng=0,
+    )
     p = res.plans[0]
     u = np.array([np.cos(p.theta1), np.sin(p.theta1)])
     assert (
@@ -93,8 +110,17 @@ def test_ellipse_parallel_jaw_grasps_across_the_short_axis_through_the_center():
 
 def test_circle_where_map_is_symmetric_about_its_center():
     circle = _spline(ellipse_points(1.0, 1.0), n_ctrl=64)
-    res = plan_grasps([circle], gripper="independent", mu=0.3, resolution=36, n_centers=40,
-                      top=1, mc_samples=20, refine_plans=False, rng=0)  # fmt: skip
+    res = plan_grasps(
+        [circle],
+        gripper="independent",
+        mu=0.3,
+        resolution=36,
+        n_centers=40,
+        top=1,
+        mc_samples=20,
+        refine_plans=False,
+        rng=0,
+    )
     w = res.where
     assert np.allclose(w["x"].values, -w["x"].values[::-1])
     v = w.values
@@ -113,17 +139,27 @@ def test_rectangle_best_jaw_angle_is_across_the_long_sides():
     # (theta = 0) a corner is met already at atan(1/2) < atan(mu) = pi/4.
     rect = _spline(rounded_rectangle_points(2.0, 1.0, 0.02, n=2000), n_ctrl=200)
     var = 0.05
-    res = plan_grasps([rect], gripper="parallel", mu=1.0, variance=var, resolution=360,
-                      centers=[[0.0, 0.0]], top=2, mc_samples=50, rng=0,
-                      min_separation=(0.1, 0.5))  # fmt: skip
+    res = plan_grasps(
+        [rect],
+        gripper="parallel",
+        mu=1.0,
+        variance=var,
+        resolution=360,
+        centers=[[0.0, 0.0]],
+        top=2,
+        mc_samples=50,
+        rng=0,
+        min_separation=(0.1, 0.5),
+    )
     p = res.plans[0]
     assert abs(np.mod(p.theta1, np.pi) - np.pi / 2) < 0.02
     expected = 2 * norm.cdf(np.pi / 4 / np.sqrt(var)) - 1
     assert p.probability == pytest.approx(expected, abs=0.01)
     other = res.plans[1]
     assert abs(np.mod(other.theta1 + 0.3, np.pi) - 0.3) < 0.05  # the other peak: theta = 0
-    assert other.probability == pytest.approx(2 * norm.cdf(np.arctan(0.5) / np.sqrt(var)) - 1,
-                                              abs=0.02)  # fmt: skip
+    assert other.probability == pytest.approx(
+        2 * norm.cdf(np.arctan(0.5) / np.sqrt(var)) - 1, abs=0.02
+    )
 
 
 def _mpeg7(folder, name):
@@ -164,13 +200,30 @@ def test_pac_search_is_within_epsilon_of_the_best_candidate(ellipses):
     centers = np.array([[x, y] for x in (-1.0, -0.5, 0.0, 0.5) for y in (0.0, 0.4)])
     noise = ExecutionNoise(variance=0.05, gripper="parallel")
     ref_shapes = model.sample(300, rng=123)
-    ref = center_maps(ref_shapes, np.full(300, 1 / 300), centers, resolution=36, mu=0.4,
-                      noise=noise, keep_maps=True)  # fmt: skip
+    ref = center_maps(
+        ref_shapes,
+        np.full(300, 1 / 300),
+        centers,
+        resolution=36,
+        mu=0.4,
+        noise=noise,
+        keep_maps=True,
+    )
     best = ref.best.max()
     eps, delta, runs, ok, ratios = 0.1, 0.2, 4, 0, []
     for seed in range(runs):
-        res = plan_grasps(model, gripper="parallel", mu=0.4, centers=centers, resolution=36,
-                          top=1, epsilon=eps, delta=delta, rng=seed, mc_samples=20)  # fmt: skip
+        res = plan_grasps(
+            model,
+            gripper="parallel",
+            mu=0.4,
+            centers=centers,
+            resolution=36,
+            top=1,
+            epsilon=eps,
+            delta=delta,
+            rng=seed,
+            mc_samples=20,
+        )
         p = res.plans[0]
         c = int(np.argmin(np.linalg.norm(centers - p.center, axis=1)))
         k = int(round(p.theta1 / (2 * np.pi / 36))) % 36

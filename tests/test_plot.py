@@ -190,8 +190,9 @@ def test_map_cells_at_their_true_positions(shapes):
     theta = ds["theta1"].values
     np.testing.assert_allclose(xy[0, :, 0], angle_edges(theta))
     np.testing.assert_allclose((xy[0, 1:, 0] + xy[0, :-1, 0]) / 2, theta, atol=1e-12)  # centred
-    np.testing.assert_allclose(angle_edges([0.0, 1.0, 3.0]), [-(2 * np.pi - 3) / 2, 0.5, 2.0,
-                                                              3 + (2 * np.pi - 3) / 2])  # fmt: skip
+    np.testing.assert_allclose(
+        angle_edges([0.0, 1.0, 3.0]), [-(2 * np.pi - 3) / 2, 0.5, 2.0, 3 + (2 * np.pi - 3) / 2]
+    )
     # Parallel jaw, unevenly spaced centers: the mesh rows are the centers themselves.
     uneven = np.array([-1.0, -0.5, -0.1, 0.0, 0.1, 0.5, 1.0])
     par = maps(shapes, parallel=True, c=uneven)

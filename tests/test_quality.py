@@ -98,8 +98,15 @@ def test_rigid_motion_invariance(norm):
     c, s = np.cos(1.1), np.sin(1.1)
     rot = np.array([[c, -s], [s, c]])
     shift = np.array([0.7, -2.0])
-    moved = epsilon_quality(p1 @ rot.T + shift, n1 @ rot.T, p2 @ rot.T + shift, n2 @ rot.T,
-                            mu=mu, norm=norm, origin=shift)  # fmt: skip
+    moved = epsilon_quality(
+        p1 @ rot.T + shift,
+        n1 @ rot.T,
+        p2 @ rot.T + shift,
+        n2 @ rot.T,
+        mu=mu,
+        norm=norm,
+        origin=shift,
+    )
     np.testing.assert_allclose(moved, eps, rtol=1e-9, atol=1e-12)
     # Finger swap.
     np.testing.assert_allclose(
@@ -144,9 +151,14 @@ def test_numba_kernel_matches(norm):
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"mu": 0.0}, "mu"), ({"rho": 0.0}, "rho"), ({"rho": np.inf}, "rho"), ({"norm": "l2"}, "norm"),
-     ({"origin": [0, 0, 0]}, "origin")],
-)  # fmt: skip
+    [
+        ({"mu": 0.0}, "mu"),
+        ({"rho": 0.0}, "rho"),
+        ({"rho": np.inf}, "rho"),
+        ({"norm": "l2"}, "norm"),
+        ({"origin": [0, 0, 0]}, "origin"),
+    ],
+)
 def test_bad_options_raise(kwargs, match):
     with pytest.raises(InputError, match=match):
         epsilon_quality([0, 0], [1, 0], [1, 0], [-1, 0], **{"mu": 1.0, **kwargs})

@@ -100,10 +100,17 @@ def test_reproduce_validation(tmp_path):
 
 
 def fake(centers, integrated, *, along=0.2, across=0.99, best=(0.99, 0.99, 0.99), se=0.0):
-    at = {key: {"best": b, "across": across, "along": along} for key, b in
-          zip(("-0.5", "0", "0.5"), best, strict=True)}  # fmt: skip
-    return {"centers": list(centers), "integrated": list(integrated), "parallel_at": at,
-            "head_teeth_se": se, "parallel_best": list(best)}  # fmt: skip
+    at = {
+        key: {"best": b, "across": across, "along": along}
+        for key, b in zip(("-0.5", "0", "0.5"), best, strict=True)
+    }
+    return {
+        "centers": list(centers),
+        "integrated": list(integrated),
+        "parallel_at": at,
+        "head_teeth_se": se,
+        "parallel_best": list(best),
+    }
 
 
 def test_claim_thresholds():

@@ -42,7 +42,7 @@ def models(aligned):
         "set": ShapeSet(aligned, weights=[0.5, 0.3, 0.2]),
         "affine": AffineShapeSpace(
             aligned[0], np.linspace(0, 1, base.n_ctrl), cov=np.diag(np.full(8, 1e-3))
-        ),  # fmt: skip
+        ),
         "matching": MatchingErrorModel(base, base.coef[::5], 0.02, [[1, 0.1, 0.2], [0, 1.1, 0]]),
         "pca": PCAShapeModel.fit(aligned, n_ctrl=24),
     }
@@ -57,7 +57,11 @@ def test_class_round_trip_keeps_everything(tmp_path, aligned):
         np.testing.assert_array_equal(a.matrix, b.matrix)
         np.testing.assert_array_equal(a.offset, b.offset)
         assert (a.fit, a.source, a.image_shape, a.pixel_size) == (
-            b.fit, b.source, b.image_shape, b.pixel_size)  # fmt: skip
+            b.fit,
+            b.source,
+            b.image_shape,
+            b.pixel_size,
+        )
         np.testing.assert_array_equal(a.to_image([[0.1, 0.2]]), b.to_image([[0.1, 0.2]]))
 
 

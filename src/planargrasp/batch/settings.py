@@ -117,8 +117,9 @@ def batch_settings(
     from planargrasp.batch._metric import metric_settings
     from planargrasp.shape.classes import class_files
 
-    metric_keys = metric_settings(friction=friction, metric=metric, rho=rho, epsilon0=epsilon0,
-                                  epsilon_norm=epsilon_norm)  # fmt: skip
+    metric_keys = metric_settings(
+        friction=friction, metric=metric, rho=rho, epsilon0=epsilon0, epsilon_norm=epsilon_norm
+    )
     found = discover_classes(data)
     if classes is None:
         classes = found

@@ -183,9 +183,11 @@ def load_images_with_skipped(
             if not skip:
                 raise
             skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
-    loaded, cleaned = collect_shape_warnings(lambda: load_class(
-        None, "", files=files, on_error="skip" if skip else "raise", **fit_options(args)
-    ))  # fmt: skip
+    loaded, cleaned = collect_shape_warnings(
+        lambda: load_class(
+            None, "", files=files, on_error="skip" if skip else "raise", **fit_options(args)
+        )
+    )
     shapes, bad = loaded if skip else (loaded, [])
     skipped += bad
     for path, reason in skipped:

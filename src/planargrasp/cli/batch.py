@@ -150,8 +150,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="comma-separated grippers: independent, parallel",
     )
     p.add_argument("--plan", action="store_true", help="also run the planner per class/gripper")
-    p.add_argument("--top", type=int_arg("--top", maximum=1000), default=5,
-                   help="plans kept (--plan), 1 to 1000")  # fmt: skip
+    p.add_argument(
+        "--top",
+        type=int_arg("--top", maximum=1000),
+        default=5,
+        help="plans kept (--plan), 1 to 1000",
+    )
     p.add_argument("--shape-model", choices=("class",), default="class", help="shape distribution")
     p.add_argument(
         "--mu",

@@ -51,8 +51,13 @@ class _Version(argparse.Action):
     """``--version``: the installed version, looked up only when asked (about 40 ms)."""
 
     def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS) -> None:
-        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0,
-                         help="show the version and exit")  # fmt: skip
+        super().__init__(
+            option_strings,
+            dest=dest,
+            default=argparse.SUPPRESS,
+            nargs=0,
+            help="show the version and exit",
+        )
 
     def __call__(self, parser, namespace, values, option_string=None) -> None:
         parser.exit(message=f"planargrasp {planargrasp.__version__}\n")

@@ -137,13 +137,18 @@ def _cmd_map(args: argparse.Namespace) -> int:
             for c, (x, y), v in zip(stack.c, stack.centers, score, strict=True)
         ]
         warnings = [f"skipped {p}: {r}" for p, r in shapes.skipped] + shapes.cleaned + notes
-        print(dumps_strict({
-            "schema_version": 1,
-            "settings": {k: attrs[k] for k in keys if k in attrs},
-            "frame": "class (aligned, lengths in sqrt(lambda1); docs/conventions.md)",
-            "value": f"integrated {label}: the map's mean over the finger directions",
-            "centers": rows, "warnings": warnings,
-        }))  # fmt: skip
+        print(
+            dumps_strict(
+                {
+                    "schema_version": 1,
+                    "settings": {k: attrs[k] for k in keys if k in attrs},
+                    "frame": "class (aligned, lengths in sqrt(lambda1); docs/conventions.md)",
+                    "value": f"integrated {label}: the map's mean over the finger directions",
+                    "centers": rows,
+                    "warnings": warnings,
+                }
+            )
+        )
         return 0
     for c, value in zip(stack.c, score, strict=True):
         print(f"center c={c:+.3f}: integrated {label} = {_number(value)}")
@@ -169,28 +174,48 @@ def _planned_rows(args: argparse.Namespace, shapes: list) -> list[dict]:
     rows = []
     for c, x0 in zip(args.center, approach_centers(shapes, args.center), strict=True):
         res = plan_grasps(
-            shapes, gripper=args.gripper, mu=args.mu, variance=args.variance,
-            resolution=args.resolution or 180, top=args.top, centers=[x0], rng=args.seed,
-            refine_plans=False, mc_samples=max(1, args.check_samples), targets=shapes[:1],
-        )  # fmt: skip
+            shapes,
+            gripper=args.gripper,
+            mu=args.mu,
+            variance=args.variance,
+            resolution=args.resolution or 180,
+            top=args.top,
+            centers=[x0],
+            rng=args.seed,
+            refine_plans=False,
+            mc_samples=max(1, args.check_samples),
+            targets=shapes[:1],
+        )
         found = []
         for p in res.plans:
             im = p.images[0]
             checked = args.check_samples > 0
-            found.append({
-                "center": float(c), "center_xy": [float(v) for v in p.center],
-                "theta1": p.theta1, "theta2": p.theta2,
-                "probability": p.mc_probability if checked else p.probability,
-                "lower": p.mc_lower if checked else p.probability,
-                "upper": p.mc_upper if checked else p.probability,
-                "grid_probability": p.probability,
-                "interval_from": f"Monte Carlo check, {args.check_samples} noise samples x "
-                f"{len(shapes)} shapes per plan" if checked else "grid",
-                "image": {"source": im.source, "center_rc": [float(v) for v in im.center_rc],
-                          "theta1": im.theta1, "theta2": im.theta2},
-                "metric": {"center": [float(v) for v in im.center_metric],
-                           "width": im.width_metric if np.isfinite(im.width_metric) else None},
-            })  # fmt: skip
+            found.append(
+                {
+                    "center": float(c),
+                    "center_xy": [float(v) for v in p.center],
+                    "theta1": p.theta1,
+                    "theta2": p.theta2,
+                    "probability": p.mc_probability if checked else p.probability,
+                    "lower": p.mc_lower if checked else p.probability,
+                    "upper": p.mc_upper if checked else p.probability,
+                    "grid_probability": p.probability,
+                    "interval_from": f"Monte Carlo check, {args.check_samples} noise samples x "
+                    f"{len(shapes)} shapes per plan"
+                    if checked
+                    else "grid",
+                    "image": {
+                        "source": im.source,
+                        "center_rc": [float(v) for v in im.center_rc],
+                        "theta1": im.theta1,
+                        "theta2": im.theta2,
+                    },
+                    "metric": {
+                        "center": [float(v) for v in im.center_metric],
+                        "width": im.width_metric if np.isfinite(im.width_metric) else None,
+                    },
+                }
+            )
         found.sort(key=lambda r: -r["probability"])
         rows += [{**r, "rank": i + 1} for i, r in enumerate(found)]
     return rows
@@ -207,19 +232,33 @@ def _map_rows(args: argparse.Namespace, shapes: ShapeInput) -> tuple[list[dict],
     rows = []
     for i, c in enumerate(best["center"].values):
         for r in range(best.sizes["rank"]):
-            rows.append({
-                "center": float(c),
-                "center_xy": [float(best["center_x"][i]), float(best["center_y"][i])],
-                "rank": r + 1, "theta1": float(best["theta1"][i, r]),
-                "theta2": float(best["theta2"][i, r]),
-                "probability": float(best["probability"][i, r]),
-                "lower": float(best["lower"][i, r]), "upper": float(best["upper"][i, r]),
-                "interval_from": best.attrs.get("interval_from", args.estimator),
-            })  # fmt: skip
+            rows.append(
+                {
+                    "center": float(c),
+                    "center_xy": [float(best["center_x"][i]), float(best["center_y"][i])],
+                    "rank": r + 1,
+                    "theta1": float(best["theta1"][i, r]),
+                    "theta2": float(best["theta2"][i, r]),
+                    "probability": float(best["probability"][i, r]),
+                    "lower": float(best["lower"][i, r]),
+                    "upper": float(best["upper"][i, r]),
+                    "interval_from": best.attrs.get("interval_from", args.estimator),
+                }
+            )
             if "grid_probability" in best:
                 rows[-1]["grid_probability"] = float(best["grid_probability"][i, r])
-    keys = ("mu", "variance", "gripper", "estimator", "metric", "friction", "rho", "epsilon0",
-            "epsilon_norm", "metric_value")  # fmt: skip
+    keys = (
+        "mu",
+        "variance",
+        "gripper",
+        "estimator",
+        "metric",
+        "friction",
+        "rho",
+        "epsilon0",
+        "epsilon_norm",
+        "metric_value",
+    )
     meta = {k: ds.attrs[k] for k in keys if k in ds.attrs}
     notes = ds.attrs["center_warnings"].split("; ") if "center_warnings" in ds.attrs else []
     return rows, meta, notes
@@ -238,8 +277,13 @@ def _cmd_best(args: argparse.Namespace) -> int:
     planner = metric["metric"] == "closure" and metric["friction"] is None
     if planner and args.estimator == "grid" and shapes.n_shapes is None and shapes.aligned:
         rows = _planned_rows(args, shapes.aligned)
-        meta = {"mu": args.mu, "variance": args.variance, "gripper": args.gripper,
-                "estimator": "grid", "metric": "closure"}  # fmt: skip
+        meta = {
+            "mu": args.mu,
+            "variance": args.variance,
+            "gripper": args.gripper,
+            "estimator": "grid",
+            "metric": "closure",
+        }
         notes: list = []
     else:
         rows, meta, notes = _map_rows(args, shapes)
@@ -249,8 +293,10 @@ def _cmd_best(args: argparse.Namespace) -> int:
         record["skipped"] = [{"file": p, "reason": r} for p, r in skipped]
         print(dumps_strict(record))
     else:
-        print(f"best plans ({args.gripper} fingers, mu={args.mu:g}, variance={args.variance:g}); "
-              f"P and interval from {rows[0]['interval_from'] if rows else '-'}")  # fmt: skip
+        print(
+            f"best plans ({args.gripper} fingers, mu={args.mu:g}, variance={args.variance:g}); "
+            f"P and interval from {rows[0]['interval_from'] if rows else '-'}"
+        )
         for row in rows:
             grid = f" (grid {row['grid_probability']:.4f})" if "grid_probability" in row else ""
             print(

@@ -47,9 +47,23 @@ __all__ = [
 
 # The formats matplotlib's Agg, PDF, PS, SVG and PGF backends write (Figure.savefig).
 PLOT_SUFFIXES = (
-    ".avif", ".eps", ".gif", ".jpeg", ".jpg", ".pdf", ".pgf", ".png", ".ps", ".raw", ".rgba",
-    ".svg", ".svgz", ".tif", ".tiff", ".webp",
-)  # fmt: skip
+    ".avif",
+    ".eps",
+    ".gif",
+    ".jpeg",
+    ".jpg",
+    ".pdf",
+    ".pgf",
+    ".png",
+    ".ps",
+    ".raw",
+    ".rgba",
+    ".svg",
+    ".svgz",
+    ".tif",
+    ".tiff",
+    ".webp",
+)
 TEMP_PREFIX = ".planargrasp-"
 LOCK_NAME = ".planargrasp.lock"
 _MANIFEST = "results.json"

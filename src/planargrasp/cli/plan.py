@@ -175,8 +175,11 @@ def _pac_json(args: argparse.Namespace, result) -> dict:
 
 def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
     im = p.images[0]
-    extra = {} if p.ladder is None else {"ladder": [float(v) for v in p.ladder],
-                                         "mu_needed": _num(p.mu_needed)}  # fmt: skip
+    extra = (
+        {}
+        if p.ladder is None
+        else {"ladder": [float(v) for v in p.ladder], "mu_needed": _num(p.mu_needed)}
+    )
     return {
         "rank": p.rank,
         "probability": p.probability,
@@ -189,14 +192,14 @@ def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
             "n_samples": p.mc_samples,
             "confidence": confidence,
             "interval": interval,
-        },  # fmt: skip
+        },
         **extra,
         **({} if math.isnan(p.pac_lower) else {"pac_lower": p.pac_lower}),
         "class": {
             "center": _xy(p.center),
             "theta1": p.theta1,
             "theta2": p.theta2,
-        },  # fmt: skip
+        },
         "image": {
             "source": im.source,
             "center": _xy(im.center_xy),
@@ -206,13 +209,13 @@ def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
             "contacts": [_xy(c) for c in im.contact_xy],
             "contacts_rc": [_xy(c) for c in im.contact_rc],
             "normals": [_xy(n) for n in im.normal_xy],
-        },  # fmt: skip
+        },
         "metric": {
             "center": _xy(im.center_metric),
             "contacts": [_xy(c) for c in im.contact_metric],
             "width": _num(im.width_metric),
             "unit": unit,
-        },  # fmt: skip
+        },
     }
 
 
@@ -235,11 +238,20 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
         model = shape_distribution(args, shapes)
     result = plan_grasps(
-        model, gripper=args.gripper, mu=args.mu, variance=args.variance,
-        resolution=args.resolution, top=args.top, rng=args.seed, targets=[target],
-        mc_samples=args.mc_samples, n_centers=args.n_centers, epsilon=args.epsilon,
-        delta=args.delta, **metric,
-    )  # fmt: skip
+        model,
+        gripper=args.gripper,
+        mu=args.mu,
+        variance=args.variance,
+        resolution=args.resolution,
+        top=args.top,
+        rng=args.seed,
+        targets=[target],
+        mc_samples=args.mc_samples,
+        n_centers=args.n_centers,
+        epsilon=args.epsilon,
+        delta=args.delta,
+        **metric,
+    )
     size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
     unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
     fig = None
@@ -278,7 +290,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "method": result.method,
                 **(_pac_json(args, result) if result.method == "pac" else {}),
                 **_metric_json(result.metric),
-            },  # fmt: skip
+            },
             "frames": FRAMES,
             "units": {
                 "class": "sqrt(lambda1) of the shape",
@@ -286,7 +298,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "metric": unit,
                 "angle": "rad",
                 "probability": "1",
-            },  # fmt: skip
+            },
             "plans": [_plan_json(p, unit, result.confidence, p.mc_interval) for p in result.plans],
             "warnings": cleaned,
         }
@@ -301,11 +313,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         f"{len(shapes)} shapes, {len(result.centers)} centers; target {target.source}"
     )
     interval = result.plans[0].mc_interval if result.plans else "wilson"
-    how = (f"PAC search (the first plan within {args.epsilon:g} of the best candidate with "
-           f"probability >= {1 - args.delta:g}; {result.shape_samples} shape maps)" if pac
-           else "exact grid over the class")  # fmt: skip
-    print(f"P = {result.metric.get('metric_value', 'P(force closure)')}: {how} (ranking); "
-          f"check: Monte Carlo, {level}% {interval} interval")  # fmt: skip
+    how = (
+        f"PAC search (the first plan within {args.epsilon:g} of the best candidate with "
+        f"probability >= {1 - args.delta:g}; {result.shape_samples} shape maps)"
+        if pac
+        else "exact grid over the class"
+    )
+    print(
+        f"P = {result.metric.get('metric_value', 'P(force closure)')}: {how} (ranking); "
+        f"check: Monte Carlo, {level}% {interval} interval"
+    )
     for p in result.plans:
         im = p.images[0]
         error = f"PAC lower {p.pac_lower:.4f}" if pac else f"+-{p.discretization_error:.4f} grid"
@@ -326,32 +343,63 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         name, help="the best grasps over the whole object, in image coordinates", epilog=EXIT_STATUS
     )
     p.add_argument("images", nargs="*", help="silhouettes of one shape class")
-    p.add_argument("--shapes", metavar="FILE.npz", help="the class saved by 'planargrasp fit "
-                   "--save' instead of images (its images' frames are kept)")  # fmt: skip
-    p.add_argument("--target", metavar="IMAGE", help="image to state the plans in (default: "
-                   "the first input; another image must be of the class)")  # fmt: skip
+    p.add_argument(
+        "--shapes",
+        metavar="FILE.npz",
+        help="the class saved by 'planargrasp fit "
+        "--save' instead of images (its images' frames are kept)",
+    )
+    p.add_argument(
+        "--target",
+        metavar="IMAGE",
+        help="image to state the plans in (default: "
+        "the first input; another image must be of the class)",
+    )
     p.add_argument(
         "--gripper",
         choices=("independent", "parallel"),
         default="independent",
         help="independent fingers (Eq. 15) or a parallel jaw, the second finger opposite (Eq. 16)",
     )
-    p.add_argument("--mu", type=float_arg("--mu", minimum=0.0, strict=True), default=1.0,
-                   help="friction coefficient (default 1)")  # fmt: skip
-    p.add_argument("--variance", type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
-                   default=0.05, help=f"finger-direction noise variance, rad^2, 0 to "
-                   f"{MAX_VARIANCE:g} (default 0.05; uniform noise long before that)")  # fmt: skip
-    p.add_argument("--resolution", type=int_arg("--resolution", minimum=8,
-                   maximum=MAX_PLAN_RESOLUTION), default=360, help="finger directions per axis, "
-                   f"8 to {MAX_PLAN_RESOLUTION} (default 360; the plans' fine maps have 2 to 4 "
-                   "times as many)")  # fmt: skip
-    p.add_argument("--top", type=int_arg("--top", maximum=MAX_TOP), default=5,
-                   help=f"plans, 1 to {MAX_TOP} (default 5)")  # fmt: skip
-    p.add_argument("--n-centers", type=int_arg("--n-centers", maximum=MAX_LATTICE), default=200,
-                   help=f"least lattice centers, 1 to {MAX_LATTICE} (default 200)")  # fmt: skip
-    p.add_argument("--mc-samples", type=int_arg("--mc-samples", maximum=MAX_CHECK_SAMPLES),
-                   default=200, help="Monte Carlo check: draws per shape and plan, 1 to "
-                   f"{MAX_CHECK_SAMPLES} (default 200)")  # fmt: skip
+    p.add_argument(
+        "--mu",
+        type=float_arg("--mu", minimum=0.0, strict=True),
+        default=1.0,
+        help="friction coefficient (default 1)",
+    )
+    p.add_argument(
+        "--variance",
+        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
+        default=0.05,
+        help=f"finger-direction noise variance, rad^2, 0 to "
+        f"{MAX_VARIANCE:g} (default 0.05; uniform noise long before that)",
+    )
+    p.add_argument(
+        "--resolution",
+        type=int_arg("--resolution", minimum=8, maximum=MAX_PLAN_RESOLUTION),
+        default=360,
+        help="finger directions per axis, "
+        f"8 to {MAX_PLAN_RESOLUTION} (default 360; the plans' fine maps have 2 to 4 "
+        "times as many)",
+    )
+    p.add_argument(
+        "--top",
+        type=int_arg("--top", maximum=MAX_TOP),
+        default=5,
+        help=f"plans, 1 to {MAX_TOP} (default 5)",
+    )
+    p.add_argument(
+        "--n-centers",
+        type=int_arg("--n-centers", maximum=MAX_LATTICE),
+        default=200,
+        help=f"least lattice centers, 1 to {MAX_LATTICE} (default 200)",
+    )
+    p.add_argument(
+        "--mc-samples",
+        type=int_arg("--mc-samples", maximum=MAX_CHECK_SAMPLES),
+        default=200,
+        help=f"Monte Carlo check: draws per shape and plan, 1 to {MAX_CHECK_SAMPLES} (default 200)",
+    )
     p.add_argument(
         "--seed",
         type=int_arg("--seed", minimum=0),
@@ -360,12 +408,19 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
     )
     add_metric_options(p)
     add_model_options(p)
-    p.add_argument("--epsilon", type=float_arg("--epsilon", minimum=0.0, maximum=1.0,
-                   strict=True), default=0.05, help="sampled models (PAC search): the first "
-                   "plan is within EPSILON of the best candidate (default 0.05)")  # fmt: skip
-    p.add_argument("--delta", type=float_arg("--delta", minimum=0.0, maximum=1.0, strict=True),
-                   default=0.05, help="sampled models: ... with probability at least 1 - DELTA "
-                   "(default 0.05)")  # fmt: skip
+    p.add_argument(
+        "--epsilon",
+        type=float_arg("--epsilon", minimum=0.0, maximum=1.0, strict=True),
+        default=0.05,
+        help="sampled models (PAC search): the first "
+        "plan is within EPSILON of the best candidate (default 0.05)",
+    )
+    p.add_argument(
+        "--delta",
+        type=float_arg("--delta", minimum=0.0, maximum=1.0, strict=True),
+        default=0.05,
+        help="sampled models: ... with probability at least 1 - DELTA (default 0.05)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output (schema 1)")
     p.add_argument("--out", metavar="FILE.nc", help="write the 'where to grasp' map (NetCDF)")
     p.add_argument("--plot", metavar="FILE", help="draw the plans and the map (PNG, PDF, SVG)")

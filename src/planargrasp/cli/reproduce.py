@@ -56,10 +56,16 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if args.json:
         from planargrasp.cli._json import dumps_strict
 
-        print(dumps_strict({
-            "schema_version": 1, "report": str(Path(args.out) / "report.md"),
-            "results": str(Path(args.out) / "results.json"), "claims": results["claims"],
-        }))  # fmt: skip
+        print(
+            dumps_strict(
+                {
+                    "schema_version": 1,
+                    "report": str(Path(args.out) / "report.md"),
+                    "results": str(Path(args.out) / "results.json"),
+                    "claims": results["claims"],
+                }
+            )
+        )
         return 0
     print(f"reproduce on {source}: report in {Path(args.out) / 'report.md'}")
     for claim in results["claims"]:

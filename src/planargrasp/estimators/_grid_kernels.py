@@ -92,9 +92,16 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
         ax, ay, anx, any_ = nodes[0, a, 0], nodes[0, a, 1], nodes[0, a, 2], nodes[0, a, 3]
         for b in range(sj + 1):
             v = _margin_sign(
-                ax, ay, anx, any_, nodes[1, b, 0], nodes[1, b, 1], nodes[1, b, 2], nodes[1, b, 3],
+                ax,
+                ay,
+                anx,
+                any_,
+                nodes[1, b, 0],
+                nodes[1, b, 1],
+                nodes[1, b, 2],
+                nodes[1, b, 3],
                 mu,
-            )  # fmt: skip
+            )
             codes[a * stride + b] = np.uint8(v >= 0.0) | (np.uint8(v < 0.0) << np.uint8(1))
     total = 0.0
     for a in range(si):
@@ -114,9 +121,16 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
 def _node_margin(nodes, a, b, mu):
     """`_margin` of row node ``a`` and column node ``b``."""
     return _margin(
-        nodes[0, a, 0], nodes[0, a, 1], nodes[0, a, 2], nodes[0, a, 3], nodes[1, b, 0],
-        nodes[1, b, 1], nodes[1, b, 2], nodes[1, b, 3], mu,
-    )  # fmt: skip
+        nodes[0, a, 0],
+        nodes[0, a, 1],
+        nodes[0, a, 2],
+        nodes[0, a, 3],
+        nodes[1, b, 0],
+        nodes[1, b, 1],
+        nodes[1, b, 2],
+        nodes[1, b, 3],
+        mu,
+    )
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

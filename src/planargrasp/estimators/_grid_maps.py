@@ -25,9 +25,13 @@ _SHAPE_CHUNK = 16  # shapes traced and accumulated together
 
 
 def _accumulate(
-    parts: list[GridContacts], weights: np.ndarray, mu: float, raw: np.ndarray, cell: np.ndarray,
+    parts: list[GridContacts],
+    weights: np.ndarray,
+    mu: float,
+    raw: np.ndarray,
+    cell: np.ndarray,
     metric: tuple | None = None,
-) -> None:  # fmt: skip
+) -> None:
     """Add the weighted indicator and cell-average maps of some shapes (upper triangle for
     independent fingers, see `_finish`); ``metric``: ``(law, quality, cache)`` for a friction
     law or an epsilon metric (`planargrasp.estimators.metrics`), None for closure at ``mu``."""

@@ -297,13 +297,30 @@ def grid_contacts(
                 traced[k] = (more.point, _unit(more.normal), more.s)
         point, normal, s = traced[k]
         nsub, jump, start, n_nodes = _plan(
-            k, s, tangents, profile, _TURNING_SAMPLES, spline.knot_spacing, parallel,
-            TURN, MAX_SPLIT, JUMP_SPLIT,
-        )  # fmt: skip
+            k,
+            s,
+            tangents,
+            profile,
+            _TURNING_SAMPLES,
+            spline.knot_spacing,
+            parallel,
+            TURN,
+            MAX_SPLIT,
+            JUMP_SPLIT,
+        )
         node_point, node_normal, pending = _fill(
-            spline.polys, spline.period, center[0], center[1], point, normal, s, nsub, jump,
-            start, n_nodes,
-        )  # fmt: skip
+            spline.polys,
+            spline.period,
+            center[0],
+            center[1],
+            point,
+            normal,
+            s,
+            nsub,
+            jump,
+            start,
+            n_nodes,
+        )
         rows = np.flatnonzero(pending)
         if rows.size:  # node angles: theta_i + a h / S_i for the row r = start[i] + a
             refined = np.flatnonzero(start >= 0)  # their node rows ascend with i

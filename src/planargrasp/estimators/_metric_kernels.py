@@ -140,19 +140,24 @@ def _epsilon(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu, rho, linf):
     a2 = _wrench(p2x, p2y, n2x, n2y, mu, rho, 1.0)
     b2 = _wrench(p2x, p2y, n2x, n2y, mu, rho, -1.0)
     if not linf:
-        best = min(min(_facet(a1, b1, a2), _facet(a1, b1, b2)),
-                   min(_facet(a1, a2, b2), _facet(b1, a2, b2)))  # fmt: skip
+        best = min(
+            min(_facet(a1, b1, a2), _facet(a1, b1, b2)), min(_facet(a1, a2, b2), _facet(b1, a2, b2))
+        )
     else:
         e1, e2 = _sub(b1, a1), _sub(b2, a2)
         best = min(_sum(_cross(a1, b1), a1, b1, a2, b2), _sum(_cross(a2, b2), a1, b1, a2, b2))
-        best = min(best, min(_sum(_cross(a1, a2), a1, b1, a2, b2),
-                             _sum(_cross(a1, b2), a1, b1, a2, b2)))  # fmt: skip
-        best = min(best, min(_sum(_cross(a1, e2), a1, b1, a2, b2),
-                             _sum(_cross(b1, a2), a1, b1, a2, b2)))  # fmt: skip
-        best = min(best, min(_sum(_cross(b1, b2), a1, b1, a2, b2),
-                             _sum(_cross(b1, e2), a1, b1, a2, b2)))  # fmt: skip
-        best = min(best, min(_sum(_cross(e1, a2), a1, b1, a2, b2),
-                             _sum(_cross(e1, b2), a1, b1, a2, b2)))  # fmt: skip
+        best = min(
+            best, min(_sum(_cross(a1, a2), a1, b1, a2, b2), _sum(_cross(a1, b2), a1, b1, a2, b2))
+        )
+        best = min(
+            best, min(_sum(_cross(a1, e2), a1, b1, a2, b2), _sum(_cross(b1, a2), a1, b1, a2, b2))
+        )
+        best = min(
+            best, min(_sum(_cross(b1, b2), a1, b1, a2, b2), _sum(_cross(b1, e2), a1, b1, a2, b2))
+        )
+        best = min(
+            best, min(_sum(_cross(e1, a2), a1, b1, a2, b2), _sum(_cross(e1, b2), a1, b1, a2, b2))
+        )
         best = min(best, _sum(_cross(e1, e2), a1, b1, a2, b2))
     return best if (best > 0.0) & (best < np.inf) else 0.0
 
@@ -163,8 +168,19 @@ def _f(kind, p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, params, table):
     if kind == KIND_LAW:
         return _law(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, table)
     ox, oy = params[5], params[6]  # the torque origin
-    e = _epsilon(p1x - ox, p1y - oy, n1x, n1y, p2x - ox, p2y - oy, n2x, n2y, params[0], params[1],
-                 params[2] > 0)  # fmt: skip
+    e = _epsilon(
+        p1x - ox,
+        p1y - oy,
+        n1x,
+        n1y,
+        p2x - ox,
+        p2y - oy,
+        n2x,
+        n2y,
+        params[0],
+        params[1],
+        params[2] > 0,
+    )
     return e / params[4] if kind == KIND_EPSILON else e - params[3]
 
 
@@ -173,8 +189,19 @@ def pair_values(kind, p1, n1, p2, n2, params, table):
     """The metric of ``N`` pairs, ``p1 .. n2`` of shape (N, 2): (N,) (for tests and MC)."""
     out = np.empty(p1.shape[0])
     for q in range(p1.shape[0]):
-        out[q] = _f(kind, p1[q, 0], p1[q, 1], n1[q, 0], n1[q, 1], p2[q, 0], p2[q, 1], n2[q, 0],
-                    n2[q, 1], params, table)  # fmt: skip
+        out[q] = _f(
+            kind,
+            p1[q, 0],
+            p1[q, 1],
+            n1[q, 0],
+            n1[q, 1],
+            p2[q, 0],
+            p2[q, 1],
+            n2[q, 0],
+            n2[q, 1],
+            params,
+            table,
+        )
     return out
 
 
@@ -216,8 +243,19 @@ def _row(kind, ax, ay, anx, any_, grid, lo, hi, params, table, out):
             out[r] = table[q] + (x - q) * (table[q + np.uint64(1)] - table[q])
     else:
         for r in range(lo, hi):
-            out[r] = _f(kind, ax, ay, anx, any_, grid[0, r], grid[1, r], grid[2, r], grid[3, r],
-                        params, table)  # fmt: skip
+            out[r] = _f(
+                kind,
+                ax,
+                ay,
+                anx,
+                any_,
+                grid[0, r],
+                grid[1, r],
+                grid[2, r],
+                grid[3, r],
+                params,
+                table,
+            )
 
 
 def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, cell, g, lines):
@@ -234,8 +272,19 @@ def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, c
             grid[c, r] = pt[m, r % k, c]
             grid[2 + c, r] = nr[m, r % k, c]
     for i in prange(k + 1):
-        _row(kind, grid[0, i], grid[1, i], grid[2, i], grid[3, i], grid, i, k + 1, params, table,
-             g[i])  # fmt: skip
+        _row(
+            kind,
+            grid[0, i],
+            grid[1, i],
+            grid[2, i],
+            grid[3, i],
+            grid,
+            i,
+            k + 1,
+            params,
+            table,
+            g[i],
+        )
     margin = kind == KIND_EPSILON_AT
     for i in prange(k):
         n = nsub[m, i]
@@ -247,8 +296,19 @@ def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, c
             vals[0, r] = g[i, r] if r >= i else g[r, i]
             vals[n, r] = g[i + 1, r] if r >= i + 1 else g[r, i + 1]
         for a in range(1, n):
-            _row(kind, qp[s + a, 0], qp[s + a, 1], qn[s + a, 0], qn[s + a, 1], grid, 0, k + 1,
-                 params, table, vals[a])  # fmt: skip
+            _row(
+                kind,
+                qp[s + a, 0],
+                qp[s + a, 1],
+                qn[s + a, 0],
+                qn[s + a, 1],
+                grid,
+                0,
+                k + 1,
+                params,
+                table,
+                vals[a],
+            )
         line = lines[i]
         if margin:
             for r in range(k + 1):
@@ -341,8 +401,23 @@ def accumulate_metric_independent(
     run = _shape_threads if threads else _shape_serial
     for m in range(pt.shape[0]):
         if weight[m] != 0.0:
-            run(kind, params, table, m, pt, nr, nsub, start, qp, qn, float(weight[m]), raw, cell,
-                g, lines)  # fmt: skip
+            run(
+                kind,
+                params,
+                table,
+                m,
+                pt,
+                nr,
+                nsub,
+                start,
+                qp,
+                qn,
+                float(weight[m]),
+                raw,
+                cell,
+                g,
+                lines,
+            )
 
 
 @njit(cache=True, error_model="numpy")

@@ -52,8 +52,9 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bin
     pt_out = np.full((r, 2), np.nan)
     tan_out = np.full((r, 2), np.nan)
     for j in range(r):
-        best, i, t = _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, theta[j],
-                                     cos_t[j], sin_t[j], n_bins)  # fmt: skip
+        best, i, t = _center_ray_dir(
+            polys, ctrl, counts, spans, reach, cx, cy, theta[j], cos_t[j], sin_t[j], n_bins
+        )
         if best > 0.0:
             s_out[j] = (i + t) * knot_spacing
             _write_contact(polys, i, t, j, pt_out, tan_out)
@@ -64,8 +65,9 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bin
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k, parallel, n_bins,
-                          directions):  # fmt: skip
+def shape_center_contacts(
+    polys, ctrl, knot_spacing, period, profile, cx, cy, k, parallel, n_bins, directions
+):
     """Grid contacts and node contacts of one shape at one center.
 
     ``directions``: `grid_directions` of ``k`` (shared by the shapes of a center).
@@ -78,17 +80,26 @@ def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k,
     """
     counts, spans, reach = _span_bins(ctrl, cx, cy, n_bins)
     theta, cos_t, sin_t = directions
-    s, point, normal = _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t,
-                              n_bins, knot_spacing)  # fmt: skip
+    s, point, normal = _trace(
+        polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bins, knot_spacing
+    )
     for i in range(k):
         norm = np.sqrt(normal[i, 0] * normal[i, 0] + normal[i, 1] * normal[i, 1])
         normal[i, 0] /= norm
         normal[i, 1] /= norm
     tangents = tangency_angles(polys, cx, cy, _TANGENT_BRACKETS)
     nsub, jump, start, n_nodes = _plan(
-        k, s, tangents, profile, _TURNING_SAMPLES, knot_spacing, parallel, TURN, MAX_SPLIT,
+        k,
+        s,
+        tangents,
+        profile,
+        _TURNING_SAMPLES,
+        knot_spacing,
+        parallel,
+        TURN,
+        MAX_SPLIT,
         JUMP_SPLIT,
-    )  # fmt: skip
+    )
     node_point, node_normal, pending = _fill(
         polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes
     )
@@ -110,8 +121,20 @@ def shape_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k,
                     rows[q] = r
                     angles[q] = h * (i + a / nsub[i])
                     q += 1
-        _, pp, pn = _trace(polys, ctrl, counts, spans, reach, cx, cy, angles, np.cos(angles),
-                           np.sin(angles), n_bins, knot_spacing)  # fmt: skip
+        _, pp, pn = _trace(
+            polys,
+            ctrl,
+            counts,
+            spans,
+            reach,
+            cx,
+            cy,
+            angles,
+            np.cos(angles),
+            np.sin(angles),
+            n_bins,
+            knot_spacing,
+        )
         for q in range(n_pending):
             node_point[rows[q], 0] = pp[q, 0]
             node_point[rows[q], 1] = pp[q, 1]
@@ -146,23 +169,59 @@ def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
 
 
 @njit(cache=True, inline="always")
-def _shape_at(m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
-              parallel, directions):  # fmt: skip
+def _shape_at(
+    m,
+    polys,
+    poff,
+    ctrl,
+    coff,
+    knot_spacing,
+    period,
+    profile,
+    proff,
+    n_bins,
+    cx,
+    cy,
+    k,
+    parallel,
+    directions,
+):
     """`shape_center_contacts` of packed shape ``m``."""
     return shape_center_contacts(
         np.ascontiguousarray(polys[poff[m] : poff[m + 1]]),
         np.ascontiguousarray(ctrl[coff[m] : coff[m + 1]]),
-        knot_spacing[m], period[m],
+        knot_spacing[m],
+        period[m],
         np.ascontiguousarray(profile[proff[m] : proff[m + 1]]),
-        cx, cy, k, parallel, n_bins[m], directions,
-    )  # fmt: skip
+        cx,
+        cy,
+        k,
+        parallel,
+        n_bins[m],
+        directions,
+    )
 
 
 @njit(cache=True, nogil=True)
 def center_map(
-    polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, weight, cx, cy, k, mu,
-    raw, cell, block,
-):  # fmt: skip
+    polys,
+    poff,
+    ctrl,
+    coff,
+    knot_spacing,
+    period,
+    profile,
+    proff,
+    n_bins,
+    weight,
+    cx,
+    cy,
+    k,
+    mu,
+    raw,
+    cell,
+    block,
+):
     """Add the weighted independent-finger maps of ``M`` shapes at one center, in one call.
 
     Shape ``m`` is rows ``poff[m]:poff[m + 1]`` of ``polys`` (its (n, 4, 2) span polynomials),
@@ -182,9 +241,22 @@ def center_map(
     total = 0
     for m in range(n):
         p, q, ns, st, a, b = _shape_at(
-            m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
-            False, directions,
-        )  # fmt: skip
+            m,
+            polys,
+            poff,
+            ctrl,
+            coff,
+            knot_spacing,
+            period,
+            profile,
+            proff,
+            n_bins,
+            cx,
+            cy,
+            k,
+            False,
+            directions,
+        )
         pt[m] = p
         nr[m] = q
         nsub[m] = ns
@@ -206,20 +278,57 @@ def center_map(
 
 @njit(cache=True, nogil=True)
 def center_jaw_map(
-    polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, weight, cx, cy, k, mu,
-    raw, cell,
-):  # fmt: skip
+    polys,
+    poff,
+    ctrl,
+    coff,
+    knot_spacing,
+    period,
+    profile,
+    proff,
+    n_bins,
+    weight,
+    cx,
+    cy,
+    k,
+    mu,
+    raw,
+    cell,
+):
     """`center_map` for the parallel jaw: ``raw``, ``cell`` of shape (K,)."""
     directions = grid_directions(k)  # once for all shapes
     one = np.empty(1)
     for m in range(weight.shape[0]):
         one[0] = weight[m]
         pt, nr, nsub, start, qp, qn = _shape_at(
-            m, polys, poff, ctrl, coff, knot_spacing, period, profile, proff, n_bins, cx, cy, k,
-            True, directions,
-        )  # fmt: skip
-        accumulate_parallel(pt.reshape((1, k, 2)), nr.reshape((1, k, 2)), nsub.reshape((1, k)),
-                            start.reshape((1, k)), qp, qn, mu, one, raw, cell)  # fmt: skip
+            m,
+            polys,
+            poff,
+            ctrl,
+            coff,
+            knot_spacing,
+            period,
+            profile,
+            proff,
+            n_bins,
+            cx,
+            cy,
+            k,
+            True,
+            directions,
+        )
+        accumulate_parallel(
+            pt.reshape((1, k, 2)),
+            nr.reshape((1, k, 2)),
+            nsub.reshape((1, k)),
+            start.reshape((1, k)),
+            qp,
+            qn,
+            mu,
+            one,
+            raw,
+            cell,
+        )
 
 
 @njit(cache=True, inline="always")

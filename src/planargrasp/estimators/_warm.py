@@ -97,8 +97,9 @@ def accumulation_kernels(gripper: str) -> None:
         accumulate_parallel(pt, nr, nsub, start, qp, qn, 1.0, weight, np.zeros(k), np.zeros(k))
     else:
         raw, cell = np.zeros((k, k)), np.zeros((k, k))
-        accumulate_independent(pt, nr, nsub, start, qp, qn, 1.0, weight, raw, cell,
-                               block=_BLOCK, threads=False)  # fmt: skip
+        accumulate_independent(
+            pt, nr, nsub, start, qp, qn, 1.0, weight, raw, cell, block=_BLOCK, threads=False
+        )
 
 
 @dataclass
@@ -132,9 +133,11 @@ def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[S
     split = Split()
     child = subprocess.Popen(
         [sys.executable, "-m", "planargrasp.estimators._warm", gripper],
-        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
         env={**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"},
-    )  # fmt: skip
+    )
     try:
         yield split
         split.child_ok = child.wait(timeout=timeout) == 0

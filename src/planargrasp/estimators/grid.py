@@ -177,10 +177,17 @@ def probability_map(
     ((36, 36), True)
     """
     return grid_maps(
-        shapes, _center(center)[None], mu=mu, noise=noise, resolution=resolution,
-        n_shapes=n_shapes, rng=rng, error_estimate=error_estimate, friction=friction,
+        shapes,
+        _center(center)[None],
+        mu=mu,
+        noise=noise,
+        resolution=resolution,
+        n_shapes=n_shapes,
+        rng=rng,
+        error_estimate=error_estimate,
+        friction=friction,
         quality=quality,
-    )[0]  # fmt: skip
+    )[0]
 
 
 def estimate_grid(
@@ -241,9 +248,16 @@ def estimate_grid(
     confidence = _confidence(confidence)
     unique, group = np.unique(centers, axis=0, return_inverse=True)
     maps = grid_maps(
-        shapes, unique, mu=mu, noise=noise, resolution=resolution, n_shapes=n_shapes, rng=rng,
-        friction=friction, quality=quality,
-    )  # fmt: skip
+        shapes,
+        unique,
+        mu=mu,
+        noise=noise,
+        resolution=resolution,
+        n_shapes=n_shapes,
+        rng=rng,
+        friction=friction,
+        quality=quality,
+    )
     group = group.reshape(-1)
     p, se = np.empty(t1.size), np.empty(t1.size)
     err, rms = np.empty(t1.size), np.empty(t1.size)
@@ -261,6 +275,11 @@ def estimate_grid(
     }
     return _estimate(
         np.clip(p, 0.0, np.inf if quality is not None and quality.is_mean else 1.0).reshape(
-            plan_shape), se.reshape(plan_shape), maps[0].n_shapes,
-        confidence, extra, sampled=maps[0].sampled,
-    )  # fmt: skip
+            plan_shape
+        ),
+        se.reshape(plan_shape),
+        maps[0].n_shapes,
+        confidence,
+        extra,
+        sampled=maps[0].sampled,
+    )

@@ -118,11 +118,18 @@ class GridMap:
         -------
         Estimate
         """
-        return _estimate(self.probability, self.std_error, self.n_shapes, confidence, {
-            "resolution": self.resolution,
-            "discretization_error": self.discretization_error,
-            "discretization_rms": self.discretization_rms,
-        }, sampled=self.sampled)  # fmt: skip
+        return _estimate(
+            self.probability,
+            self.std_error,
+            self.n_shapes,
+            confidence,
+            {
+                "resolution": self.resolution,
+                "discretization_error": self.discretization_error,
+                "discretization_rms": self.discretization_rms,
+            },
+            sampled=self.sampled,
+        )
 
 
 def _estimate(

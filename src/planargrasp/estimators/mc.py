@@ -276,8 +276,9 @@ def estimate_mc(
         n_eff = n_samples * float(effective_sample_size(weights))
         var = (m2 - m1**2) * n_eff / max(n_eff - 1, 1)
         shape = plan_shape
-        return mean_estimate(m1.reshape(shape), var.reshape(shape), n_eff, confidence,
-                             "monte-carlo", extra)  # fmt: skip
+        return mean_estimate(
+            m1.reshape(shape), var.reshape(shape), n_eff, confidence, "monte-carlo", extra
+        )
     if sampled:
         fractions = (closes / n_samples).reshape(len(drawn), *plan_shape)
         return estimate_from_clusters(

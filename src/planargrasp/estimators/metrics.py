@@ -89,9 +89,12 @@ class Quality:
 
     def attrs(self) -> dict[str, object]:
         """Metadata for outputs."""
-        return {"rho": float(self.rho), "epsilon_norm": self.norm,
-                "epsilon0": "none" if self.epsilon0 is None else float(self.epsilon0),
-                "torque_origin": np.array(self.origin)}  # fmt: skip
+        return {
+            "rho": float(self.rho),
+            "epsilon_norm": self.norm,
+            "epsilon0": "none" if self.epsilon0 is None else float(self.epsilon0),
+            "torque_origin": np.array(self.origin),
+        }
 
 
 def resolve_metric(
@@ -252,8 +255,16 @@ def sample_values(
     """
     if quality is None:
         return force_closure_unit(p1, n1, p2, n2, mu)  # type: ignore[arg-type]
-    eps = epsilon_unit(p1, n1, p2, n2, mu, rho=float(quality.rho), norm=quality.norm,
-                       origin=np.asarray(quality.origin))  # fmt: skip
+    eps = epsilon_unit(
+        p1,
+        n1,
+        p2,
+        n2,
+        mu,
+        rho=float(quality.rho),
+        norm=quality.norm,
+        origin=np.asarray(quality.origin),
+    )
     return eps if quality.is_mean else eps >= quality.epsilon0
 
 

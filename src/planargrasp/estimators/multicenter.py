@@ -144,12 +144,23 @@ def _metric_maps(shapes, center, k, parallel, mu, metric, raw, cell) -> None:
     for lo in range(0, len(shapes), _SHAPE_CHUNK):
         chunk = shapes[lo : lo + _SHAPE_CHUNK]
         parts = [
-            GridContacts(*shape_center_contacts(
-                spline.polys, spline.coef, spline.knot_spacing, spline.period, profile,
-                center[0], center[1], k, parallel, bins, directions,
-            ))
+            GridContacts(
+                *shape_center_contacts(
+                    spline.polys,
+                    spline.coef,
+                    spline.knot_spacing,
+                    spline.period,
+                    profile,
+                    center[0],
+                    center[1],
+                    k,
+                    parallel,
+                    bins,
+                    directions,
+                )
+            )
             for spline, _, profile, bins in chunk
-        ]  # fmt: skip
+        ]
         weights = np.array([w for _, w, _, _ in chunk])
         _multi_metrics.accumulate(stacked(parts), weights, mu, metric, raw, cell)
 
@@ -162,10 +173,23 @@ def _one_center(packed: _Packed, center, k, parallel, mu, variance, metric=None)
         _metric_maps(packed.shapes, center, k, parallel, mu, metric, raw, cell)
         return _finish_map(raw, cell, parallel, variance, mu, metric)
     args = (
-        packed.polys, packed.poff, packed.ctrl, packed.coff, packed.knot_spacing, packed.period,
-        packed.profile, packed.proff, packed.n_bins, packed.weight, float(center[0]),
-        float(center[1]), k, mu, raw, cell,
-    )  # fmt: skip
+        packed.polys,
+        packed.poff,
+        packed.ctrl,
+        packed.coff,
+        packed.knot_spacing,
+        packed.period,
+        packed.profile,
+        packed.proff,
+        packed.n_bins,
+        packed.weight,
+        float(center[0]),
+        float(center[1]),
+        k,
+        mu,
+        raw,
+        cell,
+    )
     if parallel:
         center_jaw_map(*args)
     else:
@@ -253,8 +277,9 @@ def center_maps(
 
     def work(x0: np.ndarray):
         if per_shape:
-            each = np.stack([_one_center(one, x0, k, parallel, mu, noise.variance, metric)
-                             for one in singles])  # fmt: skip
+            each = np.stack(
+                [_one_center(one, x0, k, parallel, mu, noise.variance, metric) for one in singles]
+            )
             p = np.tensordot(packed.weight, each, axes=1)
         else:
             p = _one_center(packed, x0, k, parallel, mu, noise.variance, metric)

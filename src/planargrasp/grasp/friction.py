@@ -313,11 +313,17 @@ class Tabulated(FrictionLaw):
         mu = np.asarray(self.mu, dtype=float)
         cdf = np.asarray(self.cdf, dtype=float)
         ok = (
-            mu.ndim == 1 and mu.shape == cdf.shape and mu.size >= 2
-            and np.all(np.isfinite(mu)) and np.all(np.isfinite(cdf)) and mu[0] >= 0
-            and np.all(np.diff(mu) > 0) and np.all(np.diff(cdf) >= 0)
-            and cdf[0] == 0 and cdf[-1] == 1
-        )  # fmt: skip
+            mu.ndim == 1
+            and mu.shape == cdf.shape
+            and mu.size >= 2
+            and np.all(np.isfinite(mu))
+            and np.all(np.isfinite(cdf))
+            and mu[0] >= 0
+            and np.all(np.diff(mu) > 0)
+            and np.all(np.diff(cdf) >= 0)
+            and cdf[0] == 0
+            and cdf[-1] == 1
+        )
         if not ok:
             raise InputError(
                 "expected 1-D tables of equal length >= 2: mu >= 0 strictly increasing, cdf "
@@ -342,8 +348,12 @@ class Tabulated(FrictionLaw):
         return np.interp(np.asarray(q, dtype=float), self.cdf[keep], self.mu[keep])
 
 
-_LAWS = {"fixed": (PointMass, 1), "normal": (TruncatedNormal, 2), "uniform": (Uniform, 2),
-         "lognormal": (LogNormal, 2)}  # fmt: skip
+_LAWS = {
+    "fixed": (PointMass, 1),
+    "normal": (TruncatedNormal, 2),
+    "uniform": (Uniform, 2),
+    "lognormal": (LogNormal, 2),
+}
 
 
 def parse_friction(text: str | float | FrictionLaw) -> FrictionLaw:

@@ -77,11 +77,14 @@ def primitive_wrenches(
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.stack([
-        a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-        a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-        a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-    ], axis=-1)  # fmt: skip
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
 
 
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -102,9 +105,16 @@ def _support_min(normals: list[np.ndarray], support) -> np.ndarray:
 
 
 def epsilon_unit(
-    p1: np.ndarray, n1: np.ndarray, p2: np.ndarray, n2: np.ndarray, mu: ArrayLike, *,
-    rho: float = 1.0, norm: str = "l1", origin: np.ndarray | None = None,
-) -> NDArray[np.float64]:  # fmt: skip
+    p1: np.ndarray,
+    n1: np.ndarray,
+    p2: np.ndarray,
+    n2: np.ndarray,
+    mu: ArrayLike,
+    *,
+    rho: float = 1.0,
+    norm: str = "l1",
+    origin: np.ndarray | None = None,
+) -> NDArray[np.float64]:
     """`epsilon_quality` for trusted inputs: unit normals, ``(..., 2)`` arrays, no checks.
 
     Parameters

@@ -80,8 +80,9 @@ def suppress(
     return kept
 
 
-def _nearest_peak(values: np.ndarray, thetas: np.ndarray, theta: np.ndarray, parallel: bool,
-                  radius: float) -> tuple[float, np.ndarray]:  # fmt: skip
+def _nearest_peak(
+    values: np.ndarray, thetas: np.ndarray, theta: np.ndarray, parallel: bool, radius: float
+) -> tuple[float, np.ndarray]:
     d = angle_distance(thetas, theta[None], parallel)
     ok = (d < radius) & np.isfinite(values)
     if not ok.any():
@@ -121,9 +122,17 @@ def refine(
         inside = inside_fraction(splines, weights, pts) > 0
         if not inside.any():
             continue
-        cm = center_maps(splines, weights, pts[inside], resolution=resolution, mu=mu,
-                         noise=noise, peaks=_PEAKS, threads=threads,
-                         metric=None if metric is None else metric.grid)  # fmt: skip
+        cm = center_maps(
+            splines,
+            weights,
+            pts[inside],
+            resolution=resolution,
+            mu=mu,
+            noise=noise,
+            peaks=_PEAKS,
+            threads=threads,
+            metric=None if metric is None else metric.grid,
+        )
         values = np.full((len(pts), _PEAKS), -np.inf)
         thetas = np.zeros((len(pts), _PEAKS, 2))
         values[inside], thetas[inside] = cm.peak_value, cm.peak_theta
@@ -162,15 +171,22 @@ def fine_directions(
     from planargrasp.uncertainty.shapes import ShapeSet
 
     k = factor * resolution
-    gm = probability_map(ShapeSet(splines, weights), cand.center, mu=mu, noise=noise,
-                         resolution=k, error_estimate=True,
-                         **({} if metric is None else metric.kwargs))  # fmt: skip
+    gm = probability_map(
+        ShapeSet(splines, weights),
+        cand.center,
+        mu=mu,
+        noise=noise,
+        resolution=k,
+        error_estimate=True,
+        **({} if metric is None else metric.kwargs),
+    )
     found = _pick(cand, gm.theta, gm.probability, resolution, noise.gripper == "parallel")
     return found, float(gm.discretization_error)
 
 
-def _pick(cand: Candidate, theta: np.ndarray, probability: np.ndarray, resolution: int,
-          parallel: bool) -> Candidate:  # fmt: skip
+def _pick(
+    cand: Candidate, theta: np.ndarray, probability: np.ndarray, resolution: int, parallel: bool
+) -> Candidate:
     """The best cell of a fine map within two coarse steps of the candidate's directions."""
     window = 2 * (2 * np.pi / resolution) + 1e-9
     if parallel:
@@ -220,8 +236,12 @@ def fine_directions_batch(
     k = factor * resolution
     k2 = _coarse_resolution(k, parallel)
     if not cands or k != 2 * k2:  # tiny grids compare with 2K: the single-center path
-        return [fine_directions(q, splines, weights, resolution=resolution, factor=factor,
-                                mu=mu, noise=noise) for q in cands]  # fmt: skip
+        return [
+            fine_directions(
+                q, splines, weights, resolution=resolution, factor=factor, mu=mu, noise=noise
+            )
+            for q in cands
+        ]
     kw = dict(mu=mu, noise=noise, peaks=1, keep_maps=True, threads=threads)
     theta = 2 * np.pi * np.arange(k) / k
     out = []

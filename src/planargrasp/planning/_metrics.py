@@ -50,8 +50,9 @@ def metric_setup(
     kwargs: dict[str, Any] = {"friction": law}
     if metric == "epsilon":
         rho = math.sqrt(lambda1) if rho is None else rho
-        quality = Quality(rho=rho, norm=epsilon_norm, epsilon0=epsilon0,
-                          origin=tuple(np.asarray(center, float)))  # fmt: skip
+        quality = Quality(
+            rho=rho, norm=epsilon_norm, epsilon0=epsilon0, origin=tuple(np.asarray(center, float))
+        )
         kwargs["quality"] = quality
         attrs.update(quality.attrs())
         attrs["metric_value"] = (
@@ -67,9 +68,9 @@ def metric_setup(
 
 def add_ladder(ds: xr.Dataset, run: Callable[[float, int], np.ndarray]) -> xr.Dataset:
     """Add ``probability_ladder`` and ``mu_needed``; ``run(mu, center index)`` gives a map."""
-    maps = np.stack([
-        np.stack([run(mu, i) for i in range(ds.sizes["center"])]) for mu in MU_LADDER
-    ], axis=1)  # fmt: skip
+    maps = np.stack(
+        [np.stack([run(mu, i) for i in range(ds.sizes["center"])]) for mu in MU_LADDER], axis=1
+    )
     dims = ds["probability"].dims
     ladder = np.asarray(MU_LADDER)
     out = ds.assign_coords(mu_ladder=("mu_ladder", ladder, {"long_name": "friction coefficient"}))

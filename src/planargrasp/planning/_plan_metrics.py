@@ -85,9 +85,19 @@ class PlanMetric:
     def check(self, model, centers, t1, t2, *, noise, mc_samples, confidence, rng, n_shapes):
         """Monte Carlo re-estimate of the plans ``(P,)``: ``(probability, lower, upper, n,
         interval)`` (see the module docstring for the intervals)."""
-        est = estimate_mc(model, centers, t1, t2, mu=self.mu, noise=noise, n_samples=mc_samples,
-                          rng=rng, confidence=confidence, n_shapes=n_shapes,
-                          **self.kwargs)  # fmt: skip
+        est = estimate_mc(
+            model,
+            centers,
+            t1,
+            t2,
+            mu=self.mu,
+            noise=noise,
+            n_samples=mc_samples,
+            rng=rng,
+            confidence=confidence,
+            n_shapes=n_shapes,
+            **self.kwargs,
+        )
         n = float(np.asarray(est.n_samples).reshape(-1)[0])
         n_draws = int(est.extra["n_shapes"]) * int(est.extra["n_samples_per_shape"])
         if self.quality is None or not self.quality.is_mean:
@@ -111,8 +121,9 @@ class PlanMetric:
         model = ShapeSet(list(splines), np.asarray(weights))
         values = np.empty((len(centers), len(MU_LADDER)))
         for j, m in enumerate(MU_LADDER):
-            maps = grid_maps(model, centers, mu=m, noise=noise, resolution=resolution,
-                             error_estimate=False)  # fmt: skip
+            maps = grid_maps(
+                model, centers, mu=m, noise=noise, resolution=resolution, error_estimate=False
+            )
             values[:, j] = [float(gm.at(a, b)) for gm, a, b in zip(maps, t1, t2, strict=True)]
         reached = values >= 0.5
         needed = np.where(reached.any(axis=1), np.asarray(MU_LADDER)[np.argmax(reached, 1)], np.nan)

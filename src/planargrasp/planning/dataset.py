@@ -232,9 +232,14 @@ class MapStack:
             As `planargrasp.planning.maps.probability_maps`.
         """
         ds = maps_from_estimates(
-            self.estimates, theta=self.theta, c=self.c, centers=self.centers,
-            gripper=self.gripper, attrs=self.attrs, extra=self.extra,
-        )  # fmt: skip
+            self.estimates,
+            theta=self.theta,
+            c=self.c,
+            centers=self.centers,
+            gripper=self.gripper,
+            attrs=self.attrs,
+            extra=self.extra,
+        )
         if self.ladder is not None:
             from planargrasp.planning._metrics import add_ladder
 

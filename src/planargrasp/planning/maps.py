@@ -139,12 +139,27 @@ def probability_maps(
         ``planargrasp_version``.
     """
     return map_estimates(
-        shapes, c,
-        mu=mu, variance=variance, gripper=gripper, estimator=estimator, resolution=resolution,
-        n_samples=n_samples, n_shapes=n_shapes, rng=rng, confidence=confidence, axis=axis,
-        error_estimate=error_estimate, attrs=attrs, progress=progress, friction=friction,
-        metric=metric, rho=rho, epsilon0=epsilon0, epsilon_norm=epsilon_norm,
-    ).to_dataset()  # fmt: skip
+        shapes,
+        c,
+        mu=mu,
+        variance=variance,
+        gripper=gripper,
+        estimator=estimator,
+        resolution=resolution,
+        n_samples=n_samples,
+        n_shapes=n_shapes,
+        rng=rng,
+        confidence=confidence,
+        axis=axis,
+        error_estimate=error_estimate,
+        attrs=attrs,
+        progress=progress,
+        friction=friction,
+        metric=metric,
+        rho=rho,
+        epsilon0=epsilon0,
+        epsilon_norm=epsilon_norm,
+    ).to_dataset()
 
 
 def map_estimates(
@@ -213,9 +228,16 @@ def map_estimates(
             from planargrasp.estimators.grid import probability_map
 
             gm = probability_map(
-                shape_model, center, mu=mu, noise=noise, resolution=int(resolution),
-                n_shapes=n_shapes, rng=seed, error_estimate=error_estimate, **metric_kw,
-            )  # fmt: skip
+                shape_model,
+                center,
+                mu=mu,
+                noise=noise,
+                resolution=int(resolution),
+                n_shapes=n_shapes,
+                rng=seed,
+                error_estimate=error_estimate,
+                **metric_kw,
+            )
             est, d = _grid_estimate(gm, confidence)
             disc.append(d)
         else:
@@ -225,9 +247,18 @@ def map_estimates(
             if gripper == "parallel":
                 t1, t2 = theta, theta + np.pi
             est = estimate_mc(
-                shape_model, center, t1, t2, mu=mu, noise=noise, n_samples=n_samples,
-                n_shapes=n_shapes, rng=seed, confidence=confidence, **metric_kw,
-            )  # fmt: skip
+                shape_model,
+                center,
+                t1,
+                t2,
+                mu=mu,
+                noise=noise,
+                n_samples=n_samples,
+                n_shapes=n_shapes,
+                rng=seed,
+                confidence=confidence,
+                **metric_kw,
+            )
         estimates.append(est)
         if progress is not None:
             progress(i + 1, c.size)
@@ -254,10 +285,20 @@ def map_estimates(
     }
     ladder = None
     if metric == "min-friction":  # one fixed-mu map per ladder value, same shapes and seed
-        ladder_kw = dict(shapes=shape_model, c=c, variance=variance, gripper=gripper,
-                         estimator=estimator, resolution=resolution, n_samples=n_samples,
-                         n_shapes=n_shapes, rng=rng, confidence=confidence, axis=axis,
-                         error_estimate=False)  # fmt: skip
+        ladder_kw = dict(
+            shapes=shape_model,
+            c=c,
+            variance=variance,
+            gripper=gripper,
+            estimator=estimator,
+            resolution=resolution,
+            n_samples=n_samples,
+            n_shapes=n_shapes,
+            rng=rng,
+            confidence=confidence,
+            axis=axis,
+            error_estimate=False,
+        )
         ladder = {
             m: np.stack([e.probability for e in map_estimates(mu=m, **ladder_kw).estimates])
             for m in MU_LADDER

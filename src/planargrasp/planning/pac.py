@@ -205,8 +205,9 @@ def search_arms(
         second, first = np.partition(means, n_cells - 2, axis=1)[:, -2:].T
         level = log_arms + 2 * np.log(counts)
         b = int(np.argmax(first))
-        lcb, ucb = kl_bounds(np.append(first, second[b]), np.append(counts, counts[b]),
-                             np.append(level, level[b]))  # fmt: skip
+        lcb, ucb = kl_bounds(
+            np.append(first, second[b]), np.append(counts, counts[b]), np.append(level, level[b])
+        )
         others = ucb[:-1].copy()  # the UCB of every arm but a*: b's second-largest mean at b
         others[b] = ucb[-1]
         lcb, ucb = lcb[:-1], ucb[:-1]
@@ -218,9 +219,16 @@ def search_arms(
         rivals = np.where(np.arange(n_centers) == b, -np.inf, ucb)
         idx = np.unique([b, int(np.argmax(rivals))])
     return ArmSearch(
-        center=b, cell=int(np.argmax(means[b])), means=means, counts=counts, lower=lcb,
-        upper=ucb, samples=int(counts.sum()), stopped=stopped, rounds=rounds,
-    )  # fmt: skip
+        center=b,
+        cell=int(np.argmax(means[b])),
+        means=means,
+        counts=counts,
+        lower=lcb,
+        upper=ucb,
+        samples=int(counts.sum()),
+        stopped=stopped,
+        rounds=rounds,
+    )
 
 
 def arm_sampler(
@@ -277,9 +285,18 @@ def arm_sampler(
 
     def sample(idx: np.ndarray, n: int) -> np.ndarray:
         shapes = list(model.sample(n, rng=rng))
-        cm = center_maps(shapes, np.full(n, 1.0 / n), centers[idx], resolution=k, mu=mu,
-                         noise=noise, peaks=1, per_shape=True, threads=threads,
-                         metric=None if metric is None else metric.grid)  # fmt: skip
+        cm = center_maps(
+            shapes,
+            np.full(n, 1.0 / n),
+            centers[idx],
+            resolution=k,
+            mu=mu,
+            noise=noise,
+            peaks=1,
+            per_shape=True,
+            threads=threads,
+            metric=None if metric is None else metric.grid,
+        )
         return select(cm.maps)
 
     return sample, theta
@@ -353,28 +370,55 @@ def pac_plans(
         lattice, spacing = None, np.nan
         cand = _user_centers(centers, pilot, w_pilot)
     drawn = list(model.sample(_CONTACT_SHAPES, rng=shape_rng))
-    sample, theta = arm_sampler(model, cand, resolution=resolution, mu=mu, noise=noise,
-                                rng=shape_rng, threads=threads, metric=metric)  # fmt: skip
-    found = search_arms(sample, len(cand), len(theta), epsilon=epsilon, delta=delta,
-                        batch=batch)  # fmt: skip
+    sample, theta = arm_sampler(
+        model,
+        cand,
+        resolution=resolution,
+        mu=mu,
+        noise=noise,
+        rng=shape_rng,
+        threads=threads,
+        metric=metric,
+    )
+    found = search_arms(sample, len(cand), len(theta), epsilon=epsilon, delta=delta, batch=batch)
     best = found.means.argmax(axis=1)
     pool = [Candidate(float(found.means[c, a]), cand[c], theta[a]) for c, a in enumerate(best)]
     # The PAC plan (the largest mean) first.
     kept = suppress(pool, separation, noise.gripper == "parallel", top)
     center_of = {id(p): c for c, p in enumerate(pool)}
     plans = _finish(
-        kept, [np.nan] * len(kept), model, drawn, None, targets, mu=mu, noise=noise,
-        mc_samples=mc_samples, confidence=confidence, rng=rng, n_shapes=_MC_SHAPES,
-        pac_lower=[found.lower[center_of[id(p)]] for p in kept], metric=metric,
-    )  # fmt: skip
+        kept,
+        [np.nan] * len(kept),
+        model,
+        drawn,
+        None,
+        targets,
+        mu=mu,
+        noise=noise,
+        mc_samples=mc_samples,
+        confidence=confidence,
+        rng=rng,
+        n_shapes=_MC_SHAPES,
+        pac_lower=[found.lower[center_of[id(p)]] for p in kept],
+        metric=metric,
+    )
     note = "mean over the shapes each center got in the search"
-    where = WhereValues.of(found.means.max(axis=1), cand, lattice,
-                           {**attrs, "method": "pac", "note": note})  # fmt: skip
+    where = WhereValues.of(
+        found.means.max(axis=1), cand, lattice, {**attrs, "method": "pac", "note": note}
+    )
     return PlanResult(
-        plans=plans, where_values=where, centers=cand,
-        spacing=float(spacing), gripper=noise.gripper, mu=mu, variance=noise.variance,
-        resolution=resolution, confidence=confidence, method="pac",
+        plans=plans,
+        where_values=where,
+        centers=cand,
+        spacing=float(spacing),
+        gripper=noise.gripper,
+        mu=mu,
+        variance=noise.variance,
+        resolution=resolution,
+        confidence=confidence,
+        method="pac",
         shape_samples=found.samples,
         uniform_samples=len(cand) * fixed_budget(found.means.size, epsilon, delta),
-        stopped=found.stopped, metric=metric.attrs,
-    )  # fmt: skip
+        stopped=found.stopped,
+        metric=metric.attrs,
+    )

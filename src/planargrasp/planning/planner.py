@@ -205,19 +205,48 @@ def plan_grasps(
     separation = _separation(min_separation)
     parallel = noise.gripper == "parallel"
     rng = np.random.default_rng(rng)
-    pm = plan_metric(model, mu=mu, rng=rng, friction=friction, metric=metric, rho=rho,
-                     epsilon0=epsilon0, epsilon_norm=epsilon_norm)  # fmt: skip
+    pm = plan_metric(
+        model,
+        mu=mu,
+        rng=rng,
+        friction=friction,
+        metric=metric,
+        rho=rho,
+        epsilon0=epsilon0,
+        epsilon_norm=epsilon_norm,
+    )
     mu = pm.mu
-    attrs = {"frame": "class", "gripper": noise.gripper, "mu": mu, "variance": noise.variance,
-             "resolution": k, **pm.attrs, "units": pm.label}  # fmt: skip
+    attrs = {
+        "frame": "class",
+        "gripper": noise.gripper,
+        "mu": mu,
+        "variance": noise.variance,
+        "resolution": k,
+        **pm.attrs,
+        "units": pm.label,
+    }
     if not model.is_finite:
         from planargrasp.planning.pac import pac_plans
 
-        return pac_plans(model, noise=noise, mu=mu, resolution=k, top=top, centers=centers,
-                         n_centers=n_centers, separation=separation, confidence=confidence,
-                         rng=rng, epsilon=epsilon, delta=delta, attrs=attrs,
-                         mc_samples=mc_samples, threads=threads, metric=pm,
-                         targets=targets)  # fmt: skip
+        return pac_plans(
+            model,
+            noise=noise,
+            mu=mu,
+            resolution=k,
+            top=top,
+            centers=centers,
+            n_centers=n_centers,
+            separation=separation,
+            confidence=confidence,
+            rng=rng,
+            epsilon=epsilon,
+            delta=delta,
+            attrs=attrs,
+            mc_samples=mc_samples,
+            threads=threads,
+            metric=pm,
+            targets=targets,
+        )
     splines, weights = model.enumerate()
     splines, weights = list(splines), np.asarray(weights, dtype=np.float64)
     if centers is None:
@@ -226,8 +255,17 @@ def plan_grasps(
     else:
         lattice, spacing = None, np.nan
         cand_centers = _user_centers(centers, splines, weights)
-    cm = center_maps(splines, weights, cand_centers, resolution=k, mu=mu, noise=noise,
-                     peaks=4, threads=threads, metric=pm.grid)  # fmt: skip
+    cm = center_maps(
+        splines,
+        weights,
+        cand_centers,
+        resolution=k,
+        mu=mu,
+        noise=noise,
+        peaks=4,
+        threads=threads,
+        metric=pm.grid,
+    )
     pool = [
         Candidate(float(v), cm.centers[c], cm.peak_theta[c, p])
         for c in range(len(cm.centers))
@@ -237,17 +275,39 @@ def plan_grasps(
     chosen = suppress(pool, separation, parallel, top + 2 if refine_plans else top)
     step = spacing if np.isfinite(spacing) else _user_step(cand_centers)
     if refine_plans and np.isfinite(step):
-        chosen = refine(chosen, splines, weights, step=step, levels=2, resolution=k, mu=mu,
-                        noise=noise, radius=separation[1] or np.pi, threads=threads,
-                        metric=pm)  # fmt: skip
+        chosen = refine(
+            chosen,
+            splines,
+            weights,
+            step=step,
+            levels=2,
+            resolution=k,
+            mu=mu,
+            noise=noise,
+            radius=separation[1] or np.pi,
+            threads=threads,
+            metric=pm,
+        )
     factor = (4 if parallel else 2) if refine_plans else 1
 
     def fine(cands: list[Candidate]) -> list[tuple[Candidate, float]]:
         if pm.grid is None:  # closure at mu: the candidates' fine maps at once, on threads
-            return fine_directions_batch(cands, splines, weights, resolution=k, factor=factor,
-                                         mu=mu, noise=noise, threads=threads)  # fmt: skip
-        return [fine_directions(c, splines, weights, resolution=k, factor=factor, mu=mu,
-                                noise=noise, metric=pm) for c in cands]  # fmt: skip
+            return fine_directions_batch(
+                cands,
+                splines,
+                weights,
+                resolution=k,
+                factor=factor,
+                mu=mu,
+                noise=noise,
+                threads=threads,
+            )
+        return [
+            fine_directions(
+                c, splines, weights, resolution=k, factor=factor, mu=mu, noise=noise, metric=pm
+            )
+            for c in cands
+        ]
 
     # The fine maps (the costliest step) only for the plans kept; refined plans that merged
     # leave room for the next distinct ones, from the refined set, then from the lattice.
@@ -261,17 +321,34 @@ def plan_grasps(
     kept = suppress([c for c, _ in finals], separation, parallel, top)
     errors = {id(c): e for c, e in finals}
     plans = _finish(
-        kept, [errors[id(c)] for c in kept], model, splines, aligned, targets,
-        mu=mu, noise=noise, mc_samples=mc_samples, confidence=confidence, rng=rng, metric=pm,
-        weights=weights, resolution=k,
-    )  # fmt: skip
+        kept,
+        [errors[id(c)] for c in kept],
+        model,
+        splines,
+        aligned,
+        targets,
+        mu=mu,
+        noise=noise,
+        mc_samples=mc_samples,
+        confidence=confidence,
+        rng=rng,
+        metric=pm,
+        weights=weights,
+        resolution=k,
+    )
     return PlanResult(
-        plans=plans, where_values=WhereValues.of(cm.best, cm.centers, lattice, attrs),
+        plans=plans,
+        where_values=WhereValues.of(cm.best, cm.centers, lattice, attrs),
         centers=cm.centers,
         spacing=float(spacing),
-        gripper=noise.gripper, mu=mu, variance=noise.variance, resolution=k,
-        confidence=confidence, method="grid", metric=pm.attrs,
-    )  # fmt: skip
+        gripper=noise.gripper,
+        mu=mu,
+        variance=noise.variance,
+        resolution=k,
+        confidence=confidence,
+        method="grid",
+        metric=pm.attrs,
+    )
 
 
 def _user_step(c: np.ndarray) -> float:
@@ -283,9 +360,25 @@ def _user_step(c: np.ndarray) -> float:
     return float(np.median(d.min(axis=1)))
 
 
-def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_samples,
-            confidence, rng, metric, n_shapes=None, pac_lower=None,
-            weights=None, resolution=None) -> tuple[GraspPlan, ...]:  # fmt: skip
+def _finish(
+    kept,
+    errors,
+    model,
+    splines,
+    aligned,
+    targets,
+    *,
+    mu,
+    noise,
+    mc_samples,
+    confidence,
+    rng,
+    metric,
+    n_shapes=None,
+    pac_lower=None,
+    weights=None,
+    resolution=None,
+) -> tuple[GraspPlan, ...]:
     """Monte Carlo check, contacts and image frames of the kept candidates."""
     if not kept:
         return ()
@@ -294,11 +387,19 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
     t1 = np.array([c.theta[0] for c in kept])
     t2 = np.mod(t1 + np.pi, 2 * np.pi) if parallel else np.array([c.theta[1] for c in kept])
     mc_p, mc_lo, mc_hi, n_mc, interval = metric.check(
-        model, centers, t1, t2, noise=noise, mc_samples=mc_samples, confidence=confidence,
-        rng=rng.spawn(1)[0], n_shapes=n_shapes,
-    )  # fmt: skip
-    ladder, needed = metric.ladder(splines, weights, centers, t1, t2, noise=noise,
-                                   resolution=resolution)  # fmt: skip
+        model,
+        centers,
+        t1,
+        t2,
+        noise=noise,
+        mc_samples=mc_samples,
+        confidence=confidence,
+        rng=rng.spawn(1)[0],
+        n_shapes=n_shapes,
+    )
+    ladder, needed = metric.ladder(
+        splines, weights, centers, t1, t2, noise=noise, resolution=resolution
+    )
     targets = list(targets) if targets is not None else (aligned or [])
     members = {id(a): i for i, a in enumerate(aligned or [])}
     plans = []
@@ -314,14 +415,25 @@ def _finish(kept, errors, model, splines, aligned, targets, *, mu, noise, mc_sam
             else:
                 p, n = pts[i], nrm[i]
             images.append(plan_in_image(tg, cand.center, theta[0], theta[1], p, n))
-        plans.append(GraspPlan(
-            rank=r + 1, center=np.asarray(cand.center, float), theta1=float(theta[0]),
-            theta2=float(theta[1]), probability=float(cand.value),
-            discretization_error=float(errors[r]), mc_probability=float(mc_p[r]),
-            mc_lower=float(mc_lo[r]), mc_upper=float(mc_hi[r]), mc_samples=n_mc,
-            contact_point=pts, contact_normal=nrm, images=tuple(images),
-            pac_lower=np.nan if pac_lower is None else float(pac_lower[r]), mc_interval=interval,
-            ladder=None if ladder is None else ladder[r], mu_needed=float(
-                np.nan if needed is None else needed[r]),
-        ))  # fmt: skip
+        plans.append(
+            GraspPlan(
+                rank=r + 1,
+                center=np.asarray(cand.center, float),
+                theta1=float(theta[0]),
+                theta2=float(theta[1]),
+                probability=float(cand.value),
+                discretization_error=float(errors[r]),
+                mc_probability=float(mc_p[r]),
+                mc_lower=float(mc_lo[r]),
+                mc_upper=float(mc_hi[r]),
+                mc_samples=n_mc,
+                contact_point=pts,
+                contact_normal=nrm,
+                images=tuple(images),
+                pac_lower=np.nan if pac_lower is None else float(pac_lower[r]),
+                mc_interval=interval,
+                ladder=None if ladder is None else ladder[r],
+                mu_needed=float(np.nan if needed is None else needed[r]),
+            )
+        )
     return tuple(plans)

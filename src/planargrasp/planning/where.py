@@ -72,19 +72,23 @@ def _where(best, centers, index, spacing, attrs: dict[str, Any]) -> xr.DataArray
 
     if index is None:
         return xr.DataArray(
-            best, dims=("center",),
+            best,
+            dims=("center",),
             coords={"x": ("center", centers[:, 0]), "y": ("center", centers[:, 1])},
-            name="where", attrs=attrs,
-        )  # fmt: skip
+            name="where",
+            attrs=attrs,
+        )
     i, j = index[:, 0], index[:, 1]
     grid = np.full((j.max() - j.min() + 1, i.max() - i.min() + 1), np.nan)
     grid[j - j.min(), i - i.min()] = best
     d = spacing
     return xr.DataArray(
-        grid, dims=("y", "x"),
+        grid,
+        dims=("y", "x"),
         coords={"y": d * np.arange(j.min(), j.max() + 1), "x": d * np.arange(i.min(), i.max() + 1)},
-        name="where", attrs={**attrs, "spacing": d},
-    )  # fmt: skip
+        name="where",
+        attrs={**attrs, "spacing": d},
+    )
 
 
 def save_where(result: Any, path: Any) -> None:

@@ -34,11 +34,27 @@ def accuracy_checks(
     the 21 Monte Carlo directions are inside it at any resolution (at 16 directions the last
     ones lie past the grid's last direction).
     """
-    half = probability_maps(shapes, _REQUIRED, mu=mu, variance=variance, resolution=resolution // 2,
-                            axis=axis, error_estimate=False)  # fmt: skip
+    half = probability_maps(
+        shapes,
+        _REQUIRED,
+        mu=mu,
+        variance=variance,
+        resolution=resolution // 2,
+        axis=axis,
+        error_estimate=False,
+    )
     s_full = integrated_score(ind).sel(center=_REQUIRED, method="nearest").values
-    mc = probability_maps(shapes, [0.0], mu=mu, variance=variance, estimator="mc",
-                          resolution=21, n_samples=100, rng=rng, axis=axis)  # fmt: skip
+    mc = probability_maps(
+        shapes,
+        [0.0],
+        mu=mu,
+        variance=variance,
+        estimator="mc",
+        resolution=21,
+        n_samples=100,
+        rng=rng,
+        axis=axis,
+    )
     theta, ends = mc["theta1"].values, np.r_[ind["theta1"].values, 2 * np.pi]
     grid = ind["probability"].sel(center=0.0, method="nearest")
     grid = grid.pad(theta1=(0, 1), theta2=(0, 1), mode="wrap")

@@ -47,25 +47,43 @@ def _fmt(value: Any) -> str:
 
 
 _FIGURES = (
-    ("fig-classes.png", "Figs. 3 and 9: the aligned classes (gray; black: the typical shape), "
-     "the class's second-moment ellipse and principal axes (dashed), the center of mass (star), "
-     "c = -0.5 (triangle) and c = +0.5 (pentagram), and all approach centers (dots)."),
-    ("fig-fit.png", "Fig. 4: boundary chain (black points) and closed cubic B-spline (orange) of "
-     "the typical shape over its silhouette, in pixels, with a zoom on the largest deviation."),
-    ("fig-partners-{}.png", "Figs. 8 and 13 ({}): a first finger (square) from the center of "
-     "mass (star), the contacts of 21 second-finger directions (green) and those that form "
-     "force closure with it (triangles). Case I has the most partners, case II the fewest "
-     "non-zero: both are force-closure grasps, case I survives more perturbations."),
-    ("fig-maps-{}.png", "Figs. 10 and 11 ({}): the typical shape with the contacts of 21 "
-     "directions (0.3 rad apart, numbered where legible) from c = -0.5, 0, +0.5, and the "
-     "probability maps over the two finger directions (radians) at those centers."),
-    ("fig-integrated.png", "Fig. 12: the integrated probability (map mean) against the "
-     "approach center, both classes; shaded: the Fig. 12 range in our reading."),
-    ("fig-parallel-{}.png", "Fig. 14 ({}): parallel-jaw gripper: 11 jaw pairs (i, i) from the "
-     "center of mass, the probability over jaw direction and center, and the curves at "
-     "c = -0.5, 0, +0.5 (an interval is shaded only where it has width: a grid map over the "
-     "class is exact)."),
-)  # fmt: skip
+    (
+        "fig-classes.png",
+        "Figs. 3 and 9: the aligned classes (gray; black: the typical shape), "
+        "the class's second-moment ellipse and principal axes (dashed), the center of mass (star), "
+        "c = -0.5 (triangle) and c = +0.5 (pentagram), and all approach centers (dots).",
+    ),
+    (
+        "fig-fit.png",
+        "Fig. 4: boundary chain (black points) and closed cubic B-spline (orange) of "
+        "the typical shape over its silhouette, in pixels, with a zoom on the largest deviation.",
+    ),
+    (
+        "fig-partners-{}.png",
+        "Figs. 8 and 13 ({}): a first finger (square) from the center of "
+        "mass (star), the contacts of 21 second-finger directions (green) and those that form "
+        "force closure with it (triangles). Case I has the most partners, case II the fewest "
+        "non-zero: both are force-closure grasps, case I survives more perturbations.",
+    ),
+    (
+        "fig-maps-{}.png",
+        "Figs. 10 and 11 ({}): the typical shape with the contacts of 21 "
+        "directions (0.3 rad apart, numbered where legible) from c = -0.5, 0, +0.5, and the "
+        "probability maps over the two finger directions (radians) at those centers.",
+    ),
+    (
+        "fig-integrated.png",
+        "Fig. 12: the integrated probability (map mean) against the "
+        "approach center, both classes; shaded: the Fig. 12 range in our reading.",
+    ),
+    (
+        "fig-parallel-{}.png",
+        "Fig. 14 ({}): parallel-jaw gripper: 11 jaw pairs (i, i) from the "
+        "center of mass, the probability over jaw direction and center, and the curves at "
+        "c = -0.5, 0, +0.5 (an interval is shaded only where it has width: a grid map over the "
+        "class is exact).",
+    ),
+)
 
 
 def _notes(per: dict[str, Any]) -> list[str]:
@@ -76,8 +94,10 @@ def _notes(per: dict[str, Any]) -> list[str]:
         inner = np.abs(cs) <= 0.2 + 1e-9
         spreads[name] = (float(sc[inner][0] - sc[inner][-1]), float(np.ptp(sc[inner])))
     if spreads:
-        text = "; ".join(f"{n}: S(-0.2) - S(+0.2) = {_num(d, 3)} (max - min {_num(r, 3)})"
-                         for n, (d, r) in spreads.items())  # fmt: skip
+        text = "; ".join(
+            f"{n}: S(-0.2) - S(+0.2) = {_num(d, 3)} (max - min {_num(r, 3)})"
+            for n, (d, r) in spreads.items()
+        )
         notes.append(f"Over the Fig. 12 range c in [-0.2, 0.2] (our reading): {text}.")
         if "bottle" in spreads and "key" in spreads and spreads["bottle"][1] > 0:
             ratio = spreads["key"][1] / spreads["bottle"][1]
@@ -103,8 +123,11 @@ def _notes(per: dict[str, Any]) -> list[str]:
             f"{name}: the best parallel-jaw plan over all centers has P = {_num(best[i], 3)} at "
             f"c = {res['centers'][i]:+.2f}, theta1 = {_num(res['parallel_best_theta1'][i], 2)} rad."
         )
-    discs = [f"{n} {_num(r['max_discretization_error'], 3)}" for n, r in per.items()
-             if r.get("max_discretization_error") is not None]  # fmt: skip
+    discs = [
+        f"{n} {_num(r['max_discretization_error'], 3)}"
+        for n, r in per.items()
+        if r.get("max_discretization_error") is not None
+    ]
     if discs:
         notes.append(
             "Grid discretization error of the maps (max over a map of the difference from the "
@@ -113,12 +136,15 @@ def _notes(per: dict[str, Any]) -> list[str]:
             + ", ".join(
                 f"{n} {_num(r['checks']['integrated_half_resolution_diff'], 4)}"
                 for n, r in per.items()
-            )  # fmt: skip
+            )
             + "."
         )
-    checks = [f"{n}: max {_num(r['checks']['mc_vs_grid_max_abs_diff'], 3)}, RMS "
-              f"{_num(r['checks']['mc_vs_grid_rms_diff'], 3)} (MC standard error up to "
-              f"{_num(r['checks']['mc_max_std_error'], 3)})" for n, r in per.items()]  # fmt: skip
+    checks = [
+        f"{n}: max {_num(r['checks']['mc_vs_grid_max_abs_diff'], 3)}, RMS "
+        f"{_num(r['checks']['mc_vs_grid_rms_diff'], 3)} (MC standard error up to "
+        f"{_num(r['checks']['mc_max_std_error'], 3)})"
+        for n, r in per.items()
+    ]
     notes.append(
         "Monte Carlo cross-check at c = 0 (the paper's 21 x 21 plans, 0.3 rad apart, 100 noise "
         "samples per shape and plan) against the grid map: " + "; ".join(checks) + "."
@@ -210,8 +236,10 @@ def markdown_report(results: dict[str, Any]) -> str:
         for n in names:
             se = per[n]["integrated_se"][i]
             spread = f" ± {_num(se, 3)}" if se is not None else " (± n/a: one shape)"
-            cells += [f"{_num(per[n]['integrated'][i], 3)}{spread}",
-                      f"{_num(per[n]['parallel_best'][i], 3)}"]  # fmt: skip
+            cells += [
+                f"{_num(per[n]['integrated'][i], 3)}{spread}",
+                f"{_num(per[n]['parallel_best'][i], 3)}",
+            ]
         lines.append(f"| {c:+.2f} | " + " | ".join(cells) + " |")
     lines += [
         "",

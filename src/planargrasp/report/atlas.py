@@ -327,8 +327,9 @@ def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[s
     paths = {"csv": out / "atlas.csv", "markdown": out / "atlas.md", "gallery": out / "gallery.png"}
     settings = store.settings
     default = metric_args(settings) == METRIC_DEFAULTS
-    paths["csv"].write_text(_csv_text(rows, None if default else metric_label(settings)),
-                            encoding="utf-8")  # fmt: skip
+    paths["csv"].write_text(
+        _csv_text(rows, None if default else metric_label(settings)), encoding="utf-8"
+    )
     paths["markdown"].write_text(markdown_table(rows, store.settings), encoding="utf-8")
     fig = figure_gallery(rows)
     try:

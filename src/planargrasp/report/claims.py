@@ -77,42 +77,67 @@ def check_claims(results: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
         cs, s = np.array(res["centers"]), np.array(res["integrated"])
         inner = s[np.abs(cs) <= 0.5 + 1e-9]
         spread = float(inner.max() - inner.min())
-        claims.append({
-            "id": "i", "class": "bottle",
-            "claim": "the integrated curve is nearly flat across approach centers",
-            "criterion": f"max - min of S(c) over |c| <= 0.5 < {DELTA}",
-            "measured": {"spread": spread, "min": float(inner.min()), "max": float(inner.max()),
-                         "relative_spread": spread / float(inner.mean())},
-            "holds": spread < DELTA,
-        })  # fmt: skip
+        claims.append(
+            {
+                "id": "i",
+                "class": "bottle",
+                "claim": "the integrated curve is nearly flat across approach centers",
+                "criterion": f"max - min of S(c) over |c| <= 0.5 < {DELTA}",
+                "measured": {
+                    "spread": spread,
+                    "min": float(inner.min()),
+                    "max": float(inner.max()),
+                    "relative_spread": spread / float(inner.mean()),
+                },
+                "holds": spread < DELTA,
+            }
+        )
         par = res["parallel_at"]["0"]
-        claims.append({
-            "id": "iii", "class": "bottle",
-            "claim": "parallel jaw: grasps across the body reach about 1, along the axis are low",
-            "criterion": "at c = 0: P(across) >= 0.95 and P(along) <= 0.5",
-            "measured": {"across": par["across"], "along": par["along"]},
-            "holds": par["across"] >= 0.95 and par["along"] <= 0.5,
-        })  # fmt: skip
+        claims.append(
+            {
+                "id": "iii",
+                "class": "bottle",
+                "claim": (
+                    "parallel jaw: grasps across the body reach about 1, along the axis are low"
+                ),
+                "criterion": "at c = 0: P(across) >= 0.95 and P(along) <= 0.5",
+                "measured": {"across": par["across"], "along": par["along"]},
+                "holds": par["across"] >= 0.95 and par["along"] <= 0.5,
+            }
+        )
     if "key" in results:
         res = results["key"]
         diff = score(res, -0.5) - score(res, 0.5)
         se = float(res["head_teeth_se"])
-        claims.append({
-            "id": "ii", "class": "key",
-            "claim": "approaching near the head beats approaching near the teeth",
-            "criterion": f"S(-0.5) - S(+0.5) > {DELTA} and > 2 standard errors",
-            "measured": {"S_head": score(res, -0.5), "S_teeth": score(res, 0.5),
-                         "difference": diff, "std_error": se},
-            "holds": diff > DELTA and diff > 2 * se,
-        })  # fmt: skip
+        claims.append(
+            {
+                "id": "ii",
+                "class": "key",
+                "claim": "approaching near the head beats approaching near the teeth",
+                "criterion": f"S(-0.5) - S(+0.5) > {DELTA} and > 2 standard errors",
+                "measured": {
+                    "S_head": score(res, -0.5),
+                    "S_teeth": score(res, 0.5),
+                    "difference": diff,
+                    "std_error": se,
+                },
+                "holds": diff > DELTA and diff > 2 * se,
+            }
+        )
         best0 = res["parallel_at"]["0"]["best"]
         best_head = res["parallel_at"]["-0.5"]["best"]
-        claims.append({
-            "id": "iv", "class": "key",
-            "claim": "parallel jaw: no plan at the center of mass reaches 1; the head beats it",
-            "criterion": f"max P(c=0) < 0.99 and max P(c=-0.5) - max P(c=0) > {DELTA}",
-            "measured": {"best_center_of_mass": best0, "best_head": best_head,
-                         "best_any_center": max(res["parallel_best"])},
-            "holds": best0 < 0.99 and best_head - best0 > DELTA,
-        })  # fmt: skip
+        claims.append(
+            {
+                "id": "iv",
+                "class": "key",
+                "claim": "parallel jaw: no plan at the center of mass reaches 1; the head beats it",
+                "criterion": f"max P(c=0) < 0.99 and max P(c=-0.5) - max P(c=0) > {DELTA}",
+                "measured": {
+                    "best_center_of_mass": best0,
+                    "best_head": best_head,
+                    "best_any_center": max(res["parallel_best"]),
+                },
+                "holds": best0 < 0.99 and best_head - best0 > DELTA,
+            }
+        )
     return sorted(claims, key=lambda c: ["i", "ii", "iii", "iv"].index(c["id"]))

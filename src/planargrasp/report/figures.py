@@ -205,20 +205,24 @@ def figure_partners(
     """
     theta = 2 * np.pi * np.arange(n_directions) / n_directions
     if theta1 is None:
-        counts = np.array([closure_partners(spline, center, t, theta, mu=mu)[2].sum()
-                           for t in theta])  # fmt: skip
+        counts = np.array(
+            [closure_partners(spline, center, t, theta, mu=mu)[2].sum() for t in theta]
+        )
         feasible = np.flatnonzero(counts > 0)
         if feasible.size == 0:
             raise InputError("no first-finger direction has a force-closure partner", source="mu")
-        theta1 = (theta[feasible[np.argmax(counts[feasible])]],
-                  theta[feasible[np.argmin(counts[feasible])]])  # fmt: skip
+        theta1 = (
+            theta[feasible[np.argmax(counts[feasible])]],
+            theta[feasible[np.argmin(counts[feasible])]],
+        )
     box = np.ptp(spline.sample(200), axis=0)
     fig = _figure(fig, (6.0, len(theta1) * (0.9 + 5.2 * float(box[1] / box[0]))))
     axes = fig.subplots(len(theta1), 1, squeeze=False)[:, 0]
     for k, (ax, t) in enumerate(zip(axes, theta1, strict=True)):
         plot_partners(spline, center, t, theta, mu=mu, ax=ax)
-        ax.set_title(f"case {'I' * (k + 1)}: " + r"$\theta_1$" + f" = {t:.2f} rad",
-                     fontsize="small")  # fmt: skip
+        ax.set_title(
+            f"case {'I' * (k + 1)}: " + r"$\theta_1$" + f" = {t:.2f} rad", fontsize="small"
+        )
     settings = f"mu = {mu:g}, {n_directions} directions, no execution noise"
     fig.suptitle(f"{title}\n{settings}" if title else settings, fontsize="medium")
     return fig

@@ -118,22 +118,36 @@ def plot_parallel(
     banded = False
     for value in cs:
         sel = ds.sel(center=value, method="nearest")
-        (line,) = ax.plot(theta, sel["probability"], lw=1.4,
-                          label=f"c = {float(sel['center']):+.2f}")  # fmt: skip
+        (line,) = ax.plot(
+            theta, sel["probability"], lw=1.4, label=f"c = {float(sel['center']):+.2f}"
+        )
         if _has_band(sel["lower"].values, sel["upper"].values):
             banded = True
-            ax.fill_between(theta, sel["lower"], sel["upper"], color=line.get_color(),
-                            alpha=0.2, lw=0)  # fmt: skip
+            ax.fill_between(
+                theta, sel["lower"], sel["upper"], color=line.get_color(), alpha=0.2, lw=0
+            )
     note = "shaded: confidence interval" if banded else "exact over the class (no interval)"
-    ax.text(0.99, 0.02, note, transform=ax.transAxes, ha="right", va="bottom",
-            fontsize="x-small", color="0.35")  # fmt: skip
+    ax.text(
+        0.99,
+        0.02,
+        note,
+        transform=ax.transAxes,
+        ha="right",
+        va="bottom",
+        fontsize="x-small",
+        color="0.35",
+    )
     radian_ticks(ax, "x")
     ax.set_xlim(0, 2 * np.pi)
     ax.set_ylim(0, 1.02)
     ax.set_xlabel(r"jaw direction $\theta_1$ (rad; $\theta_2 = \theta_1 + \pi$)")
     ax.set_ylabel("P(force closure)")
-    ax.legend(fontsize="x-small", title=r"center ($\sqrt{\lambda_1}$)", title_fontsize="x-small",
-              loc="upper right")  # fmt: skip
+    ax.legend(
+        fontsize="x-small",
+        title=r"center ($\sqrt{\lambda_1}$)",
+        title_fontsize="x-small",
+        loc="upper right",
+    )
     ax.grid(alpha=0.3)
     return ax
 

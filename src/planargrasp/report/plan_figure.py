@@ -33,8 +33,9 @@ def _image(shape: AlignedShape, ax: Axes) -> None:
     ax.set_autoscale_on(False)
 
 
-def plot_plans(result: PlanResult, shape: AlignedShape, *, target: int = 0,
-               ax: Axes | None = None) -> Axes:  # fmt: skip
+def plot_plans(
+    result: PlanResult, shape: AlignedShape, *, target: int = 0, ax: Axes | None = None
+) -> Axes:
     """Draw the plans on the target image: approach center, finger lines, contacts, friction
     cones (half-angle ``atan(mu)`` around the inward normal), probability and interval.
 
@@ -74,13 +75,23 @@ def plot_plans(result: PlanResult, shape: AlignedShape, *, target: int = 0,
                 for side in (-half, half):
                     d = np.array([-np.sin(ang + side), np.cos(ang + side)])
                     tip = im.contact_rc[f] + 0.6 * scale * d
-                    ax.plot([im.contact_rc[f][1], tip[1]], [im.contact_rc[f][0], tip[0]], ":",
-                            color=color, lw=1.2)  # fmt: skip
+                    ax.plot(
+                        [im.contact_rc[f][1], tip[1]],
+                        [im.contact_rc[f][0], tip[0]],
+                        ":",
+                        color=color,
+                        lw=1.2,
+                    )
                 ax.plot(im.contact_rc[f][1], im.contact_rc[f][0], "o", color=color, ms=5)
         ax.plot(cc, cr, "+", color=color, ms=10, mew=2)
-        ax.annotate(f"#{p.rank} P={p.probability:.3f}\n[{p.mc_lower:.3f}, {p.mc_upper:.3f}]",
-                    (cc, cr), xytext=(6, 6), textcoords="offset points", color=color,
-                    fontsize=7)  # fmt: skip
+        ax.annotate(
+            f"#{p.rank} P={p.probability:.3f}\n[{p.mc_lower:.3f}, {p.mc_upper:.3f}]",
+            (cc, cr),
+            xytext=(6, 6),
+            textcoords="offset points",
+            color=color,
+            fontsize=7,
+        )
     ax.set_aspect("equal")
     ax.set_title("top plans (P: grid; [MC interval])", fontsize=9)
     ax.set_xlabel("col (pixels)")
@@ -122,8 +133,16 @@ def plot_where(result: PlanResult, shape: AlignedShape, *, ax: Axes | None = Non
     )
     value = getattr(result, "metric", {}).get("metric_value", "P(force closure)")
     top = (float(np.nanmax(vals)) or 1.0) if value == "expected epsilon" and ok.any() else 1.0
-    art = ax.scatter(rc[:, 1], rc[:, 0], c=vals[ok], s=max(size, 6.0), marker="s",
-                     cmap="viridis", vmin=min(0.0, float(np.nanmin(vals))), vmax=top)  # fmt: skip
+    art = ax.scatter(
+        rc[:, 1],
+        rc[:, 0],
+        c=vals[ok],
+        s=max(size, 6.0),
+        marker="s",
+        cmap="viridis",
+        vmin=min(0.0, float(np.nanmin(vals))),
+        vmax=top,
+    )
     ax.figure.colorbar(art, ax=ax, label=f"best {value} from this center")
     ax.set_aspect("equal")
     ax.set_title("where to grasp", fontsize=9)

@@ -109,20 +109,37 @@ def plot_class(
     l1, l2 = np.sqrt(axis.eigenvalues)
     angle = np.degrees(np.arctan2(axis.axis[1], axis.axis[0]))
     ax.add_patch(
-        Ellipse(axis.center, 2 * l1, 2 * l2, angle=angle, fill=False, color="tab:blue", lw=1.5,
-                label=r"second moment (semi-axes $\sqrt{\lambda_1}, \sqrt{\lambda_2}$)")
-    )  # fmt: skip
+        Ellipse(
+            axis.center,
+            2 * l1,
+            2 * l2,
+            angle=angle,
+            fill=False,
+            color="tab:blue",
+            lw=1.5,
+            label=r"second moment (semi-axes $\sqrt{\lambda_1}, \sqrt{\lambda_2}$)",
+        )
+    )
     for vec, half in ((axis.axis, l1), (axis.minor, l2)):
         ends = axis.center + np.outer([-1.2, 1.2], vec * half)
         ax.plot(ends[:, 0], ends[:, 1], "--", color="tab:blue", lw=0.8)
     c = np.atleast_1d(np.asarray(c, dtype=float))
     pts = axis.centers(c)
-    marks = {0.0: ("*", "center of mass"), -0.5: ("^", r"$-\sqrt{\lambda_1}/2$"),
-             0.5: ("p", r"$+\sqrt{\lambda_1}/2$")}  # fmt: skip
+    marks = {
+        0.0: ("*", "center of mass"),
+        -0.5: ("^", r"$-\sqrt{\lambda_1}/2$"),
+        0.5: ("p", r"$+\sqrt{\lambda_1}/2$"),
+    }
     other = [i for i, v in enumerate(c) if not any(np.isclose(v, m) for m in marks)]
     if other:
-        ax.plot(pts[other, 0], pts[other, 1], ".", color="tab:red", ms=5,
-                label=f"approach centers ({len(c)})")  # fmt: skip
+        ax.plot(
+            pts[other, 0],
+            pts[other, 1],
+            ".",
+            color="tab:red",
+            ms=5,
+            label=f"approach centers ({len(c)})",
+        )
     for value, (marker, label) in marks.items():
         hit = np.flatnonzero(np.isclose(c, value))
         if hit.size:
@@ -136,8 +153,13 @@ def plot_class(
 
 def _legend_below(ax: Axes, *, offset: float = -0.12, ncol: int = 3) -> None:
     """A frameless legend under the axes, so it never hides the data."""
-    ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, offset), ncol=ncol,
-              frameon=False)  # fmt: skip
+    ax.legend(
+        fontsize="x-small",
+        loc="upper center",
+        bbox_to_anchor=(0.5, offset),
+        ncol=ncol,
+        frameon=False,
+    )
 
 
 def plot_fit(
@@ -217,25 +239,39 @@ def _free_corner(ax: Axes, points: np.ndarray) -> tuple[float, float, float, flo
     u = (points - [x0, y0]) / [x1 - x0, y1 - y0]
     size = 0.36
     corners = [(a, b) for a in (0.01, 0.99 - size) for b in (0.01, 0.99 - size)]
-    covered = [np.sum((u[:, 0] > a) & (u[:, 0] < a + size) & (u[:, 1] > b) & (u[:, 1] < b + size))
-               for a, b in corners]  # fmt: skip
+    covered = [
+        np.sum((u[:, 0] > a) & (u[:, 0] < a + size) & (u[:, 1] > b) & (u[:, 1] < b + size))
+        for a, b in corners
+    ]
     a, b = corners[int(np.argmin(covered))]
     return (a, b, size, size)
 
 
 def _fit_image(ax: Axes, image: np.ndarray, pixel_size: float) -> None:
     h, w = image.shape
-    extent = (-0.5 * pixel_size, (w - 0.5) * pixel_size, -0.5 * pixel_size,
-              (h - 0.5) * pixel_size)  # fmt: skip
-    ax.imshow(image, cmap="gray_r", vmin=0, vmax=max(1.0, image.max()) * 4.0,
-              extent=extent, origin="upper", interpolation="nearest")  # fmt: skip
+    extent = (-0.5 * pixel_size, (w - 0.5) * pixel_size, -0.5 * pixel_size, (h - 0.5) * pixel_size)
+    ax.imshow(
+        image,
+        cmap="gray_r",
+        vmin=0,
+        vmax=max(1.0, image.max()) * 4.0,
+        extent=extent,
+        origin="upper",
+        interpolation="nearest",
+    )
 
 
-def _fit_lines(ax: Axes, points: np.ndarray, curve: np.ndarray, *, ms: float = 1.0,
-               lw: float = 1.6, label: str | None = None) -> None:  # fmt: skip
+def _fit_lines(
+    ax: Axes,
+    points: np.ndarray,
+    curve: np.ndarray,
+    *,
+    ms: float = 1.0,
+    lw: float = 1.6,
+    label: str | None = None,
+) -> None:
     ax.plot(curve[:, 0], curve[:, 1], "-", color="tab:orange", lw=lw, label=label, zorder=2)
-    ax.plot(points[:, 0], points[:, 1], ".", color="k", ms=ms, label="boundary chain",
-            zorder=3)  # fmt: skip
+    ax.plot(points[:, 0], points[:, 1], ".", color="k", ms=ms, label="boundary chain", zorder=3)
 
 
 def plot_contacts(
@@ -328,10 +364,26 @@ def plot_integrated(
         ax.plot(curve["center"], curve, marker=next(markers, "o"), ms=4, label=label)
     ax.set_xlabel(r"approach center $c$ on the principal axis ($\sqrt{\lambda_1}$)")
     ax.set_ylabel("mean P(force closure) over directions")
-    ax.text(0.0, -0.2, "← wide end (key head, bottle base)", transform=ax.transAxes,
-            ha="left", va="top", fontsize="x-small", color="0.35")  # fmt: skip
-    ax.text(1.0, -0.2, "thin end (key teeth, bottle neck) →", transform=ax.transAxes,
-            ha="right", va="top", fontsize="x-small", color="0.35")  # fmt: skip
+    ax.text(
+        0.0,
+        -0.2,
+        "← wide end (key head, bottle base)",
+        transform=ax.transAxes,
+        ha="left",
+        va="top",
+        fontsize="x-small",
+        color="0.35",
+    )
+    ax.text(
+        1.0,
+        -0.2,
+        "thin end (key teeth, bottle neck) →",
+        transform=ax.transAxes,
+        ha="right",
+        va="top",
+        fontsize="x-small",
+        color="0.35",
+    )
     ax.legend(fontsize="small")
     ax.grid(alpha=0.3)
     return ax
@@ -376,8 +428,15 @@ def plot_partners(
     pts = second.point[second.hit]
     ax.plot(pts[:, 0], pts[:, 1], "o", color="tab:green", ms=3, label="approach contacts")
     good = second.point[closes]
-    ax.plot(good[:, 0], good[:, 1], "^", color="tab:orange", mec="k", ms=7,
-            label=f"force-closure partners ({int(closes.sum())})")  # fmt: skip
+    ax.plot(
+        good[:, 0],
+        good[:, 1],
+        "^",
+        color="tab:orange",
+        mec="k",
+        ms=7,
+        label=f"force-closure partners ({int(closes.sum())})",
+    )
     ax.plot(*first.point, "s", color="tab:red", mec="k", ms=9, label="first finger")
     ax.plot(*center, "*", color="k", ms=8, label="approach center")
     _legend_below(ax, offset=-0.08, ncol=4)

@@ -241,9 +241,13 @@ def reproduce(
             for name, seed in zip(classes, seeds, strict=True):
                 shape_rng, ind_rng, par_rng, mc_rng = seed.spawn(4)
                 shapes, bad = _load(
-                    None if data is None else Path(data), name, Path(tmp), shape_rng,
-                    strict_border=strict_border, on_error=on_error,
-                )  # fmt: skip
+                    None if data is None else Path(data),
+                    name,
+                    Path(tmp),
+                    shape_rng,
+                    strict_border=strict_border,
+                    on_error=on_error,
+                )
                 skipped += bad
                 if before_compute is not None and not per_class:
                     before_compute()
@@ -253,11 +257,18 @@ def reproduce(
                 maps = {}
                 for gripper, stream in (("independent", ind_rng), ("parallel", par_rng)):
                     maps[gripper] = probability_maps(
-                        shapes, offsets, mu=mu, variance=variance, gripper=gripper,
-                        estimator="grid", resolution=resolution, rng=stream, axis=axis,
+                        shapes,
+                        offsets,
+                        mu=mu,
+                        variance=variance,
+                        gripper=gripper,
+                        estimator="grid",
+                        resolution=resolution,
+                        rng=stream,
+                        axis=axis,
                         attrs={**attrs, "seed": _seed(rng)},
                         progress=lambda i, n, g=gripper, k=name: steps.step(f"{k}: {g} maps"),
-                    )  # fmt: skip
+                    )
                     if netcdf:
                         path = save_maps(maps[gripper], out / f"maps-{name}-{gripper}.nc")
                         files.append(path.name)
@@ -267,12 +278,22 @@ def reproduce(
                     maps["independent"], maps["parallel"], scores, weights
                 )
                 per_class[name]["checks"] = accuracy_checks(
-                    shapes, axis, maps["independent"], mu=mu, variance=variance,
-                    resolution=resolution, rng=mc_rng,
-                )  # fmt: skip
+                    shapes,
+                    axis,
+                    maps["independent"],
+                    mu=mu,
+                    variance=variance,
+                    resolution=resolution,
+                    rng=mc_rng,
+                )
                 steps.step(f"{name}: checks")
-                loaded[name] = (shapes, axis, maps["independent"], maps["parallel"],
-                                typical_shape(shapes))  # fmt: skip
+                loaded[name] = (
+                    shapes,
+                    axis,
+                    maps["independent"],
+                    maps["parallel"],
+                    typical_shape(shapes),
+                )
                 per_class[name]["typical_shape"] = Path(shapes[loaded[name][4]].source).name
             files += _write_figures(loaded, out, mu=mu, dpi=dpi)  # Fig. 4 reads the images
             steps.step("figures")
@@ -282,9 +303,14 @@ def reproduce(
     results = {
         "config": {
             "data": "synthetic" if data is None else str(data),
-            "classes": list(classes), "mu": mu, "variance": variance,
-            "resolution": resolution, "estimator": "grid", "seed": _seed(rng),
-            "center_units": "sqrt(lambda1)", "delta": DELTA,
+            "classes": list(classes),
+            "mu": mu,
+            "variance": variance,
+            "resolution": resolution,
+            "estimator": "grid",
+            "seed": _seed(rng),
+            "center_units": "sqrt(lambda1)",
+            "delta": DELTA,
             "planargrasp_version": __version__,
             "skipped": [list(item) for item in skipped],
         },
@@ -292,7 +318,7 @@ def reproduce(
         "claims": claims,
         "files": sorted(files + ["report.md", "results.json"]),
         "seconds": round(time.perf_counter() - start, 2),
-    }  # fmt: skip
+    }
     results = finite_or_none(results)
     (out / "results.json").write_text(json.dumps(results, indent=2, allow_nan=False))
     (out / "report.md").write_text(markdown_report(results))

@@ -338,11 +338,19 @@ def load_class(
         for path in paths:
             try:
                 shapes += load_class(
-                    None, name, blur_order=blur_order, n_ctrl=n_ctrl, smoothing=smoothing,
-                    scale=scale, allow_reflection=allow_reflection, pixel_size=pixel_size,
-                    threshold=threshold, polarity=polarity, strict_border=strict_border,
+                    None,
+                    name,
+                    blur_order=blur_order,
+                    n_ctrl=n_ctrl,
+                    smoothing=smoothing,
+                    scale=scale,
+                    allow_reflection=allow_reflection,
+                    pixel_size=pixel_size,
+                    threshold=threshold,
+                    polarity=polarity,
+                    strict_border=strict_border,
                     files=[path],
-                )  # fmt: skip
+                )
             except (InputError, OSError) as exc:
                 skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
         return shapes, skipped

@@ -112,12 +112,20 @@ def _decode(kind: str, a: dict[str, np.ndarray], meta: dict[str, Any]) -> Stored
         out = []
         for i, spline in enumerate(splines):
             shape = tuple(int(v) for v in a["image_shape"][i])
-            fit = FitReport(*(float(v) for v in a["fit_error"][i]),
-                            *(int(v) for v in a["fit_counts"][i]))  # fmt: skip
-            out.append(AlignedShape(
-                spline, a["matrix"][i], a["offset"][i], fit, sources[i],
-                None if shape[0] < 0 else shape, float(a["pixel_size"][i]),
-            ))  # fmt: skip
+            fit = FitReport(
+                *(float(v) for v in a["fit_error"][i]), *(int(v) for v in a["fit_counts"][i])
+            )
+            out.append(
+                AlignedShape(
+                    spline,
+                    a["matrix"][i],
+                    a["offset"][i],
+                    fit,
+                    sources[i],
+                    None if shape[0] < 0 else shape,
+                    float(a["pixel_size"][i]),
+                )
+            )
         return out
     if kind == "set":
         return ShapeSet(_unsplines(a), a["weights"])

@@ -1,0 +1,180 @@
+"""The gripper: how the two fingers are driven, and how far their directions stray.
+
+A plan is a pair of finger directions ``theta1, theta2`` (radians, CCW from +x) whose lines meet
+at an approach center. A `Gripper` says how the executed directions follow from it (paper Eqs.
+14-16):
+
+* ``"independent"`` (Eq. 15): each finger has its own actuator,
+  ``theta_i_e = theta_i + eps_i`` with independent ``eps_i ~ N(0, variance)``;
+* ``"parallel"`` (Eq. 16): one actuator drives both jaws in opposite directions,
+  ``theta1_e = theta1 + eps`` and ``theta2_e = theta1_e + pi``; the plan's ``theta2`` is ignored.
+
+It is the one value every estimator, map, the planner, the batch settings and the command line
+take for the fingers (``gripper=``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from numbers import Integral, Real
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planargrasp.errors import InputError
+
+__all__ = ["DEFAULT_VARIANCE", "GRIPPER_KINDS", "Gripper"]
+
+GRIPPER_KINDS: tuple[str, ...] = ("independent", "parallel")
+DEFAULT_VARIANCE = 0.05  # rad**2, the paper's
+
+
+def nonnegative(name: str, value: object) -> float:
+    """``value`` as a float, or an `InputError` naming ``name`` unless finite and >= 0."""
+    if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
+        raise InputError(f"expected a finite real number >= 0, got {value!r}", source=name)
+    if value < 0:
+        raise InputError(f"expected a finite real number >= 0, got {value!r}", source=name)
+    return float(value)
+
+
+def positive_count(value: object, name: str) -> int:
+    """``value`` as an int, or an `InputError` naming ``name`` unless an integer >= 1."""
+    if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
+        raise InputError(f"expected an integer >= 1, got {value!r}", source=name)
+    return int(value)
+
+
+@dataclass(frozen=True)
+class Gripper:
+    """A two-finger gripper: its kind and the Gaussian noise on its finger directions.
+
+    Build it with `Gripper.independent`, `Gripper.parallel` or `Gripper.from_name`; the fields
+    are checked once, at construction.
+
+    Parameters
+    ----------
+    kind : {"independent", "parallel"}
+        One actuator per finger (Eq. 15), or a parallel jaw (Eq. 16: ``theta2 = theta1 + pi``).
+    variance : float
+        Variance of each finger-direction error in rad**2, finite and >= 0 (the paper: 0.05).
+
+    Examples
+    --------
+    >>> jaw = Gripper.parallel(variance=0.05)
+    >>> jaw
+    Gripper.parallel(variance=0.05)
+    >>> t1, t2 = jaw.sample(0.0, 0.0, n_samples=4, rng=0)
+    >>> t1.shape, bool(np.all(t2 == t1 + np.pi))
+    ((4,), True)
+    >>> Gripper.from_name("parallel") == jaw
+    True
+    """
+
+    kind: Literal["independent", "parallel"] = "independent"
+    variance: float = DEFAULT_VARIANCE
+
+    def __post_init__(self) -> None:
+        if self.kind not in GRIPPER_KINDS:
+            raise InputError(
+                f"expected one of {', '.join(map(repr, GRIPPER_KINDS))}, got {self.kind!r}",
+                source="gripper",
+            )
+        object.__setattr__(self, "variance", nonnegative("variance", self.variance))
+
+    @classmethod
+    def independent(cls, *, variance: float = DEFAULT_VARIANCE) -> Gripper:
+        """Two fingers, each on its own actuator (Eq. 15)."""
+        return cls("independent", variance)
+
+    @classmethod
+    def parallel(cls, *, variance: float = DEFAULT_VARIANCE) -> Gripper:
+        """A parallel jaw: the second finger opposite the first (Eq. 16)."""
+        return cls("parallel", variance)
+
+    @classmethod
+    def from_name(cls, name: str, *, variance: float = DEFAULT_VARIANCE) -> Gripper:
+        """``"independent"`` or ``"parallel"``, as the command line and saved settings say it."""
+        return cls(name, variance)  # type: ignore[arg-type]
+
+    def __repr__(self) -> str:
+        return f"Gripper.{self.kind}(variance={self.variance:g})"
+
+    @property
+    def is_parallel(self) -> bool:
+        """Whether the second finger follows the first (``theta2 = theta1 + pi``)."""
+        return self.kind == "parallel"
+
+    @property
+    def sigma(self) -> float:
+        """Standard deviation of each angle error, ``sqrt(variance)`` (rad)."""
+        return math.sqrt(self.variance)
+
+    def attrs(self) -> dict[str, Any]:
+        """NetCDF- and JSON-safe settings: ``gripper`` and ``variance``."""
+        return {"gripper": self.kind, "variance": self.variance}
+
+    def sample(
+        self,
+        theta1: ArrayLike,
+        theta2: ArrayLike,
+        *,
+        n_samples: int,
+        rng: np.random.Generator | int | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Draw executed finger directions for each planned pair.
+
+        Parameters
+        ----------
+        theta1, theta2
+            Planned directions (radians, CCW from +x), broadcastable arrays. The parallel jaw
+            ignores the values of ``theta2``; its shape still joins the broadcast.
+        n_samples
+            Executed approaches per plan, an integer >= 1.
+        rng
+            Seed or `numpy.random.Generator`, passed to `numpy.random.default_rng`.
+
+        Returns
+        -------
+        theta1_e, theta2_e : ndarray, shape ``(*plan_shape, n_samples)``
+            Executed directions, not wrapped (``theta + error``).
+
+        Raises
+        ------
+        InputError
+            If the shapes do not broadcast or ``n_samples`` is not an integer >= 1.
+        """
+        n_samples = positive_count(n_samples, "n_samples")
+        theta1 = np.asarray(theta1, dtype=np.float64)
+        theta2 = np.asarray(theta2, dtype=np.float64)
+        try:
+            plan_shape = np.broadcast_shapes(theta1.shape, theta2.shape)
+        except ValueError:
+            raise InputError(
+                f"expected broadcastable plan shapes, got theta1 {theta1.shape} and theta2 "
+                f"{theta2.shape}",
+                source="theta1, theta2",
+            ) from None
+        rng = np.random.default_rng(rng)
+        shape = (*plan_shape, n_samples)
+        theta1_e = np.broadcast_to(theta1[..., None], shape) + rng.normal(0.0, self.sigma, shape)
+        if self.is_parallel:
+            theta2_e = theta1_e + np.pi
+        else:
+            theta2_e = np.broadcast_to(theta2[..., None], shape) + rng.normal(0, self.sigma, shape)
+        return theta1_e, theta2_e
+
+
+def as_gripper(value: object) -> Gripper:
+    """``value`` if it is a `Gripper` (None: the default one), else an `InputError`."""
+    if value is None:
+        return Gripper()
+    if not isinstance(value, Gripper):
+        raise InputError(
+            f"expected a Gripper (Gripper.independent() or Gripper.parallel()), got "
+            f"{type(value).__name__}",
+            source="gripper",
+        )
+    return value
