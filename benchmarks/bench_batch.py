@@ -27,6 +27,7 @@ from _common import default_data_dir
 from planargrasp.batch.engine import run_batch
 from planargrasp.batch.settings import batch_settings, discover_classes
 from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.planning.centers import WIDE_OFFSETS
 from planargrasp.planning.maps import probability_maps
 from planargrasp.shape.classes import load_class
@@ -52,7 +53,7 @@ def serial(
             probability_maps(
                 shapes,
                 WIDE_OFFSETS,
-                gripper=gripper,
+                gripper=Gripper.from_name(gripper),
                 resolution=resolution,
                 error_estimate=error_estimate,
             )

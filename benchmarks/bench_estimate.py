@@ -27,11 +27,11 @@ from _common import default_data_dir, median_time
 from planargrasp.errors import ShapeWarning
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.grasp.closure import force_closure
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.classes import load_class
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
-NOISE = ExecutionNoise(variance=0.05)
+NOISE = Gripper.independent(variance=0.05)
 
 
 def polyline_contacts(poly: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -82,7 +82,7 @@ def main() -> None:
         n_ctrl = int(np.median([s.n_ctrl for s in shapes.shapes]))
 
         def run(a=t1, b=t2, shapes=shapes):
-            return estimate_mc(shapes, [0.0, 0.0], a, b, mu=1.0, noise=NOISE, rng=0)
+            return estimate_mc(shapes, [0.0, 0.0], a, b, gripper=NOISE, rng=0)
 
         run()  # warm up numba
         t_grid = median_time(run, args.repeat)

@@ -31,29 +31,29 @@ from planargrasp.errors import ShapeWarning
 from planargrasp.estimators._cell_area import _closes
 from planargrasp.estimators._grid_kernels import accumulate_independent
 from planargrasp.estimators._grid_nodes import grid_contacts, stacked
-from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.grid import grid_map
 from planargrasp.estimators.mc import estimate_mc
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.classes import load_class
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
-INDEPENDENT = ExecutionNoise(variance=0.05)
-PARALLEL = ExecutionNoise(variance=0.05, gripper="parallel")
+INDEPENDENT = Gripper.independent(variance=0.05)
+PARALLEL = Gripper.parallel(variance=0.05)
 CENTER = np.zeros(2)  # the aligned centroid
 
 MEMORY_SCRIPT = """
 import resource, sys, tracemalloc, warnings
 import numpy as np
 from planargrasp.shape.classes import load_class
-from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.grid import grid_map
 from planargrasp.uncertainty.shapes import ShapeSet
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     shapes = ShapeSet.from_aligned(load_class(sys.argv[1], "bottle"))
-probability_map(shapes, [0.0, 0.0], resolution=16)  # load the compiled kernels
+grid_map(shapes, [0.0, 0.0], resolution=16)  # load the compiled kernels
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 tracemalloc.start()
-probability_map(shapes, [0.0, 0.0], resolution=1024)
+grid_map(shapes, [0.0, 0.0], resolution=1024)
 peak = tracemalloc.get_traced_memory()[1]
 after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(peak / 2**20, (after - before) / 2**10, after / 2**10)
@@ -80,12 +80,12 @@ def _maps(shapes: ShapeSet, repeat: int, resolution: int = 360) -> dict[str, flo
     out = {}
     for check in (True, False):
         for label, noise in (("independent", INDEPENDENT), ("parallel", PARALLEL)):
-            run = lambda noise=noise, check=check: probability_map(  # noqa: E731
-                shapes, CENTER, noise=noise, resolution=resolution, error_estimate=check
+            run = lambda noise=noise, check=check: grid_map(  # noqa: E731
+                shapes, CENTER, gripper=noise, resolution=resolution, error_estimate=check
             )
             out[label, check] = median_time(run, repeat)
         both = lambda check=check: [  # noqa: E731
-            probability_map(shapes, CENTER, noise=n, resolution=resolution, error_estimate=check)
+            grid_map(shapes, CENTER, gripper=n, resolution=resolution, error_estimate=check)
             for n in (INDEPENDENT, PARALLEL)
         ]
         out["both", check] = median_time(both, repeat)
@@ -95,8 +95,8 @@ def _maps(shapes: ShapeSet, repeat: int, resolution: int = 360) -> dict[str, flo
 def _class_rows(name: str, shapes: ShapeSet, repeat: int, k: int = 360) -> list[tuple]:
     rows = []
     for noise in (INDEPENDENT, PARALLEL):  # compile and warm up
-        probability_map(shapes, CENTER, noise=noise, resolution=k)
-    gm = probability_map(shapes, CENTER, noise=INDEPENDENT, resolution=k)
+        grid_map(shapes, CENTER, gripper=noise, resolution=k)
+    gm = grid_map(shapes, CENTER, gripper=INDEPENDENT, resolution=k)
     default = _maps(shapes, repeat, k)
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
@@ -122,7 +122,7 @@ def _class_rows(name: str, shapes: ShapeSet, repeat: int, k: int = 360) -> list[
     t1, t2 = np.meshgrid(theta, theta, indexing="ij")
 
     def mc():
-        return estimate_mc(shapes, CENTER, t1, t2, noise=INDEPENDENT, n_samples=500, rng=0)
+        return estimate_mc(shapes, CENTER, t1, t2, gripper=INDEPENDENT, n_samples=500, rng=0)
 
     mc()
     t_mc = median_time(mc, max(3, repeat // 2))

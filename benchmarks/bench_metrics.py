@@ -19,18 +19,18 @@ import numpy as np
 
 from _common import default_data_dir, median_time
 from planargrasp.errors import ShapeWarning
-from planargrasp.estimators.grid import probability_map
-from planargrasp.estimators.metrics import Quality
+from planargrasp.estimators.grid import grid_map
+from planargrasp.grasp.metric import Metric
 from planargrasp.shape.classes import load_class
 from planargrasp.uncertainty.shapes import ShapeSet
 
 CASES = (
-    ("fixed mu = 0.5 (baseline)", {}),
-    ("friction normal:0.5,0.1", {"friction": "normal:0.5,0.1"}),
-    ("friction uniform:0.3,0.9", {"friction": "uniform:0.3,0.9"}),
-    ("expected epsilon, L1", {"quality": Quality()}),
-    ("expected epsilon, L-inf", {"quality": Quality(norm="linf")}),
-    ("P(epsilon >= 0.1), L1", {"quality": Quality(epsilon0=0.1)}),
+    ("fixed mu = 0.5 (baseline)", Metric.closure(0.5)),
+    ("friction normal:0.5,0.1", Metric.closure(friction="normal:0.5,0.1")),
+    ("friction uniform:0.3,0.9", Metric.closure(friction="uniform:0.3,0.9")),
+    ("expected epsilon, L1", Metric.epsilon(0.5)),
+    ("expected epsilon, L-inf", Metric.epsilon(0.5, norm="linf")),
+    ("P(epsilon >= 0.1), L1", Metric.epsilon(0.5, threshold=0.1)),
 )
 
 
@@ -48,7 +48,7 @@ def main() -> None:
             shapes = ShapeSet.from_aligned(load_class(args.data, name))
 
         def make(kw, shapes=shapes):
-            return lambda: probability_map(shapes, np.zeros(2), mu=0.5, resolution=k, **kw)
+            return lambda: grid_map(shapes, np.zeros(2), metric=kw, resolution=k)
 
         runs = {label: make(kw) for label, kw in CASES}
         for run in runs.values():  # compile and warm up

@@ -33,13 +33,14 @@ import warnings
 import numpy as np
 
 from _common import default_data_dir
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.centers import typical_shape
 from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.pac import arm_sampler, fixed_budget, search_arms
-from planargrasp.planning.planner import plan_grasps
+from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
 from planargrasp.uncertainty.affine_space import AffineShapeSpace
-from planargrasp.uncertainty.noise import ExecutionNoise
 
 COV = np.diag([0, 0, 0.01, 0.01, 0.004, 0.004, 0, 0])
 K, EPS, DELTA, N_CENTERS = 36, 0.1, 0.1, 48
@@ -63,8 +64,8 @@ def one_class(folder, name: str, args) -> dict:
     base = shapes[typical_shape(shapes)]
     model = AffineShapeSpace(base.spline, cov=COV)
     centers = class_lattice([base.spline], np.ones(1), n_centers=N_CENTERS).centers
-    noise = ExecutionNoise(variance=0.05, gripper=args.gripper)
-    kw = dict(resolution=K, mu=args.mu, noise=noise, threads=args.threads)
+    noise = Gripper.from_name(args.gripper, variance=0.05)
+    kw = dict(resolution=K, mu=args.mu, gripper=noise, threads=args.threads)
     t0 = time.perf_counter()
     ref_sample, theta = arm_sampler(model, centers, rng=np.random.default_rng(10**6), **kw)
     ref, se = _reference(ref_sample, len(centers), args.reference)
@@ -84,17 +85,13 @@ def one_class(folder, name: str, args) -> dict:
         t0 = time.perf_counter()
         res = plan_grasps(
             model,
-            gripper=args.gripper,
-            mu=args.mu,
-            variance=0.05,
+            gripper=noise,
+            metric=Metric.closure(args.mu),
             centers=centers,
             resolution=K,
             top=1,
-            epsilon=EPS,
-            delta=DELTA,
             rng=seed,
-            mc_samples=20,
-            threads=args.threads,
+            search=PlanSearch(epsilon=EPS, delta=DELTA, mc_samples=20, threads=args.threads),
         )
         t_lucb = time.perf_counter() - t0
         p = res.plans[0]

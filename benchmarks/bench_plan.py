@@ -5,7 +5,7 @@ Run:  .venv/bin/python benchmarks/bench_plan.py [--data DIR] [--threads 2] [--ba
 
 * Exhaustive maps over the default lattice (>= 200 centers x 360 x 360 independent directions;
   360 jaw angles): `planargrasp.estimators.multicenter.center_maps` on ``--threads`` threads,
-  against the baseline measured in the same run: `planargrasp.estimators.grid.probability_map`
+  against the baseline measured in the same run: `planargrasp.estimators.grid.grid_map`
   called once per center (as before the planner; with its default K/2 discretization check) on
   ``--baseline`` of the centers, per center.
 * The whole `plan_grasps` (lattice, maps, suppression, refinement, Monte Carlo check, frames).
@@ -21,18 +21,21 @@ import warnings
 import numpy as np
 
 from _common import default_data_dir
-from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.grid import grid_map
 from planargrasp.estimators.multicenter import center_maps
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.planning.lattice import class_lattice
-from planargrasp.planning.planner import plan_grasps
+from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
-from planargrasp.uncertainty.noise import ExecutionNoise
 
 
 def _load(folder, name):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return load_class(folder, name)
+
+
+RESOLUTION = 360  # the planner as timed in earlier rounds (its default is now 180)
 
 
 def _timed(fn):
@@ -48,13 +51,13 @@ def exhaustive(bottles, threads: int, n_baseline: int, repeat: int) -> None:
     c = lattice.centers
     print(f"lattice: {len(c)} centers, spacing {lattice.spacing:.3f} (class units)")
     for gripper in ("independent", "parallel"):
-        noise = ExecutionNoise(variance=0.05, gripper=gripper)
-        center_maps(splines, w, c[:2], resolution=360, mu=1.0, noise=noise, threads=threads)
-        probability_map(splines, c[0], noise=noise)  # warm both
+        noise = Gripper.from_name(gripper, variance=0.05)
+        center_maps(splines, w, c[:2], resolution=360, mu=1.0, gripper=noise, threads=threads)
+        grid_map(splines, c[0], gripper=noise, resolution=360)  # warm both
         runs = [
             _timed(
                 lambda noise=noise: center_maps(
-                    splines, w, c, resolution=360, mu=1.0, noise=noise, threads=threads
+                    splines, w, c, resolution=360, mu=1.0, gripper=noise, threads=threads
                 )
             )
             for _ in range(repeat)
@@ -63,7 +66,9 @@ def exhaustive(bottles, threads: int, n_baseline: int, repeat: int) -> None:
         t_new, cm = float(np.median(times)), runs[0][1]
         sub = c[:: max(1, len(c) // n_baseline)][:n_baseline]
         t_base, _ = _timed(
-            lambda noise=noise, sub=sub: [probability_map(splines, x0, noise=noise) for x0 in sub]
+            lambda noise=noise, sub=sub: [
+                grid_map(splines, x0, gripper=noise, resolution=360) for x0 in sub
+            ]
         )
         per_base, per_new = t_base / len(sub), t_new / len(c)
         print(
@@ -82,7 +87,13 @@ def whole_planner(bottles, keys, threads: int) -> None:
         ("keys", keys, "parallel"),
     ):
         t, res = _timed(
-            lambda s=shapes, g=gripper: plan_grasps(s, gripper=g, rng=0, threads=threads)
+            lambda s=shapes, g=gripper: plan_grasps(
+                s,
+                gripper=Gripper.from_name(g),
+                resolution=RESOLUTION,
+                rng=0,
+                search=PlanSearch(threads=threads),
+            )
         )
         p = res.plans[0]
         print(

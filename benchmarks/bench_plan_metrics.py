@@ -25,17 +25,18 @@ from planargrasp.estimators._multi_metrics import prepare
 from planargrasp.estimators.metrics import Quality
 from planargrasp.estimators.multicenter import center_maps, default_threads
 from planargrasp.grasp.friction import parse_friction
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.lattice import class_lattice
-from planargrasp.planning.planner import plan_grasps
+from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
-from planargrasp.uncertainty.noise import ExecutionNoise
 
 LAW = parse_friction("normal:0.5,0.1")
 METRICS = {
-    "fixed mu = 0.5": {},
-    "law normal:0.5,0.1": {"friction": LAW},
-    "expected epsilon": {"metric": "epsilon"},
-    "P(epsilon >= 0.1)": {"metric": "epsilon", "epsilon0": 0.1},
+    "fixed mu = 0.5": Metric.closure(0.5),
+    "law normal:0.5,0.1": Metric.closure(friction=LAW),
+    "expected epsilon": Metric.epsilon(0.5),
+    "P(epsilon >= 0.1)": Metric.epsilon(0.5, threshold=0.1),
 }
 GRID = {
     "fixed mu = 0.5": (None, None),
@@ -53,18 +54,25 @@ def _timed(fn):
 
 def maps(splines, w, centers, k: int, threads: int) -> None:
     for gripper in ("independent", "parallel"):
-        noise = ExecutionNoise(variance=0.05, gripper=gripper)
+        noise = Gripper.from_name(gripper, variance=0.05)
         base = None
         for name, (law, quality) in GRID.items():
             metric = prepare(law, quality, 0.5)
 
             def run(c=centers, metric=metric, noise=noise):
                 return center_maps(
-                    splines, w, c, resolution=k, mu=0.5, noise=noise, threads=threads, metric=metric
+                    splines,
+                    w,
+                    c,
+                    resolution=k,
+                    mu=0.5,
+                    gripper=noise,
+                    threads=threads,
+                    metric=metric,
                 )
 
             center_maps(
-                splines, w, centers[:1], resolution=16, mu=0.5, noise=noise, metric=metric
+                splines, w, centers[:1], resolution=16, mu=0.5, gripper=noise, metric=metric
             )  # compile / load the kernels
             t, cm = _timed(run)
             base = t if base is None else base
@@ -80,27 +88,23 @@ def planner(bottles, k: int, threads: int) -> None:
         for options in METRICS.values():  # warm: compile or load every kernel the planner uses
             plan_grasps(
                 bottles[:2],
-                gripper=gripper,
-                mu=0.5,
+                gripper=Gripper.from_name(gripper),
+                metric=options,
                 resolution=16,
-                n_centers=4,
                 top=1,
-                mc_samples=2,
                 rng=0,
-                **options,
+                search=PlanSearch(n_centers=4, mc_samples=2),
             )
         base = None
         for name, options in METRICS.items():
             t, res = _timed(
                 lambda g=gripper, o=options: plan_grasps(
                     bottles,
-                    gripper=g,
-                    mu=0.5,
+                    gripper=Gripper.from_name(g),
+                    metric=o,
                     resolution=k,
-                    n_centers=100,
                     rng=0,
-                    threads=threads,
-                    **o,
+                    search=PlanSearch(n_centers=100, threads=threads),
                 )
             )
             base = t if base is None else base

@@ -21,13 +21,14 @@ import numpy as np
 
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.centers import typical_shape
 from planargrasp.planning.maps import best_plans, probability_maps
 from planargrasp.report.mapplot import plot_parallel
 from planargrasp.report.plot import plot_contacts
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
@@ -41,8 +42,9 @@ with tempfile.TemporaryDirectory() as tmp:
 # %%
 # Jaw directions every 2 degrees at the head side, the center of mass and the teeth side.
 c = [-0.5, 0.0, 0.5]
-ds = probability_maps(keys, c, mu=1.0, variance=0.05, gripper="parallel", resolution=180)
-top = best_plans(ds, k=1).isel(rank=0)
+jaw = Gripper.parallel(variance=0.05)
+ds = probability_maps(keys, c, gripper=jaw, metric=Metric.closure(mu=1.0), resolution=180)
+top = best_plans(ds, top=1).isel(rank=0)
 for k, value in enumerate(c):
     print(
         f"c = {value:+.1f}: best jaw direction {float(top['theta1'][k]):.3f} rad,"
@@ -54,8 +56,7 @@ for k, value in enumerate(c):
 i = int(np.argmax(top["probability"].values))
 best_c, theta1 = c[i], float(top["theta1"][i])
 center = [float(top["center_x"][i]), float(top["center_y"][i])]
-noise = ExecutionNoise(variance=0.05, gripper="parallel")
-mc = estimate_mc(keys, center, theta1, theta1 + np.pi, mu=1.0, noise=noise, n_samples=50, rng=0)
+mc = estimate_mc(keys, center, theta1, theta1 + np.pi, gripper=jaw, n_samples=50, rng=0)
 print(
     f"best: c = {best_c:+.1f}, theta1 = {theta1:.3f} rad, grid P = "
     f"{float(top['probability'][i]):.3f}, Monte Carlo {float(mc.probability):.3f} "

@@ -20,11 +20,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from planargrasp.estimators.mc import estimate_mc
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.maps import probability_maps
 from planargrasp.report.mapplot import plot_map
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
 OUT = Path(os.environ.get("PLANARGRASP_EXAMPLES_OUT", "."))
@@ -38,7 +39,10 @@ with tempfile.TemporaryDirectory() as tmp:
 # %%
 # The map at the class's center of mass (c = 0), 120 directions 3 degrees apart (the plans
 # below lie on grid nodes).
-ds = probability_maps(bottles, [0.0], mu=1.0, variance=0.05, resolution=120)
+fingers = Gripper.independent(variance=0.05)
+ds = probability_maps(
+    bottles, [0.0], gripper=fingers, metric=Metric.closure(mu=1.0), resolution=120
+)
 center = [float(ds["center_x"][0]), float(ds["center_y"][0])]
 print(f"{len(bottles)} bottles, map {ds.sizes['theta1']} x {ds.sizes['theta2']} at c = 0")
 print(f"discretization error (K vs K/2): {float(ds['discretization_error'][0]):.3f}")
@@ -53,8 +57,7 @@ plans = {
     "skewed": (np.pi / 2, 3 * np.pi / 2 + np.pi / 4),
 }
 t1, t2 = np.array(list(plans.values())).T
-noise = ExecutionNoise(variance=0.05, gripper="independent")
-mc = estimate_mc(bottles, center, t1, t2, mu=1.0, noise=noise, n_samples=100, rng=0)
+mc = estimate_mc(bottles, center, t1, t2, gripper=fingers, n_samples=100, rng=0)
 grid = ds["probability"].isel(center=0).interp(theta1=t1, theta2=t2, method="nearest")
 grid = np.diag(grid.values)
 print(f"{'plan':>9} {'theta1':>7} {'theta2':>7}   grid   Monte Carlo (95% Wilson)")

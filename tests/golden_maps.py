@@ -22,12 +22,11 @@ GRIPPERS = ("independent", "parallel")
 CENTERS = (-0.5, 0.0, 0.5)
 K_MAP = 72
 K_PLAN = 90
-# metric name -> the keywords of today's API
 METRICS = {
-    "closure": {},
-    "epsilon": {"metric": "epsilon"},
-    "minfriction": {"metric": "min-friction"},
-    "law": {"friction": "lognormal:0.8,0.3"},
+    "closure": pg.Metric.closure(1.0),
+    "epsilon": pg.Metric.epsilon(1.0),
+    "minfriction": pg.Metric.min_friction(1.0),
+    "law": pg.Metric.closure(friction="lognormal:0.8,0.3"),
 }
 
 
@@ -39,9 +38,13 @@ def classes(data: Path) -> dict[str, list]:
     return out
 
 
-def _maps(shapes, gripper: str, metric: dict) -> dict[str, np.ndarray]:
+def _maps(shapes, gripper: str, metric: pg.Metric) -> dict[str, np.ndarray]:
     ds = pg.probability_maps(
-        shapes, list(CENTERS), mu=1.0, variance=0.05, gripper=gripper, resolution=K_MAP, **metric
+        shapes,
+        list(CENTERS),
+        gripper=pg.Gripper.from_name(gripper, variance=0.05),
+        metric=metric,
+        resolution=K_MAP,
     )
     out = {"probability": ds["probability"].values}
     if "probability_ladder" in ds:
@@ -49,20 +52,17 @@ def _maps(shapes, gripper: str, metric: dict) -> dict[str, np.ndarray]:
     return out
 
 
-def _plans(shapes, gripper: str, metric: dict) -> dict[str, np.ndarray]:
-    from planargrasp.planning.planner import plan_grasps
+def _plans(shapes, gripper: str, metric: pg.Metric) -> dict[str, np.ndarray]:
+    from planargrasp.planning.planner import PlanSearch, plan_grasps
 
     res = plan_grasps(
         shapes,
-        gripper=gripper,
-        mu=1.0,
-        variance=0.05,
+        gripper=pg.Gripper.from_name(gripper, variance=0.05),
+        metric=metric,
         resolution=K_PLAN,
         top=3,
-        n_centers=60,
-        mc_samples=50,
         rng=1,
-        **metric,
+        search=PlanSearch(n_centers=60, mc_samples=50),
     )
     return {
         "where": np.asarray(res.where_values.best, dtype=float),
@@ -77,7 +77,9 @@ def compute(data: Path) -> dict[str, np.ndarray]:
     """Every pinned array, keyed ``kind/class/gripper/metric/variable``."""
     out = {}
     for cname, shapes in classes(data).items():
-        metrics = METRICS if cname in ("syn_bottle", "bottle", "key") else {"closure": {}}
+        metrics = (
+            METRICS if cname in ("syn_bottle", "bottle", "key") else {"closure": METRICS["closure"]}
+        )
         for gripper in GRIPPERS:
             for mname, kw in metrics.items():
                 for var, a in _maps(shapes, gripper, kw).items():

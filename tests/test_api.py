@@ -100,7 +100,9 @@ def test_main_entry_points_are_published():
         "AffineShapeSpace",
         "MatchingErrorModel",
         "PCAShapeModel",
-        "ExecutionNoise",
+        "Gripper",
+        "PoseNoise",
+        "Metric",
         "estimate_mc",
         "estimate_grid",
         "probability_maps",
@@ -163,7 +165,7 @@ def test_one_default_grid_resolution():
     defaults = {
         f.__qualname__: inspect.signature(f).parameters["resolution"].default
         for f in (
-            grid.probability_map,
+            grid.grid_map,
             grid.grid_maps,
             grid.estimate_grid,
             partners.shape_scores,
@@ -184,9 +186,9 @@ def test_short_reprs():
     assert re.fullmatch(
         r"ClosedBSpline\(\d+ control points, period [\d.]+\)", repr(shapes.shapes[0])
     )
-    from planargrasp.estimators.grid import probability_map
+    from planargrasp.estimators.grid import grid_map
 
-    gm = probability_map(shapes, [0.0, 0.0], resolution=16, error_estimate=False)
+    gm = grid_map(shapes, [0.0, 0.0], resolution=16, error_estimate=False)
     assert repr(gm) == "GridMap(independent, K=16, mu=1, variance=0.05, 2 shapes)"
     est = pg.estimate_grid(shapes, [0.0, 0.0], 0.0, [np.pi, 1.0], resolution=16)
     assert re.fullmatch(r"Estimate\(grid, plans \(2,\), P in \[.+\], 0.95 interval\)", repr(est))

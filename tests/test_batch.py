@@ -20,6 +20,8 @@ from planargrasp.batch.store import BatchStore, atomic_write_dataset
 from planargrasp.batch.tasks import plans_dataset, task_list, task_seed
 from planargrasp.cli.main import main
 from planargrasp.errors import ShapeWarning
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 
 CLASSES = ("crown", "horseshoe")  # the smallest images of the MPEG-7 folder
 ARGS = ["--resolution", "64", "--center", "-0.5,0,0.5", "--seed", "3"]
@@ -88,7 +90,7 @@ def test_local_run_fails_only_the_bad_class(reference, batch_data) -> None:
     # The stored maps are the library's maps of the same class (float32).
     with pytest.warns(ShapeWarning):  # crown-5 has holes, filled as in the batch
         shapes = load_class(batch_data, "crown")
-    direct = probability_maps(shapes, [-0.5, 0.0, 0.5], resolution=64, gripper="parallel")
+    direct = probability_maps(shapes, [-0.5, 0.0, 0.5], resolution=64, gripper=Gripper.parallel())
     piece = store.load_piece("maps/crown--parallel.nc")
     np.testing.assert_allclose(piece["probability"], direct["probability"], atol=1e-6)
     assert piece["probability"].dims == ("center", "theta1")
@@ -283,7 +285,13 @@ def test_plan_pieces_are_the_planner_s_plans(batch_data, tmp_path) -> None:
     piece = store.load_piece("plans/crown--parallel.nc")
     with pytest.warns(ShapeWarning):
         shapes = load_class(batch_data, "crown")
-    direct = plan_grasps(shapes, gripper="parallel", mu=1.0, variance=0.05, resolution=64, top=2)
+    direct = plan_grasps(
+        shapes,
+        gripper=Gripper.parallel(variance=0.05),
+        metric=Metric.closure(mu=1.0),
+        resolution=64,
+        top=2,
+    )
     got = piece["probability"].values
     np.testing.assert_allclose(got, [p.probability for p in direct.plans], atol=1e-9)
     np.testing.assert_allclose(piece["theta1"].values, [p.theta1 for p in direct.plans])

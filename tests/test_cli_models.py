@@ -7,12 +7,12 @@ import pytest
 
 from planargrasp.cli.main import main
 from planargrasp.estimators.mc import estimate_mc
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.planning.maps import load_maps
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 from planargrasp.uncertainty.affine_space import AffineShapeSpace
 from planargrasp.uncertainty.matching import MatchingErrorModel
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.pca import PCAShapeModel
 
 K = 48  # map resolution
@@ -88,7 +88,7 @@ def test_map_with_a_shape_model_agrees_with_monte_carlo(capsys, tmp_path, images
         center,
         theta[i[pick]],
         theta[j[pick]],
-        noise=ExecutionNoise(),
+        gripper=Gripper.independent(),
         n_shapes=200,
         n_samples=40,
         rng=11,

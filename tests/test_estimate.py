@@ -8,11 +8,13 @@ from hypothesis import strategies as st
 import planargrasp.estimators.mc as estimate_module
 from planargrasp.errors import InputError
 from planargrasp.estimators.mc import estimate_mc
+from planargrasp.grasp.gripper import Gripper, wrapped_normal_cdf
+from planargrasp.grasp.metric import Metric
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.affine_space import IDENTITY_Q, AffineShapeSpace
-from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
+from planargrasp.uncertainty.pose import PoseNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
 SIGMA2 = 0.05
@@ -110,28 +112,50 @@ def assert_matches(est, p, *, min_covered=0.9):
 def test_centered_circle_independent_fingers(circle):
     delta = np.linspace(0.6, np.pi, 12)
     theta1 = 0.3 + delta
-    est = estimate_mc(circle, [0.0, 0.0], theta1, 0.3, mu=1.0, n_samples=4000, rng=1)
+    est = estimate_mc(
+        circle, [0.0, 0.0], theta1, 0.3, metric=Metric.closure(1.0), n_samples=4000, rng=1
+    )
     assert_matches(est, circle_independent_p(delta, 1.0, SIGMA2), min_covered=10 / 12)
 
 
 def test_centered_circle_other_friction(circle):
     delta = np.linspace(1.5, np.pi, 8)
-    noise = ExecutionNoise(variance=0.1)
-    est = estimate_mc(circle, [0.0, 0.0], -delta, 0.0, mu=0.3, noise=noise, n_samples=3000, rng=2)
+    gripper = Gripper.independent(variance=0.1)
+    est = estimate_mc(
+        circle,
+        [0.0, 0.0],
+        -delta,
+        0.0,
+        gripper=gripper,
+        metric=Metric.closure(0.3),
+        n_samples=3000,
+        rng=2,
+    )
     assert_matches(est, circle_independent_p(delta, 0.3, 0.1), min_covered=7 / 8)
 
 
 def test_parallel_jaw_on_a_centered_circle_always_closes(circle):
-    noise = ExecutionNoise(variance=0.5, gripper="parallel")
+    gripper = Gripper.parallel(variance=0.5)
     theta = np.linspace(0, 2 * np.pi, 7)
-    est = estimate_mc(circle, [0.0, 0.0], theta, theta[::-1], mu=0.2, noise=noise, rng=3)
+    est = estimate_mc(
+        circle, [0.0, 0.0], theta, theta[::-1], gripper=gripper, metric=Metric.closure(0.2), rng=3
+    )
     np.testing.assert_array_equal(est.probability, 1.0)
 
 
 def test_parallel_jaw_on_an_off_center_circle(circle):
     phi = np.linspace(0, np.pi, 10)
-    noise = ExecutionNoise(variance=SIGMA2, gripper="parallel")
-    est = estimate_mc(circle, [0.6, 0.0], phi, 0.0, mu=0.5, noise=noise, n_samples=4000, rng=4)
+    gripper = Gripper.parallel(variance=SIGMA2)
+    est = estimate_mc(
+        circle,
+        [0.6, 0.0],
+        phi,
+        0.0,
+        gripper=gripper,
+        metric=Metric.closure(0.5),
+        n_samples=4000,
+        rng=4,
+    )
     assert_matches(est, circle_parallel_p(phi, 0.6, 0.5, SIGMA2), min_covered=0.9)
 
 
@@ -160,7 +184,7 @@ def test_weighted_set_uses_the_effective_sample_size():
 
 
 # ---------------------------------------------------------------- rectangles, no noise
-EXACT = ExecutionNoise(variance=0.0)
+EXACT = Gripper(variance=0.0)
 
 
 @pytest.mark.parametrize("mu", [0.3, 0.5])
@@ -170,21 +194,33 @@ def test_rectangle_opposite_faces(rectangle, mu):
     theta1, theta2 = np.arctan(y1 / 2), np.pi - np.arctan(y2 / 2)
     closes = np.abs(y1 - y2) <= mu * 4
     keep = np.abs(np.abs(y1 - y2) - mu * 4) > 0.02
-    est = estimate_mc(rectangle, [0.0, 0.0], theta1, theta2, mu=mu, noise=EXACT, n_samples=1)
+    est = estimate_mc(
+        rectangle, [0.0, 0.0], theta1, theta2, metric=Metric.closure(mu), gripper=EXACT, n_samples=1
+    )
     np.testing.assert_array_equal(est.probability[keep], closes[keep])
     # Top/bottom faces (y = +-1): closes iff |x1 - x2| <= mu * 2.
     x1, x2 = y1 * 2, y2 * 2
     theta1, theta2 = np.arctan2(1.0, x1), np.arctan2(-1.0, x2)
     closes = np.abs(x1 - x2) <= mu * 2
     keep = np.abs(np.abs(x1 - x2) - mu * 2) > 0.02
-    est = estimate_mc(rectangle, [0.0, 0.0], theta1, theta2, mu=mu, noise=EXACT, n_samples=1)
+    est = estimate_mc(
+        rectangle, [0.0, 0.0], theta1, theta2, metric=Metric.closure(mu), gripper=EXACT, n_samples=1
+    )
     np.testing.assert_array_equal(est.probability[keep], closes[keep])
 
 
 def test_rectangle_adjacent_faces_never_close_below_mu_one(rectangle):
     y1, x2 = np.meshgrid(np.linspace(-0.8, 0.8, 9), np.linspace(-1.8, 1.8, 9))
     theta1, theta2 = np.arctan(y1 / 2), np.arctan2(1.0, x2)  # right face, top face
-    est = estimate_mc(rectangle, [0.0, 0.0], theta1, theta2, mu=0.95, noise=EXACT, n_samples=1)
+    est = estimate_mc(
+        rectangle,
+        [0.0, 0.0],
+        theta1,
+        theta2,
+        metric=Metric.closure(0.95),
+        gripper=EXACT,
+        n_samples=1,
+    )
     np.testing.assert_array_equal(est.probability, 0.0)
 
 
@@ -242,7 +278,7 @@ def test_finger_swap_symmetry(plans, seed):
     t1, t2 = np.array(plans).T
     # Without noise the closure indicator is symmetric: exactly equal.
     exact = [
-        estimate_mc(WOBBLY, [0.1, 0.0], a, b, noise=EXACT, n_samples=1).probability
+        estimate_mc(WOBBLY, [0.1, 0.0], a, b, gripper=EXACT, n_samples=1).probability
         for a, b in ((t1, t2), (t2, t1))
     ]
     np.testing.assert_array_equal(*exact)
@@ -262,7 +298,9 @@ def test_finger_swap_symmetry(plans, seed):
 def test_non_decreasing_in_mu(plans, mus, seed):
     t1, t2 = np.array(plans).T
     p = [
-        estimate_mc(WOBBLY, [0.0, 0.1], t1, t2, mu=mu, n_samples=40, rng=seed).probability
+        estimate_mc(
+            WOBBLY, [0.0, 0.1], t1, t2, metric=Metric.closure(mu), n_samples=40, rng=seed
+        ).probability
         for mu in sorted(mus)
     ]
     assert np.all(np.diff(np.array(p), axis=0) >= 0)
@@ -270,19 +308,19 @@ def test_non_decreasing_in_mu(plans, mus, seed):
 
 # ---------------------------------------------------------------- batch independence
 @pytest.mark.parametrize(
-    "noise",
+    "options",
     [
-        ExecutionNoise(),
-        ExecutionNoise(gripper="parallel"),
-        ExecutionNoise(center_sigma=0.05),
+        {"gripper": Gripper.independent()},
+        {"gripper": Gripper.parallel()},
+        {"gripper": Gripper.independent(), "pose": PoseNoise(0.05)},
     ],
     ids=["independent", "parallel", "center-noise"],
 )
-def test_a_plan_alone_equals_the_plan_in_a_batch(wobbly, noise, monkeypatch):
+def test_a_plan_alone_equals_the_plan_in_a_batch(wobbly, options, monkeypatch):
     rng = np.random.default_rng(0)
     t1, t2 = rng.uniform(0, 2 * np.pi, (2, 7, 5))
     centers = rng.uniform(-0.3, 0.3, (7, 1, 2))
-    kwargs = {"noise": noise, "n_samples": 50, "rng": 42}
+    kwargs = {**options, "n_samples": 50, "rng": 42}
     batch = estimate_mc([wobbly, wobbly.transformed(np.eye(2) * 1.1)], centers, t1, t2, **kwargs)
     assert batch.shape == (7, 5)
     shapes = [wobbly, wobbly.transformed(np.eye(2) * 1.1)]
@@ -311,8 +349,17 @@ def test_paper_setting_on_mpeg7(mpeg7_dir, name):
     assert len(shapes) == 20
     theta = np.arange(21) * 2 * np.pi / 21
     t1, t2 = np.meshgrid(theta, theta, indexing="ij")
-    noise = ExecutionNoise(variance=0.05)
-    est = estimate_mc(shapes, [0.0, 0.0], t1, t2, mu=1.0, noise=noise, n_samples=100, rng=0)
+    gripper = Gripper.independent(variance=0.05)
+    est = estimate_mc(
+        shapes,
+        [0.0, 0.0],
+        t1,
+        t2,
+        gripper=gripper,
+        metric=Metric.closure(1.0),
+        n_samples=100,
+        rng=0,
+    )
     p, se = est.probability, est.std_error
     assert est.shape == (21, 21) and est.n_samples == 2000
     assert np.all((p >= 0) & (p <= 1)) and p.max() > 0.5
@@ -329,11 +376,6 @@ def test_paper_setting_on_mpeg7(mpeg7_dir, name):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"mu": 0.0}, "mu"),
-        ({"mu": -1.0}, "mu"),
-        ({"mu": np.nan}, "mu"),
-        ({"mu": np.inf}, "mu"),
-        ({"mu": True}, "mu"),
         ({"n_samples": 0}, "n_samples"),
         ({"n_samples": 2.5}, "n_samples"),
         ({"n_shapes": 0}, "n_shapes"),
@@ -345,7 +387,11 @@ def test_paper_setting_on_mpeg7(mpeg7_dir, name):
         ({"shapes": []}, "shapes: expected at least one"),
         ({"shapes": "circle"}, "shapes: expected a ShapeDistribution"),
         ({"shapes": 3}, "shapes: expected a ShapeDistribution"),
-        ({"noise": "independent"}, "noise"),
+        ({"gripper": "independent"}, "gripper"),
+        ({"gripper": PoseNoise(0.05)}, "gripper"),
+        ({"metric": 1.0}, "metric"),
+        ({"pose": 0.05}, "pose"),
+        ({"pose": Gripper()}, "pose"),
         ({"confidence": 1.5}, "confidence"),
     ],
 )
@@ -354,6 +400,12 @@ def test_validation(circle, kwargs, match):
     args.update(kwargs)
     with pytest.raises(InputError, match=match):
         estimate_mc(**args)
+
+
+@pytest.mark.parametrize("mu", [0.0, -1.0, np.nan, np.inf, True])
+def test_validation_of_mu(circle, mu):
+    with pytest.raises(InputError, match="mu"):
+        estimate_mc(circle, [0.0, 0.0], 0.0, np.pi, metric=Metric.closure(mu))
 
 
 def test_validation_of_mixed_shape_types(circle):

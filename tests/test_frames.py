@@ -8,7 +8,9 @@ import pytest
 from PIL import Image
 
 from planargrasp.cli.main import main
-from planargrasp.planning.planner import plan_grasps
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
+from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 
@@ -37,13 +39,12 @@ def _load(files):
 
 def test_rotated_and_shifted_image_moves_the_plan_rigidly(images):
     files = sorted(images.glob("bottle-*.png"))
-    kw = dict(
-        gripper="parallel", mu=0.4, resolution=72, top=1, mc_samples=20, rng=0, refine_plans=False
-    )
-    a = plan_grasps(_load(files), n_centers=40, **kw).plans[0]
+    kw = dict(gripper=Gripper.parallel(), metric=Metric.closure(0.4), resolution=72, top=1, rng=0)
+    search = dict(mc_samples=20, refine=False)
+    a = plan_grasps(_load(files), search=PlanSearch(n_centers=40, **search), **kw).plans[0]
     moved = _load([images / "moved" / f.name for f in files])
     # The class frame does not see the motion: the same candidate center gives the same plan.
-    b = plan_grasps(moved, centers=[a.center], **kw).plans[0]
+    b = plan_grasps(moved, centers=[a.center], search=PlanSearch(**search), **kw).plans[0]
     # Equal up to the fits: the traced boundary of a rotated pixel image is not exactly the
     # rotated boundary (sub-pixel differences of the spline fit).
     assert b.probability == pytest.approx(a.probability, abs=0.01)
@@ -132,13 +133,12 @@ def test_a_target_outside_the_class_gets_its_own_contacts(images):
     shapes, target = _load(files[:1]), _load([images / "moved" / files[1].name])[0]
     result = plan_grasps(
         shapes,
-        gripper="independent",
+        gripper=Gripper.independent(),
         resolution=36,
-        n_centers=20,
         top=2,
-        mc_samples=20,
         rng=0,
         targets=[target],
+        search=PlanSearch(n_centers=20, mc_samples=20),
     )
     for plan in result.plans:
         im = plan.images[0]

@@ -10,14 +10,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planargrasp.errors import InputError
-from planargrasp.estimators.grid import estimate_grid, grid_maps, probability_map
+from planargrasp.estimators.grid import estimate_grid, grid_map, grid_maps
 from planargrasp.estimators.gridmap import GridMap
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.closure import force_closure
 from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.grasp.gripper import Gripper, wrapped_normal_cdf
+from planargrasp.grasp.metric import Metric
 from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise, wrapped_normal_cdf
+from planargrasp.uncertainty.pose import PoseNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
 try:  # the Monte Carlo estimator; a brute-force stand-in below if it is missing
@@ -25,8 +27,8 @@ try:  # the Monte Carlo estimator; a brute-force stand-in below if it is missing
 except ImportError:  # pragma: no cover - depends on the checkout
     estimate_mc = None
 
-INDEPENDENT = ExecutionNoise()
-PARALLEL = ExecutionNoise(gripper="parallel")
+INDEPENDENT = Gripper.independent()
+PARALLEL = Gripper.parallel()
 
 
 def closed_curve(radius, n: int = 2000, n_ctrl: int = 64) -> ClosedBSpline:
@@ -70,7 +72,13 @@ def circle_probability(theta1, theta2, *, mu: float, variance: float) -> np.ndar
 @pytest.mark.parametrize("mu", [0.4, 1.0, 2.5])
 @pytest.mark.parametrize("variance", [0.02, 0.05, 0.2])
 def test_circle_map_matches_closed_form(circle, mu, variance):
-    gm = probability_map(circle, [0, 0], mu=mu, noise=ExecutionNoise(variance), resolution=360)
+    gm = grid_map(
+        circle,
+        [0, 0],
+        metric=Metric.closure(mu),
+        gripper=Gripper(variance=variance),
+        resolution=360,
+    )
     t = gm.theta
     exact = circle_probability(t[:, None], t[None, :], mu=mu, variance=variance)
     error = np.abs(gm.probability - exact).max()
@@ -90,7 +98,7 @@ def test_circle_estimate_at_arbitrary_plans(circle):
 
 def test_parallel_jaw_on_centered_circle_always_closes(circle):
     for mu in (0.1, 1.0):
-        gm = probability_map(circle, [0, 0], mu=mu, noise=PARALLEL, resolution=64)
+        gm = grid_map(circle, [0, 0], metric=Metric.closure(mu), gripper=PARALLEL, resolution=64)
         assert gm.probability.shape == (64,)
         np.testing.assert_allclose(gm.probability, 1.0, atol=1e-12)
         np.testing.assert_array_equal(gm.raw, 1.0)
@@ -106,13 +114,13 @@ def mpeg7_classes(mpeg7_dir):
     return {name: ShapeSet.from_aligned(load_class(mpeg7_dir, name)) for name in ("bottle", "key")}
 
 
-def brute_force_mc(shapes, center, t1, t2, *, noise, n_samples, rng):
+def brute_force_mc(shapes, center, t1, t2, *, gripper, n_samples, rng):
     """Plain Monte Carlo: every shape, ``n_samples`` noise draws per plan (no shared numbers)."""
     rng = np.random.default_rng(rng)
     splines, weights = shapes.enumerate()
     closes = np.zeros(t1.shape)
     for spline, w in zip(splines, weights, strict=True):
-        e1, e2, _ = noise.sample(t1, t2, center, n_samples=n_samples, rng=rng)
+        e1, e2 = gripper.sample(t1, t2, n_samples=n_samples, rng=rng)
         a = contacts_from_rays(spline, np.asarray(center, float), e1)
         b = contacts_from_rays(spline, np.asarray(center, float), e2)
         closes += w * force_closure(a.point, a.normal, b.point, b.normal, mu=1.0).mean(axis=-1)
@@ -136,24 +144,24 @@ def test_grid_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes):
     beyond, total = 0, 0
     for k, (name, shapes) in enumerate(mpeg7_classes.items()):
         for j, x in enumerate((-0.5, 0.0, 0.5)):
-            for noise, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
-                grid = estimate_grid(shapes, [x, 0.0], a, b, noise=noise, resolution=360)
+            for gripper, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
+                grid = estimate_grid(shapes, [x, 0.0], a, b, gripper=gripper, resolution=360)
                 if estimate_mc is not None:
                     mc = estimate_mc(
-                        shapes, [x, 0.0], a, b, noise=noise, n_samples=200, rng=10 * k + j
+                        shapes, [x, 0.0], a, b, gripper=gripper, n_samples=200, rng=10 * k + j
                     )
                     p_mc, n = mc.probability, mc.n_samples
                 else:  # pragma: no cover
                     p_mc, n = brute_force_mc(
-                        shapes, [x, 0.0], a, b, noise=noise, n_samples=200, rng=10 * k + j
+                        shapes, [x, 0.0], a, b, gripper=gripper, n_samples=200, rng=10 * k + j
                     )
                 p = grid.probability
                 se = np.sqrt(p * (1 - p) / n)
                 disc = grid.extra["discretization_error"]
-                assert np.all(disc < 0.01), (name, x, noise.gripper)
+                assert np.all(disc < 0.01), (name, x, gripper.kind)
                 z = np.abs(p_mc - p) / np.maximum(se, 1e-12)
-                assert np.all(np.abs(p_mc - p) <= 5 * se + disc + 1e-9), (name, x, noise.gripper)
-                if noise is INDEPENDENT:
+                assert np.all(np.abs(p_mc - p) <= 5 * se + disc + 1e-9), (name, x, gripper.kind)
+                if gripper is INDEPENDENT:
                     beyond += int(np.count_nonzero(z > 2))
                     total += z.size
     assert beyond / total <= 0.08
@@ -163,7 +171,7 @@ def test_grid_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes):
 
 
 def test_map_is_finger_symmetric_and_a_probability(blobs):
-    gm = probability_map(blobs, [0.1, -0.05], resolution=96)
+    gm = grid_map(blobs, [0.1, -0.05], resolution=96)
     assert isinstance(gm, GridMap)
     np.testing.assert_array_equal(gm.probability, gm.probability.T)
     np.testing.assert_array_equal(gm.raw, gm.raw.T)
@@ -174,7 +182,7 @@ def test_map_is_finger_symmetric_and_a_probability(blobs):
 
 def test_zero_variance_map_is_the_raw_indicator_average(blobs):
     k = 72
-    gm = probability_map(blobs, [0.0, 0.1], noise=ExecutionNoise(variance=0.0), resolution=k)
+    gm = grid_map(blobs, [0.0, 0.1], gripper=Gripper(variance=0.0), resolution=k)
     theta = 2 * np.pi * np.arange(k) / k
     expected = np.zeros((k, k))
     for spline in blobs:
@@ -184,21 +192,21 @@ def test_zero_variance_map_is_the_raw_indicator_average(blobs):
         ) / len(blobs)
     np.testing.assert_array_equal(gm.raw, expected)
     np.testing.assert_array_equal(gm.probability, expected)
-    par = probability_map(blobs, [0.0, 0.1], noise=ExecutionNoise(0.0, "parallel"), resolution=k)
+    par = grid_map(blobs, [0.0, 0.1], gripper=Gripper.parallel(variance=0.0), resolution=k)
     np.testing.assert_array_equal(
         par.probability, expected[np.arange(k), (np.arange(k) + k // 2) % k]
     )
 
 
-@pytest.mark.parametrize("noise", [INDEPENDENT, PARALLEL])
-def test_grid_aligned_rotation_shifts_the_map(blobs, noise):
+@pytest.mark.parametrize("gripper", [INDEPENDENT, PARALLEL])
+def test_grid_aligned_rotation_shifts_the_map(blobs, gripper):
     k, m = 120, 7
     alpha = 2 * np.pi * m / k
     x0 = np.array([0.2, -0.1])
     rot = np.array([[np.cos(alpha), -np.sin(alpha)], [np.sin(alpha), np.cos(alpha)]])
     turned = [s.transformed(rot, x0 - rot @ x0) for s in blobs]
-    a = probability_map(blobs, x0, noise=noise, resolution=k)
-    b = probability_map(turned, x0, noise=noise, resolution=k)
+    a = grid_map(blobs, x0, gripper=gripper, resolution=k)
+    b = grid_map(turned, x0, gripper=gripper, resolution=k)
     shifted = np.roll(b.probability, -m, axis=tuple(range(b.probability.ndim)))
     np.testing.assert_allclose(shifted, a.probability, atol=1e-9)
 
@@ -215,21 +223,21 @@ def test_translation_and_scale_invariance(blobs, shift, scale, x):
     shape = blobs[0]
     x0 = np.array([x, 0.1])
     moved = shape.transformed(scale * np.eye(2), np.array(shift))
-    a = probability_map(shape, x0, resolution=48, error_estimate=False)
-    b = probability_map(moved, scale * x0 + np.array(shift), resolution=48, error_estimate=False)
+    a = grid_map(shape, x0, resolution=48, error_estimate=False)
+    b = grid_map(moved, scale * x0 + np.array(shift), resolution=48, error_estimate=False)
     np.testing.assert_allclose(b.probability, a.probability, atol=1e-7)
 
 
 def test_more_friction_never_closes_less(blobs):
-    low = probability_map(blobs, [0.0, 0.0], mu=0.5, resolution=96)
-    high = probability_map(blobs, [0.0, 0.0], mu=1.5, resolution=96)
+    low = grid_map(blobs, [0.0, 0.0], metric=Metric.closure(0.5), resolution=96)
+    high = grid_map(blobs, [0.0, 0.0], metric=Metric.closure(1.5), resolution=96)
     assert np.all(high.raw >= low.raw)
     # The smoothed maps inherit it up to the discretization error.
     assert np.all(high.probability >= low.probability - low.discretization_error)
 
 
 def test_center_outside_the_shape(circle):
-    gm = probability_map(circle, [3.0, 0.0], resolution=90)
+    gm = grid_map(circle, [3.0, 0.0], resolution=90)
     # Rays from (3, 0) meet the circle within asin(1/3) of pi; the outermost hits cover the arc
     # between the tangent points, 219 degrees wide, so some pairs of them close.
     assert np.all(np.isfinite(gm.probability))
@@ -239,8 +247,8 @@ def test_center_outside_the_shape(circle):
 
 
 def test_resolution_convergence_on_non_convex_shapes(blobs):
-    coarse = probability_map(blobs, [0.2, 0.1], resolution=90)
-    fine = probability_map(blobs, [0.2, 0.1], resolution=720, error_estimate=False)
+    coarse = grid_map(blobs, [0.2, 0.1], resolution=90)
+    fine = grid_map(blobs, [0.2, 0.1], resolution=720, error_estimate=False)
     error = np.abs(coarse.probability - fine.probability[::8, ::8]).max()
     assert error <= coarse.discretization_error + 1e-4
 
@@ -273,9 +281,9 @@ class RandomEllipses:
 
 def test_sampled_shapes_report_their_standard_error(circle):
     dist = RandomEllipses(circle)
-    gm = probability_map(dist, [0.0, 0.0], resolution=48, n_shapes=8, rng=3)
+    gm = grid_map(dist, [0.0, 0.0], resolution=48, n_shapes=8, rng=3)
     drawn = dist.sample(8, rng=np.random.default_rng(3))
-    each = np.stack([probability_map(s, [0.0, 0.0], resolution=48).probability for s in drawn])
+    each = np.stack([grid_map(s, [0.0, 0.0], resolution=48).probability for s in drawn])
     assert gm.sampled and gm.n_shapes == 8
     np.testing.assert_allclose(gm.probability, each.mean(axis=0), atol=1e-12)
     np.testing.assert_allclose(gm.std_error, each.std(axis=0, ddof=1) / np.sqrt(8), atol=1e-12)
@@ -289,9 +297,9 @@ def test_sampled_shapes_report_their_standard_error(circle):
 
 def test_sampling_a_finite_set_counts_repeats(blobs):
     shapes = ShapeSet(blobs)
-    gm = probability_map(shapes, [0.0, 0.0], resolution=48, n_shapes=30, rng=0)
+    gm = grid_map(shapes, [0.0, 0.0], resolution=48, n_shapes=30, rng=0)
     drawn = shapes.sample(30, rng=np.random.default_rng(0))
-    each = np.stack([probability_map(s, [0.0, 0.0], resolution=48).probability for s in blobs])
+    each = np.stack([grid_map(s, [0.0, 0.0], resolution=48).probability for s in blobs])
     counts = np.array([sum(d is s for d in drawn) for s in blobs])
     np.testing.assert_allclose(gm.probability, np.tensordot(counts / 30, each, 1), atol=1e-12)
     assert gm.sampled and gm.n_shapes == 30 and np.any(gm.std_error > 0)
@@ -299,8 +307,8 @@ def test_sampling_a_finite_set_counts_repeats(blobs):
 
 def test_weighted_finite_set(blobs):
     weights = np.array([0.6, 0.3, 0.1])
-    gm = probability_map(ShapeSet(blobs, weights), [0.0, 0.0], resolution=48)
-    each = np.stack([probability_map(s, [0.0, 0.0], resolution=48).probability for s in blobs])
+    gm = grid_map(ShapeSet(blobs, weights), [0.0, 0.0], resolution=48)
+    each = np.stack([grid_map(s, [0.0, 0.0], resolution=48).probability for s in blobs])
     np.testing.assert_allclose(gm.probability, np.tensordot(weights, each, 1), atol=1e-12)
     np.testing.assert_array_equal(gm.std_error, 0.0)
 
@@ -328,13 +336,13 @@ def test_estimate_grid_reads_the_maps(blobs):
 
 
 def test_estimate_grid_parallel_ignores_theta2(blobs):
-    a = estimate_grid(blobs, [0, 0], [0.3, 1.0], 0.0, noise=PARALLEL, resolution=64)
-    b = estimate_grid(blobs, [0, 0], [0.3, 1.0], [5.0, -2.0], noise=PARALLEL, resolution=64)
+    a = estimate_grid(blobs, [0, 0], [0.3, 1.0], 0.0, gripper=PARALLEL, resolution=64)
+    b = estimate_grid(blobs, [0, 0], [0.3, 1.0], [5.0, -2.0], gripper=PARALLEL, resolution=64)
     np.testing.assert_array_equal(a.probability, b.probability)
 
 
 def test_periodic_interpolation_wraps(blobs):
-    gm = probability_map(blobs, [0.0, 0.0], resolution=48)
+    gm = grid_map(blobs, [0.0, 0.0], resolution=48)
     t1 = np.array([0.4, 2.0, -1.0])
     t2 = np.array([1.3, -0.5, 6.0])
     np.testing.assert_allclose(gm.at(t1 + 2 * np.pi, t2 - 4 * np.pi), gm.at(t1, t2), atol=1e-12)
@@ -352,31 +360,42 @@ def test_periodic_interpolation_wraps(blobs):
         ({"resolution": 6}, "resolution: expected an integer >= 8"),
         ({"resolution": 64.0}, "resolution: expected an integer >= 8"),
         ({"resolution": True}, "resolution: expected an integer >= 8"),
-        ({"resolution": 63, "noise": PARALLEL}, "resolution: expected an even number"),
-        ({"mu": 0.0}, "mu: expected a finite number > 0"),
-        ({"mu": float("nan")}, "mu: expected a finite number > 0"),
-        ({"noise": "parallel"}, "noise: expected an ExecutionNoise"),
-        ({"noise": ExecutionNoise(center_sigma=0.1)}, "noise: expected center_sigma = 0"),
+        ({"resolution": 63, "gripper": PARALLEL}, "resolution: expected an even number"),
+        ({"gripper": "parallel"}, "gripper: expected a Gripper"),
+        ({"gripper": PoseNoise(0.1)}, "gripper: expected a Gripper"),
+        ({"metric": "closure"}, "metric: expected a Metric"),
         ({"n_shapes": 0}, "n_shapes: expected an integer >= 1"),
         ({"n_shapes": 2.5}, "n_shapes: expected an integer >= 1"),
     ],
 )
 def test_bad_options_raise(circle, kwargs, match):
     with pytest.raises(InputError, match=match):
-        probability_map(circle, [0.0, 0.0], **kwargs)
+        grid_map(circle, [0.0, 0.0], **kwargs)
+
+
+@pytest.mark.parametrize("mu", [0.0, float("nan")])
+def test_bad_mu_raises(circle, mu):
+    with pytest.raises(InputError, match="mu: expected a finite number > 0"):
+        grid_map(circle, [0.0, 0.0], metric=Metric.closure(mu))
+
+
+def test_pose_noise_is_not_an_option(circle):
+    # The grid integrates over finger directions only: no center noise.
+    with pytest.raises(TypeError, match="pose"):
+        grid_map(circle, [0.0, 0.0], pose=PoseNoise(0.1))  # type: ignore[call-arg]
 
 
 def test_bad_shapes_and_centers_raise(circle):
     with pytest.raises(InputError, match="shapes: expected a ShapeDistribution"):
-        probability_map(42, [0.0, 0.0])
+        grid_map(42, [0.0, 0.0])
     with pytest.raises(InputError, match="shapes: expected ClosedBSpline shapes, got str"):
-        probability_map([circle, "circle"], [0.0, 0.0])
+        grid_map([circle, "circle"], [0.0, 0.0])
     with pytest.raises(InputError, match="shapes: expected at least one shape"):
-        probability_map([], [0.0, 0.0])
+        grid_map([], [0.0, 0.0])
     with pytest.raises(InputError, match=r"center: expected a finite point of shape \(2,\)"):
-        probability_map(circle, [0.0, 0.0, 0.0])
+        grid_map(circle, [0.0, 0.0, 0.0])
     with pytest.raises(InputError, match=r"center: expected a finite point of shape \(2,\)"):
-        probability_map(circle, [np.nan, 0.0])
+        grid_map(circle, [np.nan, 0.0])
     with pytest.raises(InputError, match=r"centers: expected finite centers of shape \(M, 2\)"):
         grid_maps(circle, [0.0, 0.0])
 
@@ -395,8 +414,8 @@ def test_bad_plans_raise(circle):
 def test_threaded_kernel_matches_serial(blobs, monkeypatch):
     import planargrasp.estimators._grid_maps as grid
 
-    serial = probability_map(blobs, [0.1, 0.0], resolution=100)
+    serial = grid_map(blobs, [0.1, 0.0], resolution=100)
     monkeypatch.setattr(grid, "_THREADED_PAIRS", 0)
-    threaded = probability_map(blobs, [0.1, 0.0], resolution=100)
+    threaded = grid_map(blobs, [0.1, 0.0], resolution=100)
     np.testing.assert_array_equal(threaded.probability, serial.probability)
     np.testing.assert_array_equal(threaded.raw, serial.raw)

@@ -31,11 +31,11 @@ def planner():
     from planargrasp.estimators.multicenter import center_maps
     from planargrasp.shape.analytic import ellipse_points
     from planargrasp.shape.fit import fit_closed_spline
-    from planargrasp.uncertainty.noise import ExecutionNoise
+    from planargrasp.grasp.gripper import Gripper
 
     spline, _ = fit_closed_spline(ellipse_points(1.0, 0.6).points, n_ctrl=24)
-    noise = ExecutionNoise(variance=0.05, gripper="independent")
-    center_maps([spline], np.ones(1), np.zeros((1, 2)), resolution=16, mu=1.0, noise=noise)
+    gripper = Gripper.independent(variance=0.05)
+    center_maps([spline], np.ones(1), np.zeros((1, 2)), resolution=16, mu=1.0, gripper=gripper)
     return _heap._DONE == [True]
 
 before = mapped_blocks_of_a_map()

@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 import planargrasp
 from planargrasp.errors import InputError
 from planargrasp.estimators.result import estimate_from_counts
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.centers import (
     PAPER_OFFSETS,
     WIDE_OFFSETS,
@@ -142,10 +144,12 @@ def test_closure_partners_on_a_circle():
 def test_shape_scores_on_a_circle():
     # mu = 0.5: a chord closes iff the directions are >= 126.9 degrees apart: 3 of 12 steps.
     circle = ellipse(1.0, 1.0)
-    scores = shape_scores([circle], [0.0], mu=0.5, resolution=12)
+    scores = shape_scores([circle], [0.0], metric=Metric.closure(0.5), resolution=12)
     assert scores.shape == (1, 1)
     assert scores[0, 0] == pytest.approx(3 / 12)
-    parallel = shape_scores([circle], [0.0], mu=0.5, resolution=12, gripper="parallel")
+    parallel = shape_scores(
+        [circle], [0.0], metric=Metric.closure(0.5), resolution=12, gripper=Gripper.parallel()
+    )
     assert parallel[0, 0] == pytest.approx(1.0)
 
 
@@ -239,31 +243,31 @@ def test_best_plans_independent():
     p[2] = np.nan
     p[2, 0, 4] = 0.1
     ds["probability"][:] = p
-    best = best_plans(ds, k=2)
+    best = best_plans(ds, top=2)
     assert best["probability"].dims == ("center", "rank")
     np.testing.assert_allclose(best["probability"][0], [0.9, 0.7])
     np.testing.assert_allclose(best["theta1"][0], plan_grid(8)[[2, 1]])
     np.testing.assert_allclose(best["theta2"][0], plan_grid(8)[[5, 3]])
     assert float(best["probability"][1, 0]) == 0.0  # the 0.8 sits below the diagonal
-    assert float(best_plans(ds, k=1, exchangeable=False)["probability"][1, 0]) == 0.8
+    assert float(best_plans(ds, top=1, exchangeable=False)["probability"][1, 0]) == 0.8
     assert float(best["probability"][2, 0]) == 0.1 and np.isnan(best["probability"][2, 1])
     lower = float(best["lower"][0, 0])
     assert lower == float(ds["lower"][0, 2, 5])
-    assert best_plans(ds, k=1000).sizes["rank"] == 8 * 7 // 2
+    assert best_plans(ds, top=1000).sizes["rank"] == 8 * 7 // 2
 
 
 def test_best_plans_parallel():
     ds = stub_dataset(parallel=True, k=8)
     ds["probability"][:] = np.linspace(0, 1, 24).reshape(3, 8)
-    best = best_plans(ds, k=3, exchangeable=False)
+    best = best_plans(ds, top=3, exchangeable=False)
     np.testing.assert_allclose(best["theta1"][0], plan_grid(8)[[7, 6, 5]])
     np.testing.assert_allclose(best["theta2"], np.mod(best["theta1"] + np.pi, 2 * np.pi))
     # A jaw pair and its swap (theta1 + pi) are one grasp: only theta1 < pi is ranked.
-    swapped = best_plans(ds, k=10)
+    swapped = best_plans(ds, top=10)
     assert swapped.sizes["rank"] == 4
     np.testing.assert_allclose(swapped["theta1"][0], plan_grid(8)[[3, 2, 1, 0]])
-    with pytest.raises(InputError, match="k: expected an integer >= 1"):
-        best_plans(ds, k=0)
+    with pytest.raises(InputError, match="top: expected an integer >= 1"):
+        best_plans(ds, top=0)
 
 
 # ---------------------------------------------------------------------------- estimators
@@ -281,7 +285,13 @@ def test_probability_maps_mc(ellipses):
     )
     xr.testing.assert_identical(ds, again)  # seeded
     par = probability_maps(
-        ellipses[:2], [0.0], estimator="mc", gripper="parallel", resolution=8, n_samples=16, rng=1
+        ellipses[:2],
+        [0.0],
+        estimator="mc",
+        gripper=Gripper.parallel(),
+        resolution=8,
+        n_samples=16,
+        rng=1,
     )
     assert par["probability"].dims == ("center", "theta1")
     # Jaws across an ellipse's short axis close; along the long axis too (both are normals).
@@ -290,15 +300,17 @@ def test_probability_maps_mc(ellipses):
 
 def test_probability_maps_grid_mean_is_noise_free(ellipses):
     pytest.importorskip("planargrasp.estimators.grid")
+    from planargrasp.planning.maps import map_estimates
+
     ticks = []
-    ds = probability_maps(
+    ds = map_estimates(
         ellipses, [0.0, 0.5], resolution=32, progress=lambda i, n: ticks.append((i, n))
-    )
+    ).to_dataset()
     assert ticks == [(1, 2), (2, 2)]
     assert ds.attrs["estimator"] == "grid" and ds.attrs["lambda1"] == pytest.approx(1, rel=1e-4)
     assert ds["discretization_error"].dims == ("center",)
     # The map mean does not depend on the angle noise (and matches the noise-free score).
-    flat = probability_maps(ellipses, [0.0, 0.5], resolution=32, variance=0.3)
+    flat = probability_maps(ellipses, [0.0, 0.5], resolution=32, gripper=Gripper(variance=0.3))
     np.testing.assert_allclose(integrated_score(ds), integrated_score(flat), atol=1e-9)
     free = shape_scores(ellipses, [0.0, 0.5], resolution=32).mean(axis=0)
     np.testing.assert_allclose(integrated_score(ds), free, atol=0.03)
@@ -309,6 +321,8 @@ def test_probability_maps_validation(ellipses):
         probability_maps(ellipses, [0.0], estimator="exact")
     with pytest.raises(InputError, match="gripper"):
         probability_maps(ellipses, [0.0], gripper="three")
+    with pytest.raises(InputError, match="gripper"):
+        Gripper(kind="three")
     with pytest.raises(InputError, match="c: expected a 1-D array of finite offsets"):
         probability_maps(ellipses, [np.nan], estimator="mc")
 
@@ -321,7 +335,10 @@ def test_map_estimates_has_the_options_of_probability_maps():
 
     a = inspect.signature(map_estimates).parameters
     b = inspect.signature(probability_maps).parameters
-    assert list(a) == list(b)
+    # map_estimates has probability_maps's options, then attrs= and progress= of its own.
+    assert list(a) == [*b, "attrs", "progress"]
+    assert a["attrs"].default is None and a["progress"].default is None
+    a = {k: a[k] for k in b}
     assert all(a[k].default == b[k].default and a[k].kind == b[k].kind for k in a)
 
 
@@ -333,7 +350,12 @@ def test_map_stack_gives_the_dataset_and_its_score(ellipses, gripper, metric):
     """The stack's dataset is `probability_maps`'s; its integrated score and attributes too."""
     from planargrasp.planning.maps import map_estimates
 
-    options = dict(mu=0.3, gripper=gripper, resolution=36, metric=metric, rng=3)
+    options = dict(
+        gripper=Gripper.from_name(gripper),
+        resolution=36,
+        metric=Metric.from_name(metric, 0.3),
+        rng=3,
+    )
     c = [-3.0, -0.5, 0.0, 0.4]  # -3: outside every ellipse, rays miss (NaN cells possible)
     stack = map_estimates(ellipses, c, **options)
     ds = probability_maps(ellipses, c, **options)

@@ -7,16 +7,16 @@ import pytest
 
 from planargrasp.errors import InputError
 from planargrasp.estimators import _metric_kernels as mk
-from planargrasp.estimators.grid import estimate_grid, probability_map
+from planargrasp.estimators.grid import estimate_grid, grid_map
 from planargrasp.estimators.mc import estimate_mc
-from planargrasp.estimators.metrics import Quality
 from planargrasp.grasp.friction import parse_friction
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.shape.fit import fit_closed_spline
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeSet
 
-INDEPENDENT = ExecutionNoise(variance=0.05)
-PARALLEL = ExecutionNoise(variance=0.05, gripper="parallel")
+INDEPENDENT = Gripper.independent(variance=0.05)
+PARALLEL = Gripper.parallel(variance=0.05)
 
 
 @pytest.fixture(scope="module")
@@ -36,10 +36,11 @@ def mpeg7_classes(mpeg7_dir):
     return {name: ShapeSet.from_aligned(load_class(mpeg7_dir, name)) for name in ("bottle", "key")}
 
 
-@pytest.mark.parametrize("noise", [INDEPENDENT, PARALLEL, ExecutionNoise(variance=0.0)])
-def test_point_mass_law_is_the_fixed_mu_map_bit_for_bit(blobs, noise):
-    a = probability_map(blobs, [0.1, 0.0], mu=0.7, noise=noise, resolution=64)
-    b = probability_map(blobs, [0.1, 0.0], mu=3.0, friction="fixed:0.7", noise=noise, resolution=64)
+@pytest.mark.parametrize("gripper", [INDEPENDENT, PARALLEL, Gripper.independent(variance=0.0)])
+def test_point_mass_law_is_the_fixed_mu_map_bit_for_bit(blobs, gripper):
+    a = grid_map(blobs, [0.1, 0.0], metric=Metric.closure(0.7), gripper=gripper, resolution=64)
+    law = Metric.closure(3.0, friction="fixed:0.7")
+    b = grid_map(blobs, [0.1, 0.0], metric=law, gripper=gripper, resolution=64)
     for name in ("probability", "raw", "std_error"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert a.discretization_error == b.discretization_error and b.mu == 0.7
@@ -47,8 +48,9 @@ def test_point_mass_law_is_the_fixed_mu_map_bit_for_bit(blobs, noise):
 
 def test_point_mass_law_is_fixed_mu_for_monte_carlo_bit_for_bit(blobs):
     t = np.linspace(0, 2 * np.pi, 7)
-    a = estimate_mc(blobs, [0.0, 0.0], t, t[::-1] + 2.0, mu=0.7, n_samples=50, rng=4)
-    b = estimate_mc(blobs, [0.0, 0.0], t, t[::-1] + 2.0, friction="fixed:0.7", n_samples=50, rng=4)
+    fixed, law = Metric.closure(0.7), Metric.closure(friction="fixed:0.7")
+    a = estimate_mc(blobs, [0.0, 0.0], t, t[::-1] + 2.0, metric=fixed, n_samples=50, rng=4)
+    b = estimate_mc(blobs, [0.0, 0.0], t, t[::-1] + 2.0, metric=law, n_samples=50, rng=4)
     np.testing.assert_array_equal(a.probability, b.probability)
 
 
@@ -83,8 +85,9 @@ def test_law_kernel_matches_the_survival_of_critical_friction():
 def test_narrow_law_approaches_the_fixed_map(blobs):
     """normal:0.7,1e-4 is nearly the point mass at 0.7: the maps differ by about the grid's
     discretization error (the law path uses a different cell rule), and both are probabilities."""
-    a = probability_map(blobs, [0.0, 0.0], mu=0.7, resolution=128)
-    b = probability_map(blobs, [0.0, 0.0], friction="normal:0.7,0.0001", resolution=128)
+    a = grid_map(blobs, [0.0, 0.0], metric=Metric.closure(0.7), resolution=128)
+    narrow = Metric.closure(friction="normal:0.7,0.0001")
+    b = grid_map(blobs, [0.0, 0.0], metric=narrow, resolution=128)
     assert np.max(np.abs(a.probability - b.probability)) < 2 * max(
         a.discretization_error, b.discretization_error
     )
@@ -93,9 +96,11 @@ def test_narrow_law_approaches_the_fixed_map(blobs):
 
 
 def test_law_is_between_its_extreme_point_masses(blobs):
-    lo = probability_map(blobs, [0.0, 0.0], mu=0.3, resolution=96, error_estimate=False)
-    hi = probability_map(blobs, [0.0, 0.0], mu=0.9, resolution=96, error_estimate=False)
-    law = probability_map(blobs, [0.0, 0.0], friction="uniform:0.3,0.9", resolution=96)
+    kw = dict(resolution=96, error_estimate=False)
+    lo = grid_map(blobs, [0.0, 0.0], metric=Metric.closure(0.3), **kw)
+    hi = grid_map(blobs, [0.0, 0.0], metric=Metric.closure(0.9), **kw)
+    uniform = Metric.closure(friction="uniform:0.3,0.9")
+    law = grid_map(blobs, [0.0, 0.0], metric=uniform, resolution=96)
     assert np.all(law.probability >= lo.probability - 0.02)
     assert np.all(law.probability <= hi.probability + 0.02)
     assert law.discretization_error < 0.05  # K = 96 against 48
@@ -128,8 +133,8 @@ def test_grid_with_a_law_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes):
     counts = [0, 0]
     for k, shapes in enumerate(mpeg7_classes.values()):
         for j, x in enumerate((-0.5, 0.25)):
-            for noise, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
-                kw = {"noise": noise, "friction": "normal:0.5,0.1"}
+            for gripper, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
+                kw = {"gripper": gripper, "metric": Metric.closure(friction="normal:0.5,0.1")}
                 grid = estimate_grid(shapes, [x, 0.0], a, b, resolution=360, **kw)
                 mc = estimate_mc(shapes, [x, 0.0], a, b, n_samples=200, rng=10 * k + j, **kw)
                 _agreement(grid, mc, counts)
@@ -137,8 +142,11 @@ def test_grid_with_a_law_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("quality", [Quality(), Quality(norm="linf"), Quality(epsilon0=0.05)])
-def test_grid_epsilon_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes, quality):
+@pytest.mark.parametrize(
+    "metric",
+    [Metric.epsilon(0.5), Metric.epsilon(0.5, norm="linf"), Metric.epsilon(0.5, threshold=0.05)],
+)
+def test_grid_epsilon_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes, metric):
     """Expected epsilon (normal interval from the MC sample variance) and P(epsilon >= 0.05),
     bottles and keys at the centroid, mu = 0.5. P: the tolerance above. The mean: every plan
     within 5 SE plus the grid's error, and the pooled mean square difference at most 1.5**2
@@ -149,30 +157,36 @@ def test_grid_epsilon_agrees_with_monte_carlo_on_mpeg7(mpeg7_classes, quality):
     t1, t2 = np.meshgrid(theta, theta, indexing="ij")
     counts = [0, 0]
     for k, shapes in enumerate(mpeg7_classes.values()):
-        for noise, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
-            kw = {"noise": noise, "mu": 0.5, "quality": quality}
+        for gripper, a, b in ((INDEPENDENT, t1, t2), (PARALLEL, theta, theta + np.pi)):
+            kw = {"gripper": gripper, "metric": metric}
             grid = estimate_grid(shapes, [0.0, 0.0], a, b, resolution=360, **kw)
             mc = estimate_mc(shapes, [0.0, 0.0], a, b, n_samples=200, rng=k, **kw)
-            _agreement(grid, mc, counts, mean=quality.is_mean)
-            if quality.is_mean:
+            _agreement(grid, mc, counts, mean=metric.is_mean)
+            if metric.is_mean:
                 assert np.all(grid.probability >= 0) and np.any(grid.probability > 0.01)
-    assert counts[0] / counts[1] <= (1.5**2 if quality.is_mean else 0.08)
+    assert counts[0] / counts[1] <= (1.5**2 if metric.is_mean else 0.08)
 
 
 def test_epsilon_map_properties(blobs):
-    e = probability_map(blobs, [0.0, 0.0], mu=0.5, quality=Quality(), resolution=96)
-    e2 = probability_map(blobs, [0.0, 0.0], mu=0.5, quality=Quality(rho=2.0), resolution=96)
+    e = grid_map(blobs, [0.0, 0.0], metric=Metric.epsilon(0.5), resolution=96)
+    e2 = grid_map(blobs, [0.0, 0.0], metric=Metric.epsilon(0.5, rho=2.0), resolution=96)
     assert np.all(e.probability >= 0) and e.probability.max() <= np.sqrt(1.25)
     np.testing.assert_allclose(e.probability, e.probability.T, atol=1e-12)
     assert not np.allclose(e.probability, e2.probability)
-    p = probability_map(blobs, [0.0, 0.0], mu=0.5, quality=Quality(epsilon0=0.05), resolution=96)
-    fc = probability_map(blobs, [0.0, 0.0], mu=0.5, resolution=96)
+    p = grid_map(blobs, [0.0, 0.0], metric=Metric.epsilon(0.5, threshold=0.05), resolution=96)
+    fc = grid_map(blobs, [0.0, 0.0], metric=Metric.closure(0.5), resolution=96)
     assert np.all(p.probability <= fc.probability + 0.02)  # epsilon >= 0.05 implies closure
 
 
 def test_mc_expected_epsilon_interval(blobs):
     est = estimate_mc(
-        blobs, [0.0, 0.0], [0.0, 1.0], [np.pi, 2.0], mu=0.5, quality=Quality(), n_samples=300, rng=1
+        blobs,
+        [0.0, 0.0],
+        [0.0, 1.0],
+        [np.pi, 2.0],
+        metric=Metric.epsilon(0.5),
+        n_samples=300,
+        rng=1,
     )
     assert np.all(est.lower <= est.probability) and np.all(est.probability <= est.upper)
     assert np.all(est.std_error > 0) and est.probability[0] > est.probability[1]
@@ -180,17 +194,17 @@ def test_mc_expected_epsilon_interval(blobs):
 
 def test_bad_metric_options_raise(blobs):
     with pytest.raises(InputError, match="estimator mc"):
-        probability_map(blobs, [0, 0], friction="normal:0.5,0.1", quality=Quality(), resolution=32)
-    with pytest.raises(InputError, match="epsilon0"):
-        Quality(epsilon0=0.0)
+        grid_map(blobs, [0, 0], metric=Metric.epsilon(friction="normal:0.5,0.1"), resolution=32)
+    with pytest.raises(InputError, match="threshold"):
+        Metric.epsilon(threshold=0.0)
     with pytest.raises(InputError, match="rho"):
-        Quality(rho=-1.0)
+        Metric.epsilon(rho=-1.0)
     with pytest.raises(InputError, match="norm"):
-        Quality(norm="l2")
+        Metric.epsilon(norm="l2")
     with pytest.raises(InputError, match="friction"):
-        estimate_mc(blobs, [0, 0], 0.0, 1.0, friction="weibull:1,2")
-    with pytest.raises(InputError, match="quality"):
-        probability_map(blobs, [0, 0], quality="epsilon", resolution=32)
+        Metric.closure(friction="weibull:1,2")
+    with pytest.raises(InputError, match="metric"):
+        grid_map(blobs, [0, 0], metric="epsilon", resolution=32)
 
 
 # --- command line ---------------------------------------------------------------------------------
@@ -226,7 +240,8 @@ def _cli(capsys, *argv):
             {"epsilon0": 0.05, "epsilon_norm": "linf", "metric_value": "P(epsilon >= 0.05)"},
         ),
         (["--metric", "min-friction"], {"metric": "min-friction"}),
-        (["--friction", "fixed:0.7", "--mu", "1"], {"friction": "fixed:0.7", "mu": 0.7}),
+        # A point mass is its fixed mu (the same maps bit for bit), recorded as such.
+        (["--friction", "fixed:0.7", "--mu", "1"], {"mu": 0.7, "friction": None}),
         (["--friction", "uniform:0.4,0.8"], {"friction": "uniform:0.4,0.8", "mu": 0.6}),
     ],
 )
@@ -238,6 +253,9 @@ def test_map_records_the_metric(capsys, key_images, tmp_path, options, attrs):
     assert code == 0, err
     ds = load_maps(out)
     for key, value in attrs.items():
+        if value is None:
+            assert key not in ds.attrs
+            continue
         assert ds.attrs[key] == (pytest.approx(value) if isinstance(value, float) else value)
     if "min-friction" in options:
         ladder = ds["probability_ladder"].values

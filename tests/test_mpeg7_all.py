@@ -8,7 +8,7 @@ import pytest
 
 from planargrasp.cli.main import main
 from planargrasp.errors import ShapeWarning
-from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.grid import grid_map
 from planargrasp.shape.classes import load_class
 
 
@@ -32,7 +32,7 @@ def test_every_class_loads_fits_within_a_pixel_and_maps(mpeg7_dir):
         inverted |= {s.source for s in shapes if s.info.inverted}
         touching += sum(bool(s.info.border) for s in shapes)
         splines = [s.spline for s in shapes]
-        p = probability_map(splines, np.zeros(2), resolution=16, error_estimate=False)
+        p = grid_map(splines, np.zeros(2), resolution=16, error_estimate=False)
         values = np.asarray(p.probability)
         assert values.shape == (16, 16) and np.all(np.isfinite(values)), name
         assert 0 <= values.min() and values.max() <= 1 and values.max() > 0, name

@@ -15,16 +15,18 @@ import pytest
 from planargrasp.cli.main import main
 from planargrasp.errors import InputError, ShapeWarning
 from planargrasp.grasp.friction import PointMass, TruncatedNormal
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning._metrics import MU_LADDER
 from planargrasp.planning.centers import class_axis
 from planargrasp.planning.maps import probability_maps
-from planargrasp.planning.planner import plan_grasps
+from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.analytic import ellipse_points
 from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.uncertainty.affine_space import AffineShapeSpace
 
 LAW = TruncatedNormal(0.5, 0.1)
-FAST = dict(resolution=36, n_centers=20, top=2, mc_samples=50, rng=1)
+FAST = dict(resolution=36, top=2, rng=1, search=PlanSearch(n_centers=20, mc_samples=50))
 
 
 @pytest.fixture(scope="module")
@@ -34,9 +36,12 @@ def ellipses():
 
 @pytest.mark.parametrize("gripper", ["independent", "parallel"])
 def test_point_mass_law_gives_the_fixed_mu_plans_bit_for_bit(ellipses, gripper):
-    fixed = plan_grasps(ellipses, gripper=gripper, mu=0.5, **FAST)
-    law = plan_grasps(ellipses, gripper=gripper, friction=PointMass(0.5), **FAST)
-    assert law.metric["friction"] == "fixed:0.5" and law.mu == 0.5
+    g = Gripper.from_name(gripper)
+    fixed = plan_grasps(ellipses, gripper=g, metric=Metric.closure(0.5), **FAST)
+    law = plan_grasps(ellipses, gripper=g, metric=Metric.closure(friction=PointMass(0.5)), **FAST)
+    # A point mass is its fixed mu (Metric.closure), so the plans record no friction law.
+    assert Metric.closure(friction=PointMass(0.5)) == Metric.closure(0.5)
+    assert law.metric == fixed.metric and "friction" not in law.metric and law.mu == 0.5
     assert len(fixed.plans) == len(law.plans) > 0
     for a, b in zip(fixed.plans, law.plans, strict=True):
         assert a.probability == b.probability and a.mc_probability == b.mc_probability
@@ -46,30 +51,30 @@ def test_point_mass_law_gives_the_fixed_mu_plans_bit_for_bit(ellipses, gripper):
 
 
 @pytest.mark.parametrize(
-    ("gripper", "options"),
+    ("gripper", "metric"),
     [
-        ("independent", {"friction": LAW}),
-        ("parallel", {"friction": "uniform:0.2,0.9"}),
-        ("parallel", {"metric": "epsilon", "mu": 0.5}),
-        ("independent", {"metric": "epsilon", "mu": 0.5, "epsilon0": 0.1, "epsilon_norm": "linf"}),
+        ("independent", Metric.closure(friction=LAW)),
+        ("parallel", Metric.closure(friction="uniform:0.2,0.9")),
+        ("parallel", Metric.epsilon(0.5)),
+        ("independent", Metric.epsilon(0.5, threshold=0.1, norm="linf")),
     ],
 )
-def test_planner_argmax_equals_the_exhaustive_maps(ellipses, gripper, options):
+def test_planner_argmax_equals_the_exhaustive_maps(ellipses, gripper, metric):
     c = np.linspace(-0.8, 0.8, 5)
     centers = class_axis(ellipses).centers(c)
+    g = Gripper.from_name(gripper)
     res = plan_grasps(
         ellipses,
-        gripper=gripper,
+        gripper=g,
+        metric=metric,
         centers=centers,
-        refine_plans=False,
         resolution=36,
         top=1,
-        mc_samples=20,
         rng=0,
-        **options,
+        search=PlanSearch(refine=False, mc_samples=20),
     )
     ds = probability_maps(
-        ellipses, c, gripper=gripper, resolution=36, error_estimate=False, **options
+        ellipses, c, gripper=g, metric=metric, resolution=36, error_estimate=False
     )
     p = ds["probability"].values.reshape(len(c), -1)
     best = res.plans[0]
@@ -84,20 +89,19 @@ def test_planner_argmax_equals_the_exhaustive_maps(ellipses, gripper, options):
 
 
 def test_monte_carlo_check_of_the_top_plan_contains_the_grid_value(ellipses):
-    for options in ({"friction": LAW}, {"metric": "epsilon", "mu": 0.5}):
+    for metric in (Metric.closure(friction=LAW), Metric.epsilon(0.5)):
         res = plan_grasps(
             ellipses,
-            gripper="independent",
+            gripper=Gripper.independent(),
+            metric=metric,
             resolution=72,
-            n_centers=20,
             top=1,
-            mc_samples=1500,
             confidence=0.99,
             rng=3,
-            **options,
+            search=PlanSearch(n_centers=20, mc_samples=1500),
         )
         p = res.plans[0]
-        assert p.mc_lower <= p.probability <= p.mc_upper, (options, p)
+        assert p.mc_lower <= p.probability <= p.mc_upper, (metric, p)
         assert p.mc_lower <= p.mc_probability <= p.mc_upper
     # The expected epsilon: the empirical-Bernstein interval, inside [0, sqrt(1 + mu^2)].
     assert p.mc_interval == "empirical-bernstein"
@@ -105,7 +109,7 @@ def test_monte_carlo_check_of_the_top_plan_contains_the_grid_value(ellipses):
 
 
 def test_min_friction_ladder_and_mu_needed(ellipses):
-    res = plan_grasps(ellipses, gripper="parallel", metric="min-friction", mu=0.5, **FAST)
+    res = plan_grasps(ellipses, gripper=Gripper.parallel(), metric=Metric.min_friction(0.5), **FAST)
     for p in res.plans:
         assert p.ladder.shape == (len(MU_LADDER),)
         assert np.all(np.diff(p.ladder) >= -1e-12)  # more friction never hurts
@@ -120,41 +124,42 @@ def test_min_friction_ladder_and_mu_needed(ellipses):
 
 def test_metric_options_errors(ellipses):
     with pytest.raises(InputError, match="friction"):
-        plan_grasps(ellipses, friction="normal:0.5", **FAST)
-    with pytest.raises(InputError, match="epsilon0"):
-        plan_grasps(ellipses, epsilon0=0.1, **FAST)
+        Metric.closure(friction="normal:0.5")
+    with pytest.raises(InputError, match="threshold"):
+        Metric.from_name("closure", threshold=0.1)
     with pytest.raises(InputError, match="fixed friction"):
-        plan_grasps(ellipses, metric="epsilon", friction=LAW, **FAST)
+        plan_grasps(ellipses, metric=Metric.epsilon(friction=LAW), **FAST)
+    with pytest.raises(InputError, match="metric"):
+        Metric.from_name("quality")
     with pytest.raises(InputError, match="metric"):
         plan_grasps(ellipses, metric="quality", **FAST)
     model = AffineShapeSpace(ellipses[0], cov=np.diag([0, 0, 0.01, 0.01, 0, 0, 0, 0]))
-    for metric in ("epsilon", "min-friction"):
+    for metric in (Metric.epsilon(), Metric.min_friction()):
         with pytest.raises(InputError, match="metric: expected 'closure'"):
             plan_grasps(model, metric=metric, centers=[[0.0, 0.0]], **FAST)
 
 
 @pytest.mark.parametrize(
-    "options", [{"friction": LAW}, {"metric": "epsilon", "epsilon0": 0.05, "mu": 0.5}]
+    "metric", [Metric.closure(friction=LAW), Metric.epsilon(0.5, threshold=0.05)]
 )
-def test_pac_search_under_a_metric(ellipses, options):
+def test_pac_search_under_a_metric(ellipses, metric):
     model = AffineShapeSpace(ellipses[0], cov=np.diag([0, 0, 0.01, 0.01, 0, 0, 0, 0]))
     res = plan_grasps(
         model,
-        gripper="parallel",
+        gripper=Gripper.parallel(),
+        metric=metric,
         centers=[[0.0, 0.0], [0.6, 0.0]],
         resolution=16,
         top=1,
-        epsilon=0.2,
-        delta=0.2,
-        mc_samples=10,
         rng=0,
-        **options,
+        search=PlanSearch(epsilon=0.2, delta=0.2, mc_samples=10),
     )
     p = res.plans[0]
+    law = metric.friction is not None
     assert res.method == "pac" and res.where.attrs["metric"] == res.metric["metric"]
-    expected = "P(force closure)" if "friction" in options else "P(epsilon >= 0.05)"
+    expected = "P(force closure)" if law else "P(epsilon >= 0.05)"
     assert res.metric["metric_value"] == expected
-    assert res.metric.get("friction") == (LAW.spec if "friction" in options else None)
+    assert res.metric.get("friction") == (LAW.spec if law else None)
     assert 0 <= p.pac_lower <= p.probability <= 1 and p.mc_interval == "cluster-t"
     assert p.mc_lower <= p.mc_probability <= p.mc_upper
 
@@ -273,11 +278,16 @@ def test_batch_under_a_friction_law(mpeg7_dir, tmp_path, capsys):
         for gripper in ("independent", "parallel"):
             piece = store.load_piece(f"maps/{name}--{gripper}.nc")
             assert piece.attrs["friction"] == "normal:0.5,0.1"
-            ref = probability_maps(shapes, [0.0], gripper=gripper, resolution=16, friction=LAW)
+            g = Gripper.from_name(gripper)
+            ref = probability_maps(
+                shapes, [0.0], gripper=g, resolution=16, metric=Metric.closure(friction=LAW)
+            )
             np.testing.assert_array_equal(
                 piece["probability"].values, ref["probability"].values.astype(np.float32)
             )
-            fixed = probability_maps(shapes, [0.0], gripper=gripper, resolution=16, mu=0.5)
+            fixed = probability_maps(
+                shapes, [0.0], gripper=g, resolution=16, metric=Metric.closure(0.5)
+            )
             assert not np.array_equal(ref["probability"].values, fixed["probability"].values)
     atlas = tmp_path / "atlas"
     atlas.mkdir()

@@ -7,17 +7,18 @@ import pytest
 from scipy.stats import norm
 
 from planargrasp.errors import InputError
-from planargrasp.estimators.grid import grid_maps, probability_map
+from planargrasp.estimators.grid import grid_map, grid_maps
 from planargrasp.estimators.multicenter import center_maps
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.centers import WIDE_OFFSETS
 from planargrasp.planning.pac import kl_bounds
-from planargrasp.planning.planner import plan_grasps
+from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.planning.where import save_where
 from planargrasp.shape.analytic import ellipse_points, rounded_rectangle_points
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.uncertainty.affine_space import AffineShapeSpace
-from planargrasp.uncertainty.noise import ExecutionNoise
 
 
 def _spline(contour, n_ctrl=48):
@@ -33,11 +34,18 @@ def test_multicenter_maps_equal_the_per_center_grid(ellipses):
     centers = np.array([[0.0, 0.0], [0.5, 0.3], [-1.0, 0.1]])
     w = np.full(3, 1 / 3)
     for gripper in ("independent", "parallel"):
-        noise = ExecutionNoise(variance=0.05, gripper=gripper)
+        g = Gripper.from_name(gripper, variance=0.05)
         cm = center_maps(
-            ellipses, w, centers, resolution=36, mu=0.5, noise=noise, keep_maps=True, threads=2
+            ellipses, w, centers, resolution=36, mu=0.5, gripper=g, keep_maps=True, threads=2
         )
-        ref = grid_maps(ellipses, centers, mu=0.5, noise=noise, resolution=36, error_estimate=False)
+        ref = grid_maps(
+            ellipses,
+            centers,
+            gripper=g,
+            metric=Metric.closure(0.5),
+            resolution=36,
+            error_estimate=False,
+        )
         for m, r in zip(cm.maps, ref, strict=True):
             np.testing.assert_allclose(m, r.probability, rtol=0, atol=1e-12)
         np.testing.assert_allclose(cm.best, [r.probability.max() for r in ref], atol=1e-12)
@@ -46,18 +54,18 @@ def test_multicenter_maps_equal_the_per_center_grid(ellipses):
 def test_best_plan_is_the_exhaustive_argmax_and_mc_agrees(ellipses):
     res = plan_grasps(
         ellipses,
-        gripper="independent",
-        mu=0.5,
+        gripper=Gripper.independent(),
+        metric=Metric.closure(0.5),
         resolution=36,
-        n_centers=30,
-        refine_plans=False,
         top=3,
-        mc_samples=3000,
         confidence=0.99,
         rng=1,
+        search=PlanSearch(n_centers=30, refine=False, mc_samples=3000),
     )
     assert len(res.centers) >= 30
-    maps = grid_maps(ellipses, res.centers, mu=0.5, resolution=36, error_estimate=False)
+    maps = grid_maps(
+        ellipses, res.centers, metric=Metric.closure(0.5), resolution=36, error_estimate=False
+    )
     values = np.array([m.probability.max() for m in maps])
     best = int(np.argmax(values))
     top = res.plans[0]
@@ -76,9 +84,10 @@ def test_best_plan_is_the_exhaustive_argmax_and_mc_agrees(ellipses):
 
 
 def test_refinement_never_loses_and_where_map_saves(ellipses, tmp_path):
-    kw = dict(gripper="parallel", mu=0.5, resolution=36, n_centers=30, top=2, mc_samples=50)
-    plain = plan_grasps(ellipses, refine_plans=False, rng=0, **kw)
-    refined = plan_grasps(ellipses, refine_plans=True, rng=0, **kw)
+    kw = dict(gripper=Gripper.parallel(), metric=Metric.closure(0.5), resolution=36, top=2)
+    search = dict(n_centers=30, mc_samples=50)
+    plain = plan_grasps(ellipses, rng=0, search=PlanSearch(refine=False, **search), **kw)
+    refined = plan_grasps(ellipses, rng=0, search=PlanSearch(refine=True, **search), **kw)
     assert refined.plans[0].probability >= plain.plans[0].probability - 2e-3
     save_where(refined, tmp_path / "w.nc")
     import xarray as xr
@@ -91,14 +100,12 @@ def test_ellipse_parallel_jaw_grasps_across_the_short_axis_through_the_center():
     ellipse = _spline(ellipse_points(2.0, 1.0), n_ctrl=64)
     res = plan_grasps(
         [ellipse],
-        gripper="parallel",
-        mu=0.3,
-        variance=0.05,
+        gripper=Gripper.parallel(variance=0.05),
+        metric=Metric.closure(0.3),
         resolution=72,
-        n_centers=60,
         top=1,
-        mc_samples=50,
         rng=0,
+        search=PlanSearch(n_centers=60, mc_samples=50),
     )
     p = res.plans[0]
     u = np.array([np.cos(p.theta1), np.sin(p.theta1)])
@@ -112,14 +119,12 @@ def test_circle_where_map_is_symmetric_about_its_center():
     circle = _spline(ellipse_points(1.0, 1.0), n_ctrl=64)
     res = plan_grasps(
         [circle],
-        gripper="independent",
-        mu=0.3,
+        gripper=Gripper.independent(),
+        metric=Metric.closure(0.3),
         resolution=36,
-        n_centers=40,
         top=1,
-        mc_samples=20,
-        refine_plans=False,
         rng=0,
+        search=PlanSearch(n_centers=40, mc_samples=20, refine=False),
     )
     w = res.where
     assert np.allclose(w["x"].values, -w["x"].values[::-1])
@@ -141,15 +146,13 @@ def test_rectangle_best_jaw_angle_is_across_the_long_sides():
     var = 0.05
     res = plan_grasps(
         [rect],
-        gripper="parallel",
-        mu=1.0,
-        variance=var,
+        gripper=Gripper.parallel(variance=var),
+        metric=Metric.closure(1.0),
         resolution=360,
         centers=[[0.0, 0.0]],
         top=2,
-        mc_samples=50,
         rng=0,
-        min_separation=(0.1, 0.5),
+        search=PlanSearch(mc_samples=50, min_separation=(0.1, 0.5)),
     )
     p = res.plans[0]
     assert abs(np.mod(p.theta1, np.pi) - np.pi / 2) < 0.02
@@ -171,14 +174,26 @@ def _mpeg7(folder, name):
 @pytest.mark.slow
 def test_mpeg7_keys_parallel_and_bottles_independent(mpeg7_dir):
     keys = _mpeg7(mpeg7_dir, "key")
-    res = plan_grasps(keys, gripper="parallel", mc_samples=50, top=3, rng=0)
+    res = plan_grasps(
+        keys,
+        gripper=Gripper.parallel(),
+        top=3,
+        rng=0,
+        search=PlanSearch(mc_samples=50),
+    )
     assert res.plans[0].probability >= 0.970  # docs/mpeg7-report: best on the principal axis
     bottles = _mpeg7(mpeg7_dir, "bottle")
     splines = [s.spline for s in bottles]
     axis = np.c_[WIDE_OFFSETS, np.zeros(WIDE_OFFSETS.size)]
-    noise = ExecutionNoise(variance=0.05)
-    on_axis = center_maps(splines, np.full(20, 0.05), axis, resolution=360, mu=1.0, noise=noise)
-    res = plan_grasps(bottles, gripper="independent", mc_samples=20, top=1, rng=0)
+    g = Gripper.independent(variance=0.05)
+    on_axis = center_maps(splines, np.full(20, 0.05), axis, resolution=360, mu=1.0, gripper=g)
+    res = plan_grasps(
+        bottles,
+        gripper=Gripper.independent(),
+        top=1,
+        rng=0,
+        search=PlanSearch(mc_samples=20),
+    )
     # Both sit on a plateau at 0.99997; 1e-6 is far below the grid's discretization error.
     assert res.plans[0].probability >= on_axis.best.max() - 1e-6
     assert res.plans[0].images[0].source.endswith("bottle-01.png")
@@ -198,7 +213,7 @@ def test_kl_bounds_are_valid_and_bracket_the_mean():
 def test_pac_search_is_within_epsilon_of_the_best_candidate(ellipses):
     model = AffineShapeSpace(ellipses[1], cov=np.diag([0, 0, 0.01, 0.01, 0.004, 0.004, 0, 0]))
     centers = np.array([[x, y] for x in (-1.0, -0.5, 0.0, 0.5) for y in (0.0, 0.4)])
-    noise = ExecutionNoise(variance=0.05, gripper="parallel")
+    g = Gripper.parallel(variance=0.05)
     ref_shapes = model.sample(300, rng=123)
     ref = center_maps(
         ref_shapes,
@@ -206,7 +221,7 @@ def test_pac_search_is_within_epsilon_of_the_best_candidate(ellipses):
         centers,
         resolution=36,
         mu=0.4,
-        noise=noise,
+        gripper=g,
         keep_maps=True,
     )
     best = ref.best.max()
@@ -214,15 +229,13 @@ def test_pac_search_is_within_epsilon_of_the_best_candidate(ellipses):
     for seed in range(runs):
         res = plan_grasps(
             model,
-            gripper="parallel",
-            mu=0.4,
+            gripper=Gripper.parallel(),
+            metric=Metric.closure(0.4),
             centers=centers,
             resolution=36,
             top=1,
-            epsilon=eps,
-            delta=delta,
             rng=seed,
-            mc_samples=20,
+            search=PlanSearch(epsilon=eps, delta=delta, mc_samples=20),
         )
         p = res.plans[0]
         c = int(np.argmin(np.linalg.norm(centers - p.center, axis=1)))
@@ -242,15 +255,17 @@ def test_bad_input_is_a_clear_error(ellipses):
     with pytest.raises(InputError, match="shapes"):
         plan_grasps("bottle")
     with pytest.raises(InputError, match="gripper"):
-        plan_grasps(ellipses, gripper="three")
+        Gripper.from_name("three")
+    with pytest.raises(InputError, match="gripper"):
+        plan_grasps(ellipses, gripper="parallel")
     with pytest.raises(InputError, match="centers"):
         plan_grasps(ellipses, centers=[1.0, 2.0, 3.0])
     with pytest.raises(InputError, match="cov"):
         AffineShapeSpace(ellipses[0], cov=np.eye(3))
     model = AffineShapeSpace(ellipses[0], cov=np.zeros((8, 8)))
     with pytest.raises(InputError, match="epsilon"):
-        plan_grasps(model, epsilon=2.0, centers=[[0.0, 0.0]])
-    gm = probability_map(ellipses[0], [0.0, 0.0], resolution=8)
+        plan_grasps(model, search=PlanSearch(epsilon=2.0), centers=[[0.0, 0.0]])
+    gm = grid_map(ellipses[0], [0.0, 0.0], resolution=8)
     assert gm.probability.shape == (8, 8)
 
 

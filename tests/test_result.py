@@ -80,7 +80,7 @@ def test_wilson_rejects_bad_confidence(confidence):
 
 
 def test_estimate_from_counts():
-    est = estimate_from_counts([[0, 3, 10]], 10, method="monte-carlo", extra={"seed": 1})
+    est = estimate_from_counts([[0, 3, 10]], 10, method="mc", extra={"seed": 1})
     assert est.shape == (1, 3)
     np.testing.assert_allclose(est.probability, [[0.0, 0.3, 1.0]])
     np.testing.assert_allclose(est.std_error, [[0.0, np.sqrt(0.3 * 0.7 / 10), 0.0]])
@@ -88,7 +88,7 @@ def test_estimate_from_counts():
     np.testing.assert_array_equal(est.lower, lower[None])
     np.testing.assert_array_equal(est.upper, upper[None])
     assert est.n_samples == 10 and isinstance(est.n_samples, int)
-    assert (est.method, est.confidence, dict(est.extra)) == ("monte-carlo", 0.95, {"seed": 1})
+    assert (est.method, est.confidence, dict(est.extra)) == ("mc", 0.95, {"seed": 1})
 
 
 def test_estimate_with_varying_sample_sizes_keeps_them():
@@ -100,7 +100,7 @@ def test_estimate_with_varying_sample_sizes_keeps_them():
 
 
 def test_estimate_is_immutable():
-    est = estimate_from_counts([1, 2], 4, method="monte-carlo", extra={"a": 1})
+    est = estimate_from_counts([1, 2], 4, method="mc", extra={"a": 1})
     with pytest.raises(dataclasses.FrozenInstanceError):
         est.method = "x"  # type: ignore[misc]
     with pytest.raises(ValueError, match="read-only"):
@@ -183,7 +183,7 @@ def test_cluster_estimate_uses_the_spread_of_the_shape_means():
     from planargrasp.estimators.intervals import estimate_from_clusters
 
     y = np.array([[0.1, 0.5], [0.9, 0.5], [0.2, 0.5], [0.8, 0.5]])  # (shapes, plans)
-    est = estimate_from_clusters(y, 100, method="monte-carlo")
+    est = estimate_from_clusters(y, 100, method="mc")
     assert est.interval == "cluster-t" and est.n_samples == 400
     np.testing.assert_allclose(est.probability, [0.5, 0.5])
     np.testing.assert_allclose(est.std_error[0], y[:, 0].std(ddof=1) / 2)
@@ -196,7 +196,7 @@ def test_cluster_estimate_uses_the_spread_of_the_shape_means():
 def test_cluster_estimate_all_equal_has_a_nonzero_width(value):
     from planargrasp.estimators.intervals import estimate_from_clusters
 
-    est = estimate_from_clusters(np.full((10, 1), value), 20, method="monte-carlo")
+    est = estimate_from_clusters(np.full((10, 1), value), 20, method="mc")
     lo, hi = wilson_interval(200 * value, 200)
     width = float(est.upper[0] - est.lower[0])
     assert width > 0 and est.lower[0] <= value <= est.upper[0]
@@ -206,7 +206,7 @@ def test_cluster_estimate_all_equal_has_a_nonzero_width(value):
 def test_one_drawn_shape_gives_the_widest_interval():
     from planargrasp.estimators.intervals import estimate_from_clusters, shape_sampling_interval
 
-    est = estimate_from_clusters([[0.5]], 1000, method="monte-carlo")
+    est = estimate_from_clusters([[0.5]], 1000, method="mc")
     np.testing.assert_allclose(est.std_error, 0.5)
     np.testing.assert_allclose([est.lower[0], est.upper[0]], np.ravel(wilson_interval(0.5, 1)))
     lo, hi = shape_sampling_interval(0.5, 0.5, 1)
@@ -219,8 +219,8 @@ def test_cluster_estimate_validates():
     from planargrasp.estimators.intervals import estimate_from_clusters
 
     with pytest.raises(InputError, match=r"fractions in \[0, 1\]"):
-        estimate_from_clusters([[1.5]], 10, method="monte-carlo")
+        estimate_from_clusters([[1.5]], 10, method="mc")
     with pytest.raises(InputError, match="integer >= 1"):
-        estimate_from_clusters([[0.5]], 0, method="monte-carlo")
+        estimate_from_clusters([[0.5]], 0, method="mc")
     with pytest.raises(InputError, match="expected a str"):
         Estimate(0.5, 0.1, 0.3, 0.7, 10, "x", interval=3)

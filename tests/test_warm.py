@@ -20,17 +20,18 @@ _MAPS = f"""
 import importlib, json, warnings
 import numpy as np
 from numba.core.registry import CPUDispatcher
-from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.grid import grid_map
 from planargrasp.shape.analytic import ellipse_points
 from planargrasp.shape.fit import fit_closed_spline
-from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.uncertainty.shapes import ShapeSet
 
 shapes = ShapeSet([fit_closed_spline(ellipse_points(2.0, b).points, n_ctrl=40)[0]
                    for b in (0.7, 1.0)])
 for gripper in ("independent", "parallel"):
-    probability_map(shapes, np.array([0.1, 0.05]), mu=0.5, resolution=60,
-                    noise=ExecutionNoise(variance=0.05, gripper=gripper))
+    grid_map(shapes, np.array([0.1, 0.05]), metric=Metric.closure(0.5), resolution=60,
+             gripper=Gripper.from_name(gripper, variance=0.05))
 misses, hits = {{}}, []
 for name in {_MODULES!r}:
     for key, obj in vars(importlib.import_module(name)).items():

@@ -8,7 +8,7 @@ grasping two-dimensional planar objects" (IROS 2007), and goes past it.
 * shapes: `load_class`, `synthetic_class`, `contour_from_file`, `contour_from_image`,
   `read_points`, `contour_from_points`, `fit_contour`, `fit_closed_spline`, `ClosedBSpline`;
 * uncertainty: `ShapeSet`, `AffineShapeSpace`, `MatchingErrorModel`, `PCAShapeModel`,
-  `ExecutionNoise`;
+  `PoseNoise`;
 * grasps: `contacts_from_rays`, `force_closure`;
 * estimators: `estimate_mc`, `estimate_grid`, `grid_maps`, `Estimate`, `GridMap`;
 * planning: `approach_centers`, `probability_maps`, `integrated_score`, `best_plans`,
@@ -43,17 +43,22 @@ _LAZY: dict[str, str] = {
     "AffineShapeSpace": "planargrasp.uncertainty.affine_space",
     "MatchingErrorModel": "planargrasp.uncertainty.matching",
     "PCAShapeModel": "planargrasp.uncertainty.pca",
-    "ExecutionNoise": "planargrasp.uncertainty.noise",
+    "PoseNoise": "planargrasp.uncertainty.pose",
     # grasp/
+    "Gripper": "planargrasp.grasp.gripper",
+    "Metric": "planargrasp.grasp.metric",
     "contacts_from_rays": "planargrasp.grasp.contacts",
     "force_closure": "planargrasp.grasp.closure",
     # estimators/
     "estimate_mc": "planargrasp.estimators.mc",
     "estimate_grid": "planargrasp.estimators.grid",
+    "grid_map": "planargrasp.estimators.grid",
     "grid_maps": "planargrasp.estimators.grid",
     "Estimate": "planargrasp.estimators.result",
     "GridMap": "planargrasp.estimators.gridmap",
     # planning/
+    "plan_grasps": "planargrasp.planning.planner",
+    "PlanSearch": "planargrasp.planning.planner",
     "approach_centers": "planargrasp.planning.centers",
     "probability_maps": "planargrasp.planning.maps",
     "integrated_score": "planargrasp.planning.maps",

@@ -12,7 +12,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from planargrasp.defaults import DEFAULT_RESOLUTION, DEFAULT_TOP
 from planargrasp.errors import InputError
+from planargrasp.grasp.gripper import Gripper, as_gripper
+from planargrasp.grasp.metric import Metric, as_metric
 
 __all__ = ["batch_settings", "discover_classes"]
 
@@ -60,21 +63,15 @@ def batch_settings(
     *,
     classes: Sequence[str] | None = None,
     center: Sequence[float] = (0.0,),
-    grippers: Sequence[str] = ("independent", "parallel"),
+    grippers: Sequence[Gripper] = (Gripper.independent(), Gripper.parallel()),
+    metric: Metric | None = None,
     plan: bool = False,
-    top: int = 5,
+    top: int = DEFAULT_TOP,
     shape_model: str = "class",
-    mu: float = 1.0,
-    variance: float = 0.05,
-    resolution: int = 180,
+    resolution: int = DEFAULT_RESOLUTION,
     error_estimate: bool = False,
     seed: int = 0,
     fit: dict[str, Any] | None = None,
-    friction: object = None,
-    metric: str = "closure",
-    rho: float | None = None,
-    epsilon0: float | None = None,
-    epsilon_norm: str = "l1",
 ) -> dict[str, Any]:
     """Every setting that shapes a run's results, as stored in ``settings.json``.
 
@@ -86,16 +83,19 @@ def batch_settings(
         Class names; None: every class in ``data`` (`discover_classes`).
     center : sequence of float
         Center offsets along each class's principal axis (units of sqrt(lambda1)).
-    grippers : sequence of {"independent", "parallel"}
+    grippers : sequence of Gripper
+        The grippers, one map (and plan) piece each; one finger-direction variance for all.
+    metric : Metric, optional
+        What the maps and plans hold (default ``Metric.closure()``); stored as ``mu`` and the
+        `planargrasp.batch._metric.metric_settings` keys.
     plan : bool
         Also run the planner (`planargrasp.planning.planner.plan_grasps`) per class and gripper.
     top : int
         Plans kept per class and gripper.
     shape_model : {"class"}
         The class's own shapes, equal weights.
-    mu, variance, resolution, seed
-        Friction coefficient, finger-direction noise variance (rad**2), finger directions per
-        axis, run seed.
+    resolution, seed
+        Finger directions per axis, run seed.
     error_estimate : bool
         Also estimate each map's discretization error (`probability_maps`' check against the
         map on ``K/2`` directions, stored as ``discretization_error``). Off by default: it
@@ -104,10 +104,6 @@ def batch_settings(
     fit : dict, optional
         ``load_class`` options (``blur_order``, ``n_ctrl``, ``smoothing``, ``pixel_size``,
         ``threshold``, ``polarity``, ``strict_border``).
-    friction, metric, rho, epsilon0, epsilon_norm
-        What the maps and plans hold (`planargrasp.batch._metric.metric_settings`): a law of
-        ``mu`` (stored as its spec), ``"closure"``, ``"epsilon"`` or ``"min-friction"``, and
-        the epsilon metric's parameters.
 
     Returns
     -------
@@ -117,9 +113,14 @@ def batch_settings(
     from planargrasp.batch._metric import metric_settings
     from planargrasp.shape.classes import class_files
 
-    metric_keys = metric_settings(
-        friction=friction, metric=metric, rho=rho, epsilon0=epsilon0, epsilon_norm=epsilon_norm
-    )
+    metric = as_metric(metric)
+    metric_keys = metric_settings(metric)
+    grippers = [as_gripper(g) for g in grippers]
+    if not grippers or len({g.variance for g in grippers}) != 1:
+        raise InputError(
+            f"expected one or more grippers with one variance, got {grippers!r}",
+            source="grippers",
+        )
     found = discover_classes(data)
     if classes is None:
         classes = found
@@ -139,13 +140,13 @@ def batch_settings(
         "data": str(Path(data).resolve()),
         "classes": list(dict.fromkeys(classes)),
         "center": [float(c) for c in center],
-        "gripper": list(dict.fromkeys(grippers)),
+        "gripper": list(dict.fromkeys(g.kind for g in grippers)),
         "plan": bool(plan),
         "top": int(top),
         "shape_model": shape_model,
         "estimator": "grid",
-        "mu": float(mu),
-        "variance": float(variance),
+        "mu": float(metric.mu),
+        "variance": float(grippers[0].variance),
         "resolution": int(resolution),
         "error_estimate": bool(error_estimate),
         "seed": int(seed),

@@ -284,20 +284,21 @@ class BatchStore:
         with xr.open_dataset(self.path / relative, engine="h5netcdf") as ds:
             return ds.load()
 
-    def pieces(self, kind: str = "maps", gripper: str | None = None) -> list[str]:
-        """Relative paths of the stored pieces of one kind (and gripper), sorted."""
+    def pieces(self, kind: str = "maps", gripper_kind: str | None = None) -> list[str]:
+        """Relative paths of the stored pieces of one kind (and gripper kind), sorted."""
         folder = self.path / kind
-        pattern = f"*--{gripper}.nc" if gripper else "*.nc"
+        pattern = f"*--{gripper_kind}.nc" if gripper_kind else "*.nc"
         return sorted(
             f"{kind}/{p.name}" for p in folder.glob(pattern) if not p.name.startswith(_TMP)
         )
 
-    def maps(self, gripper: str) -> xr.Dataset:
-        """The maps of every stored class for one gripper, stacked along a ``class`` dim."""
-        names = self.pieces("maps", gripper)
+    def maps(self, gripper_kind: str) -> xr.Dataset:
+        """The maps of every stored class for one gripper kind (``"independent"`` or
+        ``"parallel"``), stacked along a ``class`` dim."""
+        names = self.pieces("maps", gripper_kind)
         if not names:
             raise InputError(
-                f"no maps for the {gripper} gripper in the store", source=str(self.path)
+                f"no maps for the {gripper_kind} gripper in the store", source=str(self.path)
             )
         parts = [self.load_piece(n) for n in names]
         parts = [p.drop_vars([v for v in p.data_vars if "typical" in v]) for p in parts]

@@ -27,6 +27,7 @@ import xarray as xr
 
 from planargrasp.batch.fitting import FitResult, error_message, limit_threads
 from planargrasp.errors import InputError, ShapeWarning
+from planargrasp.grasp.gripper import Gripper
 
 __all__ = [
     "KINDS",
@@ -160,21 +161,19 @@ def maps_piece(
     fitted: FitResult, task: Task, settings: dict[str, Any], seed: np.random.SeedSequence
 ) -> xr.Dataset:
     """Probability maps of one class for one gripper at the run's centers (grid estimator)."""
-    from planargrasp.batch._metric import metric_args
-    from planargrasp.planning.maps import probability_maps
+    from planargrasp.batch._metric import metric_from_settings
+    from planargrasp.planning.maps import map_estimates
 
-    ds = probability_maps(
+    ds = map_estimates(
         fitted.shapes,
         settings["center"],
-        mu=settings["mu"],
-        variance=settings["variance"],
-        gripper=task.gripper,
+        gripper=Gripper.from_name(task.gripper, variance=settings["variance"]),
+        metric=metric_from_settings(settings),
         resolution=settings["resolution"],
         error_estimate=settings.get("error_estimate", False),
         rng=seed,
         attrs=_common_attrs(fitted, task, settings),
-        **metric_args(settings),
-    )
+    ).to_dataset()
     keep = ("probability", "probability_ladder", "mu_needed")
     keep += ("discretization_error",) * bool(settings.get("error_estimate"))
     out = ds[[name for name in keep if name in ds]]
@@ -215,18 +214,17 @@ def plan_piece(
         from planargrasp.planning.planner import plan_grasps
     except ImportError as exc:
         raise InputError(f"the planner is not available ({exc})", source="--plan") from None
-    from planargrasp.batch._metric import metric_args
+    from planargrasp.batch._metric import metric_from_settings
+    from planargrasp.planning.planner import PlanSearch
 
     result = plan_grasps(
         fitted.shapes,
-        gripper=task.gripper,
-        mu=settings["mu"],
-        variance=settings["variance"],
+        gripper=Gripper.from_name(task.gripper, variance=settings["variance"]),
+        metric=metric_from_settings(settings),
         resolution=settings["resolution"],
         top=settings["top"],
         rng=np.random.default_rng(seed),
-        threads=1,  # the workers are one per core: centers one at a time in each
-        **metric_args(settings),
+        search=PlanSearch(threads=1),  # the workers are one per core: one center at a time
     )
     out = plans_dataset(result).assign(_typical_vars(fitted))
     out.attrs.update(getattr(result, "metric", {}))
@@ -310,5 +308,5 @@ def warm_up() -> float:
             shapes = load_class(tmp, "bottle")
     typical_shape(shapes)
     for gripper in ("independent", "parallel"):
-        probability_maps(shapes, [0.0], gripper=gripper, resolution=16)
+        probability_maps(shapes, [0.0], gripper=Gripper.from_name(gripper), resolution=16)
     return time.perf_counter() - start

@@ -8,6 +8,7 @@ import warnings
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._metric_options import add_metric_options
+from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError, collect_shape_warnings
 
 __all__ = [
@@ -216,7 +217,7 @@ MAX_MAP_BYTES = 2 * 2**30  # the maps of one command (all centers), float64
 
 def check_map_size(args: argparse.Namespace) -> None:
     """Refuse maps that would not fit in memory (``MAX_MAP_BYTES``), before any work."""
-    k = args.resolution or (180 if args.estimator == "grid" else 21)
+    k = args.resolution
     per_center = k * k if args.gripper == "independent" else k
     # probability, std_error, lower, upper, discretization error and the kernels' work arrays
     need = 8 * 8 * per_center * len(args.center)
@@ -359,8 +360,9 @@ def add_estimation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--resolution",
         type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
-        default=None,
-        help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default 180 grid, 21 mc)",
+        default=DEFAULT_RESOLUTION,
+        help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default {DEFAULT_RESOLUTION}; "
+        "the paper's Monte Carlo maps used 21)",
     )
     p.add_argument(
         "--estimator",

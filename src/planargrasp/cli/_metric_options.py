@@ -1,21 +1,32 @@
 """Metric options shared by the estimating subcommands (``map``, ``best``, ``plan`` and
 ``batch``): ``--friction``, ``--metric``, ``--epsilon0``, ``--rho``, ``--epsilon-norm``.
 
-`add_metric_options` adds them to a parser; `metric_kwargs` turns the parsed namespace into the
-keyword arguments of `planargrasp.planning.maps.probability_maps` (``friction``, ``quality``,
-``metric``).
+`add_metric_options` adds them to a parser; `metric_from_args` turns the parsed namespace (with
+``--mu``) into the `planargrasp.grasp.metric.Metric` every estimator takes, `gripper_from_args`
+``--gripper`` and ``--variance`` into the `planargrasp.grasp.gripper.Gripper`.
 """
 
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from planargrasp.cli._args import float_arg
 from planargrasp.errors import InputError
 
-__all__ = ["METRICS", "add_metric_options", "friction_arg", "metric_kwargs"]
+if TYPE_CHECKING:
+    from planargrasp.grasp.gripper import Gripper
+    from planargrasp.grasp.metric import Metric
 
-METRICS = ("closure", "epsilon", "min-friction")
+__all__ = [
+    "METRICS",
+    "add_metric_options",
+    "friction_arg",
+    "gripper_from_args",
+    "metric_from_args",
+]
+
+METRICS = ("closure", "epsilon", "min-friction")  # planargrasp.grasp.metric.METRIC_KINDS
 
 
 def friction_arg(text: str):
@@ -70,16 +81,28 @@ def add_metric_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def metric_kwargs(args: argparse.Namespace) -> dict[str, object]:
-    """``friction``, ``metric``, ``rho``, ``epsilon0``, ``epsilon_norm`` for `probability_maps`."""
+def metric_from_args(args: argparse.Namespace) -> Metric:
+    """The `Metric` of ``--mu``, ``--friction``, ``--metric``, ``--epsilon0``, ``--rho`` and
+    ``--epsilon-norm``."""
+    from planargrasp.grasp.metric import Metric
+
     if args.epsilon0 is not None and args.metric != "epsilon":
         raise InputError(
             f"expected --metric epsilon, got --metric {args.metric}", source="--epsilon0"
         )
-    return {
-        "friction": args.friction,
-        "metric": args.metric,
-        "rho": args.rho,
-        "epsilon0": args.epsilon0,
-        "epsilon_norm": args.epsilon_norm,
-    }
+    if args.metric != "epsilon":  # --rho and --epsilon-norm only shape epsilon
+        return Metric.from_name(args.metric, args.mu, friction=args.friction)
+    return Metric.epsilon(
+        args.mu,
+        threshold=args.epsilon0,
+        norm=args.epsilon_norm,
+        rho=args.rho,
+        friction=args.friction,
+    )
+
+
+def gripper_from_args(args: argparse.Namespace, kind: str | None = None) -> Gripper:
+    """The `Gripper` of ``--gripper`` (or ``kind``) and ``--variance``."""
+    from planargrasp.grasp.gripper import Gripper
+
+    return Gripper.from_name(kind or args.gripper, variance=args.variance)

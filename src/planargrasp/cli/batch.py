@@ -21,7 +21,12 @@ from planargrasp.cli._common import (
     add_fit_options,
     fit_options,
 )
-from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
+from planargrasp.cli._metric_options import (
+    add_metric_options,
+    gripper_from_args,
+    metric_from_args,
+)
+from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError
 
 __all__ = ["add_parser"]
@@ -89,17 +94,15 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         args.data,
         classes=classes,
         center=args.center,
-        grippers=args.gripper,
+        grippers=[gripper_from_args(args, kind) for kind in args.gripper],
+        metric=metric_from_args(args),
         plan=args.plan,
         top=args.top,
         shape_model=args.shape_model,
-        mu=args.mu,
-        variance=args.variance,
         resolution=args.resolution,
         error_estimate=args.error_estimate,
         seed=args.seed,
         fit=fit_options(args),
-        **metric_kwargs(args),
     )
     show = sys.stderr.isatty() if args.progress is None else args.progress
     bar = _Bar() if show else None
@@ -172,8 +175,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--resolution",
         type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
-        default=180,
-        help=f"finger directions per axis, 8 to {MAX_RESOLUTION}",
+        default=DEFAULT_RESOLUTION,
+        help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default {DEFAULT_RESOLUTION})",
     )
     p.add_argument(
         "--error-estimate",

@@ -17,7 +17,7 @@ from planargrasp.cli._common import (
     show_progress,
 )
 from planargrasp.cli._json import dumps_strict
-from planargrasp.cli._metric_options import metric_kwargs
+from planargrasp.cli._metric_options import gripper_from_args, metric_from_args
 from planargrasp.cli._shape_options import ShapeInput, add_shape_options, shapes_from_args
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError
@@ -69,9 +69,8 @@ def _maps(args: argparse.Namespace, shapes: ShapeInput):
         stack = map_estimates(
             shapes.distribution,
             args.center,
-            mu=args.mu,
-            variance=args.variance,
-            gripper=args.gripper,
+            gripper=gripper_from_args(args),
+            metric=metric_from_args(args),
             estimator=args.estimator,
             resolution=args.resolution,
             n_samples=args.n_samples,
@@ -79,7 +78,6 @@ def _maps(args: argparse.Namespace, shapes: ShapeInput):
             rng=args.seed,
             attrs=shapes.attrs,
             progress=progress,
-            **metric_kwargs(args),
         )
     finally:
         if progress is not None:
@@ -169,22 +167,20 @@ def _planned_rows(args: argparse.Namespace, shapes: list) -> list[dict]:
     import numpy as np
 
     from planargrasp.planning.centers import approach_centers
-    from planargrasp.planning.planner import plan_grasps
+    from planargrasp.planning.planner import PlanSearch, plan_grasps
 
     rows = []
     for c, x0 in zip(args.center, approach_centers(shapes, args.center), strict=True):
         res = plan_grasps(
             shapes,
-            gripper=args.gripper,
-            mu=args.mu,
-            variance=args.variance,
-            resolution=args.resolution or 180,
+            gripper=gripper_from_args(args),
+            metric=metric_from_args(args),
+            resolution=args.resolution,
             top=args.top,
             centers=[x0],
             rng=args.seed,
-            refine_plans=False,
-            mc_samples=max(1, args.check_samples),
             targets=shapes[:1],
+            search=PlanSearch(refine=False, mc_samples=max(1, args.check_samples)),
         )
         found = []
         for p in res.plans:
@@ -226,7 +222,7 @@ def _map_rows(args: argparse.Namespace, shapes: ShapeInput) -> tuple[list[dict],
     from planargrasp.planning.maps import best_plans
 
     ds = _dataset(*_maps(args, shapes))
-    best = best_plans(ds, k=args.top)
+    best = best_plans(ds, top=args.top)
     if args.estimator == "grid" and args.check_samples and args.metric != "epsilon":
         best = _check_with_monte_carlo(best, shapes, args)
     rows = []
@@ -271,10 +267,10 @@ def _cmd_best(args: argparse.Namespace) -> int:
     through the planner; Monte Carlo maps, sampled shape models, friction laws and the other
     metrics give the best cells of their maps.
     """
-    metric = metric_kwargs(args)
+    metric = metric_from_args(args)
     shapes = _prepare(args)
     skipped = shapes.skipped
-    planner = metric["metric"] == "closure" and metric["friction"] is None
+    planner = metric.kind == "closure" and metric.friction is None
     if planner and args.estimator == "grid" and shapes.n_shapes is None and shapes.aligned:
         rows = _planned_rows(args, shapes.aligned)
         meta = {
@@ -317,7 +313,6 @@ def _check_with_monte_carlo(best, shapes: ShapeInput, args: argparse.Namespace):
     import numpy as np
 
     from planargrasp.estimators.mc import estimate_mc
-    from planargrasp.uncertainty.noise import ExecutionNoise
 
     centers = np.stack([best["center_x"].values, best["center_y"].values], axis=-1)
     est = estimate_mc(
@@ -325,12 +320,11 @@ def _check_with_monte_carlo(best, shapes: ShapeInput, args: argparse.Namespace):
         centers[:, None, :],
         best["theta1"].values,
         best["theta2"].values,
-        mu=args.mu,
-        noise=ExecutionNoise(variance=args.variance, gripper=args.gripper),
+        gripper=gripper_from_args(args),
+        metric=metric_from_args(args).as_closure(),
         n_samples=args.check_samples,
         n_shapes=shapes.n_shapes,
         rng=args.seed,
-        friction=args.friction,
     )
     out = best.copy()
     out["grid_probability"] = best["probability"]

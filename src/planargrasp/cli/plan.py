@@ -15,7 +15,7 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
      "units": {"class": ..., "image": "pixel", "metric": <unit of --pixel-size>,
                "angle": "rad", "probability": "1"},
      "plans": [{"rank", "probability", "discretization_error",
-                "check": {"method": "monte-carlo", "probability", "lower", "upper",
+                "check": {"method": "mc", "probability", "lower", "upper",
                           "confidence", "n_samples", "interval"},
                 "ladder": [P at each mu_ladder value], "mu_needed",   (min-friction only)
                 "pac_lower",   (pac only: the search's lower confidence bound of the plan)
@@ -49,9 +49,14 @@ from planargrasp.cli._common import (
     fit_options,
 )
 from planargrasp.cli._json import dumps_strict
-from planargrasp.cli._metric_options import add_metric_options, metric_kwargs
+from planargrasp.cli._metric_options import (
+    add_metric_options,
+    gripper_from_args,
+    metric_from_args,
+)
 from planargrasp.cli._shape_options import add_model_options, stored_from_args
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
+from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError, collect_shape_warnings
 
 __all__ = ["add_parser", "target_shape"]
@@ -185,7 +190,7 @@ def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
         "probability": p.probability,
         "discretization_error": _num(p.discretization_error),
         "check": {
-            "method": "monte-carlo",
+            "method": "mc",
             "probability": _num(p.mc_probability),
             "lower": _num(p.mc_lower),
             "upper": _num(p.mc_upper),
@@ -220,10 +225,10 @@ def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from planargrasp.planning.planner import plan_grasps
+    from planargrasp.planning.planner import PlanSearch, plan_grasps
     from planargrasp.planning.where import save_where
 
-    metric = metric_kwargs(args)  # a bad combination fails before anything is read or written
+    metric = metric_from_args(args)  # a bad combination fails before anything is read or written
     outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
     for option, (path, suffixes) in outputs.items():
         if path:  # fail before the work if the output cannot be written (creates nothing)
@@ -239,18 +244,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         model = shape_distribution(args, shapes)
     result = plan_grasps(
         model,
-        gripper=args.gripper,
-        mu=args.mu,
-        variance=args.variance,
+        gripper=gripper_from_args(args),
+        metric=metric,
         resolution=args.resolution,
         top=args.top,
         rng=args.seed,
         targets=[target],
-        mc_samples=args.mc_samples,
-        n_centers=args.n_centers,
-        epsilon=args.epsilon,
-        delta=args.delta,
-        **metric,
+        search=PlanSearch(
+            n_centers=args.n_centers,
+            mc_samples=args.mc_samples,
+            epsilon=args.epsilon,
+            delta=args.delta,
+        ),
     )
     size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
     unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
@@ -377,10 +382,10 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
     p.add_argument(
         "--resolution",
         type=int_arg("--resolution", minimum=8, maximum=MAX_PLAN_RESOLUTION),
-        default=360,
+        default=DEFAULT_RESOLUTION,
         help="finger directions per axis, "
-        f"8 to {MAX_PLAN_RESOLUTION} (default 360; the plans' fine maps have 2 to 4 "
-        "times as many)",
+        f"8 to {MAX_PLAN_RESOLUTION} (default {DEFAULT_RESOLUTION}; the plans' fine maps have "
+        "2 to 4 times as many)",
     )
     p.add_argument(
         "--top",

@@ -16,6 +16,7 @@ from planargrasp.cli._common import (
     show_progress,
 )
 from planargrasp.cli.outputs import atomic_folder
+from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError
 
 MAX_RESOLUTION = 1024  # 2 classes x 28 centers x K^2 maps: about 2 GB of float64 at 1024
@@ -25,6 +26,8 @@ __all__ = ["add_parser"]
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from planargrasp.grasp.gripper import Gripper
+    from planargrasp.grasp.metric import Metric
     from planargrasp.report.reproduce import reproduce
 
     classes = [c.strip() for c in args.classes.split(",") if c.strip()]
@@ -34,21 +37,24 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise InputError(
             f"expected a folder of images, got {args.data} (not a folder)", source="--data"
         )
+    _first_run()  # on a cold cache: the notice, and the kernels compiled on both cores
     with atomic_folder(args.out) as tmp:
         results = reproduce(
             args.data,
             out=tmp,
             classes=classes,
             centers=args.center,
-            mu=args.mu,
-            variance=args.variance,
+            grippers=(
+                Gripper.independent(variance=args.variance),
+                Gripper.parallel(variance=args.variance),
+            ),
+            metric=Metric.closure(args.mu),
             resolution=args.resolution,
             rng=args.seed,
             progress=show_progress(args),
             netcdf=not args.no_netcdf,
             strict_border=args.strict_border,
             on_error="skip" if args.skip_bad else "raise",
-            before_compute=_first_run,
         )
     source = args.data if args.data else "built-in synthetic classes"
     for path, reason in results["config"].get("skipped", []):
@@ -122,8 +128,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--resolution",
         type=int_arg("--resolution", minimum=16, maximum=MAX_RESOLUTION),
-        default=180,
-        help=f"finger directions per axis, even, 16 to {MAX_RESOLUTION} (default 180)",
+        default=DEFAULT_RESOLUTION,
+        help=f"finger directions per axis, even, 16 to {MAX_RESOLUTION} "
+        f"(default {DEFAULT_RESOLUTION})",
     )
     p.add_argument(
         "--seed",

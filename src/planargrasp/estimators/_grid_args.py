@@ -9,12 +9,15 @@ from numbers import Integral, Real
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError
+from planargrasp.grasp.gripper import Gripper, as_gripper
+from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeDistribution, ShapeSet
 
 MIN_RESOLUTION = 8
+__all__ = ["DEFAULT_RESOLUTION", "MIN_RESOLUTION"]
 _DEFAULT_SHAPES = 100  # shapes drawn from a continuous distribution when n_shapes is None
 
 
@@ -42,18 +45,14 @@ def _mu(value: object) -> float:
     return float(value)
 
 
-def _noise(value: object) -> ExecutionNoise:
-    noise = ExecutionNoise() if value is None else value
-    if not isinstance(noise, ExecutionNoise):
-        raise InputError(f"expected an ExecutionNoise, got {type(value).__name__}", source="noise")
-    if noise.center_sigma > 0:
-        raise InputError(
-            f"expected center_sigma = 0 (noise on the approach center is not a convolution over "
-            f"the finger directions; use planargrasp.estimators.mc.estimate_mc), got "
-            f"{noise.center_sigma!r}",
-            source="noise",
-        )
-    return noise
+def _gripper(value: object) -> Gripper:
+    return as_gripper(value)
+
+
+def _metric(value: object) -> tuple[Metric, float, object, object]:
+    """The metric, its ``mu``, law (None: fixed) and epsilon `Quality` (None: not epsilon)."""
+    metric = as_metric(value)
+    return metric, metric.mu, metric.friction, metric.quality()
 
 
 def _center(value: ArrayLike) -> np.ndarray:

@@ -16,8 +16,8 @@ from planargrasp.estimators._smoothing import _mirror, _smooth
 from planargrasp.estimators.gridmap import GridMap, _periodic_interp
 from planargrasp.estimators.metrics import accumulate as _accumulate_metric
 from planargrasp.estimators.metrics import unscale
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise
 
 _BLOCK = 16  # theta1 rows per kernel block
 _THREADED_PAIRS = 1 << 21  # pair tests per call from which the kernel uses Numba's threads
@@ -63,7 +63,7 @@ def _maps(
     center: np.ndarray,
     resolutions: tuple[int, ...],
     mu: float,
-    noise: ExecutionNoise,
+    gripper: Gripper,
     metric: tuple | None = None,
 ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """Probability, raw indicator average and shape-sampling standard error per resolution.
@@ -71,7 +71,7 @@ def _maps(
     ``shapes``: (spline, weight > 0, turning profile). The shapes are processed in chunks of
     ``_SHAPE_CHUNK``, so memory does not grow with their number.
     """
-    parallel = noise.gripper == "parallel"
+    parallel = gripper.is_parallel
     shapes_of = [(k,) if parallel else (k, k) for k in resolutions]
     if not sampled:
         sums = [(np.zeros(shape), np.zeros(shape)) for shape in shapes_of]
@@ -81,7 +81,7 @@ def _maps(
             weights = np.array([w for _, w, _ in chunk])
             for r, (raw, cell) in enumerate(sums):
                 _accumulate([p[r] for p in parts], weights, mu, raw, cell, metric)
-        return [(*_finish(raw, cell, noise.variance), np.zeros(raw.shape)) for raw, cell in sums]
+        return [(*_finish(raw, cell, gripper.variance), np.zeros(raw.shape)) for raw, cell in sums]
     # Drawn shapes: per-shape maps, for the spread of the shape average.
     sums = [(np.zeros(shape), np.zeros(shape), np.zeros(shape)) for shape in shapes_of]
     for spline, weight, profile in shapes:
@@ -89,7 +89,7 @@ def _maps(
         for part, (raw_sum, p_sum, p_sq), shape in zip(parts, sums, shapes_of, strict=True):
             raw, cell = np.zeros(shape), np.zeros(shape)
             _accumulate([part], np.ones(1), mu, raw, cell, metric)
-            p_s, raw = _finish(raw, cell, noise.variance)
+            p_s, raw = _finish(raw, cell, gripper.variance)
             raw_sum += weight * raw
             p_sum += weight * p_s
             p_sq += weight * p_s**2
@@ -116,17 +116,17 @@ def _grid_map(
     center: np.ndarray,
     k: int,
     mu: float,
-    noise: ExecutionNoise,
+    gripper: Gripper,
     error_estimate: bool,
     metric: tuple | None = None,
 ) -> GridMap:
     splines, weights, n, sampled = drawn
-    parallel = noise.gripper == "parallel"
+    parallel = gripper.is_parallel
     used = [(s, w) for s, w in zip(splines, weights, strict=True) if w > 0]
     shapes = [(s, w, prof) for (s, w), prof in zip(used, profiles, strict=True)]
     k2 = _coarse_resolution(k, parallel)
     resolutions = (k, k2) if error_estimate else (k,)
-    maps = _maps(shapes, n, sampled, center, resolutions, mu, noise, metric)
+    maps = _maps(shapes, n, sampled, center, resolutions, mu, gripper, metric)
     maps = maps if metric is None else unscale(maps, mu, metric[1])
     probability, raw, std_error = maps[0]
     max_error = rms_error = math.nan
@@ -149,9 +149,9 @@ def _grid_map(
         std_error=std_error,
         discretization_error=max_error,
         discretization_rms=rms_error,
-        gripper=noise.gripper,
+        gripper=gripper.kind,
         mu=mu,
-        variance=noise.variance,
+        variance=gripper.variance,
         center=center,
         resolution=k,
         n_shapes=n,

@@ -4,7 +4,7 @@
 it is given a metric, and `finish` on the smoothed map: the per-pair values and cell rules are
 those of the single-center grid estimator (`planargrasp.estimators.metrics.accumulate`,
 `planargrasp.estimators._metric_kernels`) on the same stacked contacts, so a multi-center map
-equals `planargrasp.estimators.grid.probability_map` with the same ``friction`` / ``quality``.
+equals `planargrasp.estimators.grid.grid_map` with the same ``friction`` / ``quality``.
 
 The metric kernels hold the Python lock, so `threads_for_centers` runs the centers one at a
 time and the kernels use Numba's threads instead.
@@ -29,7 +29,7 @@ def prepare(law: object, quality: object, mu: float) -> MultiMetric | None:
     Parameters
     ----------
     law : FrictionLaw or None
-        A non-degenerate friction law (`planargrasp.estimators.metrics.resolve_metric`), or
+        A non-degenerate friction law (`planargrasp.grasp.metric.Metric`), or
         None for a fixed ``mu``.
     quality : Quality or None
         The Ferrari-Canny metric (at the fixed ``mu``), or None for closure.

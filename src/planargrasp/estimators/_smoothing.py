@@ -8,7 +8,7 @@ import math
 import numpy as np
 from scipy import fft
 
-from planargrasp.uncertainty.noise import wrapped_normal_cdf
+from planargrasp.grasp.gripper import wrapped_normal_cdf
 
 
 def _kernel(k: int, sigma: float) -> np.ndarray:

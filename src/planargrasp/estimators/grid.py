@@ -19,12 +19,12 @@ theta2)`` on the torus, and Gaussian execution noise on the finger directions ma
    the cell averages make it ``O(h**2)``;
 3. convolves the cell averages on the torus with the execution noise by FFT. The kernel is the
    wrapped normal integrated over each cell (differences of
-   `~planargrasp.uncertainty.noise.wrapped_normal_cdf`), so
+   `~planargrasp.grasp.gripper.wrapped_normal_cdf`), so
    the result is the exact noise integral of the
    piecewise-constant map: a positive kernel (values stay in [0, 1]) that is right for any
    ``sigma``, also ``sigma < h`` where a sampled Gaussian or the Fourier coefficients
    ``exp(-sigma**2 k**2 / 2)`` would alias or ring. Independent fingers (Eq. 15): the separable
-   2-D kernel, variance ``noise.variance`` per finger. Parallel jaw (Eq. 16): the 1-D map along
+   2-D kernel, variance ``gripper.variance`` per finger. Parallel jaw (Eq. 16): the 1-D map along
    ``theta2 = theta1 + pi`` (``K`` even), convolved in 1-D. Variance 0: no convolution, the map
    is ``raw`` (exact at the grid points).
 
@@ -49,24 +49,25 @@ from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 from planargrasp.estimators._grid_args import (
+    DEFAULT_RESOLUTION,
     _center,
     _confidence,
     _draw,
-    _mu,
-    _noise,
+    _gripper,
+    _metric,
     _resolution,
 )
 from planargrasp.estimators._grid_maps import _grid_map
 from planargrasp.estimators._grid_nodes import shape_profile
 from planargrasp.estimators.gridmap import GridMap, _estimate, _periodic_interp
-from planargrasp.estimators.metrics import Quality, resolve_metric
 from planargrasp.estimators.result import Estimate
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.grasp.plans import check_plans
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeDistribution
 
-__all__ = ["GridMap", "estimate_grid", "grid_maps", "probability_map"]
+__all__ = ["DEFAULT_RESOLUTION", "GridMap", "estimate_grid", "grid_map", "grid_maps"]
 
 
 # ----------------------------------------------------------------------------- maps
@@ -76,23 +77,21 @@ def grid_maps(
     shapes: ShapeDistribution | ClosedBSpline | Sequence[ClosedBSpline],
     centers: ArrayLike,
     *,
-    mu: float = 1.0,
-    noise: ExecutionNoise | None = None,
-    resolution: int = 180,
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
-    friction: object = None,
-    quality: Quality | None = None,
 ) -> tuple[GridMap, ...]:
-    """`probability_map` at several approach centers, averaging over one draw of shapes.
+    """`grid_map` at several approach centers, averaging over one draw of shapes.
 
     Parameters
     ----------
     centers : (M, 2) array
         Approach centers.
-    shapes, mu, noise, resolution, n_shapes, rng, error_estimate, friction, quality
-        As in `probability_map`; the shapes are drawn once and shared by all centers.
+    shapes, gripper, metric, resolution, n_shapes, rng, error_estimate
+        As in `grid_map`; the shapes are drawn once and shared by all centers.
 
     Returns
     -------
@@ -104,29 +103,28 @@ def grid_maps(
         raise InputError(
             f"expected finite centers of shape (M, 2), got {c.shape}", source="centers"
         )
-    mu, law, quality = resolve_metric(_mu(mu), friction, quality)
-    metric = None if law is None and quality is None else (law, quality, {})
-    noise = _noise(noise)
-    k = _resolution(resolution, noise.gripper)
+    _, mu, law, quality = _metric(metric)
+    kernel_metric = None if law is None and quality is None else (law, quality, {})
+    gripper = _gripper(gripper)
+    k = _resolution(resolution, gripper.kind)
     drawn = _draw(shapes, n_shapes, rng)
     profiles = [shape_profile(s) for s, w in zip(drawn[0], drawn[1], strict=True) if w > 0]
     return tuple(
-        _grid_map(drawn, profiles, x0, k, mu, noise, bool(error_estimate), metric) for x0 in c
+        _grid_map(drawn, profiles, x0, k, mu, gripper, bool(error_estimate), kernel_metric)
+        for x0 in c
     )
 
 
-def probability_map(
+def grid_map(
     shapes: ShapeDistribution | ClosedBSpline | Sequence[ClosedBSpline],
     center: ArrayLike,
     *,
-    mu: float = 1.0,
-    noise: ExecutionNoise | None = None,
-    resolution: int = 180,
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     error_estimate: bool = True,
-    friction: object = None,
-    quality: Quality | None = None,
 ) -> GridMap:
     """Probability of force closure over all plans ``theta_k = 2 pi k / K`` at one center.
 
@@ -137,13 +135,17 @@ def probability_map(
         ``n_shapes`` is given; otherwise ``n_shapes`` shapes are drawn (default 100).
     center : (2,) array
         Approach center ``x0``.
-    mu : float
-        Coulomb friction coefficient, finite and > 0.
-    noise : ExecutionNoise, optional
-        Execution noise (default ``ExecutionNoise()``); ``center_sigma`` must be 0.
+    gripper : Gripper, optional
+        The fingers and their direction noise (default ``Gripper.independent()``).
+    metric : Metric, optional
+        What is mapped (default ``Metric.closure()``, P(force closure) at ``mu = 1``): under a
+        friction law the map is ``E[S(mu*)]`` (a point mass is the fixed-``mu`` map bit for
+        bit); the Ferrari-Canny epsilon needs a fixed ``mu`` (torque scale ``rho`` default 1,
+        origin default ``(0, 0)``); see `planargrasp.estimators.metrics`. The minimum-friction
+        metric maps closure (its ladder is `planargrasp.planning.maps.probability_maps`').
     resolution : int
-        Number of directions ``K >= 8`` (even for the parallel jaw); default 180, the
-        project's grid default everywhere (2 degree steps).
+        Number of directions ``K >= 8`` (even for the parallel jaw); default
+        `DEFAULT_RESOLUTION` (180, 2 degree steps), the project's default everywhere.
     n_shapes : int, optional
         Shapes to draw (with ``rng``); the map then carries their standard error.
     rng : Generator, int or None
@@ -151,10 +153,6 @@ def probability_map(
     error_estimate : bool
         Also compute the map on ``K/2`` directions to fill ``discretization_error`` (about
         +25% time); NaN when False.
-    friction, quality : FrictionLaw or str, Quality, optional
-        A law of ``mu`` (the map is ``E[S(mu*)]``, ``GridMap.mu`` its median; a point mass is
-        the fixed-``mu`` map bit for bit), or the Ferrari-Canny metric (fixed ``mu``): see
-        `planargrasp.estimators.metrics`.
 
     Returns
     -------
@@ -164,7 +162,7 @@ def probability_map(
     Raises
     ------
     InputError
-        For a bad ``resolution``, ``mu``, ``noise`` (or ``center_sigma > 0``), ``center``,
+        For a bad ``resolution``, ``gripper``, ``metric``, ``center``,
         ``n_shapes`` or ``shapes``.
 
     Examples
@@ -172,21 +170,19 @@ def probability_map(
     >>> from planargrasp.shape.fit import fit_closed_spline
     >>> t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
     >>> circle, _ = fit_closed_spline(np.c_[np.cos(t), np.sin(t)], n_ctrl=32)
-    >>> gm = probability_map(circle, [0.0, 0.0], resolution=36)
+    >>> gm = grid_map(circle, [0.0, 0.0], resolution=36)
     >>> gm.probability.shape, bool(gm.at(0.0, np.pi) > gm.at(0.0, np.pi / 2))
     ((36, 36), True)
     """
     return grid_maps(
         shapes,
         _center(center)[None],
-        mu=mu,
-        noise=noise,
+        gripper=gripper,
+        metric=metric,
         resolution=resolution,
         n_shapes=n_shapes,
         rng=rng,
         error_estimate=error_estimate,
-        friction=friction,
-        quality=quality,
     )[0]
 
 
@@ -196,24 +192,23 @@ def estimate_grid(
     theta1: ArrayLike,
     theta2: ArrayLike,
     *,
-    mu: float = 1.0,
-    noise: ExecutionNoise | None = None,
-    resolution: int = 180,
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     confidence: float = 0.95,
-    friction: object = None,
-    quality: Quality | None = None,
 ) -> Estimate:
     """Grid estimate of the probability of force closure of arbitrary plans.
 
     The call and the result match `planargrasp.estimators.mc.estimate_mc` (less ``n_samples``, plus
-    ``resolution``): one `probability_map` per distinct center, interpolated at the plans.
+    ``resolution``, less ``pose``): one `grid_map` per distinct center, interpolated at the
+    plans.
 
     Parameters
     ----------
-    shapes, mu, noise, resolution, n_shapes, rng, friction, quality
-        As in `probability_map` (the shapes are drawn once for all centers).
+    shapes, gripper, metric, resolution, n_shapes, rng
+        As in `grid_map` (the shapes are drawn once for all centers).
     center : (2,) or ``(*plan, 2)`` array
         Approach centers.
     theta1, theta2 : ``(*plan)`` arrays
@@ -250,13 +245,11 @@ def estimate_grid(
     maps = grid_maps(
         shapes,
         unique,
-        mu=mu,
-        noise=noise,
+        gripper=gripper,
+        metric=metric,
         resolution=resolution,
         n_shapes=n_shapes,
         rng=rng,
-        friction=friction,
-        quality=quality,
     )
     group = group.reshape(-1)
     p, se = np.empty(t1.size), np.empty(t1.size)
@@ -274,9 +267,7 @@ def estimate_grid(
         "maps": maps,
     }
     return _estimate(
-        np.clip(p, 0.0, np.inf if quality is not None and quality.is_mean else 1.0).reshape(
-            plan_shape
-        ),
+        np.clip(p, 0.0, np.inf if _metric(metric)[0].is_mean else 1.0).reshape(plan_shape),
         se.reshape(plan_shape),
         maps[0].n_shapes,
         confidence,

@@ -150,7 +150,7 @@ def estimate_from_clusters(
 
     Examples
     --------
-    >>> est = estimate_from_clusters([[0.2], [0.4], [0.6]], 10, method="monte-carlo")
+    >>> est = estimate_from_clusters([[0.2], [0.4], [0.6]], 10, method="mc")
     >>> round(float(est.probability[0]), 3), round(float(est.std_error[0]), 4)
     (0.4, 0.1155)
     """

@@ -15,7 +15,6 @@ its rays: each distinct ray is traced once (on a 21 x 21 grid that saves a facto
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from numbers import Integral, Real
 
@@ -24,7 +23,7 @@ from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 from planargrasp.estimators.intervals import estimate_from_clusters
-from planargrasp.estimators.metrics import Quality, mean_estimate, resolve_metric, sample_values
+from planargrasp.estimators.metrics import mean_estimate, sample_values
 from planargrasp.estimators.result import (
     Estimate,
     effective_sample_size,
@@ -32,9 +31,11 @@ from planargrasp.estimators.result import (
     estimate_from_proportion,
 )
 from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.grasp.gripper import Gripper, as_gripper
+from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.grasp.plans import check_plans
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise
+from planargrasp.uncertainty.pose import PoseNoise, as_pose
 from planargrasp.uncertainty.shapes import ShapeDistribution, ShapeSet
 
 __all__ = ["estimate_mc"]
@@ -146,14 +147,13 @@ def estimate_mc(
     theta1: ArrayLike,
     theta2: ArrayLike,
     *,
-    mu: float = 1.0,
-    noise: ExecutionNoise | None = None,
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
+    pose: PoseNoise | None = None,
     n_samples: int = 100,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     confidence: float = 0.95,
-    friction: object = None,
-    quality: Quality | None = None,
 ) -> Estimate:
     """Monte Carlo estimate of the probability of force closure of grasp plans (Eq. 14).
 
@@ -168,11 +168,19 @@ def estimate_mc(
     theta1, theta2 : ``(*plan)`` arrays
         Planned finger directions (radians, CCW from +x). The plan shape is the broadcast of
         ``center[..., 0]``, ``theta1`` and ``theta2``.
-    mu : float
-        Coulomb friction coefficient, finite and > 0 (the paper: 1).
-    noise : ExecutionNoise, optional
-        Execution noise ``P(g_e | g_plan)`` (default ``ExecutionNoise()``: independent fingers,
-        variance 0.05 rad^2, exact center).
+    gripper : Gripper, optional
+        The fingers and their direction noise ``P(g_e | g_plan)`` (default
+        ``Gripper.independent()``: variance 0.05 rad^2).
+    metric : Metric, optional
+        What is estimated (default ``Metric.closure()``: P(force closure) at ``mu = 1``). Under
+        a friction law one ``mu`` is drawn per shape and noise sample (shared by all plans),
+        from a third child of ``rng``; a point mass is its ``mu`` (bit for bit). An epsilon
+        metric is estimated per sample (`planargrasp.estimators.metrics`):
+        ``P(epsilon >= threshold)``, or the expected ``epsilon`` in ``probability`` with a
+        normal interval from the sample variance (torque scale ``rho`` default 1, origin
+        default ``(0, 0)``). The minimum-friction metric is estimated as closure.
+    pose : PoseNoise, optional
+        Noise on the executed approach center (default none).
     n_samples : int
         Executed approaches drawn per shape (the paper: >= 100).
     n_shapes : int, optional
@@ -183,19 +191,11 @@ def estimate_mc(
         Seed; the shapes and the per-shape noise offsets come from independent children of it.
     confidence : float
         Level of the interval.
-    friction : FrictionLaw or str, optional
-        A law of ``mu`` (`planargrasp.grasp.friction.parse_friction`): one ``mu`` is drawn per
-        shape and noise sample (shared by all plans), from a third child of ``rng``. A point
-        mass is ``mu`` itself (bit for bit).
-    quality : Quality, optional
-        Estimate the Ferrari-Canny metric per sample instead of closure
-        (`planargrasp.estimators.metrics`): ``P(epsilon >= epsilon0)``, or the expected
-        ``epsilon`` in ``probability`` with a normal interval from the sample variance.
 
     Returns
     -------
     Estimate
-        Batch shape ``plan``, ``method="monte-carlo"``. The interval (``Estimate.interval``,
+        Batch shape ``plan``, ``method="mc"``. The interval (``Estimate.interval``,
         see ``docs/intervals.md``) depends on how the shapes were taken:
 
         * enumerated (a finite set without ``n_shapes``, one spline): the outcomes are
@@ -215,9 +215,9 @@ def estimate_mc(
     Raises
     ------
     InputError
-        For ``mu`` not finite and > 0, ``n_samples`` or ``n_shapes`` not an integer >= 1,
-        non-finite or non-broadcastable centers and angles, an empty set of shapes or shapes
-        that are not `ClosedBSpline`, a ``noise`` that is not an `ExecutionNoise`.
+        For ``n_samples`` or ``n_shapes`` not an integer >= 1, non-finite or
+        non-broadcastable centers and angles, an empty set of shapes or shapes that are not
+        `ClosedBSpline`, a ``gripper``, ``metric`` or ``pose`` of another type.
 
     Examples
     --------
@@ -229,24 +229,20 @@ def estimate_mc(
     >>> est.probability.shape, bool(est.probability[0] > est.probability[1])
     ((2,), True)
     """
-    if isinstance(mu, bool) or not isinstance(mu, Real) or not (math.isfinite(mu) and mu > 0):
-        raise InputError(f"expected a finite number > 0, got {mu!r}", source="mu")
+    gripper, metric, pose = as_gripper(gripper), as_metric(metric), as_pose(pose)
     n_samples = _positive_int(n_samples, "n_samples")
     if n_shapes is not None:
         n_shapes = _positive_int(n_shapes, "n_shapes")
     if not (isinstance(confidence, Real) and 0 < confidence < 1):
         raise InputError(f"expected a number in (0, 1), got {confidence!r}", source="confidence")
-    noise = ExecutionNoise() if noise is None else noise
-    if not isinstance(noise, ExecutionNoise):
-        raise InputError(f"expected an ExecutionNoise, got {type(noise).__name__}", source="noise")
     shared, centers, t1, t2, plan_shape = check_plans(center, theta1, theta2)
     shape_rng, noise_rng = np.random.default_rng(rng).spawn(2)
     drawn, weights, sampled = _draw_shapes(shapes, n_shapes, shape_rng)
-    mu, law, quality = resolve_metric(float(mu), friction, quality)
+    mu, law, quality = metric.mu, metric.friction, metric.quality()
     mu_rng = np.random.default_rng(rng).spawn(3)[2] if law is not None else None
     mean = quality is not None and quality.is_mean
 
-    parallel = noise.gripper == "parallel"
+    parallel = gripper.is_parallel
     n_plans = t1.size
     closes = np.zeros((len(drawn), n_plans), dtype=np.float64 if mean else np.int64)
     squares = np.zeros((len(drawn), n_plans)) if mean else None
@@ -254,8 +250,9 @@ def estimate_mc(
     chunk = max(1, _CHUNK // n_samples)
     for i, spline in enumerate(drawn):
         # Offsets of the zero plan: eps1, eps2 (parallel jaw: eps1 + pi), center offsets.
-        e1, e2, c_e = noise.sample(0.0, 0.0, np.zeros(2), n_samples=n_samples, rng=noise_rng)
-        c_off = c_e if noise.center_sigma > 0 else None
+        e1, e2 = gripper.sample(0.0, 0.0, n_samples=n_samples, rng=noise_rng)
+        c_e = pose.sample(np.zeros(2), n_samples=n_samples, rng=noise_rng)
+        c_off = None if pose.is_zero else c_e
         mu_i = float(mu) if law is None else law.sample(n_samples, rng=mu_rng)
         for lo in range(0, n_plans, chunk):
             rows = slice(lo, lo + chunk)
@@ -276,22 +273,18 @@ def estimate_mc(
         n_eff = n_samples * float(effective_sample_size(weights))
         var = (m2 - m1**2) * n_eff / max(n_eff - 1, 1)
         shape = plan_shape
-        return mean_estimate(
-            m1.reshape(shape), var.reshape(shape), n_eff, confidence, "monte-carlo", extra
-        )
+        return mean_estimate(m1.reshape(shape), var.reshape(shape), n_eff, confidence, "mc", extra)
     if sampled:
         fractions = (closes / n_samples).reshape(len(drawn), *plan_shape)
         return estimate_from_clusters(
-            fractions, n_samples, method="monte-carlo", confidence=confidence, extra=extra
+            fractions, n_samples, method="mc", confidence=confidence, extra=extra
         )
     if np.all(weights == weights[0]):
         n_total = len(drawn) * n_samples
         successes = closes.sum(axis=0).reshape(plan_shape)
         return estimate_from_counts(
-            successes, n_total, method="monte-carlo", confidence=confidence, extra=extra
+            successes, n_total, method="mc", confidence=confidence, extra=extra
         )
     p = np.clip(weights @ closes / n_samples, 0.0, 1.0).reshape(plan_shape)
     n_eff = n_samples * float(effective_sample_size(weights))
-    return estimate_from_proportion(
-        p, n_eff, method="monte-carlo", confidence=confidence, extra=extra
-    )
+    return estimate_from_proportion(p, n_eff, method="mc", confidence=confidence, extra=extra)

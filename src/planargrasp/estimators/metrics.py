@@ -28,10 +28,10 @@ from planargrasp.errors import InputError
 from planargrasp.estimators import _metric_kernels as mk
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.closure import force_closure_unit
-from planargrasp.grasp.friction import FrictionLaw, PointMass, parse_friction
+from planargrasp.grasp.friction import FrictionLaw
 from planargrasp.grasp.quality import NORMS, epsilon_unit
 
-__all__ = ["Quality", "accumulate", "mean_estimate", "resolve_metric", "sample_values", "unscale"]
+__all__: list[str] = []  # the estimators' internals; the user-facing value is Metric
 
 
 @dataclass(frozen=True)
@@ -95,44 +95,6 @@ class Quality:
             "epsilon0": "none" if self.epsilon0 is None else float(self.epsilon0),
             "torque_origin": np.array(self.origin),
         }
-
-
-def resolve_metric(
-    mu: float, friction: object, quality: Quality | None
-) -> tuple[float, FrictionLaw | None, Quality | None]:
-    """``(mu, law, quality)``: a point-mass law becomes its ``mu`` (law None: fixed path).
-
-    Parameters
-    ----------
-    mu : float
-        Fixed friction coefficient, used when ``friction`` is None.
-    friction : None, str, float or FrictionLaw
-        A friction law, in any form `parse_friction` reads; None for the fixed ``mu``.
-    quality : Quality or None
-        The epsilon metric, or None for closure.
-
-    Returns
-    -------
-    mu : float
-        ``mu`` itself, the point mass's ``mu``, or the median of a non-degenerate law.
-    law : FrictionLaw or None
-        The law, None for a fixed friction (none given, or a `PointMass`).
-    quality : Quality or None
-        ``quality``, unchanged.
-
-    Raises
-    ------
-    InputError
-        If ``quality`` is not a `Quality` or ``friction`` is not a valid law.
-    """
-    if quality is not None and not isinstance(quality, Quality):
-        raise InputError(f"expected a Quality, got {type(quality).__name__}", source="quality")
-    if friction is None:
-        return mu, None, quality
-    law = parse_friction(friction)  # type: ignore[arg-type]
-    if isinstance(law, PointMass):
-        return law.mu, None, quality
-    return float(law.quantile(0.5)), law, quality
 
 
 # ----------------------------------------------------------------------------- grid
@@ -282,7 +244,7 @@ def mean_estimate(
     confidence : float
         Level of the interval, in (0, 1).
     method : str
-        Name of the estimator, e.g. ``"monte-carlo"``.
+        Name of the estimator, e.g. ``"mc"``.
     extra : dict
         Passed to the `Estimate`.
 

@@ -1,13 +1,13 @@
 """Exact-grid probability maps at many approach centers at once (the planner's inner loop).
 
-The maps are those of `planargrasp.estimators.grid.probability_map` (the same contacts, nodes,
+The maps are those of `planargrasp.estimators.grid.grid_map` (the same contacts, nodes,
 cell averages and noise convolution, bit for bit at the grid points), computed for many centers
 with what does not depend on the center shared: the shapes' spans, turning profiles and the
 compiled kernels. Each center is one Numba call over all the shapes (packed into flat arrays
 once) that releases the Python lock (`planargrasp.estimators._multi_kernels.center_map`), so
 the centers run on ``threads`` threads at once; the per-center Python work is one FFT and the
 peak search. No discretization-error map is
-computed here: the planner asks `probability_map` for it at the plans it returns.
+computed here: the planner asks `grid_map` for it at the plans it returns.
 
 What is kept per center is small: the best probability (the "where to grasp" value), its
 directions, and the ``peaks`` largest local maxima of the map (candidates for the planner's
@@ -34,10 +34,10 @@ from planargrasp.estimators._multi_kernels import (
     shape_center_contacts,
 )
 from planargrasp.estimators._smoothing import _mirror, _smooth
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise
 
-__all__ = ["CenterMaps", "center_maps", "default_threads"]
+__all__ = ["default_threads"]  # center_maps and CenterMaps: the planner's, not public
 
 
 def default_threads() -> int:
@@ -166,7 +166,7 @@ def _metric_maps(shapes, center, k, parallel, mu, metric, raw, cell) -> None:
 
 
 def _one_center(packed: _Packed, center, k, parallel, mu, variance, metric=None) -> np.ndarray:
-    """The probability map at one center (as `probability_map` at ``error_estimate=False``)."""
+    """The probability map at one center (as `grid_map` at ``error_estimate=False``)."""
     shape = (k,) if parallel else (k, k)
     raw, cell = np.zeros(shape), np.zeros(shape)
     if metric is not None:
@@ -213,7 +213,7 @@ def center_maps(
     *,
     resolution: int,
     mu: float,
-    noise: ExecutionNoise,
+    gripper: Gripper,
     peaks: int = 4,
     keep_maps: bool = False,
     per_shape: bool = False,
@@ -238,8 +238,8 @@ def center_maps(
         Directions ``K`` (checked by the caller: ``>= 8``, even for the parallel jaw).
     mu : float
         Friction coefficient (checked by the caller).
-    noise : ExecutionNoise
-        Execution noise with ``center_sigma == 0``.
+    gripper : Gripper
+        The fingers and their direction noise.
     peaks : int
         Local maxima kept per center.
     keep_maps : bool
@@ -261,7 +261,7 @@ def center_maps(
 
     reuse_freed_memory_once()  # the threads' arenas keep freed maps for reuse (see _heap)
     k = int(resolution)
-    parallel = noise.gripper == "parallel"
+    parallel = gripper.is_parallel
     # Angle bins of the span lists: fewer than `contacts_from_rays` uses (the bins are rebuilt
     # at every center, for a few hundred rays only); the contacts are the same.
     shapes = [
@@ -278,11 +278,11 @@ def center_maps(
     def work(x0: np.ndarray):
         if per_shape:
             each = np.stack(
-                [_one_center(one, x0, k, parallel, mu, noise.variance, metric) for one in singles]
+                [_one_center(one, x0, k, parallel, mu, gripper.variance, metric) for one in singles]
             )
             p = np.tensordot(packed.weight, each, axes=1)
         else:
-            p = _one_center(packed, x0, k, parallel, mu, noise.variance, metric)
+            p = _one_center(packed, x0, k, parallel, mu, gripper.variance, metric)
         values, cells = _peaks(p, peaks)
         kept = each if per_shape else (p if keep_maps else None)
         return kept, float(np.max(p)), values, cells
@@ -302,6 +302,6 @@ def center_maps(
         peak_value=peak_value,
         peak_theta=h * cells,
         resolution=k,
-        gripper=noise.gripper,
+        gripper=gripper.kind,
         maps=np.stack([r[0] for r in results]) if (keep_maps or per_shape) and results else None,
     )

@@ -58,7 +58,7 @@ class Estimate:
         Samples per plan: an int when equal for all plans, else an array of shape
         ``plan_shape``; an effective (possibly non-integer) size for weighted estimates.
     method : str
-        Name of the estimator, e.g. ``"monte-carlo"`` or ``"grid"``.
+        Name of the estimator, e.g. ``"mc"`` or ``"grid"``.
     confidence : float
         Level of the interval, in (0, 1).
     extra : Mapping
@@ -220,7 +220,7 @@ def estimate_from_counts(
 
     Examples
     --------
-    >>> est = estimate_from_counts([3, 10], 10, method="monte-carlo")
+    >>> est = estimate_from_counts([3, 10], 10, method="mc")
     >>> est.probability, est.n_samples
     (array([0.3, 1. ]), 10)
     """

@@ -10,7 +10,8 @@ at an approach center. A `Gripper` says how the executed directions follow from 
   ``theta1_e = theta1 + eps`` and ``theta2_e = theta1_e + pi``; the plan's ``theta2`` is ignored.
 
 It is the one value every estimator, map, the planner, the batch settings and the command line
-take for the fingers (``gripper=``).
+take for the fingers (``gripper=``). `wrapped_normal_cdf` gives the closed-form law of an angle
+error modulo ``2 pi``: the grid estimator's noise kernel, and exact answers for tests.
 """
 
 from __future__ import annotations
@@ -23,12 +24,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planargrasp.defaults import DEFAULT_VARIANCE
 from planargrasp.errors import InputError
 
-__all__ = ["DEFAULT_VARIANCE", "GRIPPER_KINDS", "Gripper"]
+__all__ = ["DEFAULT_VARIANCE", "GRIPPER_KINDS", "Gripper", "wrapped_normal_cdf"]
 
 GRIPPER_KINDS: tuple[str, ...] = ("independent", "parallel")
-DEFAULT_VARIANCE = 0.05  # rad**2, the paper's
 
 
 def nonnegative(name: str, value: object) -> float:
@@ -178,3 +179,53 @@ def as_gripper(value: object) -> Gripper:
             source="gripper",
         )
     return value
+
+
+_FOURIER_SIGMA = math.pi  # above it the Fourier series needs <= 3 terms, the images >= 6
+
+
+def wrapped_normal_cdf(x: ArrayLike, *, sigma: float) -> NDArray[np.float64]:
+    """CDF of a zero-mean normal angle error wrapped to ``[-pi, pi)``.
+
+    ``P(wrap(eps) <= x)`` for ``eps ~ N(0, sigma**2)`` and ``wrap(a) = (a + pi) mod 2 pi - pi``,
+    by the method of images: ``sum_k Phi((x + 2 pi k) / sigma) - Phi((2 pi k - pi) / sigma)``,
+    with enough terms ``k`` for double precision; for ``sigma > pi`` by the Fourier series
+    ``(x + pi) / (2 pi) + sum_n exp(-n**2 sigma**2 / 2) sin(n x) / (pi n)`` (terms while
+    ``n sigma <= 9``, so any finite ``sigma`` costs a few terms: a huge one is uniform).
+
+    Parameters
+    ----------
+    x
+        Angles in radians, any shape; 0 below ``-pi`` and 1 from ``pi`` on.
+    sigma
+        Standard deviation of the unwrapped error (rad), finite and >= 0; 0 gives a unit step at 0.
+
+    Returns
+    -------
+    cdf : ndarray of float, shape of ``x``
+
+    Examples
+    --------
+    >>> round(float(wrapped_normal_cdf(0.0, sigma=1.0)), 12)
+    0.5
+    """
+    from scipy.special import ndtr
+
+    sigma = nonnegative("sigma", sigma)
+    x = np.asarray(x, dtype=np.float64)
+    inside = np.clip(x, -np.pi, np.pi)
+    if sigma == 0:
+        cdf = (inside >= 0).astype(np.float64)
+    elif sigma > _FOURIER_SIGMA:  # the Fourier series: a few terms (none for sigma > 9)
+        n = np.arange(1, math.ceil(9.0 / sigma) + 1)
+        weight = np.exp(-0.5 * (n * sigma) ** 2) / (np.pi * n)
+        cdf = (inside + np.pi) / (2 * np.pi) + np.sum(weight * np.sin(inside[..., None] * n), -1)
+    else:
+        k_max = math.ceil(9 * sigma / (2 * np.pi)) + 1
+        k = np.arange(-k_max, k_max + 1)
+        shifts = 2 * np.pi * k
+        cdf = np.sum(
+            ndtr((inside[..., None] + shifts) / sigma) - ndtr((shifts - np.pi) / sigma), axis=-1
+        )
+    cdf = np.where(x < -np.pi, 0.0, np.where(x >= np.pi, 1.0, np.clip(cdf, 0.0, 1.0)))
+    return np.asarray(np.where(np.isnan(x), np.nan, cdf))

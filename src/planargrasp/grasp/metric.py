@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planargrasp.defaults import DEFAULT_MU
 from planargrasp.errors import InputError
 
 if TYPE_CHECKING:
@@ -93,7 +94,7 @@ class Metric:
     """
 
     kind: Literal["closure", "epsilon", "min-friction"] = "closure"
-    mu: float = 1.0
+    mu: float = DEFAULT_MU
     friction: FrictionLaw | None = None
     threshold: float | None = None
     norm: Literal["l1", "linf"] = "l1"
@@ -144,7 +145,7 @@ class Metric:
     # ------------------------------------------------------------------ constructors
 
     @classmethod
-    def closure(cls, mu: float = 1.0, *, friction: object = None) -> Metric:
+    def closure(cls, mu: float = DEFAULT_MU, *, friction: object = None) -> Metric:
         """P(force closure) at ``mu``, or under ``friction`` (a law in any form
         `planargrasp.grasp.friction.parse_friction` reads; it replaces ``mu``)."""
         law, law_mu = _law(friction)
@@ -153,7 +154,7 @@ class Metric:
     @classmethod
     def epsilon(
         cls,
-        mu: float = 1.0,
+        mu: float = DEFAULT_MU,
         *,
         threshold: float | None = None,
         norm: Literal["l1", "linf"] = "l1",
@@ -167,7 +168,7 @@ class Metric:
         return cls("epsilon", mu if law_mu is None else law_mu, law, threshold, norm, rho, origin_t)  # type: ignore[arg-type]
 
     @classmethod
-    def min_friction(cls, mu: float = 1.0, *, friction: object = None) -> Metric:
+    def min_friction(cls, mu: float = DEFAULT_MU, *, friction: object = None) -> Metric:
         """Closure as `closure`, plus P(force closure) on the friction ladder and ``mu_needed``."""
         law, law_mu = _law(friction)
         return cls("min-friction", mu if law_mu is None else law_mu, law)
@@ -176,7 +177,7 @@ class Metric:
     def from_name(
         cls,
         name: str,
-        mu: float = 1.0,
+        mu: float = DEFAULT_MU,
         *,
         friction: object = None,
         threshold: float | None = None,
@@ -219,6 +220,10 @@ class Metric:
     def is_mean(self) -> bool:
         """Whether the value is the expected epsilon (not a probability in [0, 1])."""
         return self.kind == "epsilon" and self.threshold is None
+
+    def as_closure(self) -> Metric:
+        """Closure under the same friction (``mu`` or the law)."""
+        return Metric("closure", self.mu, self.friction)
 
     def quality(self, rho: float = 1.0, origin: ArrayLike = (0.0, 0.0)) -> Quality | None:
         """The kernels' epsilon settings (None unless epsilon), with these defaults for the

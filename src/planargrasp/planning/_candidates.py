@@ -7,11 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from planargrasp.estimators.grid import probability_map
+from planargrasp.estimators.grid import grid_map
 from planargrasp.estimators.multicenter import center_maps
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.lattice import inside_fraction
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise
 
 __all__ = [
     "Candidate",
@@ -100,7 +101,7 @@ def refine(
     levels: int,
     resolution: int,
     mu: float,
-    noise: ExecutionNoise,
+    gripper: Gripper,
     radius: float,
     threads: int | None,
     metric: Any = None,
@@ -114,7 +115,7 @@ def refine(
     ``metric``: the ranked metric (`planargrasp.planning._plan_metrics.PlanMetric`), None for
     closure at ``mu``.
     """
-    parallel = noise.gripper == "parallel"
+    parallel = gripper.is_parallel
     current = list(candidates)
     for level in range(1, levels + 1):
         s = step / 2**level
@@ -128,7 +129,7 @@ def refine(
             pts[inside],
             resolution=resolution,
             mu=mu,
-            noise=noise,
+            gripper=gripper,
             peaks=_PEAKS,
             threads=threads,
             metric=None if metric is None else metric.grid,
@@ -154,7 +155,7 @@ def fine_directions(
     resolution: int,
     factor: int,
     mu: float,
-    noise: ExecutionNoise,
+    gripper: Gripper,
     metric: Any = None,
 ) -> tuple[Candidate, float]:
     """The candidate's directions on a ``factor`` times finer grid at its center.
@@ -171,16 +172,15 @@ def fine_directions(
     from planargrasp.uncertainty.shapes import ShapeSet
 
     k = factor * resolution
-    gm = probability_map(
+    gm = grid_map(
         ShapeSet(splines, weights),
         cand.center,
-        mu=mu,
-        noise=noise,
+        gripper=gripper,
+        metric=Metric.closure(mu) if metric is None else metric.metric,
         resolution=k,
         error_estimate=True,
-        **({} if metric is None else metric.kwargs),
     )
-    found = _pick(cand, gm.theta, gm.probability, resolution, noise.gripper == "parallel")
+    found = _pick(cand, gm.theta, gm.probability, resolution, gripper.is_parallel)
     return found, float(gm.discretization_error)
 
 
@@ -215,14 +215,14 @@ def fine_directions_batch(
     resolution: int,
     factor: int,
     mu: float,
-    noise: ExecutionNoise,
+    gripper: Gripper,
     threads: int | None,
 ) -> list[tuple[Candidate, float]]:
     """`fine_directions` of several candidates (closure at ``mu``) on ``threads`` threads.
 
     The fine maps and their comparison maps on half as many directions come from
-    `planargrasp.estimators.multicenter.center_maps` (the maps of `probability_map`, bit for
-    bit), all candidates' centers at once; the discretization error is `probability_map`'s
+    `planargrasp.estimators.multicenter.center_maps` (the maps of `grid_map`, bit for
+    bit), all candidates' centers at once; the discretization error is `grid_map`'s
     (the largest difference at the shared directions).
 
     Returns
@@ -232,17 +232,17 @@ def fine_directions_batch(
     """
     from planargrasp.estimators._grid_maps import _coarse_resolution
 
-    parallel = noise.gripper == "parallel"
+    parallel = gripper.is_parallel
     k = factor * resolution
     k2 = _coarse_resolution(k, parallel)
     if not cands or k != 2 * k2:  # tiny grids compare with 2K: the single-center path
         return [
             fine_directions(
-                q, splines, weights, resolution=resolution, factor=factor, mu=mu, noise=noise
+                q, splines, weights, resolution=resolution, factor=factor, mu=mu, gripper=gripper
             )
             for q in cands
         ]
-    kw = dict(mu=mu, noise=noise, peaks=1, keep_maps=True, threads=threads)
+    kw = dict(mu=mu, gripper=gripper, peaks=1, keep_maps=True, threads=threads)
     theta = 2 * np.pi * np.arange(k) / k
     out = []
     for lo in range(0, len(cands), _FINE_CHUNK):  # memory: _FINE_CHUNK maps at a time

@@ -1,5 +1,5 @@
-"""The metric options of `planargrasp.planning.maps.probability_maps` (friction law, epsilon,
-minimum friction) and the variables they add to a map dataset.
+"""The `Metric` of `planargrasp.planning.maps.probability_maps` resolved for a class (friction
+law, epsilon, minimum friction) and the variables it adds to a map dataset.
 
 ``metric="min-friction"`` adds, next to ``probability`` (closure at ``mu`` or under the law),
 ``probability_ladder`` over ``(center, mu_ladder, theta...)``: P(force closure) at each fixed
@@ -11,59 +11,43 @@ and noise, NaN (missing) where even 1.2 does not reach 0.5.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from planargrasp.errors import InputError
+from planargrasp.grasp.metric import MU_LADDER, Metric
 
 if TYPE_CHECKING:  # xarray (with pandas) is imported on first use
     import xarray as xr
 
 __all__ = ["MU_LADDER", "add_ladder", "metric_setup"]
 
-MU_LADDER = (0.2, 0.4, 0.6, 0.8, 1.0, 1.2)
-METRICS = ("closure", "epsilon", "min-friction")
-
 
 def metric_setup(
-    metric: str,
-    friction: object,
-    rho: float | None,
-    epsilon0: float | None,
-    epsilon_norm: str,
-    lambda1: float,
-    center: np.ndarray,
-) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Estimator keyword arguments (``friction``, ``quality``) and the dataset attributes."""
-    from planargrasp.estimators.metrics import Quality
-    from planargrasp.grasp.friction import parse_friction
-
-    if metric not in METRICS:
-        raise InputError(f"expected one of {METRICS}, got {metric!r}", source="metric")
-    law = None if friction is None else parse_friction(friction)  # type: ignore[arg-type]
-    attrs: dict[str, Any] = {"metric": metric}
-    if law is not None:
-        attrs.update(law.attrs())
-    kwargs: dict[str, Any] = {"friction": law}
-    if metric == "epsilon":
-        rho = math.sqrt(lambda1) if rho is None else rho
-        quality = Quality(
-            rho=rho, norm=epsilon_norm, epsilon0=epsilon0, origin=tuple(np.asarray(center, float))
+    metric: Metric, lambda1: float, center: np.ndarray
+) -> tuple[Metric, dict[str, Any]]:
+    """The metric the estimators take (epsilon's torque scale and origin filled in with the
+    class's ``sqrt(lambda1)`` and center where unset) and the dataset attributes."""
+    attrs: dict[str, Any] = {"metric": metric.kind}
+    if metric.friction is not None:
+        attrs.update(metric.friction.attrs())
+    if metric.kind == "epsilon":
+        metric = dataclasses.replace(
+            metric,
+            rho=math.sqrt(lambda1) if metric.rho is None else metric.rho,
+            origin=metric.origin
+            if metric.origin is not None
+            else tuple(np.asarray(center, float).tolist()),
         )
-        kwargs["quality"] = quality
-        attrs.update(quality.attrs())
-        attrs["metric_value"] = (
-            "expected epsilon" if epsilon0 is None else f"P(epsilon >= {epsilon0:g})"
-        )
-    elif epsilon0 is not None:
-        raise InputError(f"expected metric 'epsilon', got {metric!r}", source="epsilon0")
-    if metric == "min-friction":
+        attrs.update(metric.quality().attrs())  # type: ignore[union-attr]
+        attrs["metric_value"] = metric.label()
+    if metric.kind == "min-friction":
         attrs["mu_ladder"] = np.array(MU_LADDER)
         attrs["mu_needed_level"] = 0.5
-    return kwargs, attrs
+    return metric, attrs
 
 
 def add_ladder(ds: xr.Dataset, run: Callable[[float, int], np.ndarray]) -> xr.Dataset:

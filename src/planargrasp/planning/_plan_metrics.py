@@ -42,9 +42,10 @@ import numpy as np
 from planargrasp.errors import InputError
 from planargrasp.estimators._multi_metrics import prepare
 from planargrasp.estimators.mc import estimate_mc
-from planargrasp.estimators.metrics import Quality, resolve_metric
+from planargrasp.estimators.metrics import Quality
 from planargrasp.grasp.friction import FrictionLaw
-from planargrasp.planning._metrics import METRICS, MU_LADDER, metric_setup
+from planargrasp.grasp.metric import Metric
+from planargrasp.planning._metrics import MU_LADDER, metric_setup
 
 __all__ = ["MU_LADDER", "PlanMetric", "plan_metric"]
 
@@ -59,6 +60,8 @@ class PlanMetric:
     mu : the fixed friction coefficient (a law's median under a law).
     law : the friction law, None for a fixed ``mu`` (a point mass included).
     quality : the epsilon metric, or None.
+    metric : the `Metric` the single-center grid and Monte Carlo estimators take (epsilon's
+        torque scale and origin filled in).
     attrs : NetCDF-safe attributes (`planargrasp.planning._metrics.metric_setup`), plus
         ``metric_value`` (what the numbers are).
     grid : the multi-center kernels' metric (`planargrasp.estimators._multi_metrics.prepare`),
@@ -69,20 +72,16 @@ class PlanMetric:
     mu: float
     law: FrictionLaw | None
     quality: Quality | None
+    metric: Metric
     attrs: dict[str, Any] = field(default_factory=dict)
     grid: tuple | None = None
-
-    @property
-    def kwargs(self) -> dict[str, Any]:
-        """``friction`` and ``quality`` for the single-center grid and Monte Carlo estimators."""
-        return {"friction": self.law, "quality": self.quality}
 
     @property
     def label(self) -> str:
         """What a plan's value is, e.g. ``"P(force closure)"`` or ``"expected epsilon"``."""
         return str(self.attrs["metric_value"])
 
-    def check(self, model, centers, t1, t2, *, noise, mc_samples, confidence, rng, n_shapes):
+    def check(self, model, centers, t1, t2, *, gripper, mc_samples, confidence, rng, n_shapes):
         """Monte Carlo re-estimate of the plans ``(P,)``: ``(probability, lower, upper, n,
         interval)`` (see the module docstring for the intervals)."""
         est = estimate_mc(
@@ -90,13 +89,12 @@ class PlanMetric:
             centers,
             t1,
             t2,
-            mu=self.mu,
-            noise=noise,
+            gripper=gripper,
+            metric=self.metric,
             n_samples=mc_samples,
             rng=rng,
             confidence=confidence,
             n_shapes=n_shapes,
-            **self.kwargs,
         )
         n = float(np.asarray(est.n_samples).reshape(-1)[0])
         n_draws = int(est.extra["n_shapes"]) * int(est.extra["n_samples_per_shape"])
@@ -110,7 +108,7 @@ class PlanMetric:
         upper = np.clip(est.probability + half, 0.0, r)
         return est.probability, lower, upper, n_draws, "empirical-bernstein"
 
-    def ladder(self, splines, weights, centers, t1, t2, *, noise, resolution):
+    def ladder(self, splines, weights, centers, t1, t2, *, gripper, resolution):
         """Grid P(force closure) at each `MU_LADDER` value, ``(P, L)``, and ``mu_needed``
         ``(P,)`` (NaN above the ladder); None, None unless ``name == "min-friction"``."""
         if self.name != "min-friction" or len(centers) == 0:
@@ -122,7 +120,12 @@ class PlanMetric:
         values = np.empty((len(centers), len(MU_LADDER)))
         for j, m in enumerate(MU_LADDER):
             maps = grid_maps(
-                model, centers, mu=m, noise=noise, resolution=resolution, error_estimate=False
+                model,
+                centers,
+                gripper=gripper,
+                metric=Metric.closure(m),
+                resolution=resolution,
+                error_estimate=False,
             )
             values[:, j] = [float(gm.at(a, b)) for gm, a, b in zip(maps, t1, t2, strict=True)]
         reached = values >= 0.5
@@ -130,31 +133,15 @@ class PlanMetric:
         return values, needed
 
 
-def plan_metric(
-    model: Any,
-    *,
-    mu: float,
-    friction: object,
-    metric: str,
-    rho: float | None,
-    epsilon0: float | None,
-    epsilon_norm: str,
-    rng: np.random.Generator,
-) -> PlanMetric:
-    """The planner's metric from `plan_grasps`'s options (checked here).
+def plan_metric(model: Any, metric: Metric, *, rng: np.random.Generator) -> PlanMetric:
+    """The planner's metric from `plan_grasps`'s `Metric` (checked here against the model).
 
     Parameters
     ----------
     model : ShapeDistribution
         The shape class or model (its axis gives ``rho``'s default and the torque origin).
-    mu : float
-        Fixed friction coefficient (checked), used when ``friction`` is None.
-    friction : None, str, float or FrictionLaw
-        A friction law (`planargrasp.grasp.friction.parse_friction`).
-    metric : {"closure", "epsilon", "min-friction"}
-    rho, epsilon0, epsilon_norm
-        The epsilon metric's torque scale (None: ``sqrt(lambda1)``), threshold (None: the
-        expectation) and force bound (``"l1"`` or ``"linf"``).
+    metric : Metric
+        What the plans are ranked by.
     rng : numpy.random.Generator
         For the class axis of a continuous model (200 draws from a child spawned only then:
         the epsilon metric under a continuous model).
@@ -166,22 +153,17 @@ def plan_metric(
     Raises
     ------
     InputError
-        Naming ``metric``, ``friction``, ``rho``, ``epsilon0`` or ``epsilon_norm``, for a bad
-        value, ``epsilon0`` without ``metric="epsilon"``, epsilon under a friction law, or
-        the expected epsilon or ``min-friction`` under a continuous model.
+        Naming ``friction`` for epsilon under a friction law, or ``metric`` for the expected
+        epsilon or ``min-friction`` under a continuous model.
     """
-    if metric not in METRICS:
-        raise InputError(f"expected one of {METRICS}, got {metric!r}", source="metric")
-    if epsilon_norm not in ("l1", "linf"):
-        raise InputError(f"expected 'l1' or 'linf', got {epsilon_norm!r}", source="epsilon_norm")
     lambda1, center = 1.0, np.zeros(2)
-    if metric == "epsilon":
+    if metric.kind == "epsilon":
         from planargrasp.planning.centers import class_axis
 
         axis = class_axis(model, rng=None if model.is_finite else rng.spawn(1)[0])
         lambda1, center = float(axis.eigenvalues[0]), axis.center
-    kwargs, attrs = metric_setup(metric, friction, rho, epsilon0, epsilon_norm, lambda1, center)
-    mu, law, quality = resolve_metric(mu, kwargs["friction"], kwargs.get("quality"))
+    resolved, attrs = metric_setup(metric, lambda1, center)
+    mu, law, quality = resolved.mu, resolved.friction, resolved.quality()
     continuous = not model.is_finite
     if quality is not None and law is not None:
         raise InputError(
@@ -189,12 +171,14 @@ def plan_metric(
             f"planner's exact grid needs one, got {law.spec}",
             source="friction",
         )
-    if continuous and (metric == "min-friction" or (quality is not None and quality.is_mean)):
+    if continuous and (metric.kind == "min-friction" or metric.is_mean):
         raise InputError(
             "expected 'closure' or 'epsilon' with epsilon0 for a continuous shape model (the "
-            f"PAC search needs values in [0, 1]), got {metric!r}"
-            + (" without epsilon0" if metric == "epsilon" else ""),
+            f"PAC search needs values in [0, 1]), got {metric.kind!r}"
+            + (" without epsilon0" if metric.kind == "epsilon" else ""),
             source="metric",
         )
     attrs.setdefault("metric_value", "P(force closure)")
-    return PlanMetric(metric, float(mu), law, quality, attrs, prepare(law, quality, float(mu)))
+    return PlanMetric(
+        metric.kind, float(mu), law, quality, resolved, attrs, prepare(law, quality, float(mu))
+    )

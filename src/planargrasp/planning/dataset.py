@@ -12,14 +12,14 @@ from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 from planargrasp.estimators.result import Estimate
-from planargrasp.uncertainty.noise import GRIPPERS
+from planargrasp.grasp.gripper import GRIPPER_KINDS as GRIPPERS
 from planargrasp.uncertainty.shapes import ShapeSet
 
 if TYPE_CHECKING:  # xarray (with pandas) is imported on first use: about 0.5 s
     import xarray as xr
 
 
-__all__ = ["MapStack", "maps_from_estimates"]
+__all__: list[str] = []  # MapStack, maps_from_estimates: the maps' internals
 
 _VARIABLES = ("probability", "std_error", "lower", "upper")
 

@@ -22,7 +22,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
+from planargrasp.estimators._grid_args import DEFAULT_RESOLUTION
 from planargrasp.estimators.result import Estimate
+from planargrasp.grasp.gripper import Gripper, as_gripper
+from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.planning._metrics import MU_LADDER, metric_setup
 from planargrasp.planning.centers import (
     ClassAxis,
@@ -30,7 +33,6 @@ from planargrasp.planning.centers import (
     plan_grid,
     shape_set,
 )
-from planargrasp.uncertainty.noise import ExecutionNoise
 
 if TYPE_CHECKING:  # xarray (with pandas) is imported on first use: about 0.5 s
     import xarray as xr
@@ -41,7 +43,6 @@ __all__ = [
     "best_plans",
     "integrated_score",
     "load_maps",
-    "map_estimates",
     "probability_maps",
     "save_maps",
 ]
@@ -59,24 +60,16 @@ def probability_maps(
     shapes: Any,
     c: ArrayLike,
     *,
-    mu: float = 1.0,
-    variance: float = 0.05,
-    gripper: Literal["independent", "parallel"] = "independent",
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
     estimator: Literal["grid", "mc"] = "grid",
-    resolution: int | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     n_samples: int = 100,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
     confidence: float = 0.95,
     axis: ClassAxis | None = None,
     error_estimate: bool = True,
-    attrs: dict[str, Any] | None = None,
-    progress: Callable[[int, int], None] | None = None,
-    friction: object = None,
-    metric: str = "closure",
-    rho: float | None = None,
-    epsilon0: float | None = None,
-    epsilon_norm: str = "l1",
 ) -> xr.Dataset:
     """Probability of force closure over finger directions at approach centers on the axis.
 
@@ -85,24 +78,26 @@ def probability_maps(
     shapes : ShapeSet, sequence of ClosedBSpline / AlignedShape, or ShapeDistribution
         The shape class or model (its own second moment places the centers, unless ``axis`` is
         given; a continuous model's from 200 draws). A continuous model (affine, matching,
-        PCA) is sampled ``n_shapes`` times (default 100) at every center, the same shapes at
-        each.
+        PCA) is sampled ``n_shapes`` times (default 100), the same shapes at every center.
     c : (m,) array_like
         Center offsets along the principal axis in units of ``sqrt(lambda1)`` (see
         `approach_centers`).
-    mu : float
-        Friction coefficient.
-    variance : float
-        Variance of each finger-direction error (rad**2).
-    gripper : {"independent", "parallel"}
-        Eq. 15 (one actuator per finger) or Eq. 16 (parallel jaws, ``theta2 = theta1 + pi``).
+    gripper : Gripper, optional
+        The fingers and their direction noise (default ``Gripper.independent()``): Eq. 15
+        (one actuator per finger) or Eq. 16 (parallel jaws, ``theta2 = theta1 + pi``).
+    metric : Metric, optional
+        What is mapped (default ``Metric.closure()``): closure at ``mu`` or under a friction
+        law, the Ferrari-Canny epsilon (``probability`` holds the expected epsilon, or
+        ``P(epsilon >= threshold)``; torque scale default the class's ``sqrt(lambda1)``,
+        origin the class center), or the minimum friction (adds ``probability_ladder`` and
+        ``mu_needed``: `planargrasp.planning._metrics`); recorded in the attributes.
     estimator : {"grid", "mc"}
-        ``"grid"``: `planargrasp.estimators.grid.probability_map` (exact over the shape set, noise
+        ``"grid"``: `planargrasp.estimators.grid.grid_maps` (exact over the shape set, noise
         integrated on a ``resolution`` grid; fast). ``"mc"``:
-        `~planargrasp.estimators.mc.estimate_mc`
-        on a coarse plan grid (the paper's: ``resolution`` 21, about 0.3 rad).
-    resolution : int, optional
-        Number of finger directions ``K`` (``2 pi k / K``); default 180 (grid) or 21 (mc).
+        `~planargrasp.estimators.mc.estimate_mc` on the ``resolution`` plan grid (the paper's
+        was 21 directions, about 0.3 rad: give ``resolution=21`` for it).
+    resolution : int
+        Number of finger directions ``K`` (``2 pi k / K``); default 180, as everywhere.
     n_samples : int
         Monte Carlo samples per plan (``"mc"`` only).
     n_shapes : int, optional
@@ -110,9 +105,9 @@ def probability_maps(
         100 for a continuous model). Drawn shapes give the cluster-t interval
         (``docs/intervals.md``); the dataset's ``interval`` attribute names it.
     rng : int or Generator, optional
-        Seed, per SPEC 7. Every center gets the same child seed: the same shapes (and, for
-        ``"mc"``, the same noise offsets) at each center, so differences between centers are
-        not sampling noise (common random numbers).
+        Seed, per SPEC 7. Every center gets the same shapes (and, for ``"mc"``, the same noise
+        offsets), so differences between centers are not sampling noise (common random
+        numbers).
     confidence : float
         Level of the ``lower``/``upper`` interval.
     axis : ClassAxis, optional
@@ -120,30 +115,19 @@ def probability_maps(
     error_estimate : bool
         Grid only: also compute each map on ``K/2`` directions for ``discretization_error``
         (NaN when False; about +25% time).
-    attrs : dict, optional
-        Extra dataset attributes (e.g. ``shape_model``, ``class_name``).
-    progress : callable, optional
-        Called as ``progress(done, total)`` after each center; nothing is printed here.
-    friction, metric, rho, epsilon0, epsilon_norm
-        A law of ``mu`` (`planargrasp.grasp.friction.parse_friction`; replaces ``mu``), and
-        ``"closure"``, ``"epsilon"`` (``probability`` holds the expected Ferrari-Canny
-        epsilon, or ``P(epsilon >= epsilon0)``; torque scale ``rho``, default the class's
-        ``sqrt(lambda1)``, origin the class center) or ``"min-friction"`` (adds
-        ``probability_ladder``, ``mu_needed``: `planargrasp.planning._metrics`); in ``attrs``.
 
     Returns
     -------
     xarray.Dataset
-        See `maps_from_estimates`; attributes ``mu``, ``variance``, ``gripper``, ``estimator``,
-        ``resolution``, ``n_samples``, ``seed``, ``shape_model``, ``lambda1``, ``lambda2``,
-        ``planargrasp_version``.
+        See `planargrasp.planning.dataset`; attributes ``mu``, ``variance``, ``gripper``,
+        ``estimator``, ``resolution``, ``n_samples``, ``seed``, ``shape_model``, ``lambda1``,
+        ``lambda2``, ``planargrasp_version`` and the metric's.
     """
     return map_estimates(
         shapes,
         c,
-        mu=mu,
-        variance=variance,
         gripper=gripper,
+        metric=metric,
         estimator=estimator,
         resolution=resolution,
         n_samples=n_samples,
@@ -152,13 +136,6 @@ def probability_maps(
         confidence=confidence,
         axis=axis,
         error_estimate=error_estimate,
-        attrs=attrs,
-        progress=progress,
-        friction=friction,
-        metric=metric,
-        rho=rho,
-        epsilon0=epsilon0,
-        epsilon_norm=epsilon_norm,
     ).to_dataset()
 
 
@@ -166,11 +143,10 @@ def map_estimates(
     shapes: Any,
     c: ArrayLike,
     *,
-    mu: float = 1.0,
-    variance: float = 0.05,
-    gripper: Literal["independent", "parallel"] = "independent",
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
     estimator: Literal["grid", "mc"] = "grid",
-    resolution: int | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     n_samples: int = 100,
     n_shapes: int | None = None,
     rng: np.random.Generator | int | None = None,
@@ -179,25 +155,24 @@ def map_estimates(
     error_estimate: bool = True,
     attrs: dict[str, Any] | None = None,
     progress: Callable[[int, int], None] | None = None,
-    friction: object = None,
-    metric: str = "closure",
-    rho: float | None = None,
-    epsilon0: float | None = None,
-    epsilon_norm: str = "l1",
 ) -> MapStack:
-    """The computation of `probability_maps` before labelling: the same options, a `MapStack`.
+    """The computation of `probability_maps` before labelling (command line and batch).
 
     Summaries that need no labels (`MapStack.integrated`, the attributes) are read from it
-    without importing xarray; ``.to_dataset()`` is `probability_maps`'s result.
+    without importing xarray; ``.to_dataset()`` is `probability_maps`'s result. Not part of the
+    public API.
 
     Parameters
     ----------
-    shapes, c, mu, variance, gripper, estimator, resolution, n_samples, n_shapes, rng
+    shapes, c, gripper, metric, estimator, resolution, n_samples, n_shapes, rng, confidence
         As `probability_maps`.
-    confidence, axis, error_estimate, attrs, progress, friction, metric, rho, epsilon0
+    axis, error_estimate
         As `probability_maps`.
-    epsilon_norm
-        As `probability_maps`.
+    attrs : dict, optional
+        Extra dataset attributes (e.g. ``shape_model``, ``class_name``).
+    progress : callable, optional
+        Called as ``progress(done, total)`` for each center (Monte Carlo: as it is done; grid:
+        once all are, since they share the shapes' work); nothing is printed here.
 
     Returns
     -------
@@ -206,70 +181,64 @@ def map_estimates(
     """
     if estimator not in ESTIMATORS:
         raise InputError(f"expected one of {ESTIMATORS}, got {estimator!r}", source="estimator")
-    noise = ExecutionNoise(variance=variance, gripper=gripper)
+    gripper, metric = as_gripper(gripper), as_metric(metric)
     shape_model = shape_set(shapes)
     axis_rng, rng_maps = np.random.default_rng(rng).spawn(2)
     axis = axis if axis is not None else class_axis(shape_model, rng=axis_rng)
     c = np.atleast_1d(np.asarray(c, dtype=np.float64))
     if c.ndim != 1 or not np.all(np.isfinite(c)):
         raise InputError(f"expected a 1-D array of finite offsets, got {c!r}", source="c")
-    if resolution is None:
-        resolution = 180 if estimator == "grid" else 21
     theta = plan_grid(resolution)
     centers = axis.centers(c)
     # One seed for every center: the same shapes (and MC noise offsets) at each center.
     seed = rng_maps.bit_generator.seed_seq
-    metric_kw, metric_attrs = metric_setup(
-        metric, friction, rho, epsilon0, epsilon_norm, float(axis.eigenvalues[0]), axis.center
-    )
+    resolved, metric_attrs = metric_setup(metric, float(axis.eigenvalues[0]), axis.center)
     estimates, disc = [], []
-    for i, center in enumerate(centers):
-        if estimator == "grid":
-            from planargrasp.estimators.grid import probability_map
+    if estimator == "grid":
+        from planargrasp.estimators.grid import grid_maps
 
-            gm = probability_map(
-                shape_model,
-                center,
-                mu=mu,
-                noise=noise,
-                resolution=int(resolution),
-                n_shapes=n_shapes,
-                rng=seed,
-                error_estimate=error_estimate,
-                **metric_kw,
-            )
+        maps = grid_maps(
+            shape_model,
+            centers,
+            gripper=gripper,
+            metric=resolved,
+            resolution=int(resolution),
+            n_shapes=n_shapes,
+            rng=seed,
+            error_estimate=error_estimate,
+        )
+        for gm in maps:
             est, d = _grid_estimate(gm, confidence)
+            estimates.append(est)
             disc.append(d)
-        else:
-            from planargrasp.estimators.mc import estimate_mc
+        for i in range(c.size if progress is not None else 0):  # the maps came all at once
+            progress(i + 1, c.size)  # type: ignore[misc]
+    else:
+        from planargrasp.estimators.mc import estimate_mc
 
-            t1, t2 = np.meshgrid(theta, theta, indexing="ij")
-            if gripper == "parallel":
-                t1, t2 = theta, theta + np.pi
+        t1, t2 = np.meshgrid(theta, theta, indexing="ij")
+        if gripper.is_parallel:
+            t1, t2 = theta, theta + np.pi
+        for i, center in enumerate(centers):
             est = estimate_mc(
                 shape_model,
                 center,
                 t1,
                 t2,
-                mu=mu,
-                noise=noise,
+                gripper=gripper,
+                metric=resolved,
                 n_samples=n_samples,
                 n_shapes=n_shapes,
                 rng=seed,
                 confidence=confidence,
-                **metric_kw,
             )
-        estimates.append(est)
-        if progress is not None:
-            progress(i + 1, c.size)
+            estimates.append(est)
+            if progress is not None:
+                progress(i + 1, c.size)
     extra = {"discretization_error": disc} if disc else None
-    if friction is not None:  # the mu used: a fixed law's own, a law's median (as the planner)
-        from planargrasp.estimators.metrics import resolve_metric
-
-        mu = resolve_metric(mu, friction, None)[0]
     meta = {
-        "mu": float(mu),
-        "variance": float(variance),
+        "mu": float(metric.mu),  # the mu used: fixed, or a law's median (as the planner's)
+        "variance": float(gripper.variance),
         "estimator": estimator,
         "resolution": int(resolution),
         "n_samples": int(n_samples) if estimator == "mc" else 0,
@@ -284,26 +253,30 @@ def map_estimates(
         **(attrs or {}),
     }
     ladder = None
-    if metric == "min-friction":  # one fixed-mu map per ladder value, same shapes and seed
-        ladder_kw = dict(
-            shapes=shape_model,
-            c=c,
-            variance=variance,
-            gripper=gripper,
-            estimator=estimator,
-            resolution=resolution,
-            n_samples=n_samples,
-            n_shapes=n_shapes,
-            rng=rng,
-            confidence=confidence,
-            axis=axis,
-            error_estimate=False,
-        )
+    if metric.kind == "min-friction":  # one fixed-mu map per ladder value, same shapes and seed
         ladder = {
-            m: np.stack([e.probability for e in map_estimates(mu=m, **ladder_kw).estimates])
+            m: np.stack(
+                [
+                    e.probability
+                    for e in map_estimates(
+                        shape_model,
+                        c,
+                        gripper=gripper,
+                        metric=Metric.closure(m),
+                        estimator=estimator,
+                        resolution=resolution,
+                        n_samples=n_samples,
+                        n_shapes=n_shapes,
+                        rng=rng,
+                        confidence=confidence,
+                        axis=axis,
+                        error_estimate=False,
+                    ).estimates
+                ]
+            )
             for m in MU_LADDER
         }
-    return MapStack(estimates, theta, c, centers, gripper, meta, extra, ladder)
+    return MapStack(estimates, theta, c, centers, gripper.kind, meta, extra, ladder)
 
 
 def integrated_score(ds: xr.Dataset) -> xr.DataArray:
@@ -328,14 +301,14 @@ def integrated_score(ds: xr.Dataset) -> xr.DataArray:
     return score.rename("integrated_score")
 
 
-def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.Dataset:
-    """The ``k`` most probable plans at each center.
+def best_plans(ds: xr.Dataset, *, top: int = 1, exchangeable: bool = True) -> xr.Dataset:
+    """The ``top`` most probable plans at each center.
 
     Parameters
     ----------
     ds : xarray.Dataset
         A map dataset (`probability_maps`).
-    k : int
+    top : int
         Plans per center, >= 1.
     exchangeable : bool
         Count ``(theta1, theta2)`` and ``(theta2, theta1)`` as one plan (the fingers are
@@ -349,8 +322,8 @@ def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.D
         for parallel jaws), ``probability``, ``std_error``, ``lower``, ``upper``. Ties keep the
         grid order (lowest ``theta1``, then ``theta2``); NaN cells are ranked last.
     """
-    if isinstance(k, bool) or not isinstance(k, Integral) or k < 1:
-        raise InputError(f"expected an integer >= 1, got {k!r}", source="k")
+    if isinstance(top, bool) or not isinstance(top, Integral) or top < 1:
+        raise InputError(f"expected an integer >= 1, got {top!r}", source="top")
     prob = ds["probability"]
     theta1 = ds["theta1"].values
     parallel = "theta2" not in prob.dims
@@ -364,7 +337,7 @@ def best_plans(ds: xr.Dataset, *, k: int = 1, exchangeable: bool = True) -> xr.D
         t1, t2 = g1.ravel(), g2.ravel()
         allowed = (t1 < t2) if exchangeable else np.ones(t1.size, bool)
     n_plans = int(allowed.sum())
-    k = min(int(k), n_plans)
+    k = min(int(top), n_plans)
     flat = {n: ds[n].values.reshape(ds.sizes["center"], -1) for n in _VARIABLES}
     key = np.where(allowed & np.isfinite(flat["probability"]), flat["probability"], -np.inf)
     order = np.argsort(-key, axis=1, kind="stable")[:, :k]

@@ -55,25 +55,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from planargrasp.errors import InputError
 from planargrasp.estimators.multicenter import center_maps
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.planning._candidates import Candidate, suppress
 from planargrasp.planning.lattice import class_lattice
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeDistribution
 
-__all__ = [
-    "ALLOCATIONS",
-    "ArmSearch",
-    "arm_sampler",
-    "fixed_budget",
-    "kl_bounds",
-    "pac_plans",
-    "search_arms",
-]
+# arm_sampler and pac_plans are the planner's (plan_grasps runs them for continuous models).
+__all__ = ["ALLOCATIONS", "ArmSearch", "fixed_budget", "kl_bounds", "search_arms"]
 
 ALLOCATIONS = ("lucb", "uniform")
 _PILOT = 20  # shapes drawn to place the lattice
 _CONTACT_SHAPES = 20  # drawn shapes whose contacts a PAC plan reports
 _MC_SHAPES = 200  # fresh shapes of the Monte Carlo re-estimate
+_BATCH = 8  # shapes per sampled center per round of the search
 
 
 def _kl(p: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -237,7 +231,7 @@ def arm_sampler(
     *,
     resolution: int,
     mu: float,
-    noise: ExecutionNoise,
+    gripper: Gripper,
     rng: np.random.Generator,
     threads: int | None = None,
     metric: Any = None,
@@ -270,7 +264,7 @@ def arm_sampler(
         ``theta2 = theta1 + pi``) for the parallel jaw, ``theta1 <= theta2`` otherwise.
     """
     k = resolution
-    if noise.gripper == "parallel":
+    if gripper.is_parallel:
         t1 = 2 * np.pi * np.arange(k // 2) / k
         theta = np.stack([t1, t1 + np.pi], axis=-1)
 
@@ -291,7 +285,7 @@ def arm_sampler(
             centers[idx],
             resolution=k,
             mu=mu,
-            noise=noise,
+            gripper=gripper,
             peaks=1,
             per_shape=True,
             threads=threads,
@@ -305,23 +299,16 @@ def arm_sampler(
 def pac_plans(
     model: ShapeDistribution,
     *,
-    noise: ExecutionNoise,
-    mu: float,
+    gripper: Gripper,
+    metric: Any,
+    search: Any,
     resolution: int,
     top: int,
     centers: ArrayLike | None,
-    n_centers: int,
-    separation: tuple[float, float],
+    targets: Any,
     confidence: float,
     rng: np.random.Generator,
-    epsilon: float,
-    delta: float,
     attrs: dict[str, Any],
-    mc_samples: int,
-    threads: int | None,
-    batch: int = 8,
-    metric: Any = None,
-    targets: Any = None,
 ):
     """The PAC search of `plan_grasps` for a continuous model (KL-LUCB, module docstring).
 
@@ -329,22 +316,20 @@ def pac_plans(
     ----------
     model : ShapeDistribution
         The continuous shape model to sample.
-    noise, mu, resolution, top, centers, n_centers, separation, confidence, mc_samples, threads
-        As in `planargrasp.planning.planner.plan_grasps`.
-    rng : numpy.random.Generator
-        Source of the shape draws (SPEC 7).
-    epsilon, delta : float
-        The first plan is within ``epsilon`` of the best candidate with probability at least
-        ``1 - delta``; the others are the next distinct centers' best arms, by empirical mean.
-    attrs : dict
-        Attributes for the "where to grasp" map.
-    batch : int
-        Shapes per sampled center per round.
+    gripper, resolution, top, centers, targets, confidence
+        As in `planargrasp.planning.planner.plan_grasps` (checked by it).
     metric : PlanMetric
         The ranked metric (`planargrasp.planning._plan_metrics`): closure at ``mu`` or under a
         friction law, or ``P(epsilon >= epsilon0)``; per-shape values in [0, 1].
-    targets : sequence of AlignedShape, optional
-        Images to state the plans in (their own contacts).
+    search : PlanSearch
+        The lattice size, suppression distance, Monte Carlo check size, threads, and the
+        guarantee ``epsilon``, ``delta``: the first plan is within ``epsilon`` of the best
+        candidate with probability at least ``1 - delta``; the others are the next distinct
+        centers' best arms, by empirical mean.
+    rng : numpy.random.Generator
+        Source of the shape draws (SPEC 7).
+    attrs : dict
+        Attributes for the "where to grasp" map.
 
     Returns
     -------
@@ -353,48 +338,46 @@ def pac_plans(
         search computed, ``uniform_samples`` the `fixed_budget` of the non-adaptive uniform
         allocation to the same ``(epsilon, delta)``.
     """
-    from planargrasp.planning.planner import _finish, _user_centers
+    from planargrasp.planning._finishing import finish_plans, user_centers
     from planargrasp.planning.result import PlanResult
     from planargrasp.planning.where import WhereValues
 
-    for name, value in (("epsilon", epsilon), ("delta", delta)):
-        if not (isinstance(value, float | int) and 0 < value < 1):
-            raise InputError(f"expected a number in (0, 1), got {value!r}", source=name)
+    epsilon, delta, mu = search.epsilon, search.delta, metric.mu
+    separation, mc_samples, threads = search.min_separation, search.mc_samples, search.threads
     shape_rng = rng.spawn(1)[0]
     pilot = list(model.sample(_PILOT, rng=shape_rng))
     w_pilot = np.full(len(pilot), 1.0 / len(pilot))
     if centers is None:
-        lattice = class_lattice(pilot, w_pilot, n_centers=n_centers)
+        lattice = class_lattice(pilot, w_pilot, n_centers=search.n_centers)
         cand, spacing = lattice.centers, lattice.spacing
     else:
         lattice, spacing = None, np.nan
-        cand = _user_centers(centers, pilot, w_pilot)
+        cand = user_centers(centers, pilot, w_pilot)
     drawn = list(model.sample(_CONTACT_SHAPES, rng=shape_rng))
     sample, theta = arm_sampler(
         model,
         cand,
         resolution=resolution,
         mu=mu,
-        noise=noise,
+        gripper=gripper,
         rng=shape_rng,
         threads=threads,
         metric=metric,
     )
-    found = search_arms(sample, len(cand), len(theta), epsilon=epsilon, delta=delta, batch=batch)
+    found = search_arms(sample, len(cand), len(theta), epsilon=epsilon, delta=delta, batch=_BATCH)
     best = found.means.argmax(axis=1)
     pool = [Candidate(float(found.means[c, a]), cand[c], theta[a]) for c, a in enumerate(best)]
     # The PAC plan (the largest mean) first.
-    kept = suppress(pool, separation, noise.gripper == "parallel", top)
+    kept = suppress(pool, separation, gripper.is_parallel, top)
     center_of = {id(p): c for c, p in enumerate(pool)}
-    plans = _finish(
+    plans = finish_plans(
         kept,
         [np.nan] * len(kept),
         model,
         drawn,
         None,
         targets,
-        mu=mu,
-        noise=noise,
+        gripper=gripper,
         mc_samples=mc_samples,
         confidence=confidence,
         rng=rng,
@@ -411,9 +394,9 @@ def pac_plans(
         where_values=where,
         centers=cand,
         spacing=float(spacing),
-        gripper=noise.gripper,
+        gripper=gripper.kind,
         mu=mu,
-        variance=noise.variance,
+        variance=gripper.variance,
         resolution=resolution,
         confidence=confidence,
         method="pac",

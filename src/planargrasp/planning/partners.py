@@ -8,14 +8,17 @@ is the integrated score of the noisy maps (`planargrasp.planning.maps.integrated
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError
 from planargrasp.grasp.closure import force_closure
 from planargrasp.grasp.contacts import Contacts, contacts_from_rays
+from planargrasp.grasp.gripper import Gripper, as_gripper
+from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.planning.centers import ClassAxis, class_axis, plan_grid, shape_set
 from planargrasp.shape.spline import ClosedBSpline
 
@@ -64,9 +67,9 @@ def shape_scores(
     shapes: Any,
     c: ArrayLike,
     *,
-    mu: float = 1.0,
-    resolution: int = 180,
-    gripper: Literal["independent", "parallel"] = "independent",
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     axis: ClassAxis | None = None,
 ) -> NDArray[np.float64]:
     """Per-shape integrated score without execution noise: the fraction of closing plans.
@@ -82,14 +85,22 @@ def shape_scores(
     shapes : ShapeSet or sequence of ClosedBSpline / AlignedShape
     c : (m,) array_like
         Center offsets (units of sqrt(lambda1)), placed with ``axis`` (default: the class's).
-    mu, resolution, gripper
-        As in `probability_maps`.
+    gripper : Gripper, optional
+        Independent fingers (default) or a parallel jaw; its noise does not matter here.
+    metric : Metric, optional
+        Closure at a fixed ``mu`` (default ``Metric.closure()``).
+    resolution : int
+        Finger directions, as in `probability_maps`.
     axis : ClassAxis, optional
 
     Returns
     -------
     scores : (n_shapes, m) array
     """
+    gripper, metric = as_gripper(gripper), as_metric(metric)
+    if metric.kind != "closure" or metric.friction is not None:
+        raise InputError(f"expected closure at a fixed mu, got {metric!r}", source="metric")
+    mu, parallel = metric.mu, gripper.is_parallel
     model = shape_set(shapes)
     if not model.is_finite:
         raise InputError("expected a finite shape set, got a continuous model", source="shapes")
@@ -101,8 +112,8 @@ def shape_scores(
     for i, spline in enumerate(splines):
         for j, x0 in enumerate(centers):
             a = contacts_from_rays(spline, x0, theta)
-            b = contacts_from_rays(spline, x0, theta + np.pi) if gripper == "parallel" else a
-            if gripper == "parallel":
+            b = contacts_from_rays(spline, x0, theta + np.pi) if parallel else a
+            if parallel:
                 fc = force_closure(a.point, a.normal, b.point, b.normal, mu=mu)
             else:
                 fc = force_closure(

@@ -23,16 +23,19 @@ shapes, exact) or a continuous shape model (PAC search, `planargrasp.planning.pa
 from __future__ import annotations
 
 from collections.abc import Sequence
-from numbers import Integral, Real
+from dataclasses import dataclass
+from numbers import Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planargrasp.defaults import DEFAULT_TOP
 from planargrasp.errors import InputError
-from planargrasp.estimators._grid_args import _confidence, _mu, _resolution
+from planargrasp.estimators._grid_args import DEFAULT_RESOLUTION, _confidence, _resolution
 from planargrasp.estimators.multicenter import center_maps
-from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.grasp.gripper import Gripper, as_gripper, positive_count
+from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.planning._candidates import (
     Candidate,
     close,
@@ -41,19 +44,81 @@ from planargrasp.planning._candidates import (
     refine,
     suppress,
 )
+from planargrasp.planning._finishing import finish_plans, user_centers
 from planargrasp.planning._plan_metrics import plan_metric
-from planargrasp.planning.frames import plan_in_image
-from planargrasp.planning.lattice import class_lattice, inside_fraction
-from planargrasp.planning.result import GraspPlan, PlanResult
+from planargrasp.planning.lattice import class_lattice
+from planargrasp.planning.result import PlanResult
 from planargrasp.planning.where import WhereValues
 from planargrasp.shape.classes import AlignedShape
 from planargrasp.shape.spline import ClosedBSpline
-from planargrasp.uncertainty.noise import ExecutionNoise
 from planargrasp.uncertainty.shapes import ShapeDistribution, ShapeSet
 
-__all__ = ["plan_grasps"]
+__all__ = ["DEFAULT_SEPARATION", "PlanSearch", "plan_grasps"]
 
 DEFAULT_SEPARATION = (0.25, 0.35)  # class units, radians
+
+
+def _unit_interval(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real) or not 0 < value < 1:
+        raise InputError(f"expected a number in (0, 1), got {value!r}", source=name)
+    return float(value)
+
+
+@dataclass(frozen=True)
+class PlanSearch:
+    """How `plan_grasps` searches: the candidate lattice, refinement, suppression, the Monte
+    Carlo check and the PAC search's guarantee; checked at construction.
+
+    Parameters
+    ----------
+    n_centers : int
+        Least number of lattice centers (>= 1).
+    refine : bool
+        Refine the best plans below the lattice spacing and the direction step.
+    min_separation : float or (float, float)
+        Two plans closer than this in center (class units) and in directions (radians: the
+        larger finger difference, least over the finger swap; the jaw angle modulo pi) count
+        once; a number is the center distance, with the default direction distance.
+    mc_samples : int
+        Noise draws per shape for each plan's Monte Carlo re-estimate (>= 1).
+    epsilon, delta : float
+        PAC search only: the plan is within ``epsilon`` of the best candidate with
+        probability at least ``1 - delta``; both in (0, 1).
+    threads : int, optional
+        Centers computed at once (default: the usable cores).
+
+    Examples
+    --------
+    >>> PlanSearch(n_centers=100, min_separation=0.3).min_separation
+    (0.3, 0.35)
+    """
+
+    n_centers: int = 200
+    refine: bool = True
+    min_separation: float | tuple[float, float] = DEFAULT_SEPARATION
+    mc_samples: int = 200
+    epsilon: float = 0.05
+    delta: float = 0.05
+    threads: int | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "n_centers", positive_count(self.n_centers, "n_centers"))
+        object.__setattr__(self, "mc_samples", positive_count(self.mc_samples, "mc_samples"))
+        object.__setattr__(self, "refine", bool(self.refine))
+        object.__setattr__(self, "min_separation", _separation(self.min_separation))
+        object.__setattr__(self, "epsilon", _unit_interval(self.epsilon, "epsilon"))
+        object.__setattr__(self, "delta", _unit_interval(self.delta, "delta"))
+        if self.threads is not None:
+            object.__setattr__(self, "threads", positive_count(self.threads, "threads"))
+
+
+def as_search(value: object) -> PlanSearch:
+    """``value`` if it is a `PlanSearch` (None: the default one), else an `InputError`."""
+    if value is None:
+        return PlanSearch()
+    if not isinstance(value, PlanSearch):
+        raise InputError(f"expected a PlanSearch, got {type(value).__name__}", source="search")
+    return value
 
 
 def _separation(value: Any) -> tuple[float, float]:
@@ -68,12 +133,6 @@ def _separation(value: Any) -> tuple[float, float]:
     if not (np.isfinite(a) and np.isfinite(b) and a >= 0 and b >= 0):
         raise InputError(f"expected finite values >= 0, got {value!r}", source="min_separation")
     return a, b
-
-
-def _positive(value: object, name: str, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
-        raise InputError(f"expected an integer >= {minimum}, got {value!r}", source=name)
-    return int(value)
 
 
 def _shapes(shapes: Any) -> tuple[list[AlignedShape] | None, ShapeDistribution]:
@@ -92,56 +151,18 @@ def _shapes(shapes: Any) -> tuple[list[AlignedShape] | None, ShapeDistribution]:
     )
 
 
-def _user_centers(value: ArrayLike, splines, weights) -> np.ndarray:
-    c = np.asarray(value, dtype=np.float64)
-    if c.ndim != 2 or c.shape[1] != 2 or len(c) == 0 or not np.all(np.isfinite(c)):
-        raise InputError(
-            f"expected finite centers of shape (m, 2), got {c.shape}", source="centers"
-        )
-    outside = inside_fraction(splines, weights, c) == 0
-    if outside.any():
-        bad = ", ".join(f"({x:.3g}, {y:.3g})" for x, y in c[outside][:5])
-        raise InputError(
-            f"expected centers inside at least one shape, got {int(outside.sum())} outside "
-            f"every shape: {bad}",
-            source="centers",
-        )
-    return c
-
-
-def _contacts(splines, center, theta) -> tuple[np.ndarray, np.ndarray]:
-    pts, nrm = [], []
-    for s in splines:
-        hit = contacts_from_rays(s, center, np.asarray(theta))
-        pts.append(hit.point)
-        nrm.append(hit.normal)
-    return np.array(pts), np.array(nrm)
-
-
 def plan_grasps(
     shapes: Any,
     *,
-    gripper: str = "independent",
-    mu: float = 1.0,
-    variance: float = 0.05,
+    gripper: Gripper | None = None,
+    metric: Metric | None = None,
+    top: int = DEFAULT_TOP,
     centers: ArrayLike | None = None,
-    resolution: int = 360,
-    top: int = 5,
-    min_separation: float | tuple[float, float] = DEFAULT_SEPARATION,
+    targets: Sequence[AlignedShape] | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     confidence: float = 0.95,
     rng: np.random.Generator | int | None = None,
-    n_centers: int = 200,
-    refine_plans: bool = True,
-    mc_samples: int = 200,
-    targets: Sequence[AlignedShape] | None = None,
-    epsilon: float = 0.05,
-    delta: float = 0.05,
-    threads: int | None = None,
-    friction: object = None,
-    metric: str = "closure",
-    rho: float | None = None,
-    epsilon0: float | None = None,
-    epsilon_norm: str = "l1",
+    search: PlanSearch | None = None,
 ) -> PlanResult:
     """The best distinct grasp plans of a shape class, in the class frame and image frames.
 
@@ -150,41 +171,28 @@ def plan_grasps(
     shapes : sequence of AlignedShape or ClosedBSpline, ShapeSet, or ShapeDistribution
         The class (class frame). AlignedShapes also give the image frames; a continuous model
         (``is_finite`` False: affine space, matching errors, PCA) runs the PAC search.
-    gripper : {"independent", "parallel"}
-    mu : float
-        Friction coefficient, > 0.
-    variance : float
-        Finger-direction noise variance, rad**2, >= 0.
-    centers : (m, 2) array, optional
-        Candidate centers (class frame), each inside at least one shape; default the lattice.
-    resolution : int
-        Directions ``K`` per finger (even for the parallel jaw).
+    gripper : Gripper, optional
+        The fingers and their direction noise (default ``Gripper.independent()``).
+    metric : Metric, optional
+        What the plans are ranked by (default ``Metric.closure()``): closure at ``mu`` or
+        under a friction law, the Ferrari-Canny epsilon (fixed ``mu``; torque scale default
+        the class's ``sqrt(lambda1)``, origin its center) or the minimum friction
+        (`planargrasp.planning._plan_metrics`).
     top : int
         Plans returned, >= 1.
-    min_separation : float or (float, float)
-        Two plans closer than this in center (class units) and in directions (radians: the
-        larger finger difference, least over the finger swap; the jaw angle modulo pi) count once.
+    centers : (m, 2) array, optional
+        Candidate centers (class frame), each inside at least one shape; default the lattice.
+    targets : sequence of AlignedShape, optional
+        Images to state the plans in (default: every input AlignedShape; none for a model).
+    resolution : int
+        Directions ``K`` per finger (even for the parallel jaw); default 180, as everywhere.
     confidence : float
         Level of the Monte Carlo intervals.
     rng : Generator, int or None
         Seed of the Monte Carlo re-estimate (and of the PAC shape draws).
-    n_centers : int
-        Least number of lattice centers.
-    refine_plans : bool
-        Refine the best plans below the lattice spacing and the direction step.
-    mc_samples : int
-        Noise draws per shape for each plan's Monte Carlo re-estimate.
-    targets : sequence of AlignedShape, optional
-        Images to state the plans in (default: every input AlignedShape; none for a model).
-    epsilon, delta : float
-        PAC search only: the plan is within ``epsilon`` of the best candidate with probability
-        at least ``1 - delta``.
-    threads : int, optional
-        Centers computed at once.
-    friction, metric, rho, epsilon0, epsilon_norm
-        As in `planargrasp.planning.maps.probability_maps`: a law of ``mu`` (replaces ``mu``),
-        and ``"closure"``, ``"epsilon"`` (fixed ``mu``) or ``"min-friction"``; the plans are
-        ranked by this metric (`planargrasp.planning._plan_metrics`).
+    search : PlanSearch, optional
+        Lattice size, refinement, suppression distance, Monte Carlo check size, the PAC
+        search's ``epsilon`` and ``delta``, threads (default ``PlanSearch()``).
 
     Returns
     -------
@@ -194,33 +202,33 @@ def plan_grasps(
     ------
     InputError
         For bad settings, centers outside every shape, ``top < 1``.
+
+    Examples
+    --------
+    >>> import planargrasp as pg
+    >>> keys = pg.synthetic_class("key", n=3, rng=0, size=96)
+    >>> res = pg.plan_grasps(keys, gripper=pg.Gripper.parallel(), top=2, rng=0,
+    ...                      search=pg.PlanSearch(n_centers=30, mc_samples=20))
+    >>> len(res.plans), res.gripper
+    (2, 'parallel')
     """
     aligned, model = _shapes(shapes)
-    noise = ExecutionNoise(variance=variance, gripper=gripper)
-    mu = _mu(mu)
-    k = _resolution(resolution, noise.gripper)
-    top = _positive(top, "top")
-    mc_samples = _positive(mc_samples, "mc_samples")
+    gripper, metric = as_gripper(gripper), as_metric(metric)
+    search = as_search(search)
+    k = _resolution(resolution, gripper.kind)
+    top = positive_count(top, "top")
     confidence = _confidence(confidence)
-    separation = _separation(min_separation)
-    parallel = noise.gripper == "parallel"
+    separation, mc_samples, threads = search.min_separation, search.mc_samples, search.threads
+    refine_plans = search.refine
+    parallel = gripper.is_parallel
     rng = np.random.default_rng(rng)
-    pm = plan_metric(
-        model,
-        mu=mu,
-        rng=rng,
-        friction=friction,
-        metric=metric,
-        rho=rho,
-        epsilon0=epsilon0,
-        epsilon_norm=epsilon_norm,
-    )
+    pm = plan_metric(model, metric, rng=rng)
     mu = pm.mu
     attrs = {
         "frame": "class",
-        "gripper": noise.gripper,
+        "gripper": gripper.kind,
         "mu": mu,
-        "variance": noise.variance,
+        "variance": gripper.variance,
         "resolution": k,
         **pm.attrs,
         "units": pm.label,
@@ -230,38 +238,32 @@ def plan_grasps(
 
         return pac_plans(
             model,
-            noise=noise,
-            mu=mu,
+            gripper=gripper,
+            metric=pm,
+            search=search,
             resolution=k,
             top=top,
             centers=centers,
-            n_centers=n_centers,
-            separation=separation,
+            targets=targets,
             confidence=confidence,
             rng=rng,
-            epsilon=epsilon,
-            delta=delta,
             attrs=attrs,
-            mc_samples=mc_samples,
-            threads=threads,
-            metric=pm,
-            targets=targets,
         )
     splines, weights = model.enumerate()
     splines, weights = list(splines), np.asarray(weights, dtype=np.float64)
     if centers is None:
-        lattice = class_lattice(splines, weights, n_centers=_positive(n_centers, "n_centers"))
+        lattice = class_lattice(splines, weights, n_centers=search.n_centers)
         cand_centers, spacing = lattice.centers, lattice.spacing
     else:
         lattice, spacing = None, np.nan
-        cand_centers = _user_centers(centers, splines, weights)
+        cand_centers = user_centers(centers, splines, weights)
     cm = center_maps(
         splines,
         weights,
         cand_centers,
         resolution=k,
         mu=mu,
-        noise=noise,
+        gripper=gripper,
         peaks=4,
         threads=threads,
         metric=pm.grid,
@@ -283,7 +285,7 @@ def plan_grasps(
             levels=2,
             resolution=k,
             mu=mu,
-            noise=noise,
+            gripper=gripper,
             radius=separation[1] or np.pi,
             threads=threads,
             metric=pm,
@@ -299,12 +301,12 @@ def plan_grasps(
                 resolution=k,
                 factor=factor,
                 mu=mu,
-                noise=noise,
+                gripper=gripper,
                 threads=threads,
             )
         return [
             fine_directions(
-                c, splines, weights, resolution=k, factor=factor, mu=mu, noise=noise, metric=pm
+                c, splines, weights, resolution=k, factor=factor, mu=mu, gripper=gripper, metric=pm
             )
             for c in cands
         ]
@@ -320,15 +322,14 @@ def plan_grasps(
         finals += fine(suppress(rest, separation, parallel, top - len(kept)))
     kept = suppress([c for c, _ in finals], separation, parallel, top)
     errors = {id(c): e for c, e in finals}
-    plans = _finish(
+    plans = finish_plans(
         kept,
         [errors[id(c)] for c in kept],
         model,
         splines,
         aligned,
         targets,
-        mu=mu,
-        noise=noise,
+        gripper=gripper,
         mc_samples=mc_samples,
         confidence=confidence,
         rng=rng,
@@ -341,9 +342,9 @@ def plan_grasps(
         where_values=WhereValues.of(cm.best, cm.centers, lattice, attrs),
         centers=cm.centers,
         spacing=float(spacing),
-        gripper=noise.gripper,
+        gripper=gripper.kind,
         mu=mu,
-        variance=noise.variance,
+        variance=gripper.variance,
         resolution=k,
         confidence=confidence,
         method="grid",
@@ -358,82 +359,3 @@ def _user_step(c: np.ndarray) -> float:
     d = np.linalg.norm(c[:, None] - c[None], axis=-1)
     np.fill_diagonal(d, np.inf)
     return float(np.median(d.min(axis=1)))
-
-
-def _finish(
-    kept,
-    errors,
-    model,
-    splines,
-    aligned,
-    targets,
-    *,
-    mu,
-    noise,
-    mc_samples,
-    confidence,
-    rng,
-    metric,
-    n_shapes=None,
-    pac_lower=None,
-    weights=None,
-    resolution=None,
-) -> tuple[GraspPlan, ...]:
-    """Monte Carlo check, contacts and image frames of the kept candidates."""
-    if not kept:
-        return ()
-    parallel = noise.gripper == "parallel"
-    centers = np.array([c.center for c in kept])
-    t1 = np.array([c.theta[0] for c in kept])
-    t2 = np.mod(t1 + np.pi, 2 * np.pi) if parallel else np.array([c.theta[1] for c in kept])
-    mc_p, mc_lo, mc_hi, n_mc, interval = metric.check(
-        model,
-        centers,
-        t1,
-        t2,
-        noise=noise,
-        mc_samples=mc_samples,
-        confidence=confidence,
-        rng=rng.spawn(1)[0],
-        n_shapes=n_shapes,
-    )
-    ladder, needed = metric.ladder(
-        splines, weights, centers, t1, t2, noise=noise, resolution=resolution
-    )
-    targets = list(targets) if targets is not None else (aligned or [])
-    members = {id(a): i for i, a in enumerate(aligned or [])}
-    plans = []
-    for r, cand in enumerate(kept):
-        theta = np.array([t1[r], t2[r]])
-        pts, nrm = _contacts(splines, cand.center, theta)
-        images = []
-        for tg in targets:
-            i = members.get(id(tg))
-            if i is None:  # a target outside the class: its own contacts, (2, 2) each
-                tp, tn = _contacts([tg.spline], cand.center, theta)
-                p, n = tp[0], tn[0]
-            else:
-                p, n = pts[i], nrm[i]
-            images.append(plan_in_image(tg, cand.center, theta[0], theta[1], p, n))
-        plans.append(
-            GraspPlan(
-                rank=r + 1,
-                center=np.asarray(cand.center, float),
-                theta1=float(theta[0]),
-                theta2=float(theta[1]),
-                probability=float(cand.value),
-                discretization_error=float(errors[r]),
-                mc_probability=float(mc_p[r]),
-                mc_lower=float(mc_lo[r]),
-                mc_upper=float(mc_hi[r]),
-                mc_samples=n_mc,
-                contact_point=pts,
-                contact_normal=nrm,
-                images=tuple(images),
-                pac_lower=np.nan if pac_lower is None else float(pac_lower[r]),
-                mc_interval=interval,
-                ladder=None if ladder is None else ladder[r],
-                mu_needed=float(np.nan if needed is None else needed[r]),
-            )
-        )
-    return tuple(plans)

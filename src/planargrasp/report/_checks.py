@@ -6,6 +6,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.grasp.metric import Metric
 from planargrasp.planning.centers import ClassAxis
 from planargrasp.planning.maps import integrated_score, probability_maps
 
@@ -37,8 +39,8 @@ def accuracy_checks(
     half = probability_maps(
         shapes,
         _REQUIRED,
-        mu=mu,
-        variance=variance,
+        gripper=Gripper.independent(variance=variance),
+        metric=Metric.closure(mu),
         resolution=resolution // 2,
         axis=axis,
         error_estimate=False,
@@ -47,8 +49,8 @@ def accuracy_checks(
     mc = probability_maps(
         shapes,
         [0.0],
-        mu=mu,
-        variance=variance,
+        gripper=Gripper.independent(variance=variance),
+        metric=Metric.closure(mu),
         estimator="mc",
         resolution=21,
         n_samples=100,

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from planargrasp.batch._metric import METRIC_DEFAULTS, metric_args, metric_label
+from planargrasp.batch._metric import is_default_metric, metric_label
 from planargrasp.batch.store import BatchStore
 from planargrasp.errors import InputError
 
@@ -326,7 +326,7 @@ def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[s
         )
     paths = {"csv": out / "atlas.csv", "markdown": out / "atlas.md", "gallery": out / "gallery.png"}
     settings = store.settings
-    default = metric_args(settings) == METRIC_DEFAULTS
+    default = is_default_metric(settings)
     paths["csv"].write_text(
         _csv_text(rows, None if default else metric_label(settings)), encoding="utf-8"
     )

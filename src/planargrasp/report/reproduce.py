@@ -21,7 +21,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planargrasp import __version__
+from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError
+from planargrasp.grasp.gripper import Gripper, as_gripper
+from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.planning.centers import (
     PAPER_OFFSETS,
     WIDE_OFFSETS,
@@ -29,7 +32,7 @@ from planargrasp.planning.centers import (
     class_axis,
     typical_shape,
 )
-from planargrasp.planning.maps import best_plans, integrated_score, probability_maps, save_maps
+from planargrasp.planning.maps import best_plans, integrated_score, map_estimates, save_maps
 from planargrasp.planning.partners import shape_scores
 from planargrasp.report._checks import accuracy_checks
 from planargrasp.report._text import finite_or_none, markdown_report
@@ -108,8 +111,8 @@ def _class_results(
 ) -> dict[str, Any]:
     cs = ind["center"].values
     s = integrated_score(ind)
-    best = best_plans(ind, k=1).isel(rank=0)
-    pbest = best_plans(par, k=1).isel(rank=0)
+    best = best_plans(ind, top=1).isel(rank=0)
+    pbest = best_plans(par, top=1).isel(rank=0)
     theta = par["theta1"].values
     at = {}
     for value in _REQUIRED:
@@ -164,16 +167,14 @@ def reproduce(
     out: Path | str,
     classes: Sequence[str] = ("bottle", "key"),
     centers: ArrayLike | None = None,
-    mu: float = 1.0,
-    variance: float = 0.05,
-    resolution: int = 180,
+    grippers: Sequence[Gripper] = (Gripper.independent(), Gripper.parallel()),
+    metric: Metric | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
     rng: np.random.Generator | int | None = 0,
     progress: ProgressCallback | bool | None = None,
-    dpi: int = 150,
     netcdf: bool = True,
     strict_border: bool = False,
     on_error: str = "raise",
-    before_compute: Callable[[], Any] | None = None,
 ) -> dict[str, Any]:
     """Run the paper's experiments and write ``report.md``, figures, maps and ``results.json``.
 
@@ -192,16 +193,17 @@ def reproduce(
         Offsets ``c`` along the principal axis in units of ``sqrt(lambda1)``; default
         `DEFAULT_OFFSETS` (Fig. 12 range ``[-0.2, 0.2]`` step 0.04, ``[-1, 1]`` step 0.2, and
         ``+-0.5``). ``-0.5, 0, 0.5`` are always added (Figs. 9-11 and the claims).
-    mu, variance : float
-        Friction coefficient and finger-direction noise variance (rad**2); paper: 1 and 0.05.
+    grippers : (Gripper, Gripper)
+        The two grippers the paper compares, one independent and one parallel jaw, with one
+        finger-direction variance (paper: 0.05 rad**2).
+    metric : Metric, optional
+        Closure at a fixed ``mu`` (default ``Metric.closure()``; the paper: ``mu = 1``).
     resolution : int
         Finger directions per map for the grid estimator (``2 pi / resolution`` rad apart).
     rng : int or Generator, optional
         Seed (SPEC 7): synthetic shapes and estimator streams derive from it.
     progress : callable, True or None
         ``progress(stage, done, total)`` after each step, or True for a tqdm bar (stderr).
-    dpi : int
-        Resolution of the PNG figures (default 150, `planargrasp.report.figures.DEFAULT_DPI`).
     strict_border : bool
         Refuse silhouettes that touch the image border; default: accept them (MPEG-7
         ``Bone``), the outside taken as background.
@@ -210,8 +212,6 @@ def reproduce(
     on_error : {"raise", "skip"}
         A bad image fails the run (naming it), or is left out and listed (``config.skipped``
         in ``results.json``, and in ``report.md``).
-    before_compute : callable, optional
-        Called once, after loading the first class (the CLI's first-run compile notice).
 
     Returns
     -------
@@ -221,6 +221,23 @@ def reproduce(
         `check_claims`), ``files`` and ``seconds``.
     """
     start = time.perf_counter()
+    metric = as_metric(metric)
+    by_kind = {g.kind: g for g in map(as_gripper, grippers)}
+    if len(grippers) != 2 or set(by_kind) != {"independent", "parallel"}:
+        raise InputError(
+            f"expected one independent and one parallel Gripper, got {list(grippers)!r}",
+            source="grippers",
+        )
+    if metric.kind != "closure" or metric.friction is not None:
+        raise InputError(f"expected closure at a fixed mu, got {metric!r}", source="metric")
+    mu, variance = metric.mu, by_kind["independent"].variance
+    if by_kind["parallel"].variance != variance:
+        raise InputError(
+            f"expected one finger-direction variance for both grippers, got {list(grippers)!r}",
+            source="grippers",
+        )
+    from planargrasp.report.figures import DEFAULT_DPI as dpi
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     classes = tuple(classes)
@@ -249,30 +266,29 @@ def reproduce(
                     on_error=on_error,
                 )
                 skipped += bad
-                if before_compute is not None and not per_class:
-                    before_compute()
                 steps.step(f"{name}: {len(shapes)} shapes")
                 axis = class_axis(shapes)
                 attrs = {"class_name": name, "data": "synthetic" if data is None else str(data)}
                 maps = {}
                 for gripper, stream in (("independent", ind_rng), ("parallel", par_rng)):
-                    maps[gripper] = probability_maps(
+                    maps[gripper] = map_estimates(
                         shapes,
                         offsets,
-                        mu=mu,
-                        variance=variance,
-                        gripper=gripper,
+                        gripper=by_kind[gripper],
+                        metric=metric,
                         estimator="grid",
                         resolution=resolution,
                         rng=stream,
                         axis=axis,
                         attrs={**attrs, "seed": _seed(rng)},
                         progress=lambda i, n, g=gripper, k=name: steps.step(f"{k}: {g} maps"),
-                    )
+                    ).to_dataset()
                     if netcdf:
                         path = save_maps(maps[gripper], out / f"maps-{name}-{gripper}.nc")
                         files.append(path.name)
-                scores = shape_scores(shapes, offsets, mu=mu, resolution=resolution, axis=axis)
+                scores = shape_scores(
+                    shapes, offsets, metric=metric, resolution=resolution, axis=axis
+                )
                 weights = np.full(len(shapes), 1.0 / len(shapes))
                 per_class[name] = _class_results(
                     maps["independent"], maps["parallel"], scores, weights
