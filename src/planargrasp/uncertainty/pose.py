@@ -1,9 +1,10 @@
 """Uncertainty of where the object is: Gaussian noise on the executed approach center.
 
 `PoseNoise` is the object's translation error as seen from the gripper: the executed approach
-center is the planned one plus ``N(0, translation**2 I)`` (shape units). The Monte Carlo
-estimator samples it (``pose=``); the grid estimator and the planner integrate over finger
-directions only and refuse a non-zero pose noise with an `InputError` naming ``pose``.
+center is the planned one plus ``N(0, translation**2 I)`` (shape units). Only the Monte Carlo
+estimator takes it (``estimate_mc(..., pose=)``); the grid estimator and the planner integrate
+over the finger directions only (a convolution on the direction torus), so they have no
+``pose`` option yet.
 """
 
 from __future__ import annotations
