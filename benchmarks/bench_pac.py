@@ -33,6 +33,7 @@ import warnings
 import numpy as np
 
 from _common import default_data_dir
+from planargrasp._process import tune_allocator_once
 from planargrasp.planning.centers import typical_shape
 from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.pac import arm_sampler, fixed_budget, search_arms
@@ -158,6 +159,7 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--classes", nargs="+", default=["bottle", "key"])
     args = ap.parse_args()
+    tune_allocator_once()  # the process edge, as the command line does
     out = [one_class(args.data, name, args) for name in args.classes]
     print(
         f"\n{args.gripper} jaw, mu = {args.mu}, K = {K}, epsilon = {EPS}, delta = {DELTA}, "

@@ -21,6 +21,7 @@ import warnings
 import numpy as np
 
 from _common import default_data_dir
+from planargrasp._process import tune_allocator_once
 from planargrasp.estimators.grid import probability_map
 from planargrasp.estimators.multicenter import center_maps
 from planargrasp.planning.lattice import class_lattice
@@ -99,6 +100,7 @@ def main() -> None:
     ap.add_argument("--baseline", type=int, default=40, help="centers timed in the baseline")
     ap.add_argument("--repeat", type=int, default=3, help="runs of the exhaustive maps")
     args = ap.parse_args()
+    tune_allocator_once()  # the process edge, as the command line does
     bottles, keys = _load(args.data, "bottle"), _load(args.data, "key")
     exhaustive(bottles, args.threads, args.baseline, args.repeat)
     whole_planner(bottles, keys, args.threads)

@@ -21,6 +21,7 @@ import warnings
 import numpy as np
 
 from _common import default_data_dir
+from planargrasp._process import tune_allocator_once
 from planargrasp.estimators._multi_metrics import prepare
 from planargrasp.estimators.metrics import Quality
 from planargrasp.estimators.multicenter import center_maps, default_threads
@@ -120,6 +121,7 @@ def main() -> None:
     ap.add_argument("--plan-k", type=int, default=180)
     ap.add_argument("--threads", type=int, default=default_threads())
     args = ap.parse_args()
+    tune_allocator_once()  # the process edge, as the command line does
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         bottles = load_class(args.data, "bottle")

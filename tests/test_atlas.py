@@ -11,10 +11,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from planargrasp.batch.fitting import fit_class
 from planargrasp.batch.settings import batch_settings
 from planargrasp.batch.store import BatchStore
-from planargrasp.batch.tasks import compute_piece, task_list
+from planargrasp.batch.tasks import compute_piece, fit_class, task_list
 from planargrasp.cli.main import main
 from planargrasp.report.atlas import atlas_rows
 

@@ -304,7 +304,7 @@ def test_worker_threads_survive_a_compile_after_the_pool_started():
         "    return s\n"
         "f(10)\n"  # the thread pool starts
         "os.environ.pop('NUMBA_NUM_THREADS', None)\n"
-        "from planargrasp.batch.fitting import limit_threads\n"
+        "from planargrasp._process import limit_threads\n"
         "limit_threads()\n"
         "numba.core.config.reload_config()\n"  # what every compile does
         "assert numba.get_num_threads() == 1\n"

@@ -75,8 +75,7 @@ def test_pieces_record_what_the_loading_changed(tmp_path):
     import numpy as np
     from PIL import Image
 
-    from planargrasp.batch.fitting import fit_class
-    from planargrasp.batch.tasks import compute_piece, task_list
+    from planargrasp.batch.tasks import compute_piece, fit_class, task_list
 
     data = tmp_path / "data"
     data.mkdir()

@@ -23,12 +23,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from planargrasp.batch.fitting import THREAD_VARIABLES, fit_class
+from planargrasp._process import THREAD_VARIABLES
 from planargrasp.batch.store import BatchStore
-from planargrasp.batch.tasks import Task, compute_piece, task_list, warm_up
+from planargrasp.batch.tasks import Task, compute_piece, fit_class, task_list, warm_up
 from planargrasp.errors import InputError
 
-__all__ = ["BatchReport", "run_batch"]
+__all__ = ["DASK_MISSING", "BatchReport", "require_dask", "run_batch"]
+
+DASK_MISSING = "needs Dask, which is not installed: pip install 'planargrasp[batch]'"
+"""What a run without ``dask.distributed`` says (Dask is the ``batch`` extra)."""
 
 ProgressCallback = Callable[[int, int, int], None]
 
@@ -144,6 +147,20 @@ class _Run:
         )
 
 
+def require_dask() -> None:
+    """Check that ``dask.distributed`` can be imported (the ``batch`` extra).
+
+    Raises
+    ------
+    ImportError
+        Without it, with `DASK_MISSING` (the ``pip install`` line).
+    """
+    try:
+        import distributed  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(f"planargrasp.batch {DASK_MISSING} ({exc})") from None
+
+
 def _client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
     from distributed import Client, LocalCluster
 
@@ -194,7 +211,13 @@ def run_batch(
     Returns
     -------
     BatchReport
+
+    Raises
+    ------
+    ImportError
+        Without ``dask.distributed`` (the ``batch`` extra), before anything is written.
     """
+    require_dask()  # before the store is made: a run without Dask leaves nothing behind
     start = time.perf_counter()
     path = Path(store).absolute()
     before = set(path.iterdir()) if path.is_dir() else None  # what a new store leaves alone

@@ -4,8 +4,11 @@ A run is a list of `Task` values, one per (class, kind, gripper), in a fixed ord
 given, then kinds in `KINDS` order, then grippers), so a task's index does not depend on
 scheduling; task ``i`` gets the seed ``SeedSequence(seed, spawn_key=(i,))``, which is the
 ``i``-th child of ``SeedSequence(seed).spawn(...)``. Each class is fitted once per run
-(`planargrasp.batch.fitting.fit_class`); its pieces are computed from that fit by
-`compute_piece`, which writes the piece into the store atomically and returns a small record.
+(`fit_class`, a `FitResult`); its pieces are computed from that fit by `compute_piece`, which
+writes the piece into the store atomically and returns a small record. Every function a worker
+runs first makes the worker's process-wide settings (`planargrasp._process.set_up_worker`: one
+thread, a C heap that reuses freed memory). `fit_class` and `compute_piece` return their
+errors, not raise them: a bad class must not stop the others.
 
 A new kind of piece is one function ``piece(shapes, task, settings, seed) -> xarray.Dataset``
 added to `PIECES` (and its name to `KINDS`).
@@ -25,14 +28,17 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from planargrasp.batch.fitting import FitResult, error_message, limit_threads
-from planargrasp.errors import InputError, ShapeWarning
+from planargrasp._process import set_up_worker
+from planargrasp.errors import InputError, ShapeWarning, collect_shape_warnings
 
 __all__ = [
     "KINDS",
     "PIECES",
+    "FitResult",
     "Task",
     "compute_piece",
+    "error_message",
+    "fit_class",
     "planner_available",
     "task_list",
     "task_seed",
@@ -122,6 +128,76 @@ def planner_available() -> bool:
     except ImportError:
         return False
     return True
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """A fitted class, or the error that stopped it.
+
+    Attributes
+    ----------
+    class_name : str
+    shapes : list of AlignedShape, or None on error
+    typical : int
+        Index of the class's typical shape (`planargrasp.planning.centers.typical_shape`).
+    error : str or None
+    seconds : float
+    cleaned : tuple of str
+        What the loading changed in the class's images (`planargrasp.errors.ShapeWarning`
+        messages: components dropped, holes filled, an object at the border), for the pieces'
+        ``shape_warnings`` attribute.
+    """
+
+    class_name: str
+    shapes: list | None
+    typical: int
+    error: str | None
+    seconds: float
+    cleaned: tuple[str, ...] = ()
+
+
+def error_message(exc: BaseException) -> str:
+    """An error as recorded in the store: an `InputError`'s message, else with its type.
+
+    Parameters
+    ----------
+    exc : BaseException
+
+    Returns
+    -------
+    str
+    """
+    return str(exc) if isinstance(exc, InputError) else f"{type(exc).__name__}: {exc}"
+
+
+def fit_class(data: str, class_name: str, fit: dict[str, Any]) -> FitResult:
+    """Load, fit and align one class (on a worker); errors are returned, not raised.
+
+    Parameters
+    ----------
+    data : str
+        Folder of silhouettes.
+    class_name : str
+    fit : dict
+        ``blur_order``, ``n_ctrl``, ``smoothing``, ``pixel_size``, ``threshold``, ``polarity``,
+        ``strict_border`` (`planargrasp.shape.classes.load_class`).
+
+    Returns
+    -------
+    FitResult
+    """
+    from planargrasp.planning.centers import typical_shape
+    from planargrasp.shape.classes import load_class
+
+    set_up_worker()
+    start = time.perf_counter()
+    try:
+        shapes, caught = collect_shape_warnings(lambda: load_class(data, class_name, **fit))
+        typical = typical_shape(shapes)
+    except Exception as exc:  # a bad image must not stop the other classes
+        return FitResult(class_name, None, 0, error_message(exc), time.perf_counter() - start)
+    cleaned = tuple(str(w) for w in caught)
+    return FitResult(class_name, shapes, typical, None, time.perf_counter() - start, cleaned)
 
 
 def _common_attrs(fitted: FitResult, task: Task, settings: dict[str, Any]) -> dict[str, Any]:
@@ -255,7 +331,7 @@ def compute_piece(
     Parameters
     ----------
     fitted : FitResult
-        The task's class, fitted (`planargrasp.batch.fitting.fit_class`).
+        The task's class, fitted (`fit_class`).
     task : Task
     settings : dict
         The run's settings (`planargrasp.batch.settings.batch_settings`).
@@ -270,7 +346,7 @@ def compute_piece(
     """
     from planargrasp.batch.store import atomic_write_dataset
 
-    limit_threads()
+    set_up_worker()
     start = time.perf_counter()
     record = {
         "task": task.key,
@@ -301,7 +377,7 @@ def warm_up() -> float:
     from planargrasp.shape.classes import load_class
     from planargrasp.shape.synthetic import write_class
 
-    limit_threads()
+    set_up_worker()
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         write_class(tmp, "bottle", n=2, rng=0, size=96)

@@ -66,10 +66,14 @@ class _Bar:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from planargrasp.batch.engine import run_batch
+    from planargrasp.batch.engine import DASK_MISSING, require_dask, run_batch
     from planargrasp.batch.settings import batch_settings
     from planargrasp.batch.tasks import planner_available
 
+    try:
+        require_dask()  # the batch extra: one line naming it, before anything is written
+    except ImportError:
+        raise InputError(DASK_MISSING, source="planargrasp batch") from None
     if args.plan and not planner_available():
         raise InputError(
             "the planner is not available (planargrasp.planning.planner cannot be imported)",

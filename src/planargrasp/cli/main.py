@@ -107,10 +107,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error (status 2)
         return int(exc.code or 0)
-    from planargrasp._heap import reuse_freed_memory_once
+    from planargrasp._process import tune_allocator_once
     from planargrasp.cli.outputs import INTERRUPTED
 
-    reuse_freed_memory_once()  # the maps' megabyte arrays reuse freed memory (see _heap)
+    tune_allocator_once()  # the process edge: the maps' arrays reuse freed memory (_process)
     INTERRUPTED.clear()
     previous = _catch_sigint()
     try:

@@ -222,10 +222,6 @@ def center_maps(
 ) -> CenterMaps:
     """Grid maps of a finite weighted set of shapes at every center, summarized.
 
-    The first call in a process sets glibc's malloc to reuse freed memory
-    (`planargrasp._heap.reuse_freed_memory`): the threads' megabyte maps are then not unmapped
-    and faulted in again at every center (5-8 % of the planner's time on bottles).
-
     Parameters
     ----------
     splines : list of ClosedBSpline
@@ -257,9 +253,6 @@ def center_maps(
     -------
     CenterMaps
     """
-    from planargrasp._heap import reuse_freed_memory_once
-
-    reuse_freed_memory_once()  # the threads' arenas keep freed maps for reuse (see _heap)
     k = int(resolution)
     parallel = noise.gripper == "parallel"
     # Angle bins of the span lists: fewer than `contacts_from_rays` uses (the bins are rebuilt
