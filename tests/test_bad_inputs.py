@@ -563,15 +563,19 @@ def test_sigint_and_concurrent_run_during_reproduce(capsys, bottles, tmp_path):
     assert not out.exists() and not leftovers(tmp_path)
 
 
-def test_load_class_skip_returns_the_skipped_files(bottles, files, tmp_path):
-    from planargrasp.errors import InputError
+def test_load_class_skip_warns_of_the_skipped_files(bottles, files, tmp_path):
+    from planargrasp.errors import InputError, SkippedFileWarning, collect_shape_warnings
     from planargrasp.shape.classes import load_class
 
     paths = [*bottles, files / "black.png", files / "notes.png"]
     with pytest.raises(InputError, match="black.png"):
         load_class(None, "bottle", files=paths)
-    shapes, skipped = load_class(None, "bottle", files=paths, on_error="skip")
+    shapes, caught = collect_shape_warnings(
+        lambda: load_class(None, "bottle", files=paths, on_error="skip")
+    )
+    assert isinstance(shapes, list)
     assert [s.source for s in shapes] == [str(p) for p in bottles]
+    skipped = [(w.path, w.reason) for w in caught if isinstance(w, SkippedFileWarning)]
     assert [Path(p).name for p, _ in skipped] == ["black.png", "notes.png"]
     assert "no object" in skipped[0][1] and "cannot read image" in skipped[1][1]
     with pytest.raises(InputError, match="on_error"):

@@ -1,10 +1,13 @@
 """Shape classes: natural order, alignment conventions, invariance, real MPEG-7 data."""
 
+import pickle
+import warnings
+
 import numpy as np
 import pytest
 from PIL import Image
 
-from planargrasp.errors import InputError
+from planargrasp.errors import InputError, ShapeWarning, SkippedFileWarning, collect_shape_warnings
 from planargrasp.shape.classes import align_spline, class_files, load_class
 from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.shape.synthetic import write_class
@@ -110,3 +113,57 @@ def test_every_mpeg7_class_loads_and_fits_within_one_pixel(mpeg7_dir):
         assert len(shapes) == 20
         worst = max(s.fit.max_error for s in shapes)
         assert worst <= 1.0, (name, worst)
+
+
+@pytest.fixture
+def class_with_bad_files(tmp_path):
+    """``bottle-01..03`` usable, ``bottle-4`` not an image, ``bottle-5`` with no object."""
+    write_class(tmp_path, "bottle", n=3, rng=0, size=96)
+    (tmp_path / "bottle-4.png").write_text("not an image")
+    Image.fromarray(np.zeros((40, 40), np.uint8)).save(tmp_path / "bottle-5.png")
+    return tmp_path
+
+
+def test_load_class_raises_on_the_first_bad_file(class_with_bad_files):
+    with pytest.raises(InputError, match="bottle-4.png"):
+        load_class(class_with_bad_files, "bottle")
+    with pytest.raises(InputError, match=r"on_error: expected 'raise' or 'skip', got 'ignore'"):
+        load_class(class_with_bad_files, "bottle", on_error="ignore")
+
+
+def test_load_class_returns_a_list_in_both_modes(class_with_bad_files):
+    """One return type: a list of AlignedShape; the files left out are warnings."""
+    good = [class_with_bad_files / f"bottle-0{i}.png" for i in (1, 2, 3)]
+    raised = load_class(None, "bottle", files=good)
+    shapes, caught = collect_shape_warnings(
+        lambda: load_class(class_with_bad_files, "bottle", on_error="skip")
+    )
+    assert type(raised) is list and type(shapes) is list
+    assert [s.source for s in shapes] == [s.source for s in raised] == [str(p) for p in good]
+    skipped = [w for w in caught if isinstance(w, SkippedFileWarning)]
+    assert [w.path for w in skipped] == [
+        str(class_with_bad_files / f"bottle-{i}.png") for i in (4, 5)
+    ]
+    assert all(isinstance(w, ShapeWarning) and w.share is None for w in skipped)
+    assert "cannot read image" in skipped[0].reason and "no object" in skipped[1].reason
+    assert str(skipped[0]) == f"{skipped[0].path}: skipped: {skipped[0].reason}"
+    # Nothing usable: an empty list, every file warned of.
+    files = [class_with_bad_files / "bottle-4.png", class_with_bad_files / "bottle-5.png"]
+    with pytest.warns(SkippedFileWarning) as record:
+        assert load_class(None, "bottle", files=files, on_error="skip") == []
+    assert len(record) == 2 and record[0].filename == __file__  # told at the caller's line
+
+
+def test_skipped_file_warning_is_an_error_under_strict_filters(class_with_bad_files):
+    """Under ``-W error`` the first skipped file raises, as any warning does."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ShapeWarning)
+        with pytest.raises(SkippedFileWarning, match="bottle-4.png: skipped"):
+            load_class(class_with_bad_files, "bottle", on_error="skip")
+    w = SkippedFileWarning("a.png", "no object")
+    back = pickle.loads(pickle.dumps(w))
+    assert (back.path, back.reason, str(back)) == (
+        "a.png",
+        "no object",
+        "a.png: skipped: no object",
+    )

@@ -1,7 +1,10 @@
-"""Errors raised for bad user input.
+"""Errors raised for bad user input, and warnings about inputs that were changed or left out.
 
 `InputError` is a `ValueError` whose message names the file or parameter, what was expected and
-what was received. The CLI prints it without a traceback and exits with status 2.
+what was received. The CLI prints it without a traceback and exits with status 2. A
+`ShapeWarning` says that a silhouette was changed to be usable; its subclass
+`SkippedFileWarning` says that a file was left out of a class
+(``load_class(..., on_error="skip")``). `collect_shape_warnings` records both.
 """
 
 from __future__ import annotations
@@ -47,6 +50,30 @@ class ShapeWarning(UserWarning):
         self.share = share
 
 
+class SkippedFileWarning(ShapeWarning):
+    """A file left out of a class because it cannot be used (``on_error="skip"`` of
+    `planargrasp.shape.classes.load_class`).
+
+    Parameters
+    ----------
+    path : str
+        The file.
+    reason : str
+        Why: the message of the `InputError` (or `OSError`) it raised, without the file name.
+
+    Attributes
+    ----------
+    path, reason : str
+    """
+
+    def __init__(self, path: str, reason: str) -> None:
+        super().__init__(f"{path}: skipped: {reason}")
+        self.path, self.reason = path, reason
+
+    def __reduce__(self):  # pickled with its fields (a warning crosses processes in a batch)
+        return type(self), (self.path, self.reason)
+
+
 def collect_shape_warnings(load: Callable[[], Any]) -> tuple[Any, list[ShapeWarning]]:
     """Run ``load()`` collecting its shape warnings (`ShapeWarning`); others go on as usual.
 
@@ -58,7 +85,8 @@ def collect_shape_warnings(load: Callable[[], Any]) -> tuple[Any, list[ShapeWarn
     Returns
     -------
     result, list of ShapeWarning
-        What ``load()`` returned, and the shape warnings in the order they were raised.
+        What ``load()`` returned, and the shape warnings in the order they were raised
+        (a `SkippedFileWarning` for each file a ``load_class(..., on_error="skip")`` left out).
     """
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ShapeWarning)
@@ -69,4 +97,4 @@ def collect_shape_warnings(load: Callable[[], Any]) -> tuple[Any, list[ShapeWarn
     return result, [w.message for w in caught if isinstance(w.message, ShapeWarning)]
 
 
-__all__ += ["ShapeWarning", "collect_shape_warnings"]
+__all__ += ["ShapeWarning", "SkippedFileWarning", "collect_shape_warnings"]

@@ -8,7 +8,7 @@ import warnings
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._metric_options import add_metric_options
-from planargrasp.errors import InputError, collect_shape_warnings
+from planargrasp.errors import InputError, SkippedFileWarning, collect_shape_warnings
 
 __all__ = [
     "add_progress_option",
@@ -183,13 +183,13 @@ def load_images_with_skipped(
             if not skip:
                 raise
             skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
-    loaded, cleaned = collect_shape_warnings(
+    shapes, caught = collect_shape_warnings(
         lambda: load_class(
             None, "", files=files, on_error="skip" if skip else "raise", **fit_options(args)
         )
     )
-    shapes, bad = loaded if skip else (loaded, [])
-    skipped += bad
+    skipped += [(w.path, w.reason) for w in caught if isinstance(w, SkippedFileWarning)]
+    cleaned = [w for w in caught if not isinstance(w, SkippedFileWarning)]
     for path, reason in skipped:
         print(f"planargrasp: warning: skipped {path}: {reason}", file=sys.stderr)
     if skip and not shapes:

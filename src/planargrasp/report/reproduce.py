@@ -83,9 +83,7 @@ def _load(
     strict_border: bool = False,
     on_error: str = "raise",
 ) -> tuple[list[Any], list[tuple[str, str]]]:
-    import warnings
-
-    from planargrasp.errors import ShapeWarning
+    from planargrasp.errors import SkippedFileWarning, collect_shape_warnings
     from planargrasp.shape.classes import load_class
     from planargrasp.shape.synthetic import write_class
 
@@ -94,10 +92,11 @@ def _load(
         write_class(folder, name, n=20, rng=rng)
     else:
         folder = Path(data)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ShapeWarning)  # holes filled, specks dropped: expected
-        loaded = load_class(folder, name, strict_border=strict_border, on_error=on_error)
-    shapes, skipped = loaded if on_error == "skip" else (loaded, [])
+    # Holes filled, specks dropped: expected, and not reported; skipped files are.
+    shapes, caught = collect_shape_warnings(
+        lambda: load_class(folder, name, strict_border=strict_border, on_error=on_error)
+    )
+    skipped = [(w.path, w.reason) for w in caught if isinstance(w, SkippedFileWarning)]
     if len(shapes) < 1:
         raise InputError(f"expected usable images of class {name!r}, got none", source="class")
     return shapes, skipped

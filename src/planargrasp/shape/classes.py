@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import re
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +22,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planargrasp.errors import InputError
+from planargrasp.errors import InputError, SkippedFileWarning
 from planargrasp.shape.contour import Contour, contour_from_file, image_coords_from_points
 from planargrasp.shape.fit import FitReport, fit_closed_spline
 from planargrasp.shape.images import MaskInfo
@@ -289,7 +290,7 @@ def load_class(
     strict_border: bool = False,
     files: Sequence[str | os.PathLike[str]] | None = None,
     on_error: Literal["raise", "skip"] = "raise",
-) -> list[AlignedShape] | tuple[list[AlignedShape], list[tuple[str, str]]]:
+) -> list[AlignedShape]:
     """Load, fit and align every image of class ``name`` in ``directory``.
 
     Parameters
@@ -320,21 +321,42 @@ def load_class(
         which are fitted in their own units with no image (``image_shape`` None, no `MaskInfo`).
     on_error : {"raise", "skip"}
         ``"raise"``: the first file that cannot be used raises its `InputError` (naming it).
-        ``"skip"``: such files are left out, and returned with the reason.
+        ``"skip"``: such files are left out, each with a `~planargrasp.errors.SkippedFileWarning`
+        (its ``path`` and ``reason``; `~planargrasp.errors.collect_shape_warnings` records them
+        with the other shape warnings).
 
     Returns
     -------
     list of AlignedShape
-        In natural file order (``on_error="raise"``); each with its `MaskInfo`.
-    (shapes, skipped) : list of AlignedShape, list of (str, str)
-        With ``on_error="skip"``: the usable shapes and the ``(file, reason)`` of each file left
-        out.
+        The usable shapes in file order (natural order when searching ``directory``), each with
+        its `MaskInfo`; with ``on_error="skip"`` possibly empty. The same type in both modes.
+
+    Warns
+    -----
+    ShapeWarning
+        For each change that made a silhouette usable (components dropped, holes filled, an
+        object at the border) and, with ``on_error="skip"``, a `SkippedFileWarning` for each
+        file left out.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from planargrasp.errors import SkippedFileWarning, collect_shape_warnings
+    >>> from planargrasp.shape.synthetic import write_class
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> _ = write_class(folder, "bottle", n=2, rng=0, size=96)
+    >>> _ = (folder / "bottle-3.png").write_text("not an image")
+    >>> shapes, caught = collect_shape_warnings(
+    ...     lambda: load_class(folder, "bottle", on_error="skip")
+    ... )
+    >>> len(shapes), [Path(w.path).name for w in caught if isinstance(w, SkippedFileWarning)]
+    (2, ['bottle-3.png'])
     """
     if on_error not in ("raise", "skip"):
         raise InputError(f"expected 'raise' or 'skip', got {on_error!r}", source="on_error")
     paths = [Path(f) for f in files] if files is not None else class_files(directory, name)
     if on_error == "skip":
-        shapes, skipped = [], []
+        shapes = []
         for path in paths:
             try:
                 shapes += load_class(
@@ -352,8 +374,9 @@ def load_class(
                     files=[path],
                 )
             except (InputError, OSError) as exc:
-                skipped.append((str(path), str(exc).removeprefix(f"{path}: ")))
-        return shapes, skipped
+                reason = str(exc).removeprefix(f"{path}: ")
+                warnings.warn(SkippedFileWarning(str(path), reason), stacklevel=2)
+        return shapes
     shapes = []
     for path in paths:
         if Path(path).suffix.lower() in POINT_SUFFIXES:  # a closed point list, in its own units
