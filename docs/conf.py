@@ -31,7 +31,9 @@ exclude_patterns = [
 ]
 default_role = "py:obj"  # `name` in docstrings links where it can, plain code otherwise
 autosummary_generate = True
-templates_path = ["_templates"]  # module pages: the module docstring and its __all__ in full
+# Module pages: the module docstring and its __all__ in full. Package pages: the docstring and
+# the modules (a package's __all__ re-exports names documented in their modules).
+templates_path = ["_templates"]
 autodoc_typehints = "none"  # the numpydoc sections state the types
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

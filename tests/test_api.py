@@ -36,8 +36,8 @@ MODULES = _public_modules()
 def _public_objects() -> list[tuple[str, object]]:
     found: dict[int, tuple[str, object]] = {}
     for name in pg.__all__:
-        if name != "__version__":
-            found.setdefault(id(obj := getattr(pg, name)), (f"planargrasp.{name}", obj))
+        if name != "__version__" and not inspect.ismodule(obj := getattr(pg, name)):
+            found.setdefault(id(obj), (f"planargrasp.{name}", obj))
     for modname in MODULES:
         module = importlib.import_module(modname)
         for name in getattr(module, "__all__", []):
@@ -80,7 +80,11 @@ def test_top_level_names_resolve_to_their_modules():
         if name == "__version__":
             assert isinstance(obj, str)
             continue
-        assert obj is getattr(importlib.import_module(pg._LAZY[name]), name)
+        if inspect.ismodule(obj):  # a subpackage
+            assert obj.__name__ == f"planargrasp.{name}"
+            continue
+        # The stubs' sources are checked in test_front; here: the object is its module's.
+        assert obj is getattr(importlib.import_module(obj.__module__), name)
     assert set(pg.__all__) <= set(dir(pg))
     assert {"shape", "estimators", "report"} <= set(dir(pg))
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
@@ -110,6 +114,16 @@ def test_main_entry_points_are_published():
         "contacts_from_rays",
         "Estimate",
         "synthetic_class",
+        "plan_grasps",
+        "PlanResult",
+        "GraspPlan",
+        "AlignedShape",
+        "Contour",
+        "Contacts",
+        "Gripper",
+        "Metric",
+        "PoseNoise",
+        "collect_shape_warnings",
     }
     assert expected <= set(pg.__all__)
 

@@ -6,69 +6,33 @@ grasping two-dimensional planar objects" (IROS 2007), and goes past it.
 ``import planargrasp as pg`` gives every entry point of the pipeline, stage by stage:
 
 * shapes: `load_class`, `synthetic_class`, `contour_from_file`, `contour_from_image`,
-  `read_points`, `contour_from_points`, `fit_contour`, `fit_closed_spline`, `ClosedBSpline`;
+  `read_points`, `contour_from_points`, `fit_contour`, `fit_closed_spline`, `ClosedBSpline`,
+  `Contour`, `AlignedShape`;
 * uncertainty: `ShapeSet`, `AffineShapeSpace`, `MatchingErrorModel`, `PCAShapeModel`,
-  `ExecutionNoise`;
-* grasps: `contacts_from_rays`, `force_closure`;
+  `PoseNoise`, `ExecutionNoise`;
+* grasps: `Gripper`, `Metric`, `contacts_from_rays`, `Contacts`, `force_closure`;
 * estimators: `estimate_mc`, `estimate_grid`, `grid_maps`, `Estimate`, `GridMap`;
-* planning: `approach_centers`, `probability_maps`, `integrated_score`, `best_plans`,
-  `save_maps`, `load_maps`;
-* report: `reproduce`.
+* planning: `plan_grasps` (`PlanResult` of `GraspPlan`), `approach_centers`,
+  `probability_maps`, `integrated_score`, `best_plans`, `save_maps`, `load_maps`;
+* report: `reproduce`;
+* errors: `InputError`, `ShapeWarning`, `collect_shape_warnings`.
 
-The names are imported on first use (module ``__getattr__``), so ``import planargrasp`` does not
-load NumPy's heavy companions (SciPy, Numba, xarray, matplotlib). The stages are also reachable
-as subpackages: ``pg.shape``, ``pg.uncertainty``, ``pg.grasp``, ``pg.estimators``,
-``pg.planning``, ``pg.report``.
+The names are listed in ``__init__.pyi`` (``from .module import name``), which type checkers
+read and `lazy_loader.attach_stub` turns into a module ``__getattr__`` that imports each name on
+first use, so ``import planargrasp`` does not load NumPy's heavy companions (SciPy, Numba,
+xarray, matplotlib). To publish a name, add it to the stub's import and ``__all__``. The
+stages are subpackages with stubs of their own: ``pg.shape``, ``pg.uncertainty``,
+``pg.grasp``, ``pg.estimators``, ``pg.planning``, ``pg.report``, ``pg.batch``, ``pg.cli``.
 """
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
-# Public name -> module that defines it. To publish a name, add one line here.
-_LAZY: dict[str, str] = {
-    # shape/
-    "ClosedBSpline": "planargrasp.shape.spline",
-    "fit_closed_spline": "planargrasp.shape.fit",
-    "contour_from_file": "planargrasp.shape.contour",
-    "contour_from_image": "planargrasp.shape.contour",
-    "read_points": "planargrasp.shape.outlines",
-    "contour_from_points": "planargrasp.shape.outlines",
-    "fit_contour": "planargrasp.shape.classes",
-    "load_class": "planargrasp.shape.classes",
-    "synthetic_class": "planargrasp.shape.synthetic",
-    # uncertainty/
-    "ShapeSet": "planargrasp.uncertainty.shapes",
-    "AffineShapeSpace": "planargrasp.uncertainty.affine_space",
-    "MatchingErrorModel": "planargrasp.uncertainty.matching",
-    "PCAShapeModel": "planargrasp.uncertainty.pca",
-    "ExecutionNoise": "planargrasp.uncertainty.noise",
-    # grasp/
-    "contacts_from_rays": "planargrasp.grasp.contacts",
-    "force_closure": "planargrasp.grasp.closure",
-    # estimators/
-    "estimate_mc": "planargrasp.estimators.mc",
-    "estimate_grid": "planargrasp.estimators.grid",
-    "grid_maps": "planargrasp.estimators.grid",
-    "Estimate": "planargrasp.estimators.result",
-    "GridMap": "planargrasp.estimators.gridmap",
-    # planning/
-    "approach_centers": "planargrasp.planning.centers",
-    "probability_maps": "planargrasp.planning.maps",
-    "integrated_score": "planargrasp.planning.maps",
-    "best_plans": "planargrasp.planning.maps",
-    "save_maps": "planargrasp.planning.maps",
-    "load_maps": "planargrasp.planning.maps",
-    # report/
-    "reproduce": "planargrasp.report.reproduce",
-    # errors
-    "InputError": "planargrasp.errors",
-    "ShapeWarning": "planargrasp.errors",
-}
-_SUBPACKAGES = ("shape", "uncertainty", "grasp", "estimators", "planning", "report")
+import lazy_loader as _lazy
 
-__all__ = ["__version__", *_LAZY]
+_getattr, _, _names = _lazy.attach_stub(__name__, __file__)
+__all__ = ["__version__", *_names]
 
 
 def _version() -> str:
@@ -83,16 +47,12 @@ def _version() -> str:
 
 def __getattr__(name: str) -> Any:
     if name == "__version__":
-        value = _version()
-    elif name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-    elif name in _SUBPACKAGES:
-        value = importlib.import_module(f"{__name__}.{name}")
-    else:
+        globals()[name] = value = _version()  # later look-ups skip __getattr__
+        return value
+    if name not in _names:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    globals()[name] = value  # later look-ups skip __getattr__
-    return value
+    return _getattr(name)  # imports the module, caches the name in this module's namespace
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__, *_SUBPACKAGES})
+    return sorted({*globals(), *__all__})

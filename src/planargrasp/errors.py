@@ -10,7 +10,7 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["InputError"]
+__all__ = ["InputError", "ShapeWarning", "collect_shape_warnings"]
 
 
 class InputError(ValueError):
@@ -67,6 +67,3 @@ def collect_shape_warnings(load: Callable[[], Any]) -> tuple[Any, list[ShapeWarn
         if not isinstance(w.message, ShapeWarning):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     return result, [w.message for w in caught if isinstance(w.message, ShapeWarning)]
-
-
-__all__ += ["ShapeWarning", "collect_shape_warnings"]

@@ -1,10 +1,13 @@
 """Whole datasets on Dask: a resumable batch runner writing one labelled store.
 
-`planargrasp.batch.tasks` lists the work (one task per class and piece: maps per gripper, the
-planner's plans) and holds the functions the workers run; `planargrasp.batch.store` is the
-store (a folder of NetCDF pieces with a settings file, a manifest and a log);
-`planargrasp.batch.settings` holds the settings of a run; `planargrasp.batch.engine` runs the
-missing tasks on a Dask cluster (`run_batch`).
+Modules: ``settings`` (the settings of a run), ``tasks`` (the task list, one task per class and
+piece, and the functions the workers run), ``fitting`` (fitting a class on a worker),
+``store`` (`BatchStore`: a folder of NetCDF pieces with a settings file, a manifest and a log),
+``engine`` (`run_batch`: the missing tasks on a Dask cluster). Dask is imported only when a
+run starts.
 """
 
-__all__: list[str] = []
+import lazy_loader as _lazy
+
+# The public names are those of __init__.pyi, each imported from its module on first use.
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

@@ -1,4 +1,12 @@
 """The planargrasp command line.
 
-Thin glue over the library: arguments, atomic outputs, clear errors (main).
+Thin glue over the library: arguments, atomic outputs, clear errors. Modules: ``main`` (the
+parser, ``run`` for the console script, ``main(argv)`` in-process), one per subcommand
+(``fit``, ``maps``, ``plan``, ``reproduce``, ``batch``, ``atlas``) and ``outputs`` (safe
+outputs).
 """
+
+import lazy_loader as _lazy
+
+# The public names are those of __init__.pyi, each imported from its module on first use.
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

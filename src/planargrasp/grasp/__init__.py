@@ -1,6 +1,11 @@
-"""Grasp geometry: finger contacts, force closure and grasp plans.
+"""Grasp geometry: finger contacts, force closure, friction, quality and the grasp values.
 
-Modules: contacts (outermost hits), closure (two-contact frictional closure), plans (validation).
+Modules: ``contacts`` (outermost hits, `Contacts`), ``closure`` (two-contact frictional
+closure), ``friction`` (critical friction, friction laws), ``quality`` (Ferrari-Canny
+epsilon), ``gripper`` (`Gripper`), ``metric`` (`Metric`), ``plans`` (validation).
 """
 
-__all__: list[str] = []
+import lazy_loader as _lazy
+
+# The public names are those of __init__.pyi, each imported from its module on first use.
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

@@ -1,7 +1,13 @@
 """Shapes: silhouettes and point lists to closed cubic B-splines.
 
-Modules: images (read, clean, blur), contour (boundary chain), outlines (point lists, analytic
-shapes), spline (ClosedBSpline), classes (load and align a class), synthetic (built-in classes).
+Modules: ``images`` (read a silhouette into a mask), ``masks`` (clean, fill, blur),
+``contour`` (boundary chain, `Contour`), ``outlines`` (point files and polygons), ``analytic``
+(circle, ellipse, rounded rectangle with exact answers), ``fit`` (spline fit), ``spline``
+(`ClosedBSpline`), ``classes`` (load and align a class, `AlignedShape`), ``synthetic``
+(built-in seeded classes).
 """
 
-__all__: list[str] = []
+import lazy_loader as _lazy
+
+# The public names are those of __init__.pyi, each imported from its module on first use.
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

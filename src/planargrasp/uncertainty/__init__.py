@@ -1,6 +1,11 @@
-"""Uncertainty: distributions over shapes and execution noise on the finger directions.
+"""Uncertainty: distributions over shapes, execution noise and pose noise.
 
-Modules: shapes (finite ShapeSet), affine_space, matching, pca (continuous models), noise.
+Modules: ``shapes`` (`ShapeSet`, finite), ``affine_space``, ``matching``, ``pca`` (continuous
+models), ``noise`` (execution noise on the finger directions), ``pose`` (`PoseNoise` on the
+approach center), ``store`` (save and load shape classes and models).
 """
 
-__all__: list[str] = []
+import lazy_loader as _lazy
+
+# The public names are those of __init__.pyi, each imported from its module on first use.
+__getattr__, __dir__, __all__ = _lazy.attach_stub(__name__, __file__)

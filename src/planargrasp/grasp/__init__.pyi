@@ -1,0 +1,43 @@
+"""The public names of `planargrasp.grasp`, imported on first use (see `__init__.py`)."""
+
+from .closure import closure_margin, force_closure, force_closure_unit
+from .contacts import Contacts, contacts_from_rays, outermost_hit
+from .friction import (
+    FrictionLaw,
+    LogNormal,
+    PointMass,
+    Tabulated,
+    TruncatedNormal,
+    Uniform,
+    critical_friction,
+    critical_friction_unit,
+    parse_friction,
+)
+from .gripper import Gripper
+from .metric import Metric
+from .plans import check_plans
+from .quality import epsilon_quality, epsilon_unit, primitive_wrenches
+
+__all__ = [
+    "Contacts",
+    "FrictionLaw",
+    "Gripper",
+    "LogNormal",
+    "Metric",
+    "PointMass",
+    "Tabulated",
+    "TruncatedNormal",
+    "Uniform",
+    "check_plans",
+    "closure_margin",
+    "contacts_from_rays",
+    "critical_friction",
+    "critical_friction_unit",
+    "epsilon_quality",
+    "epsilon_unit",
+    "force_closure",
+    "force_closure_unit",
+    "outermost_hit",
+    "parse_friction",
+    "primitive_wrenches",
+]

@@ -1,0 +1,54 @@
+"""The public names of `planargrasp.planning`, imported on first use (see `__init__.py`)."""
+
+from .centers import ClassAxis, approach_centers, class_axis, plan_grid, shape_set, typical_shape
+from .dataset import MapStack, maps_from_estimates
+from .frames import ImagePlan, plan_in_image
+from .lattice import Lattice, class_lattice, inside_fraction
+from .maps import (
+    best_plans,
+    integrated_score,
+    load_maps,
+    map_estimates,
+    probability_maps,
+    save_maps,
+)
+from .pac import ArmSearch, arm_sampler, fixed_budget, kl_bounds, pac_plans, search_arms
+from .partners import closure_partners, shape_scores
+from .planner import plan_grasps
+from .result import GraspPlan, PlanResult
+from .where import WhereValues, save_where
+
+__all__ = [
+    "ArmSearch",
+    "ClassAxis",
+    "GraspPlan",
+    "ImagePlan",
+    "Lattice",
+    "MapStack",
+    "PlanResult",
+    "WhereValues",
+    "approach_centers",
+    "arm_sampler",
+    "best_plans",
+    "class_axis",
+    "class_lattice",
+    "closure_partners",
+    "fixed_budget",
+    "inside_fraction",
+    "integrated_score",
+    "kl_bounds",
+    "load_maps",
+    "map_estimates",
+    "maps_from_estimates",
+    "pac_plans",
+    "plan_grasps",
+    "plan_grid",
+    "plan_in_image",
+    "probability_maps",
+    "save_maps",
+    "save_where",
+    "search_arms",
+    "shape_scores",
+    "shape_set",
+    "typical_shape",
+]
