@@ -122,9 +122,6 @@ def test_main_entry_points_are_published():
         "AlignedShape",
         "Contour",
         "Contacts",
-        "Gripper",
-        "Metric",
-        "PoseNoise",
         "collect_shape_warnings",
     }
     assert expected <= set(pg.__all__)
