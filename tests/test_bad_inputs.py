@@ -205,9 +205,9 @@ def test_limits_are_stated(capsys, bottles):
 
 PLAN_LIMITS = [  # plan: values that would exhaust memory or run for hours, refused up front
     ("--variance", "1e15", "<= 100"),
-    ("--resolution", "100000", "<= 1440"),
+    ("--resolution", "2000", "at most 1440"),
     ("--n-centers", "100000000", "<= 10000"),
-    ("--mc-samples", "1000000000", "<= 100000"),
+    ("--check-samples", "1000000000", "<= 100000"),
     ("--top", "100000000", "<= 1000"),
 ]
 

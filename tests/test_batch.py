@@ -212,7 +212,7 @@ def test_plan_without_planner_is_a_clear_error(batch_data, tmp_path, monkeypatch
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["--gripper", "jaw"], "--gripper: expected a comma-separated list"),
+        (["--grippers", "jaw"], "--grippers: expected a comma-separated list"),
         (["--classes", "nosuch"], "expected images named nosuch-<number>.png"),
         (["--shape-model", "pca"], "invalid choice"),
     ],
@@ -270,7 +270,7 @@ def test_plan_pieces_are_the_planner_s_plans(batch_data, tmp_path) -> None:
         out,
         "--classes",
         "crown",
-        "--gripper",
+        "--grippers",
         "parallel",
         "--plan",
         "--top",
@@ -333,7 +333,7 @@ def test_error_estimate_is_an_option(reference, batch_data, tmp_path) -> None:
         out,
         "--classes",
         "crown",
-        "--gripper",
+        "--grippers",
         "independent",
         "--error-estimate",
         "--workers",

@@ -17,7 +17,7 @@ from planargrasp.cli.main import main
 from planargrasp.errors import ShapeWarning
 from planargrasp.shape.masks import clean_mask
 
-FAST_PLAN = ["--resolution", "36", "--n-centers", "20", "--mc-samples", "20", "--top", "1"]
+FAST_PLAN = ["--resolution", "36", "--n-centers", "20", "--check-samples", "20", "--top", "1"]
 FAST_MAP = ["--resolution", "36"]
 
 

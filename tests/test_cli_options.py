@@ -82,6 +82,75 @@ def test_shared_flags_mean_the_same_everywhere():
         assert len(kinds) <= 1, f"{flag} differs between subcommands: {kinds}"
 
 
+# Flags declared once (planargrasp.cli._options, _metric_options): the same type, choices,
+# default, range and help wherever they appear, and where they must appear.
+DECLARED_ONCE = {
+    "--gripper": {"map", "best", "plan"},
+    "--mu": {"map", "best", "plan", "batch", "reproduce"},
+    "--variance": {"map", "best", "plan", "batch", "reproduce"},
+    "--resolution": {"map", "best", "plan", "batch", "reproduce"},
+    "--seed": {"map", "best", "plan", "batch", "reproduce"},
+    "--top": {"best", "plan", "batch"},
+    "--n-samples": {"map", "best"},
+    "--check-samples": {"best", "plan"},
+    "--friction": {"map", "best", "plan", "batch"},
+    "--metric": {"map", "best", "plan", "batch"},
+    "--epsilon0": {"map", "best", "plan", "batch"},
+    "--rho": {"map", "best", "plan", "batch"},
+    "--epsilon-norm": {"map", "best", "plan", "batch"},
+    "--progress": {"map", "best", "reproduce", "batch"},
+}
+
+
+def _signature(action: argparse.Action) -> tuple:
+    bounds = getattr(action.type, "bounds", None)
+    default = tuple(action.default) if isinstance(action.default, list) else action.default
+    choices = tuple(action.choices) if action.choices is not None else None
+    return (type(action).__name__, action.dest, choices, default, bounds, action.help)
+
+
+@pytest.mark.parametrize("flag", sorted(DECLARED_ONCE))
+def test_shared_flags_are_declared_once(flag):
+    found = {
+        name: _signature(action)
+        for name, parser in SUBCOMMANDS.items()
+        for action in _options(parser)
+        if flag in action.option_strings
+    }
+    assert set(found) == DECLARED_ONCE[flag], f"{flag} is in {sorted(found)}"
+    assert len(set(found.values())) == 1, f"{flag} differs: {found}"
+
+
+def test_the_bounds_are_what_the_parsers_enforce():
+    (resolution,) = [a for a in _options(SUBCOMMANDS["map"]) if a.dest == "resolution"]
+    low, high, _ = resolution.type.bounds
+    assert resolution.type(str(low)) == low and resolution.type(str(high)) == high
+    for bad in (low - 1, high + 1):
+        with pytest.raises(argparse.ArgumentTypeError):
+            resolution.type(str(bad))
+    (mu,) = [a for a in _options(SUBCOMMANDS["plan"]) if a.dest == "mu"]
+    assert mu.type.bounds == (0.0, None, True)
+    with pytest.raises(argparse.ArgumentTypeError):
+        mu.type("0")
+
+
+@pytest.mark.parametrize("name", sorted(SUBCOMMANDS))
+def test_every_subcommand_describes_itself_and_its_own_exit_statuses(name):
+    parser = SUBCOMMANDS[name]
+    assert parser.description and len(parser.description) > 80, f"{name}: no description"
+    assert parser.epilog.startswith("exit status: 0 ")
+    others = {"fit", "batch", "atlas", "reproduce"} - {name}
+    for other in others:  # an epilog speaks of its own command only
+        assert f"{other}:" not in parser.epilog and f"({other}" not in parser.epilog, name
+
+
+@pytest.mark.parametrize("name", sorted(SUBCOMMANDS))
+def test_defaults_read_as_words_not_python(name):
+    text = " ".join(SUBCOMMANDS[name].format_help().split())  # unwrapped
+    for python in ("(default: [", "(default: (", "(default: None", "default: <", "PosixPath"):
+        assert python not in text, f"{name}: {python}"
+
+
 def test_progress_is_on_a_terminal_and_off_otherwise():
     from planargrasp.cli._common import show_progress
 

@@ -11,7 +11,7 @@ import pytest
 from planargrasp.cli.main import main
 from planargrasp.shape.synthetic import write_class
 
-FAST = ["--resolution", "36", "--n-centers", "20", "--mc-samples", "20", "--top", "2"]
+FAST = ["--resolution", "36", "--n-centers", "20", "--check-samples", "20", "--top", "2"]
 
 
 @pytest.fixture(scope="module")

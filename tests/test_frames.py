@@ -14,7 +14,7 @@ from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
 from planargrasp.shape.synthetic import write_class
 
-FAST = ["--resolution", "36", "--n-centers", "30", "--mc-samples", "20", "--top", "2"]
+FAST = ["--resolution", "36", "--n-centers", "30", "--check-samples", "20", "--top", "2"]
 
 
 @pytest.fixture(scope="module")

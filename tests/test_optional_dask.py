@@ -68,7 +68,7 @@ def test_fit_map_and_plan_run_without_dask(bottles: Path, tmp_path: Path) -> Non
                 "16",
                 "--n-centers",
                 "12",
-                "--mc-samples",
+                "--check-samples",
                 "16",
                 "--top",
                 "2",

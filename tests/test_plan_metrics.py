@@ -172,7 +172,7 @@ def keys(mpeg7_dir):
     return [mpeg7_dir / f"key-{i}.png" for i in (1, 2)]
 
 
-CLI_FAST = ["--resolution", "24", "--n-centers", "12", "--mc-samples", "20", "--top", "2"]
+CLI_FAST = ["--resolution", "24", "--n-centers", "12", "--check-samples", "20", "--top", "2"]
 
 
 def _plan(capsys, *argv):

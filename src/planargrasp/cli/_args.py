@@ -1,4 +1,8 @@
-"""Argument types for the CLI: numbers checked at parse time, with messages naming the option."""
+"""Argument types for the CLI: numbers checked at parse time, with messages naming the option.
+
+Each parser carries its ``bounds`` ``(minimum, maximum, strict)``, so a test can compare the
+ranges of a flag that several subcommands share.
+"""
 
 from __future__ import annotations
 
@@ -34,6 +38,7 @@ def float_arg(
             )
         return value
 
+    parse.bounds = (minimum, maximum, strict)  # type: ignore[attr-defined]
     return parse
 
 
@@ -53,6 +58,7 @@ def int_arg(name: str, *, minimum: int = 1, maximum: int | None = None) -> Calla
             )
         return value
 
+    parse.bounds = (minimum, maximum, False)  # type: ignore[attr-defined]
     return parse
 
 

@@ -8,13 +8,23 @@ import warnings
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._metric_options import add_metric_options
-from planargrasp.defaults import DEFAULT_RESOLUTION
+from planargrasp.cli._options import (
+    MAX_RESOLUTION,
+    MAX_VARIANCE,
+    add_gripper_option,
+    add_mu_option,
+    add_resolution_option,
+    add_samples_option,
+    add_seed_option,
+    add_variance_option,
+)
 from planargrasp.errors import InputError, SkippedFileWarning, collect_shape_warnings
 
 __all__ = [
     "add_progress_option",
     "show_progress",
     "EXIT_STATUS",
+    "EXIT_STATUS_COMPUTE",
     "MAX_CENTER",
     "MAX_RESOLUTION",
     "MAX_VARIANCE",
@@ -35,9 +45,14 @@ __all__ = [
 
 POINT_SUFFIXES = (".csv", ".npy", ".json")
 EXIT_STATUS = (
-    "exit status: 0 success; 1 partial (fit: some files failed, the others were fitted); "
-    "2 usage or input error (bad option, unreadable or unusable file, output that cannot be "
-    "written); 130 interrupted"
+    "exit status: 0 success; 1 partial (fit and batch: some inputs failed, the others were "
+    "done); 2 usage or input error (bad option, unreadable or unusable file, output that "
+    "cannot be written); 130 interrupted"
+)
+EXIT_STATUS_COMPUTE = (
+    "exit status: 0 success (with --skip-bad, the images left out are listed as warnings); 2 "
+    "usage or input error (bad option, unreadable or unusable image, output that cannot be "
+    "written: nothing is written then); 130 interrupted"
 )
 
 
@@ -208,10 +223,7 @@ def skipped_note(skipped: list[tuple[str, str]]) -> str:
 
 
 # Limits of the estimation options, stated in their help and in the errors.
-MAX_RESOLUTION = 4096  # finger directions per axis
-MAX_VARIANCE = 100.0  # rad^2: the wrapped noise is uniform to ~1e-21 long before this
 MAX_CENTER = 100.0  # |c| in sqrt(lambda1): the object spans about |c| < 3
-MAX_SAMPLES = 1_000_000
 MAX_MAP_BYTES = 2 * 2**30  # the maps of one command (all centers), float64
 
 
@@ -337,51 +349,19 @@ def add_estimation_options(p: argparse.ArgumentParser) -> None:
         f"(comma-separated, each within +-{MAX_CENTER:g}; default 0 = center of mass; "
         "+ toward the thin end)",
     )
-    p.add_argument(
-        "--gripper",
-        choices=("independent", "parallel"),
-        default="independent",
-        help="independent fingers (Eq. 15) or a parallel jaw, the second finger opposite (Eq. 16)",
-    )
-    p.add_argument(
-        "--mu",
-        type=float_arg("--mu", minimum=0.0, strict=True),
-        default=1.0,
-        help="friction coefficient, any finite number > 0 (default 1; very large: the friction "
-        "cone is a half-plane)",
-    )
-    p.add_argument(
-        "--variance",
-        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
-        default=0.05,
-        help=f"finger-direction noise variance, rad^2, 0 to {MAX_VARIANCE:g} (default 0.05; "
-        f"at {MAX_VARIANCE:g} the wrapped noise is already uniform to double precision)",
-    )
-    p.add_argument(
-        "--resolution",
-        type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
-        default=DEFAULT_RESOLUTION,
-        help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default {DEFAULT_RESOLUTION}; "
-        "the paper's Monte Carlo maps used 21)",
-    )
+    add_gripper_option(p)
+    add_mu_option(p)
+    add_variance_option(p)
+    add_resolution_option(p)
     p.add_argument(
         "--estimator",
         choices=("grid", "mc"),
         default="grid",
-        help="grid: exact over a finite class, whole maps at once; mc: Monte Carlo (the paper's)",
+        help="grid: exact over a finite class, whole maps at once; mc: Monte Carlo (the paper's) "
+        "(default grid)",
     )
-    p.add_argument(
-        "--n-samples",
-        type=int_arg("--n-samples", maximum=MAX_SAMPLES),
-        default=100,
-        help=f"noise samples per shape and plan (mc), 1 to {MAX_SAMPLES}",
-    )
-    p.add_argument(
-        "--seed",
-        type=int_arg("--seed", minimum=0),
-        default=0,
-        help="seed of the random draws (same seed, same numbers)",
-    )
+    add_samples_option(p)
+    add_seed_option(p)
     add_progress_option(p)
     p.add_argument(
         "--skip-bad",

@@ -6,7 +6,6 @@ import argparse
 from pathlib import Path
 
 from planargrasp.cli._args import int_arg
-from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.cli.outputs import atomic_folder
 
 __all__ = ["add_parser"]
@@ -28,9 +27,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "atlas",
         help="per-class table (CSV, Markdown) and gallery figure of a batch store",
-        epilog=EXIT_STATUS,
+        description="The grasp atlas of a store written by 'planargrasp batch': a per-class "
+        "table (shapes, the map mean at each center, the best parallel-jaw and independent "
+        "plans with their probabilities) as CSV and Markdown, and a gallery of each class's "
+        "typical shape with its best grasps; classes still missing or failed are listed.",
+        epilog="exit status: 0 the atlas was written; 2 usage or input error (not a store, a "
+        "store with no result yet, an output folder that cannot be written: nothing is "
+        "replaced); 130 interrupted",
     )
     p.add_argument("store", type=Path, help="a store written by planargrasp batch")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    p.add_argument("--dpi", type=int_arg("--dpi", minimum=20), default=150, help="gallery dpi")
+    p.add_argument(
+        "--dpi",
+        type=int_arg("--dpi", minimum=20),
+        default=150,
+        help="resolution of the gallery figure, dots per inch, >= 20 (default 150)",
+    )
     p.set_defaults(func=_cmd_atlas)

@@ -12,13 +12,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from planargrasp.cli._args import float_arg, float_list_arg, int_arg
+from planargrasp.cli._args import float_list_arg, int_arg
 from planargrasp.cli._common import (
     MAX_CENTER,
     MAX_MAP_BYTES,
-    MAX_RESOLUTION,
-    MAX_VARIANCE,
     add_fit_options,
+    add_progress_option,
     fit_options,
 )
 from planargrasp.cli._metric_options import (
@@ -26,7 +25,13 @@ from planargrasp.cli._metric_options import (
     gripper_from_args,
     metric_from_args,
 )
-from planargrasp.defaults import DEFAULT_RESOLUTION
+from planargrasp.cli._options import (
+    add_mu_option,
+    add_resolution_option,
+    add_seed_option,
+    add_top_option,
+    add_variance_option,
+)
 from planargrasp.errors import InputError
 
 __all__ = ["add_parser"]
@@ -39,7 +44,7 @@ def _grippers(text: str) -> list[str]:
     bad = [g for g in names if g not in _GRIPPERS]
     if not names or bad:
         raise argparse.ArgumentTypeError(
-            f"--gripper: expected a comma-separated list of {', '.join(_GRIPPERS)}, got {text!r}"
+            f"--grippers: expected a comma-separated list of {', '.join(_GRIPPERS)}, got {text!r}"
         )
     return list(dict.fromkeys(names))
 
@@ -86,7 +91,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         )
     k = args.resolution
     need = 8 * 8 * k * k * len(args.center)  # one independent-finger piece, as `map` counts
-    if "independent" in args.gripper and need > MAX_MAP_BYTES:
+    if "independent" in args.grippers and need > MAX_MAP_BYTES:
         raise InputError(
             f"expected maps of at most {MAX_MAP_BYTES / 2**30:.0f} GiB per class, got about "
             f"{need / 2**30:.1f} GiB ({len(args.center)} centers x {k} x {k} directions); use "
@@ -98,7 +103,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         args.data,
         classes=classes,
         center=args.center,
-        grippers=[gripper_from_args(args, kind) for kind in args.gripper],
+        grippers=[gripper_from_args(args, kind) for kind in args.grippers],
         metric=metric_from_args(args),
         plan=args.plan,
         top=args.top,
@@ -151,37 +156,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "thin end)",
     )
     p.add_argument(
-        "--gripper",
+        "--grippers",
         type=_grippers,
         default=list(_GRIPPERS),
-        help="comma-separated grippers: independent, parallel",
+        help="the grippers, one map (and plan) piece each, comma-separated: independent, "
+        "parallel (default: both)",
     )
     p.add_argument("--plan", action="store_true", help="also run the planner per class/gripper")
+    add_top_option(p)
     p.add_argument(
-        "--top",
-        type=int_arg("--top", maximum=1000),
-        default=5,
-        help="plans kept (--plan), 1 to 1000",
+        "--shape-model",
+        choices=("class",),
+        default="class",
+        help="shape distribution (default class: the class's own shapes)",
     )
-    p.add_argument("--shape-model", choices=("class",), default="class", help="shape distribution")
-    p.add_argument(
-        "--mu",
-        type=float_arg("--mu", minimum=0.0, strict=True),
-        default=1.0,
-        help="friction coefficient",
-    )
-    p.add_argument(
-        "--variance",
-        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
-        default=0.05,
-        help=f"finger-direction noise variance, rad^2, 0 to {MAX_VARIANCE:g}",
-    )
-    p.add_argument(
-        "--resolution",
-        type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
-        default=DEFAULT_RESOLUTION,
-        help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default {DEFAULT_RESOLUTION})",
-    )
+    add_mu_option(p)
+    add_variance_option(p)
+    add_resolution_option(p)
     p.add_argument(
         "--error-estimate",
         action="store_true",
@@ -189,7 +180,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "time)",
     )
     add_metric_options(p)
-    p.add_argument("--seed", type=int_arg("--seed", minimum=0), default=0, help="run seed")
+    add_seed_option(p)
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -203,11 +194,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="local worker processes (default: one per core); with --scheduler, "
         "wait for this many workers",
     )
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on stderr (default: when stderr is a terminal)",
-    )
+    add_progress_option(p)
     add_fit_options(p)
     p.set_defaults(func=_cmd_batch)

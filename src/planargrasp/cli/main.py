@@ -13,6 +13,7 @@ failed or interrupted run leaves nothing half-written.
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import signal
 import sys
@@ -28,7 +29,8 @@ __all__ = ["build_parser", "main", "run"]
 
 
 class _HelpFormatter(argparse.HelpFormatter):
-    """Help that shows every option's default (where it has one and the text does not)."""
+    """Help that shows every option's default (where it has one and the text does not), in
+    plain words: a list as its comma-separated items, not as a Python list."""
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
@@ -36,6 +38,13 @@ class _HelpFormatter(argparse.HelpFormatter):
         if not shown and action.option_strings:
             text += " (default: %(default)s)"
         return text
+
+    def _expand_help(self, action: argparse.Action) -> str:
+        if isinstance(action.default, list | tuple):
+            shown = ", ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in action.default)
+            action = copy.copy(action)
+            action.default = shown
+        return super()._expand_help(action)
 
 
 class _Parser(argparse.ArgumentParser):

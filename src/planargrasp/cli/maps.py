@@ -6,10 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from planargrasp.cli._args import int_arg
 from planargrasp.cli._common import (
-    EXIT_STATUS,
-    MAX_SAMPLES,
+    EXIT_STATUS_COMPUTE,
     ProgressBar,
     add_estimation_options,
     check_map_size,
@@ -18,6 +16,7 @@ from planargrasp.cli._common import (
 )
 from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import gripper_from_args, metric_from_args
+from planargrasp.cli._options import add_check_samples_option, add_top_option
 from planargrasp.cli._shape_options import ShapeInput, add_shape_options, shapes_from_args
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
 from planargrasp.errors import InputError
@@ -339,7 +338,13 @@ def _check_with_monte_carlo(best, shapes: ShapeInput, args: argparse.Namespace):
 
 def add_map_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "map", help="probability maps of force closure over finger directions", epilog=EXIT_STATUS
+        "map",
+        help="probability maps of force closure over finger directions",
+        description="The probability of force closure of every pair of finger directions (or "
+        "every jaw angle), at approach centers on the class's principal axis, for a class of "
+        "silhouettes (or a saved class, or a shape model of one image). Prints each center's "
+        "integrated P; --out writes the maps as NetCDF, --plot draws them.",
+        epilog=EXIT_STATUS_COMPUTE,
     )
     p.add_argument("images", nargs="*", help="silhouettes of one shape class (or --shapes)")
     add_estimation_options(p)
@@ -354,18 +359,16 @@ def add_best_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "best",
         help="the planner (as 'plan') at given centers on the principal axis",
-        epilog=EXIT_STATUS,
+        description="The best distinct plans at each approach center on the class's principal "
+        "axis: the planner's (as 'plan', without moving the center) for a class with the grid "
+        "estimator, otherwise the best cells of the maps; each re-checked by Monte Carlo "
+        "(--check-samples), whose P and interval are then shown.",
+        epilog=EXIT_STATUS_COMPUTE,
     )
     p.add_argument("images", nargs="*", help="silhouettes of one shape class (or --shapes)")
     add_estimation_options(p)
     add_shape_options(p)
-    p.add_argument("--top", type=int_arg("--top"), default=3, help="plans per center")
-    p.add_argument(
-        "--check-samples",
-        type=int_arg("--check-samples", minimum=0, maximum=MAX_SAMPLES),
-        default=1000,
-        help="grid estimator: re-estimate the plans by Monte Carlo with this many noise "
-        "samples per shape; P, its interval and the ranking are then the check's (0: the grid's)",
-    )
+    add_top_option(p)
+    add_check_samples_option(p)
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_best)

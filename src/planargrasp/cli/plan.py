@@ -42,30 +42,31 @@ import math
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, int_arg
-from planargrasp.cli._common import (
-    EXIT_STATUS,
-    MAX_VARIANCE,
-    add_fit_options,
-    fit_options,
-)
+from planargrasp.cli._common import EXIT_STATUS_COMPUTE, add_fit_options, fit_options
 from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import (
     add_metric_options,
     gripper_from_args,
     metric_from_args,
 )
+from planargrasp.cli._options import (
+    add_check_samples_option,
+    add_gripper_option,
+    add_mu_option,
+    add_resolution_option,
+    add_seed_option,
+    add_top_option,
+    add_variance_option,
+)
 from planargrasp.cli._shape_options import add_model_options, stored_from_args
 from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
-from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError, collect_shape_warnings
 
 __all__ = ["add_parser", "target_shape"]
 
-# Upper limits of the options (memory and time stay bounded; a larger value is refused).
+# Upper limits of the planner's own options (memory and time stay bounded).
 MAX_PLAN_RESOLUTION = 1440  # the fine maps: (2 K)**2 floats per kept plan
-MAX_TOP = 1000
 MAX_LATTICE = 10_000  # about 10 ms per center at K = 360 on 20 shapes
-MAX_CHECK_SAMPLES = 100_000  # per shape and plan
 
 SCHEMA_VERSION = 1
 FRAMES = {
@@ -229,6 +230,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from planargrasp.planning.where import save_where
 
     metric = metric_from_args(args)  # a bad combination fails before anything is read or written
+    if args.resolution > MAX_PLAN_RESOLUTION:
+        raise InputError(
+            f"expected at most {MAX_PLAN_RESOLUTION} directions for plan (each plan's fine map "
+            f"has 2 to 4 times as many), got {args.resolution}",
+            source="--resolution",
+        )
     outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
     for option, (path, suffixes) in outputs.items():
         if path:  # fail before the work if the output cannot be written (creates nothing)
@@ -252,7 +259,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         targets=[target],
         search=PlanSearch(
             n_centers=args.n_centers,
-            mc_samples=args.mc_samples,
+            mc_samples=args.check_samples,
             epsilon=args.epsilon,
             delta=args.delta,
         ),
@@ -324,16 +331,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if pac
         else "exact grid over the class"
     )
-    print(
-        f"P = {result.metric.get('metric_value', 'P(force closure)')}: {how} (ranking); "
-        f"check: Monte Carlo, {level}% {interval} interval"
-    )
+    checked = args.check_samples > 0
+    check = f"Monte Carlo, {level}% {interval} interval" if checked else "none (--check-samples 0)"
+    value = result.metric.get("metric_value", "P(force closure)")
+    print(f"P = {value}: {how} (ranking); check: {check}")
     for p in result.plans:
         im = p.images[0]
         error = f"PAC lower {p.pac_lower:.4f}" if pac else f"+-{p.discretization_error:.4f} grid"
+        mc = f"{p.mc_probability:.4f} [{p.mc_lower:.4f}, {p.mc_upper:.4f}]" if checked else "-"
         print(
-            f"#{p.rank} P={p.probability:.4f} ({error}) check "
-            f"{p.mc_probability:.4f} [{p.mc_lower:.4f}, {p.mc_upper:.4f}]  class c=("
+            f"#{p.rank} P={p.probability:.4f} ({error}) check {mc}  class c=("
             f"{p.center[0]:+.3f}, {p.center[1]:+.3f}) theta=({p.theta1:.3f}, {p.theta2:.3f})  "
             f"image (row, col)=({im.center_rc[0]:.1f}, {im.center_rc[1]:.1f}) theta=("
             f"{im.theta1:.3f}, {im.theta2:.3f}) width={im.width_metric:.2f} {unit}"
@@ -345,7 +352,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
     """Register ``plan`` (or its alias ``name``) on the subcommand parsers ``sub``."""
     p = sub.add_parser(
-        name, help="the best grasps over the whole object, in image coordinates", epilog=EXIT_STATUS
+        name,
+        help="the best grasps over the whole object, in image coordinates",
+        description="The best distinct grasps of a class of silhouettes (or a saved class, or "
+        "a shape model of one image) over the whole object: maps at a lattice of approach "
+        "centers, the best plans refined, ranked by their exact-grid value (the PAC search "
+        "for a sampled shape model), each re-checked by Monte Carlo, stated in the class "
+        "frame, the target image's pixels and metric units. --out writes the 'where to "
+        "grasp' map, --plot draws the plans.",
+        epilog=EXIT_STATUS_COMPUTE,
     )
     p.add_argument("images", nargs="*", help="silhouettes of one shape class")
     p.add_argument(
@@ -360,57 +375,19 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         help="image to state the plans in (default: "
         "the first input; another image must be of the class)",
     )
-    p.add_argument(
-        "--gripper",
-        choices=("independent", "parallel"),
-        default="independent",
-        help="independent fingers (Eq. 15) or a parallel jaw, the second finger opposite (Eq. 16)",
-    )
-    p.add_argument(
-        "--mu",
-        type=float_arg("--mu", minimum=0.0, strict=True),
-        default=1.0,
-        help="friction coefficient (default 1)",
-    )
-    p.add_argument(
-        "--variance",
-        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
-        default=0.05,
-        help=f"finger-direction noise variance, rad^2, 0 to "
-        f"{MAX_VARIANCE:g} (default 0.05; uniform noise long before that)",
-    )
-    p.add_argument(
-        "--resolution",
-        type=int_arg("--resolution", minimum=8, maximum=MAX_PLAN_RESOLUTION),
-        default=DEFAULT_RESOLUTION,
-        help="finger directions per axis, "
-        f"8 to {MAX_PLAN_RESOLUTION} (default {DEFAULT_RESOLUTION}; the plans' fine maps have "
-        "2 to 4 times as many)",
-    )
-    p.add_argument(
-        "--top",
-        type=int_arg("--top", maximum=MAX_TOP),
-        default=5,
-        help=f"plans, 1 to {MAX_TOP} (default 5)",
-    )
+    add_gripper_option(p)
+    add_mu_option(p)
+    add_variance_option(p)
+    add_resolution_option(p)
+    add_top_option(p)
     p.add_argument(
         "--n-centers",
         type=int_arg("--n-centers", maximum=MAX_LATTICE),
         default=200,
         help=f"least lattice centers, 1 to {MAX_LATTICE} (default 200)",
     )
-    p.add_argument(
-        "--mc-samples",
-        type=int_arg("--mc-samples", maximum=MAX_CHECK_SAMPLES),
-        default=200,
-        help=f"Monte Carlo check: draws per shape and plan, 1 to {MAX_CHECK_SAMPLES} (default 200)",
-    )
-    p.add_argument(
-        "--seed",
-        type=int_arg("--seed", minimum=0),
-        default=0,
-        help="seed of the random draws (same seed, same numbers)",
-    )
+    add_check_samples_option(p)
+    add_seed_option(p)
     add_metric_options(p)
     add_model_options(p)
     p.add_argument(

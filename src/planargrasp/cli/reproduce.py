@@ -6,20 +6,18 @@ import argparse
 import sys
 from pathlib import Path
 
-from planargrasp.cli._args import float_arg, float_list_arg, int_arg
-from planargrasp.cli._common import (
-    EXIT_STATUS,
-    MAX_CENTER,
-    MAX_VARIANCE,
-    add_progress_option,
-    compile_notice,
-    show_progress,
+from planargrasp.cli._args import float_list_arg
+from planargrasp.cli._common import MAX_CENTER, add_progress_option, compile_notice, show_progress
+from planargrasp.cli._options import (
+    add_mu_option,
+    add_resolution_option,
+    add_seed_option,
+    add_variance_option,
 )
 from planargrasp.cli.outputs import atomic_folder
-from planargrasp.defaults import DEFAULT_RESOLUTION
 from planargrasp.errors import InputError
 
-MAX_RESOLUTION = 1024  # 2 classes x 28 centers x K^2 maps: about 2 GB of float64 at 1024
+MAX_REPORT_RESOLUTION = 1024  # 2 classes x 28 centers x K^2 maps: about 2 GB of float64
 
 
 __all__ = ["add_parser"]
@@ -30,6 +28,14 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     from planargrasp.grasp.metric import Metric
     from planargrasp.report.reproduce import reproduce
 
+    k = args.resolution
+    if k % 2 or not 16 <= k <= MAX_REPORT_RESOLUTION:
+        raise InputError(
+            f"expected an even number of directions from 16 to {MAX_REPORT_RESOLUTION} for the "
+            f"report (its accuracy check halves them; its maps take about 2 GB at "
+            f"{MAX_REPORT_RESOLUTION}), got {k}",
+            source="--resolution",
+        )
     classes = [c.strip() for c in args.classes.split(",") if c.strip()]
     if not classes:
         raise InputError(f"expected class names, got {args.classes!r}", source="--classes")
@@ -90,7 +96,15 @@ def _first_run() -> None:
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "reproduce", help="the paper's experiments end to end, with a report", epilog=EXIT_STATUS
+        "reproduce",
+        help="the paper's experiments end to end, with a report",
+        description="The paper's experiments on the built-in synthetic bottles and keys (or "
+        "on a folder of MPEG-7 silhouettes): maps at centers along each class's axis for both "
+        "grippers, the integrated curve, the parallel-jaw curves, the claims checked as "
+        "numbers, written as report.md with its figures, results.json and the maps (NetCDF).",
+        epilog="exit status: 0 the report was written (a failed claim is reported in it, not "
+        "an error); 2 usage or input error (bad option, unusable image: nothing is replaced); "
+        "130 interrupted",
     )
     p.add_argument(
         "--data",
@@ -113,31 +127,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="output folder; its planargrasp outputs are replaced as a whole when the run "
         "succeeds (other files are left alone); one run at a time per folder",
     )
-    p.add_argument(
-        "--mu",
-        type=float_arg("--mu", minimum=0.0, strict=True),
-        default=1.0,
-        help="friction coefficient, finite and > 0 (default 1)",
-    )
-    p.add_argument(
-        "--variance",
-        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
-        default=0.05,
-        help=f"finger-direction noise variance, rad^2, 0 to {MAX_VARIANCE:g} (default 0.05)",
-    )
-    p.add_argument(
-        "--resolution",
-        type=int_arg("--resolution", minimum=16, maximum=MAX_RESOLUTION),
-        default=DEFAULT_RESOLUTION,
-        help=f"finger directions per axis, even, 16 to {MAX_RESOLUTION} "
-        f"(default {DEFAULT_RESOLUTION})",
-    )
-    p.add_argument(
-        "--seed",
-        type=int_arg("--seed", minimum=0),
-        default=0,
-        help="seed of the random draws (same seed, same numbers)",
-    )
+    add_mu_option(p)
+    add_variance_option(p)
+    add_resolution_option(p)
+    add_seed_option(p)
     add_progress_option(p)
     p.add_argument("--json", action="store_true", help="machine-readable summary (strict JSON)")
     p.add_argument("--no-netcdf", action="store_true", help="do not write the maps as NetCDF")

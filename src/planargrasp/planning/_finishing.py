@@ -73,17 +73,21 @@ def finish_plans(
     centers = np.array([c.center for c in kept])
     t1 = np.array([c.theta[0] for c in kept])
     t2 = np.mod(t1 + np.pi, 2 * np.pi) if parallel else np.array([c.theta[1] for c in kept])
-    mc_p, mc_lo, mc_hi, n_mc, interval = metric.check(
-        model,
-        centers,
-        t1,
-        t2,
-        gripper=gripper,
-        mc_samples=mc_samples,
-        confidence=confidence,
-        rng=rng.spawn(1)[0],
-        n_shapes=n_shapes,
-    )
+    if mc_samples == 0:  # no check asked for
+        mc_p = mc_lo = mc_hi = np.full(len(kept), np.nan)
+        n_mc, interval = 0, "none"
+    else:
+        mc_p, mc_lo, mc_hi, n_mc, interval = metric.check(
+            model,
+            centers,
+            t1,
+            t2,
+            gripper=gripper,
+            mc_samples=mc_samples,
+            confidence=confidence,
+            rng=rng.spawn(1)[0],
+            n_shapes=n_shapes,
+        )
     ladder, needed = metric.ladder(
         splines, weights, centers, t1, t2, gripper=gripper, resolution=resolution
     )

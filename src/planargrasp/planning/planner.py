@@ -80,7 +80,8 @@ class PlanSearch:
         larger finger difference, least over the finger swap; the jaw angle modulo pi) count
         once; a number is the center distance, with the default direction distance.
     mc_samples : int
-        Noise draws per shape for each plan's Monte Carlo re-estimate (>= 1).
+        Noise draws per shape for each plan's Monte Carlo re-estimate (>= 1; 0: no re-estimate,
+        the plans' ``mc_*`` fields are NaN).
     epsilon, delta : float
         PAC search only: the plan is within ``epsilon`` of the best candidate with
         probability at least ``1 - delta``; both in (0, 1).
@@ -103,7 +104,8 @@ class PlanSearch:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_centers", positive_count(self.n_centers, "n_centers"))
-        object.__setattr__(self, "mc_samples", positive_count(self.mc_samples, "mc_samples"))
+        if self.mc_samples != 0:  # 0: no Monte Carlo check
+            object.__setattr__(self, "mc_samples", positive_count(self.mc_samples, "mc_samples"))
         object.__setattr__(self, "refine", bool(self.refine))
         object.__setattr__(self, "min_separation", _separation(self.min_separation))
         object.__setattr__(self, "epsilon", _unit_interval(self.epsilon, "epsilon"))

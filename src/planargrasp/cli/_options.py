@@ -1,0 +1,131 @@
+"""The options several subcommands share, each declared once: one flag, help text, range and
+default (the defaults from `planargrasp.defaults`), so ``--mu`` means the same in ``map``,
+``best``, ``plan``, ``batch`` and ``reproduce``.
+
+`add_request_options` adds the gripper and the noise (``--gripper``, ``--variance``) and the
+metric (``--mu`` with `planargrasp.cli._metric_options`); the other functions add one option
+each. A subcommand's own limits (the planner's fine maps, the report's halved grid) are checked
+by the subcommand, with a message naming the option.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from planargrasp.cli._args import float_arg, int_arg
+from planargrasp.defaults import DEFAULT_MU, DEFAULT_RESOLUTION, DEFAULT_TOP, DEFAULT_VARIANCE
+
+__all__ = [
+    "DEFAULT_CHECK_SAMPLES",
+    "DEFAULT_SAMPLES",
+    "MAX_CHECK_SAMPLES",
+    "MAX_RESOLUTION",
+    "MAX_SAMPLES",
+    "MAX_TOP",
+    "MAX_VARIANCE",
+    "add_check_samples_option",
+    "add_gripper_option",
+    "add_mu_option",
+    "add_resolution_option",
+    "add_samples_option",
+    "add_seed_option",
+    "add_top_option",
+    "add_variance_option",
+]
+
+GRIPPER_KINDS = ("independent", "parallel")  # planargrasp.grasp.gripper.GRIPPER_KINDS
+MAX_RESOLUTION = 4096  # finger directions per axis
+MAX_VARIANCE = 100.0  # rad^2: the wrapped noise is uniform to ~1e-21 long before this
+MAX_TOP = 1000
+MAX_SAMPLES = 1_000_000  # Monte Carlo estimator draws per shape and plan
+MAX_CHECK_SAMPLES = 100_000  # Monte Carlo check draws per shape and plan
+DEFAULT_SAMPLES = 100
+DEFAULT_CHECK_SAMPLES = 200
+
+
+def add_gripper_option(p: argparse.ArgumentParser) -> None:
+    """``--gripper independent|parallel``."""
+    p.add_argument(
+        "--gripper",
+        choices=GRIPPER_KINDS,
+        default="independent",
+        help="independent fingers (Eq. 15) or a parallel jaw, the second finger opposite "
+        "(Eq. 16) (default independent)",
+    )
+
+
+def add_mu_option(p: argparse.ArgumentParser) -> None:
+    """``--mu``: the fixed friction coefficient."""
+    p.add_argument(
+        "--mu",
+        type=float_arg("--mu", minimum=0.0, strict=True),
+        default=DEFAULT_MU,
+        help=f"friction coefficient, any finite number > 0 (default {DEFAULT_MU:g}; very "
+        "large: the friction cone is a half-plane)",
+    )
+
+
+def add_variance_option(p: argparse.ArgumentParser) -> None:
+    """``--variance``: the finger-direction noise."""
+    p.add_argument(
+        "--variance",
+        type=float_arg("--variance", minimum=0.0, maximum=MAX_VARIANCE),
+        default=DEFAULT_VARIANCE,
+        help=f"finger-direction noise variance, rad^2, 0 to {MAX_VARIANCE:g} (default "
+        f"{DEFAULT_VARIANCE:g}; at {MAX_VARIANCE:g} the wrapped noise is already uniform to "
+        "double precision)",
+    )
+
+
+def add_resolution_option(p: argparse.ArgumentParser) -> None:
+    """``--resolution``: finger directions per axis."""
+    p.add_argument(
+        "--resolution",
+        type=int_arg("--resolution", minimum=8, maximum=MAX_RESOLUTION),
+        default=DEFAULT_RESOLUTION,
+        help=f"finger directions per axis, 8 to {MAX_RESOLUTION} (default {DEFAULT_RESOLUTION}, "
+        "2-degree steps; the paper's Monte Carlo maps used 21)",
+    )
+
+
+def add_seed_option(p: argparse.ArgumentParser) -> None:
+    """``--seed``."""
+    p.add_argument(
+        "--seed",
+        type=int_arg("--seed", minimum=0),
+        default=0,
+        help="seed of the random draws, an integer >= 0 (default 0; same seed, same numbers)",
+    )
+
+
+def add_top_option(p: argparse.ArgumentParser) -> None:
+    """``--top``: plans listed."""
+    p.add_argument(
+        "--top",
+        type=int_arg("--top", maximum=MAX_TOP),
+        default=DEFAULT_TOP,
+        help=f"distinct plans listed (per center with 'best'), 1 to {MAX_TOP} (default "
+        f"{DEFAULT_TOP})",
+    )
+
+
+def add_samples_option(p: argparse.ArgumentParser) -> None:
+    """``--n-samples``: the Monte Carlo estimator's draws."""
+    p.add_argument(
+        "--n-samples",
+        type=int_arg("--n-samples", maximum=MAX_SAMPLES),
+        default=DEFAULT_SAMPLES,
+        help=f"Monte Carlo estimator (--estimator mc): noise draws per shape and plan, 1 to "
+        f"{MAX_SAMPLES} (default {DEFAULT_SAMPLES})",
+    )
+
+
+def add_check_samples_option(p: argparse.ArgumentParser) -> None:
+    """``--check-samples``: the Monte Carlo check of the grid's plans."""
+    p.add_argument(
+        "--check-samples",
+        type=int_arg("--check-samples", minimum=0, maximum=MAX_CHECK_SAMPLES),
+        default=DEFAULT_CHECK_SAMPLES,
+        help="Monte Carlo check of each plan with fresh draws: noise draws per shape and plan, "
+        f"0 to {MAX_CHECK_SAMPLES} (default {DEFAULT_CHECK_SAMPLES}; 0: no check)",
+    )
