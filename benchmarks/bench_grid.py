@@ -28,8 +28,8 @@ import numpy as np
 
 from _common import default_data_dir, median_time
 from planargrasp.errors import ShapeWarning
-from planargrasp.estimators._cell_area import _closes
-from planargrasp.estimators._grid_kernels import accumulate_independent
+from planargrasp.estimators._accumulation import accumulate_independent
+from planargrasp.estimators._cell_area import closes
 from planargrasp.estimators._grid_nodes import grid_contacts, stacked
 from planargrasp.estimators.grid import probability_map
 from planargrasp.estimators.mc import estimate_mc
@@ -73,7 +73,7 @@ def bare_pairs(pt: np.ndarray, nr: np.ndarray, mu: float, out: np.ndarray) -> No
             row = out[i, i:]
             qx, qy, mx, my = px[i:], py[i:], nx[i:], ny[i:]
             for j in range(k - i):
-                row[j] = _closes(px[i], py[i], nx[i], ny[i], qx[j], qy[j], mx[j], my[j], mu)
+                row[j] = closes(px[i], py[i], nx[i], ny[i], qx[j], qy[j], mx[j], my[j], mu)
 
 
 def _maps(shapes: ShapeSet, repeat: int, resolution: int = 360) -> dict[str, float]:

@@ -18,8 +18,8 @@ from skimage import measure
 
 from planargrasp.errors import InputError, ShapeWarning
 from planargrasp.shape import _fit_kernels as kernels
-from planargrasp.shape._marching import level_chains
 from planargrasp.shape.classes import n_ctrl_for_contour
+from planargrasp.shape.contour import _level_chains as level_chains
 from planargrasp.shape.contour import contour_from_file
 from planargrasp.shape.fit import fit_closed_spline
 from planargrasp.shape.images import mask_from_file, mask_from_gray, read_mask

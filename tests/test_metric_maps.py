@@ -7,6 +7,7 @@ import pytest
 
 from planargrasp.errors import InputError
 from planargrasp.estimators import _metric_kernels as mk
+from planargrasp.estimators._accumulation import law_table
 from planargrasp.estimators.grid import estimate_grid, probability_map
 from planargrasp.estimators.mc import estimate_mc
 from planargrasp.estimators.metrics import Quality
@@ -63,7 +64,7 @@ def test_law_table_is_accurate():
         ("uniform:0.3,0.9", 1e-4),
     ):
         law = parse_friction(spec)
-        table = mk.law_table(law.survival)
+        table = law_table(law.survival)
         got = np.interp(u, np.arange(table.size) / (table.size - 1), table)
         assert np.max(np.abs(got - law.survival(mu_star))) < tol, spec
 
@@ -76,7 +77,7 @@ def test_law_kernel_matches_the_survival_of_critical_friction():
     a = rng.uniform(0, 2 * np.pi, (5000, 2))
     n1, n2 = np.c_[np.cos(a[:, 0]), np.sin(a[:, 0])], np.c_[np.cos(a[:, 1]), np.sin(a[:, 1])]
     law = parse_friction("normal:0.5,0.1")
-    got = mk.pair_values(mk.KIND_LAW, p1, n1, p2, n2, np.zeros(7), mk.law_table(law.survival))
+    got = mk.pair_values(mk.KIND_LAW, p1, n1, p2, n2, np.zeros(7), law_table(law.survival))
     np.testing.assert_allclose(got, law.survival(critical_friction_unit(p1, n1, p2, n2)), atol=1e-5)
 
 

@@ -8,7 +8,7 @@ import sys
 _MODULES = (
     "planargrasp.shape._kernels",
     "planargrasp.shape._roots",
-    "planargrasp.estimators._grid_nodes",
+    "planargrasp.estimators._node_kernels",
     "planargrasp.estimators._grid_kernels",
     "planargrasp.estimators._profiles",
     "planargrasp.estimators._cell_area",
@@ -62,11 +62,11 @@ def test_the_split_compiles_every_kernel_a_grid_map_needs(tmp_path):
     assert stats["misses"] == {}
     # The maps did run the kernels, from the cache (the statistics are not just empty).
     for kernel in (
-        "_grid_kernels._block",
+        "_grid_kernels.accumulate_rows",
         "_grid_kernels.accumulate_parallel",
-        "_grid_nodes._plan",
-        "_grid_nodes._fill",
-        "shape._kernels._span_bins",
+        "_node_kernels.plan_nodes",
+        "_node_kernels.fill_nodes",
+        "shape._kernels.span_bins",
     ):
         assert any(h.endswith(kernel) for h in stats["hits"]), kernel
 

@@ -1,7 +1,7 @@
 """Closure margin and exact positive areas of linearly interpolated margins (`_grid_kernels`).
 
-``_margin`` is the continuous closure margin of two contacts (``>= 0`` iff force closure);
-``_triangle``, ``_square`` and ``_segment`` integrate the positive part of a margin interpolated
+``margin`` is the continuous closure margin of two contacts (``>= 0`` iff force closure);
+``_triangle``, ``square`` and ``segment`` integrate the positive part of a margin interpolated
 linearly over a triangle, a square cell (mean of both diagonal splits) and a segment.
 """
 
@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__: list[str] = []
+__all__ = ["closes", "margin", "margin_sign", "segment", "square"]
 
 
 @njit(cache=True, inline="always")
-def _closes(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+def closes(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     # Same operations, in the same order, as planargrasp.grasp.closure.force_closure.
     dx = p2x - p1x
     dy = p2y - p1y
@@ -45,7 +45,7 @@ def _unscaled(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
 
 
 @njit(cache=True, inline="always")
-def _margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+def margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     """Scale-free closure margin; -1 (its tangential limit) for coincident contacts, NaN for
     missing ones (a miss makes every coordinate NaN). For ``mu > 1`` it is divided by ``mu``
     (``normal - tangent / mu``): the same sign and zero crossings, and finite for any finite
@@ -57,8 +57,8 @@ def _margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
 
 
 @njit(cache=True, inline="always")
-def _margin_sign(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
-    """A value with the sign of `_margin` (``>= 0``, ``< 0`` or NaN alike), without its square
+def margin_sign(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
+    """A value with the sign of `margin` (``>= 0``, ``< 0`` or NaN alike), without its square
     root and division: the unscaled margin, the tangential limit for coincident contacts."""
     lo, dx, dy = _unscaled(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu)
     return -1.0 if dx * dx + dy * dy == 0.0 else lo
@@ -89,7 +89,7 @@ def _triangle(a, b, c):
 
 
 @njit(cache=True)
-def _square(m00, m10, m01, m11):
+def square(m00, m10, m01, m11):
     """Positive area fraction of a cell from its corner margins (NaN: mean corner indicator)."""
     if not (np.isfinite(m00) and np.isfinite(m10) and np.isfinite(m01) and np.isfinite(m11)):
         return 0.25 * (_one(m00 >= 0) + _one(m10 >= 0) + _one(m01 >= 0) + _one(m11 >= 0))
@@ -106,7 +106,7 @@ def _square(m00, m10, m01, m11):
 
 
 @njit(cache=True, inline="always")
-def _segment(m0, m1):
+def segment(m0, m1):
     """Positive length fraction of a segment from its end margins (linear interpolation)."""
     if not (np.isfinite(m0) and np.isfinite(m1)):
         return 0.5 * (_one(m0 >= 0.0) + _one(m1 >= 0.0))

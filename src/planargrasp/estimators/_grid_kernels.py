@@ -30,14 +30,20 @@ import numpy as np
 from numba import njit, prange
 
 from planargrasp.estimators._cell_area import (
-    _closes,
-    _margin,
-    _margin_sign,
-    _segment,
-    _square,
+    closes,
+    margin,
+    margin_sign,
+    segment,
+    square,
 )
 
-__all__ = ["accumulate_independent", "accumulate_parallel", "edge_flags"]
+__all__ = [
+    "accumulate_parallel",
+    "accumulate_rows",
+    "accumulate_rows_threaded",
+    "edge_flags",
+    "interval_nodes",
+]
 
 
 @njit(cache=True, inline="always")
@@ -51,7 +57,7 @@ def _most_splits(nsub):
 
 
 @njit(cache=True, inline="always")
-def _nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
+def interval_nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
     """Contacts at ``theta_i + a h / S_i``, ``a = 0 .. S_i``, of shape ``m`` into ``out[side]``."""
     s = start[m, i]
     n = nsub[m, i]
@@ -79,19 +85,19 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
 
     ``codes``: ((S + 1) * (S + 1),) uint8 sign codes; ``nodes``: (2, S + 1, 4) node contacts,
     whose row side (``nodes[0]``, interval ``i``) the caller has loaded (once per row).
-    Each node pair gets a sign code from `_margin_sign` (no square root, no division): 1 for
+    Each node pair gets a sign code from `margin_sign` (no square root, no division): 1 for
     a margin ``>= 0``, 2 for ``< 0``, 0 for NaN. A sub-cell whose corner codes AND to 1 closes,
     to 2 does not; only the others (mixed, or NaN) compute the margins at their corners and
-    `_square` (the same arithmetic as the margin grid it replaces: the same areas, bit for bit).
+    `square` (the same arithmetic as the margin grid it replaces: the same areas, bit for bit).
     """
     si = nsub[m, i]
     sj = nsub[m, j]
-    _nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+    interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
     stride = sj + 1
     for a in range(si + 1):
         ax, ay, anx, any_ = nodes[0, a, 0], nodes[0, a, 1], nodes[0, a, 2], nodes[0, a, 3]
         for b in range(sj + 1):
-            v = _margin_sign(
+            v = margin_sign(
                 ax,
                 ay,
                 anx,
@@ -113,14 +119,14 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
             if c == 0:  # mixed or NaN
                 for q in range(4):  # corners (a, b), (a + 1, b), (a, b + 1), (a + 1, b + 1)
                     corner[q] = _node_margin(nodes, a + (q & 1), b + (q >> 1), mu)
-                total += _square(corner[0], corner[1], corner[2], corner[3])
+                total += square(corner[0], corner[1], corner[2], corner[3])
     return total / (si * sj)
 
 
 @njit(cache=True, inline="always")
 def _node_margin(nodes, a, b, mu):
-    """`_margin` of row node ``a`` and column node ``b``."""
-    return _margin(
+    """`margin` of row node ``a`` and column node ``b``."""
+    return margin(
         nodes[0, a, 0],
         nodes[0, a, 1],
         nodes[0, a, 2],
@@ -182,7 +188,7 @@ def edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu):
             for a in range(1, nsub[m, i]):
                 ax, ay, anx, any_ = qp[s + a, 0], qp[s + a, 1], qn[s + a, 0], qn[s + a, 1]
                 for r in range(k + 1):
-                    f = _closes(ax, ay, anx, any_, px[r], py[r], nx[r], ny[r], mu)
+                    f = closes(ax, ay, anx, any_, px[r], py[r], nx[r], ny[r], mu)
                     some[r] |= f
                     every[r] &= f
     return e_any, e_all
@@ -194,13 +200,13 @@ def _corners(px, py, nx, ny, i, j, mu, corner):
     for q in range(4):  # corners (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)
         a = i + (q & 1)
         b = j + (q >> 1)
-        corner[q] = _margin(px[a], py[a], nx[a], ny[a], px[b], py[b], nx[b], ny[b], mu)
-    return _square(corner[0], corner[1], corner[2], corner[3])
+        corner[q] = margin(px[a], py[a], nx[a], ny[a], px[b], py[b], nx[b], ny[b], mu)
+    return square(corner[0], corner[1], corner[2], corner[3])
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1):
-    """Rows ``r0 <= i < r1`` of `accumulate_independent`, for all shapes."""
+def accumulate_rows(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1):
+    """Rows ``r0 <= i < r1`` of `_accumulation.accumulate_independent`, for all shapes."""
     n_shapes = pt.shape[0]
     k = pt.shape[1]
     rows = r1 - r0 + 1
@@ -242,7 +248,7 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
             ax, ay, anx, any_ = px[r], py[r], nx[r], ny[r]
             row = f[r - r0, r0:]
             for j in range(width):
-                row[j] = _closes(ax, ay, anx, any_, qx[j], qy[j], mx[j], my[j], mu)
+                row[j] = closes(ax, ay, anx, any_, qx[j], qy[j], mx[j], my[j], mu)
         # Refined column intervals j >= r0 (the others keep the neutral flags 0 / 1).
         n_cols = 0
         for j in range(r0, k):
@@ -296,7 +302,7 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
                         area = _corners(px, py, nx, ny, i, jj, mu, corner)
                     else:
                         if not row_nodes:
-                            _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
+                            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
                             row_nodes = True
                         area = _cell(
                             i, jj, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner
@@ -305,7 +311,7 @@ def _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cel
 
 
 @njit(cache=True, parallel=True)
-def _accumulate_threads(
+def accumulate_rows_threaded(
     pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, block
 ):
     k = pt.shape[1]
@@ -315,64 +321,19 @@ def _accumulate_threads(
         b = q // 2 if q % 2 == 0 else n_blocks - 1 - q // 2
         r0 = b * block
         r1 = r0 + block if r0 + block < k else k
-        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1)
-
-
-def accumulate_independent(
-    pt: np.ndarray,
-    nr: np.ndarray,
-    nsub: np.ndarray,
-    start: np.ndarray,
-    qp: np.ndarray,
-    qn: np.ndarray,
-    mu: float,
-    weight: np.ndarray,
-    raw: np.ndarray,
-    cell: np.ndarray,
-    *,
-    block: int = 16,
-    threads: bool = False,
-) -> None:
-    """Add the weighted indicator and cell-average maps of ``M`` shapes (upper triangle).
-
-    Rows are processed in blocks of ``block`` directions (``(block + 1) x (K + 1)`` bytes of
-    scratch each); each block runs through all shapes, so its slice of the accumulators stays in
-    cache. The inner loops run over slices from index 0, which lets LLVM vectorize them.
-
-    Parameters
-    ----------
-    pt, nr : (M, K, 2) contact points and unit inward normals at ``theta_k``, NaN on a miss.
-    nsub : (M, K) int, sub-intervals ``S_i >= 1`` of each interval ``[theta_i, theta_i+1]``.
-    start : (M, K) int, row in ``qp``/``qn`` of the first of the ``S_i + 1`` nodes
-        ``theta_i + a h / S_i`` of a refined interval, -1 where ``S_i == 1``.
-    qp, qn : (T, 2) contacts at those nodes.
-    mu : friction coefficient.
-    weight : (M,) weights of the shapes.
-    raw, cell : (K, K) accumulators; only ``j >= i`` is written.
-    block : rows per block.
-    threads : spread the blocks over Numba's threads (worth it for large work only: a parallel
-        launch can cost milliseconds when the cores are busy with other processes).
-    """
-    refined = nsub > 1
-    eidx = np.full(nsub.shape, np.count_nonzero(refined), dtype=np.int64)
-    eidx[refined] = np.arange(np.count_nonzero(refined))
-    e_any, e_all = edge_flags(pt, nr, nsub, start, qp, qn, eidx, mu)
-    args = (pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell)
-    if threads:
-        _accumulate_threads(*args, block)
-        return
-    k = pt.shape[1]
-    for r0 in range(0, k, block):  # a Python loop: one kernel less to compile on a first run
-        _block(*args, r0, min(k, r0 + block))
+        accumulate_rows(
+            pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1
+        )
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> None:
     """Parallel jaw: the same maps along ``theta2 = theta1 + pi`` (``K`` even), shape (K,).
 
-    Arguments as in `accumulate_independent`; ``nsub`` must be equal on intervals ``k`` and
-    ``k + K/2`` (antipodal nodes). ``cell[k]`` is the closing fraction of ``theta1`` in
-    ``[theta_k, theta_k+1]``: linear margin interpolation between consecutive nodes.
+    Arguments as in `planargrasp.estimators._accumulation.accumulate_independent`; ``nsub``
+    must be equal on intervals ``k`` and ``k + K/2`` (antipodal nodes). ``cell[k]`` is the
+    closing fraction of ``theta1`` in ``[theta_k, theta_k+1]``: linear margin interpolation
+    between consecutive nodes.
     """
     n_shapes = pt.shape[0]
     k = pt.shape[1]
@@ -386,17 +347,17 @@ def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> N
         for i in range(k):
             j = (i + half) % k
             s = nsub[m, i]
-            _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
-            _nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
+            interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
             a0 = nodes[0, 0]
             b0 = nodes[1, 0]
-            raw[i] += w * _closes(a0[0], a0[1], a0[2], a0[3], b0[0], b0[1], b0[2], b0[3], mu)
-            m0 = _margin(a0[0], a0[1], a0[2], a0[3], b0[0], b0[1], b0[2], b0[3], mu)
+            raw[i] += w * closes(a0[0], a0[1], a0[2], a0[3], b0[0], b0[1], b0[2], b0[3], mu)
+            m0 = margin(a0[0], a0[1], a0[2], a0[3], b0[0], b0[1], b0[2], b0[3], mu)
             total = 0.0
             for a in range(1, s + 1):
                 p = nodes[0, a]
                 q = nodes[1, a]
-                m1 = _margin(p[0], p[1], p[2], p[3], q[0], q[1], q[2], q[3], mu)
-                total += _segment(m0, m1)
+                m1 = margin(p[0], p[1], p[2], p[3], q[0], q[1], q[2], q[3], mu)
+                total += segment(m0, m1)
                 m0 = m1
             cell[i] += w * total / s

@@ -7,10 +7,11 @@ import math
 import numba
 import numpy as np
 
+from planargrasp.estimators._accumulation import accumulate_independent
 from planargrasp.estimators._grid_args import (
     MIN_RESOLUTION,
 )
-from planargrasp.estimators._grid_kernels import accumulate_independent, accumulate_parallel
+from planargrasp.estimators._grid_kernels import accumulate_parallel
 from planargrasp.estimators._grid_nodes import GridContacts, grid_contacts, stacked
 from planargrasp.estimators._smoothing import _mirror, _smooth
 from planargrasp.estimators.gridmap import GridMap, _periodic_interp

@@ -3,9 +3,9 @@
 A metric is a per-pair function ``f(contact 1, contact 2)`` of one of two modes:
 
 * value mode (continuous ``f``): ``KIND_LAW``, the survival ``S(mu*)`` of a friction law at the
-  critical friction (tabulated, `law_table`), and ``KIND_EPSILON``, the Ferrari-Canny
-  ``epsilon`` (`planargrasp.grasp.quality`, torque origin `Quality.origin`, by default the
-  coordinate origin: the center of mass of an aligned class);
+  critical friction (tabulated, `_accumulation.law_table`), and ``KIND_EPSILON``, the
+  Ferrari-Canny ``epsilon`` (`planargrasp.grasp.quality`, torque origin `Quality.origin`, by
+  default the coordinate origin: the center of mass of an aligned class);
 * margin mode: ``KIND_EPSILON_AT``, the indicator of ``epsilon >= epsilon0`` through the margin
   ``epsilon - epsilon0`` (cell fractions by linear interpolation, as `_grid_kernels` does for
   the closure margin).
@@ -34,34 +34,24 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from planargrasp.estimators._cell_area import _segment, _square
-from planargrasp.estimators._grid_kernels import _nodes
+from planargrasp.estimators._cell_area import segment, square
+from planargrasp.estimators._grid_kernels import interval_nodes
 
 __all__ = [
     "KIND_EPSILON",
     "KIND_EPSILON_AT",
     "KIND_LAW",
     "TABLE_SIZE",
-    "accumulate_metric_independent",
     "accumulate_metric_parallel",
-    "law_table",
     "pair_values",
+    "shape_metric_serial",
+    "shape_metric_threaded",
 ]
 
 KIND_LAW = 0
 KIND_EPSILON = 1
 KIND_EPSILON_AT = 2
 TABLE_SIZE = 1 << 14
-
-
-def law_table(survival) -> np.ndarray:
-    """``S(u / (1 - u))`` at ``u = k / TABLE_SIZE``, shape ``(TABLE_SIZE + 1,)``; ``S(inf) = 0``."""
-    u = np.arange(TABLE_SIZE + 1) / TABLE_SIZE
-    with np.errstate(divide="ignore"):
-        mu = np.where(u < 1, u / np.where(u < 1, 1 - u, 1.0), np.inf)
-    table = np.asarray(survival(mu), dtype=np.float64)
-    table[-1] = 0.0
-    return np.ascontiguousarray(np.clip(table, 0.0, 1.0))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -211,7 +201,7 @@ def _line(kind, values, n):
     if kind == KIND_EPSILON_AT:
         total = 0.0
         for a in range(n):
-            total += _segment(values[a], values[a + 1])
+            total += segment(values[a], values[a + 1])
         return total / n
     total = 0.5 * (values[0] + values[n])
     for a in range(1, n):
@@ -259,7 +249,8 @@ def _row(kind, ax, ay, anx, any_, grid, lo, hi, params, table, out):
 
 
 def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, cell, g, lines):
-    """Add shape ``m``'s weighted maps (upper triangle) to ``raw`` and ``cell``.
+    """Add shape ``m``'s weighted maps (upper triangle) to ``raw`` and ``cell``: the source
+    of the kernels `shape_metric_serial` and `shape_metric_threaded` (compiled both ways).
 
     ``g``: (K + 1, K + 1) scratch for the grid values (upper triangle; index ``K`` is direction
     0 again), ``lines``: (K, K + 1) scratch for the 1-D rules ``L[i, r]`` along interval ``i``
@@ -314,7 +305,7 @@ def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, c
             for r in range(k + 1):
                 total = 0.0
                 for a in range(n):
-                    total += _segment(vals[a, r], vals[a + 1, r])
+                    total += segment(vals[a, r], vals[a + 1, r])
                 line[r] = total / n
         else:
             for r in range(k + 1):
@@ -342,7 +333,7 @@ def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, c
             f11 = g1[j + 1]
             if margin:
                 raw_row[j] += w * (1.0 if f00 >= 0.0 else 0.0)
-                corner = _square(f00, f10, f01, f11)
+                corner = square(f00, f10, f01, f11)
             else:
                 raw_row[j] += w * f00
                 corner = 0.25 * (f00 + f10 + f01 + f11)
@@ -358,66 +349,12 @@ def _shape_kernel(kind, params, table, m, pt, nr, nsub, start, qp, qn, w, raw, c
             f01 = g[i, j + 1]
             f10 = g[i + 1, j] if j > i else g[i, i + 1]
             f11 = g[i + 1, j + 1]
-            corner = _square(f00, f10, f01, f11) if margin else 0.25 * (f00 + f10 + f01 + f11)
+            corner = square(f00, f10, f01, f11) if margin else 0.25 * (f00 + f10 + f01 + f11)
             cell[i, j] += w * (0.5 * (line[i] + line[i + 1]) - corner)
 
 
-_shape_serial = njit(cache=True, error_model="numpy")(_shape_kernel)
-_shape_threads = njit(cache=True, parallel=True, error_model="numpy")(_shape_kernel)
-
-
-def accumulate_metric_independent(
-    kind: int,
-    params: np.ndarray,
-    table: np.ndarray,
-    pt: np.ndarray,
-    nr: np.ndarray,
-    nsub: np.ndarray,
-    start: np.ndarray,
-    qp: np.ndarray,
-    qn: np.ndarray,
-    weight: np.ndarray,
-    raw: np.ndarray,
-    cell: np.ndarray,
-    *,
-    threads: bool = False,
-) -> None:
-    """Add the weighted metric maps of ``M`` shapes to ``raw`` and ``cell`` (upper triangle).
-
-    Parameters
-    ----------
-    kind : ``KIND_LAW``, ``KIND_EPSILON`` or ``KIND_EPSILON_AT``.
-    params : (7,) ``mu, rho, linf (0/1), epsilon0, scale, origin x, origin y`` (``KIND_EPSILON``
-        returns ``epsilon / scale``, so that maps stay in [0, 1]; unused by ``KIND_LAW``).
-    table : `law_table` (``KIND_LAW``; any 1-D array otherwise).
-    pt, nr, nsub, start, qp, qn, weight : as in `_grid_kernels.accumulate_independent`.
-    raw, cell : (K, K) accumulators: the metric at the grid points (margin mode: its
-        indicator) and the cell averages; only ``j >= i`` is written.
-    threads : run the rows on Numba's threads.
-    """
-    k = pt.shape[1]
-    g = np.empty((k + 1, k + 1))
-    lines = np.zeros((k, k + 1))
-    run = _shape_threads if threads else _shape_serial
-    for m in range(pt.shape[0]):
-        if weight[m] != 0.0:
-            run(
-                kind,
-                params,
-                table,
-                m,
-                pt,
-                nr,
-                nsub,
-                start,
-                qp,
-                qn,
-                float(weight[m]),
-                raw,
-                cell,
-                g,
-                lines,
-            )
+shape_metric_serial = njit(cache=True, error_model="numpy")(_shape_kernel)
+shape_metric_threaded = njit(cache=True, parallel=True, error_model="numpy")(_shape_kernel)
 
 
 @njit(cache=True, error_model="numpy")
@@ -437,8 +374,8 @@ def accumulate_metric_parallel(kind, params, table, pt, nr, nsub, start, qp, qn,
         for i in range(k):
             j = (i + half) % k
             s = nsub[m, i]
-            _nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
-            _nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
+            interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
             for a in range(s + 1):
                 p = nodes[0, a]
                 q = nodes[1, a]

@@ -13,18 +13,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from planargrasp.estimators._grid_kernels import _block, accumulate_parallel, edge_flags
-from planargrasp.estimators._grid_nodes import (
-    _TANGENT_BRACKETS,
-    _TURNING_SAMPLES,
+from planargrasp.estimators._grid_kernels import accumulate_parallel, accumulate_rows, edge_flags
+from planargrasp.estimators._node_kernels import (
     JUMP_SPLIT,
     MAX_SPLIT,
+    TANGENT_BRACKETS,
     TURN,
-    _fill,
-    _plan,
+    TURNING_SAMPLES,
+    fill_nodes,
+    plan_nodes,
 )
 from planargrasp.estimators._profiles import tangency_angles
-from planargrasp.shape._kernels import _center_ray_dir, _span_bins, _write_contact
+from planargrasp.shape._kernels import center_ray_dir, span_bins, write_contact
 
 __all__ = [
     "accumulate_center",
@@ -52,12 +52,12 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bin
     pt_out = np.full((r, 2), np.nan)
     tan_out = np.full((r, 2), np.nan)
     for j in range(r):
-        best, i, t = _center_ray_dir(
+        best, i, t = center_ray_dir(
             polys, ctrl, counts, spans, reach, cx, cy, theta[j], cos_t[j], sin_t[j], n_bins
         )
         if best > 0.0:
             s_out[j] = (i + t) * knot_spacing
-            _write_contact(polys, i, t, j, pt_out, tan_out)
+            write_contact(polys, i, t, j, pt_out, tan_out)
     normal = np.empty((r, 2))
     normal[:, 0] = -tan_out[:, 1]
     normal[:, 1] = tan_out[:, 0]
@@ -78,7 +78,7 @@ def shape_center_contacts(
     nsub, start : (K,) int.
     node_point, node_normal : (T, 2).
     """
-    counts, spans, reach = _span_bins(ctrl, cx, cy, n_bins)
+    counts, spans, reach = span_bins(ctrl, cx, cy, n_bins)
     theta, cos_t, sin_t = directions
     s, point, normal = _trace(
         polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bins, knot_spacing
@@ -87,20 +87,20 @@ def shape_center_contacts(
         norm = np.sqrt(normal[i, 0] * normal[i, 0] + normal[i, 1] * normal[i, 1])
         normal[i, 0] /= norm
         normal[i, 1] /= norm
-    tangents = tangency_angles(polys, cx, cy, _TANGENT_BRACKETS)
-    nsub, jump, start, n_nodes = _plan(
+    tangents = tangency_angles(polys, cx, cy, TANGENT_BRACKETS)
+    nsub, jump, start, n_nodes = plan_nodes(
         k,
         s,
         tangents,
         profile,
-        _TURNING_SAMPLES,
+        TURNING_SAMPLES,
         knot_spacing,
         parallel,
         TURN,
         MAX_SPLIT,
         JUMP_SPLIT,
     )
-    node_point, node_normal, pending = _fill(
+    node_point, node_normal, pending = fill_nodes(
         polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes
     )
     n_pending = 0
@@ -147,7 +147,7 @@ def shape_center_contacts(
 def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block):
     """Add the independent-finger maps of ``M`` shapes at one center (upper triangle).
 
-    Arguments as in `planargrasp.estimators._grid_kernels.accumulate_independent`.
+    Arguments as in `planargrasp.estimators._accumulation.accumulate_independent`.
     """
     n_refined = 0
     for m in range(nsub.shape[0]):
@@ -165,7 +165,9 @@ def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
     k = pt.shape[1]
     for r0 in range(0, k, block):
         r1 = r0 + block if r0 + block < k else k
-        _block(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1)
+        accumulate_rows(
+            pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight, raw, cell, r0, r1
+        )
 
 
 @njit(cache=True, inline="always")

@@ -59,14 +59,14 @@ def child_kernels(gripper: str) -> None:
     None
     """
     from planargrasp.estimators._grid_nodes import shape_profile
-    from planargrasp.shape._kernels import _span_bins
+    from planargrasp.shape._kernels import span_bins
     from planargrasp.shape.analytic import ellipse_points
     from planargrasp.shape.fit import fit_closed_spline
 
     fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
     spline = _circle()
     shape_profile(spline)
-    _span_bins(spline.coef, 0.0, 0.0, 256)
+    span_bins(spline.coef, 0.0, 0.0, 256)
     accumulation_kernels(gripper)
 
 
@@ -81,7 +81,8 @@ def accumulation_kernels(gripper: str) -> None:
     -------
     None
     """
-    from planargrasp.estimators._grid_kernels import accumulate_independent, accumulate_parallel
+    from planargrasp.estimators._accumulation import accumulate_independent
+    from planargrasp.estimators._grid_kernels import accumulate_parallel
     from planargrasp.estimators._grid_maps import _BLOCK
 
     k = _K

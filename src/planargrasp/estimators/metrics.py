@@ -26,6 +26,7 @@ from scipy.special import ndtri  # the normal quantile, without importing scipy.
 
 from planargrasp.errors import InputError
 from planargrasp.estimators import _metric_kernels as mk
+from planargrasp.estimators._accumulation import accumulate_metric_independent, law_table
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.closure import force_closure_unit
 from planargrasp.grasp.friction import FrictionLaw, PointMass, parse_friction
@@ -150,7 +151,7 @@ def grid_kind(
                 source="friction",
             )
         return (mk.KIND_EPSILON if quality.is_mean else mk.KIND_EPSILON_AT), np.zeros(1), quality
-    return mk.KIND_LAW, mk.law_table(law.survival), None  # type: ignore[union-attr]
+    return mk.KIND_LAW, law_table(law.survival), None  # type: ignore[union-attr]
 
 
 def accumulate(
@@ -199,7 +200,7 @@ def accumulate(
     if raw.ndim == 1:
         mk.accumulate_metric_parallel(*args)
     else:
-        mk.accumulate_metric_independent(*args, threads=threads)
+        accumulate_metric_independent(*args, threads=threads)
 
 
 def unscale(maps: list, mu: float, quality: Quality | None) -> list:

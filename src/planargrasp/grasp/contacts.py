@@ -9,15 +9,22 @@ the contour gives no contact (``hit`` False, NaN geometry), never an exception.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planargrasp.shape._kernels import outermost_hits, outermost_hits_from_center
+from planargrasp.shape._kernels import center_hits, center_hits_serial, general_hits, span_bins
 from planargrasp.shape.spline import ClosedBSpline
 
 __all__ = ["Contacts", "contacts_from_rays", "outermost_hit"]
+
+# Below this many rays one thread does the work: launching threads costs more than it saves,
+# and on a 2-core machine a launch stalls while the other core is busy.
+_PARALLEL_MIN_RAYS = 20_000
 
 
 @dataclass(frozen=True)
@@ -42,18 +49,75 @@ class Contacts:
     hit: np.ndarray
 
 
+@contextlib.contextmanager
+def _threads_for(n_rays: int) -> Iterator[None]:
+    """Numba's threads for ``n_rays`` rays: one below `_PARALLEL_MIN_RAYS` (restored after)."""
+    if n_rays >= _PARALLEL_MIN_RAYS:
+        yield
+        return
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
+def _outermost_hits(
+    polys: np.ndarray, ctrl: np.ndarray, circles: np.ndarray, p: np.ndarray, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Largest positive ``lam`` with ``p + lam u`` on the curve, per ray (`general_hits`).
+
+    Parameters
+    ----------
+    polys : (n, 4, 2) power-form span polynomials.
+    ctrl : (n, 2) control points (span ``i`` uses ``ctrl[i:i+4]`` cyclically).
+    circles : (n, 3) a circle (x, y, radius) holding each span's control points.
+    p : (R, 2) ray origins.
+    u : (R, 2) unit ray directions.
+
+    Returns
+    -------
+    lam : (R,) distance of the outermost hit along the ray, NaN on a miss.
+    s_span : (R,) span index plus local parameter of the hit, NaN on a miss.
+    point : (R, 2) contact points, NaN on a miss.
+    tangent : (R, 2) unit tangents at the contacts, NaN on a miss.
+    """
+    with _threads_for(p.shape[0]):
+        return general_hits(polys, ctrl, circles, p, u)
+
+
+def _outermost_hits_from_center(
+    polys: np.ndarray, ctrl: np.ndarray, center: np.ndarray, theta: np.ndarray, n_bins: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`_outermost_hits` for rays that share one origin, with spans binned by viewing angle.
+
+    Parameters
+    ----------
+    polys, ctrl : as in `_outermost_hits`.
+    center : (2,) common ray origin.
+    theta : (R,) ray directions in radians.
+    n_bins : number of angle bins.
+    """
+    counts, spans, reach = span_bins(ctrl, center[0], center[1], n_bins)
+    args = (polys, ctrl, counts, spans, reach, center[0], center[1], theta, n_bins)
+    if theta.shape[0] < _PARALLEL_MIN_RAYS:  # one thread does it (and compiles 5x faster)
+        return center_hits_serial(*args)
+    return center_hits(*args)
+
+
 def _rays(spline: ClosedBSpline, origin: np.ndarray, theta: np.ndarray):
     """Kernel dispatch: one shared origin uses the angle-binned kernel."""
     if origin.shape == (2,):
         flat = np.ascontiguousarray(theta.reshape(-1))
         n_bins = int(np.clip(8 * spline.n_ctrl, 256, 8192))
-        out = outermost_hits_from_center(spline.polys, spline.coef, origin, flat, n_bins)
+        out = _outermost_hits_from_center(spline.polys, spline.coef, origin, flat, n_bins)
         shape = theta.shape
     else:
         p, th = np.broadcast_arrays(origin, theta[..., None])
         shape = th.shape[:-1]
         u = np.stack([np.cos(th[..., 0]), np.sin(th[..., 0])], axis=-1)
-        out = outermost_hits(
+        out = _outermost_hits(
             spline.polys,
             spline.coef,
             spline.span_circles,

@@ -2,24 +2,29 @@
 
 The roots of one line on one span come from `planargrasp.shape._roots` (monotone pieces between
 the critical points, bisected to machine precision; convex-hull skip of spans that cannot meet
-the line). This module runs them over rays: the outermost hit of each ray (`outermost_hits`), of
-rays from one center with spans binned by viewing angle (`outermost_hits_from_center`), and every
-hit (`all_hits`). A critical point where ``|f|`` is within rounding of zero is a tangent
-(grazing) hit.
+the line). This module runs them over rays: the outermost hit of each ray (`general_hits`), of
+rays from one center with spans binned by viewing angle (`span_bins`, then `center_hits` or
+`center_hits_serial`), and every hit (`all_hits`). A critical point where ``|f|`` is within
+rounding of zero is a tangent (grazing) hit. The Python side (thread count, the choice of
+kernel) is `planargrasp.grasp.contacts`.
 """
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
-
-import numba
 import numpy as np
 from numba import njit, prange
 
-from planargrasp.shape._roots import _line_coeffs, _point, _span_may_cross, _span_roots
+from planargrasp.shape._roots import line_coeffs, span_may_cross, span_point, span_roots
 
-__all__ = ["outermost_hits", "outermost_hits_from_center", "all_hits"]
+__all__ = [
+    "all_hits",
+    "center_hits",
+    "center_hits_serial",
+    "center_ray_dir",
+    "general_hits",
+    "span_bins",
+    "write_contact",
+]
 
 
 @njit(cache=True, inline="always")
@@ -27,7 +32,7 @@ def _clear_of_line(c0, c1, c2, c3, tol) -> bool:
     """Whether the span keeps off the line: its distance cubic's Bernstein coefficients (the
     span's own Bezier hull, much tighter than the B-spline hull of four control points) are
     all above ``2 tol`` or all below ``-2 tol``, so the cubic has no root, not even a tangent
-    one within ``tol``, on [0, 1] (`_span_roots` would find none: the same hits, sooner)."""
+    one within ``tol``, on [0, 1] (`span_roots` would find none: the same hits, sooner)."""
     b1 = c0 + c1 / 3.0
     b2 = c0 + (2.0 * c1 + c2) / 3.0
     b3 = c0 + c1 + c2 + c3
@@ -41,15 +46,15 @@ def _farthest_on_span(polys, ctrl, i, px, py, ux, uy) -> tuple[float, float]:
     """Largest ``lam`` of the hits of the line on span ``i`` (-inf if none) and its ``t``."""
     best = -np.inf
     best_t = 0.0
-    ok, tol = _span_may_cross(ctrl, i, px, py, ux, uy)
+    ok, tol = span_may_cross(ctrl, i, px, py, ux, uy)
     if ok:
-        c0, c1, c2, c3 = _line_coeffs(polys, i, px, py, ux, uy)
+        c0, c1, c2, c3 = line_coeffs(polys, i, px, py, ux, uy)
         if _clear_of_line(c0, c1, c2, c3, tol):
             return best, best_t
-        m, r0, r1, r2 = _span_roots(c0, c1, c2, c3, tol)
+        m, r0, r1, r2 = span_roots(c0, c1, c2, c3, tol)
         for k in range(m):
             t = r0 if k == 0 else (r1 if k == 1 else r2)
-            x, y = _point(polys, i, t)
+            x, y = span_point(polys, i, t)
             lam = ux * (x - px) + uy * (y - py)
             if lam > best:
                 best = lam
@@ -58,37 +63,13 @@ def _farthest_on_span(polys, ctrl, i, px, py, ux, uy) -> tuple[float, float]:
 
 
 @njit(cache=True, inline="always")
-def _write_contact(polys, i, t, j, pt_out, tan_out):
-    pt_out[j, 0], pt_out[j, 1] = _point(polys, i, t)
+def write_contact(polys, i, t, j, pt_out, tan_out):
+    pt_out[j, 0], pt_out[j, 1] = span_point(polys, i, t)
     dx = polys[i, 1, 0] + t * (2.0 * polys[i, 2, 0] + 3.0 * t * polys[i, 3, 0])
     dy = polys[i, 1, 1] + t * (2.0 * polys[i, 2, 1] + 3.0 * t * polys[i, 3, 1])
     norm = np.sqrt(dx * dx + dy * dy)
     tan_out[j, 0] = dx / norm
     tan_out[j, 1] = dy / norm
-
-
-def outermost_hits(
-    polys: np.ndarray, ctrl: np.ndarray, circles: np.ndarray, p: np.ndarray, u: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Largest positive ``lam`` with ``p + lam u`` on the curve, per ray.
-
-    Parameters
-    ----------
-    polys : (n, 4, 2) power-form span polynomials.
-    ctrl : (n, 2) control points (span ``i`` uses ``ctrl[i:i+4]`` cyclically).
-    circles : (n, 3) a circle (x, y, radius) holding each span's control points.
-    p : (R, 2) ray origins.
-    u : (R, 2) unit ray directions.
-
-    Returns
-    -------
-    lam : (R,) distance of the outermost hit along the ray, NaN on a miss.
-    s_span : (R,) span index plus local parameter of the hit, NaN on a miss.
-    point : (R, 2) contact points, NaN on a miss.
-    tangent : (R, 2) unit tangents at the contacts, NaN on a miss.
-    """
-    with _threads_for(p.shape[0]):
-        return _general_loop(polys, ctrl, circles, p, u)
 
 
 @njit(cache=True, inline="always")
@@ -111,7 +92,24 @@ def _general_ray(polys, ctrl, circles, px, py, ux, uy):
 
 
 @njit(cache=True, parallel=True)
-def _general_loop(polys, ctrl, circles, p, u):
+def general_hits(polys, ctrl, circles, p, u):
+    """Largest positive ``lam`` with ``p + lam u`` on the curve, per ray.
+
+    Parameters
+    ----------
+    polys : (n, 4, 2) power-form span polynomials.
+    ctrl : (n, 2) control points (span ``i`` uses ``ctrl[i:i+4]`` cyclically).
+    circles : (n, 3) a circle (x, y, radius) holding each span's control points.
+    p : (R, 2) ray origins.
+    u : (R, 2) unit ray directions.
+
+    Returns
+    -------
+    lam : (R,) distance of the outermost hit along the ray, NaN on a miss.
+    s_span : (R,) span index plus local parameter of the hit, NaN on a miss.
+    point : (R, 2) contact points, NaN on a miss.
+    tangent : (R, 2) unit tangents at the contacts, NaN on a miss.
+    """
     r = p.shape[0]
     lam_out, s_out, pt_out, tan_out = _center_outputs(r)
     for j in prange(r):
@@ -119,7 +117,7 @@ def _general_loop(polys, ctrl, circles, p, u):
         if best > 0.0:
             lam_out[j] = best
             s_out[j] = i + t
-            _write_contact(polys, i, t, j, pt_out, tan_out)
+            write_contact(polys, i, t, j, pt_out, tan_out)
     return lam_out, s_out, pt_out, tan_out
 
 
@@ -146,16 +144,16 @@ def all_hits(
         ux = u[j, 0]
         uy = u[j, 1]
         for i in range(n):
-            ok, tol = _span_may_cross(ctrl, i, px, py, ux, uy)
+            ok, tol = span_may_cross(ctrl, i, px, py, ux, uy)
             if not ok:
                 continue
-            c0, c1, c2, c3 = _line_coeffs(polys, i, px, py, ux, uy)
-            m, r0, r1, r2 = _span_roots(c0, c1, c2, c3, tol)
+            c0, c1, c2, c3 = line_coeffs(polys, i, px, py, ux, uy)
+            m, r0, r1, r2 = span_roots(c0, c1, c2, c3, tol)
             for k in range(m):
                 if count[j] >= cap:
                     break
                 t = r0 if k == 0 else (r1 if k == 1 else r2)
-                x, y = _point(polys, i, t)
+                x, y = span_point(polys, i, t)
                 lam_out[j, count[j]] = ux * (x - px) + uy * (y - py)
                 s_out[j, count[j]] = i + t
                 count[j] += 1
@@ -188,7 +186,7 @@ def _by_decreasing(x: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
+def span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     """CSR lists of the spans whose control hull may be seen from (cx, cy) in each angle bin."""
     n = ctrl.shape[0]
     two_pi = 2.0 * np.pi
@@ -253,25 +251,6 @@ def _span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     return counts, spans, reach
 
 
-def outermost_hits_from_center(
-    polys: np.ndarray, ctrl: np.ndarray, center: np.ndarray, theta: np.ndarray, n_bins: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """`outermost_hits` for rays that share one origin, with spans binned by viewing angle.
-
-    Parameters
-    ----------
-    polys, ctrl : as in `outermost_hits`.
-    center : (2,) common ray origin.
-    theta : (R,) ray directions in radians.
-    n_bins : number of angle bins.
-    """
-    counts, spans, reach = _span_bins(ctrl, center[0], center[1], n_bins)
-    args = (polys, ctrl, counts, spans, reach, center[0], center[1], theta, n_bins)
-    if theta.shape[0] < PARALLEL_MIN_RAYS:  # one thread does it (and compiles 5x faster)
-        return _center_loop_serial(*args)
-    return _center_loop(*args)
-
-
 @njit(cache=True, inline="always")
 def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
     best = 0.0
@@ -291,7 +270,7 @@ def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
 
 @njit(cache=True, inline="always")
 def _angle_bin(th, n_bins):
-    """Span bin of the ray at angle ``th`` (`_span_bins` with ``n_bins`` bins)."""
+    """Span bin of the ray at angle ``th`` (`span_bins` with ``n_bins`` bins)."""
     two_pi = 2.0 * np.pi
     w = th - two_pi * np.floor(th / two_pi)
     return np.int64(w / two_pi * n_bins) % n_bins
@@ -300,7 +279,7 @@ def _angle_bin(th, n_bins):
 # The callers of `_center_ray` call it directly, not through one another: each level of Numba
 # inlining costs about 0.2 s of compilation on a first run.
 @njit(cache=True, inline="always")
-def _center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bins):
+def center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bins):
     """`_center_ray` for the ray at angle ``th``, direction ``(ux, uy) = (cos th, sin th)``."""
     b = _angle_bin(th, n_bins)
     return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b)
@@ -329,11 +308,13 @@ def _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out
     if best > 0.0:
         out[0][j] = best
         out[1][j] = i + t
-        _write_contact(polys, i, t, j, out[2], out[3])
+        write_contact(polys, i, t, j, out[2], out[3])
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
+def center_hits(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
+    """`general_hits` for the rays from ``(cx, cy)`` at angles ``theta`` (R,), over the span
+    bins ``counts, spans, reach`` of `span_bins` with ``n_bins`` bins; on Numba's threads."""
     out = _center_outputs(theta.shape[0])
     for j in prange(theta.shape[0]):
         _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out)
@@ -341,27 +322,9 @@ def _center_loop(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _center_loop_serial(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
-    """`_center_loop` on one thread, for small batches (no parallel launch to compile or pay)."""
+def center_hits_serial(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins):
+    """`center_hits` on one thread, for small batches (no parallel launch to compile or pay)."""
     out = _center_outputs(theta.shape[0])
     for j in range(theta.shape[0]):
         _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out)
     return out
-
-
-# Below this many rays one thread does the work: launching threads costs more than it saves,
-# and on a 2-core machine a launch stalls while the other core is busy.
-PARALLEL_MIN_RAYS = 20_000
-
-
-@contextlib.contextmanager
-def _threads_for(n_rays: int) -> Iterator[None]:
-    if n_rays >= PARALLEL_MIN_RAYS:
-        yield
-        return
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(before)

@@ -1,6 +1,6 @@
 """Marching squares in one compiled pass: the chains of ``skimage.measure.find_contours``.
 
-:func:`level_chains` returns, point for point, the chains that
+`chain_points` links, point for point, the chains that
 ``skimage.measure.find_contours(image, level)`` returns with its defaults
 (``fully_connected="low"``, ``positive_orientation="low"``, no mask): the same segments per
 2 x 2 cell (a pixel above ``level`` counts as high, NaN cells are skipped, the saddles 6 and 9
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["level_chains"]
+__all__ = ["chain_points"]
 
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy"}
 # (from, to) edges of each case's segments (-1: none), edges 0 top, 1 bottom, 2 left, 3 right;
@@ -40,29 +40,6 @@ _CASES = np.array(
         [-1, -1, -1, -1],
     ]
 )
-
-
-def level_chains(image: np.ndarray, level: float) -> list[np.ndarray]:
-    """Iso-level chains of an image, as ``skimage.measure.find_contours(image, level)``.
-
-    Parameters
-    ----------
-    image : (H, W) array_like of float
-        The image; NaN pixels are missing data.
-    level : float
-        The iso-level.
-
-    Returns
-    -------
-    list of (M, 2) float ndarray
-        (row, col) points of each chain, in scikit-image's order; a closed chain repeats its
-        first point at the end.
-    """
-    arr = np.ascontiguousarray(image, dtype=np.float64)
-    if arr.shape[0] < 2 or arr.shape[1] < 2:
-        return []
-    points, bounds = _chains(arr, float(level))
-    return [points[bounds[k] : bounds[k + 1]] for k in range(len(bounds) - 1)]
 
 
 @njit(**_OPTS)
@@ -145,7 +122,7 @@ def _slot(table: np.ndarray, key: int) -> int:
 
 
 @njit(**_OPTS)
-def _chains(a: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
+def chain_points(a: np.ndarray, level: float) -> tuple[np.ndarray, np.ndarray]:
     """Link the segments into chains as scikit-image's ``_assemble_contours`` does.
 
     Returns all chain points ``(M, 2)`` and the chain bounds ``(K + 1,)`` into them, chains in

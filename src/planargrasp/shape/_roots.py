@@ -2,9 +2,9 @@
 
 Each span of a uniform periodic cubic B-spline is a cubic polynomial ``P(t)``, ``t`` in [0, 1],
 held in power form ``polys[span, k, :]`` (coefficient of ``t**k``). A line through ``p`` with
-unit direction ``u`` meets the span where ``f(t) = u x (P(t) - p) = 0``. `_span_roots` splits
+unit direction ``u`` meets the span where ``f(t) = u x (P(t) - p) = 0``. `span_roots` splits
 [0, 1] at the critical points of ``f`` into monotone pieces and bisects each sign change to
-machine precision; `_span_may_cross` is the convex-hull test that skips most spans.
+machine precision; `span_may_cross` is the convex-hull test that skips most spans.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__: list[str] = []
+__all__ = ["line_coeffs", "span_may_cross", "span_point", "span_roots"]
 
 _TANGENT_RTOL = 1e-11
 
@@ -47,7 +47,7 @@ def _bisect(c0: float, c1: float, c2: float, c3: float, a: float, b: float, fa: 
 
 
 @njit(cache=True)
-def _span_roots(c0: float, c1: float, c2: float, c3: float, tol: float):
+def span_roots(c0: float, c1: float, c2: float, c3: float, tol: float):
     """Roots of c0 + c1 t + c2 t^2 + c3 t^3 on [0, 1]: (count, r0, r1, r2), ascending."""
     # Critical points: 3 c3 t^2 + 2 c2 t + c1 = 0, those strictly inside (0, 1), sorted.
     e0 = 2.0
@@ -127,7 +127,7 @@ def _span_roots(c0: float, c1: float, c2: float, c3: float, tol: float):
 
 
 @njit(cache=True, inline="always")
-def _line_coeffs(polys: np.ndarray, i: int, px: float, py: float, ux: float, uy: float):
+def line_coeffs(polys: np.ndarray, i: int, px: float, py: float, ux: float, uy: float):
     c0 = ux * (polys[i, 0, 1] - py) - uy * (polys[i, 0, 0] - px)
     c1 = ux * polys[i, 1, 1] - uy * polys[i, 1, 0]
     c2 = ux * polys[i, 2, 1] - uy * polys[i, 2, 0]
@@ -136,7 +136,7 @@ def _line_coeffs(polys: np.ndarray, i: int, px: float, py: float, ux: float, uy:
 
 
 @njit(cache=True, inline="always")
-def _span_may_cross(ctrl: np.ndarray, i: int, px: float, py: float, ux: float, uy: float):
+def span_may_cross(ctrl: np.ndarray, i: int, px: float, py: float, ux: float, uy: float):
     n = ctrl.shape[0]
     lo = np.inf
     hi = -np.inf
@@ -155,7 +155,7 @@ def _span_may_cross(ctrl: np.ndarray, i: int, px: float, py: float, ux: float, u
 
 
 @njit(cache=True, inline="always")
-def _point(polys: np.ndarray, i: int, t: float) -> tuple[float, float]:
+def span_point(polys: np.ndarray, i: int, t: float) -> tuple[float, float]:
     x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
     y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
     return x, y

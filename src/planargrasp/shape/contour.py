@@ -212,9 +212,7 @@ def contour_from_image(
             f" got {level!r}",
             source="level",
         )
-    from planargrasp.shape._marching import level_chains
-
-    chains = [c for c in level_chains(arr, level) if len(c) > 3]
+    chains = [c for c in _level_chains(arr, level) if len(c) > 3]
     closed = [c[:-1] for c in chains if np.array_equal(c[0], c[-1])]
     if not closed:
         raise InputError(
@@ -281,6 +279,31 @@ def contour_from_file(
     info = replace(info, border=border_sides(mask))
     silhouette = blur_mask(mask, order=blur_order, source=source, info=info)
     return contour_from_image(silhouette, level=level, pixel_size=pixel_size, source=source)
+
+
+def _level_chains(image: np.ndarray, level: float) -> list[np.ndarray]:
+    """Iso-level chains of an image, as ``skimage.measure.find_contours(image, level)``.
+
+    Parameters
+    ----------
+    image : (H, W) array_like of float
+        The image; NaN pixels are missing data.
+    level : float
+        The iso-level.
+
+    Returns
+    -------
+    list of (M, 2) float ndarray
+        (row, col) points of each chain, in scikit-image's order; a closed chain repeats its
+        first point at the end.
+    """
+    from planargrasp.shape._marching import chain_points
+
+    arr = np.ascontiguousarray(image, dtype=np.float64)
+    if arr.shape[0] < 2 or arr.shape[1] < 2:
+        return []
+    points, bounds = chain_points(arr, float(level))
+    return [points[bounds[k] : bounds[k + 1]] for k in range(len(bounds) - 1)]
 
 
 def _signed_area(p: np.ndarray) -> float:
