@@ -269,7 +269,7 @@ _KERNEL_MODULES = {  # seconds of the first run's compilation (2 cores, split ov
     "planargrasp.shape._marching": 1,
     "planargrasp.shape._fit_kernels": 1,
     "planargrasp.shape._kernels": 2,
-    "planargrasp.estimators._grid_nodes": 1,
+    "planargrasp.estimators._node_kernels": 1,
     "planargrasp.estimators._grid_kernels": 3,
     "planargrasp.estimators._profiles": 1,
 }

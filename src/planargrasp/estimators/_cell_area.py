@@ -13,7 +13,7 @@ from numba import njit
 __all__ = ["closes", "margin", "margin_sign", "segment", "square"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def closes(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     # Same operations, in the same order, as planargrasp.grasp.closure.force_closure.
     dx = p2x - p1x
@@ -25,12 +25,12 @@ def closes(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     return (mu * normal1 >= tangent1) & (mu * normal2 >= tangent2) & (normal1 > 0) & (normal2 > 0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _one(flag):
     return 1.0 if flag else 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _unscaled(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     """The closure margin before its division by the contact distance, and ``d = p2 - p1``."""
     dx = p2x - p1x
@@ -44,7 +44,7 @@ def _unscaled(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     return (a if a < b else b), dx, dy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     """Scale-free closure margin; -1 (its tangential limit) for coincident contacts, NaN for
     missing ones (a miss makes every coordinate NaN). For ``mu > 1`` it is divided by ``mu``
@@ -56,7 +56,7 @@ def margin(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     return lo / length if length > 0.0 else (limit if length == 0.0 else np.nan)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def margin_sign(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, mu):
     """A value with the sign of `margin` (``>= 0``, ``< 0`` or NaN alike), without its square
     root and division: the unscaled margin, the tangential limit for coincident contacts."""
@@ -105,7 +105,7 @@ def square(m00, m10, m01, m11):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def segment(m0, m1):
     """Positive length fraction of a segment from its end margins (linear interpolation)."""
     if not (np.isfinite(m0) and np.isfinite(m1)):

@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _most_splits(nsub):
     """``max(1, nsub.max())`` of an ``(M, K)`` array (a loop compiles 1 s faster than ``max``)."""
     s_max = 1
@@ -56,7 +56,7 @@ def _most_splits(nsub):
     return s_max
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def interval_nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
     """Contacts at ``theta_i + a h / S_i``, ``a = 0 .. S_i``, of shape ``m`` into ``out[side]``."""
     s = start[m, i]
@@ -79,7 +79,7 @@ def interval_nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
             out[side, a, 3] = qn[s + a, 1]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
     """Closing area fraction of the mixed cell (i, j) of shape ``m``.
 
@@ -123,7 +123,7 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
     return total / (si * sj)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _node_margin(nodes, a, b, mu):
     """`margin` of row node ``a`` and column node ``b``."""
     return margin(

@@ -54,7 +54,7 @@ KIND_EPSILON_AT = 2
 TABLE_SIZE = 1 << 14
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _law(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, table):
     """``S(mu*)`` from the table, branch-free (vectorizable): 0 where ``n_i . d_i <= 0``,
     for NaN (a miss) and coincident contacts."""
@@ -73,6 +73,9 @@ def _law(p1x, p1y, n1x, n1y, p2x, p2y, n2x, n2y, table):
     return table[k] + (x - k) * (table[k + 1] - table[k])
 
 
+# The epsilon arithmetic (`_wrench` to `_f`) is inlined by Numba into its callers: the epsilon
+# maps then run 2x faster warm, for about 17 s more compilation on a first run
+# (benchmarks/bench_inline.py). The other kernels are compiled once each (Numba's default).
 @njit(cache=True, inline="always", error_model="numpy")
 def _wrench(px, py, nx, ny, mu, rho, sign):
     fx = nx + sign * mu * ny
@@ -195,7 +198,7 @@ def pair_values(kind, p1, n1, p2, n2, params, table):
     return out
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _line(kind, values, n):
     """1-D rule over ``n`` sub-intervals with end-inclusive node values ``values[0..n]``."""
     if kind == KIND_EPSILON_AT:
@@ -209,7 +212,7 @@ def _line(kind, values, n):
     return total / n
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def _row(kind, ax, ay, anx, any_, grid, lo, hi, params, table, out):
     """``out[r] = f(a, grid r)`` for ``lo <= r < hi``; ``grid``: (4, K + 1) point, normal."""
     if kind == KIND_LAW:

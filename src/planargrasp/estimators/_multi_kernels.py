@@ -170,7 +170,7 @@ def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
         )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _shape_at(
     m,
     polys,
@@ -333,7 +333,7 @@ def center_jaw_map(
         )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _insert(values, cells, count, v, cell):
     """Insert ``(v, cell)`` into the descending ``values[:count]`` (after equal values)."""
     n = values.shape[0]

@@ -83,7 +83,7 @@ def plan_nodes(
     return nsub, jump, start, n_nodes
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ray_offset(polys, n, knot_spacing, s, cx, cy, ux, uy):
     """``g = (P(s) - c) x u`` (positive before the ray) and ``dg/ds``."""
     v = s / knot_spacing

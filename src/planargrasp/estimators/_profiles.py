@@ -8,7 +8,7 @@ from numba import njit
 __all__ = ["tangency_angles", "turning_profile"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tangency(polys, i, t, cx, cy):
     x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
     y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))

@@ -27,7 +27,7 @@ __all__ = [
 ]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _clear_of_line(c0, c1, c2, c3, tol) -> bool:
     """Whether the span keeps off the line: its distance cubic's Bernstein coefficients (the
     span's own Bezier hull, much tighter than the B-spline hull of four control points) are
@@ -41,7 +41,7 @@ def _clear_of_line(c0, c1, c2, c3, tol) -> bool:
     return above or (c0 < -lim and b1 < -lim and b2 < -lim and b3 < -lim)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _farthest_on_span(polys, ctrl, i, px, py, ux, uy) -> tuple[float, float]:
     """Largest ``lam`` of the hits of the line on span ``i`` (-inf if none) and its ``t``."""
     best = -np.inf
@@ -62,7 +62,7 @@ def _farthest_on_span(polys, ctrl, i, px, py, ux, uy) -> tuple[float, float]:
     return best, best_t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def write_contact(polys, i, t, j, pt_out, tan_out):
     pt_out[j, 0], pt_out[j, 1] = span_point(polys, i, t)
     dx = polys[i, 1, 0] + t * (2.0 * polys[i, 2, 0] + 3.0 * t * polys[i, 3, 0])
@@ -72,7 +72,7 @@ def write_contact(polys, i, t, j, pt_out, tan_out):
     tan_out[j, 1] = dy / norm
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _general_ray(polys, ctrl, circles, px, py, ux, uy):
     best = 0.0
     best_i = 0
@@ -160,7 +160,7 @@ def all_hits(
     return lam_out, s_out, count
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _by_decreasing(x: np.ndarray) -> np.ndarray:
     """Indices that sort ``x`` by decreasing value, ties by index (a Shell sort: about 1 s less
     to compile than ``np.argsort``, for the few hundred spans of a shape)."""
@@ -251,7 +251,7 @@ def span_bins(ctrl: np.ndarray, cx: float, cy: float, n_bins: int):
     return counts, spans, reach
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
     best = 0.0
     best_i = 0
@@ -268,7 +268,7 @@ def _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b):
     return best, best_i, best_t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _angle_bin(th, n_bins):
     """Span bin of the ray at angle ``th`` (`span_bins` with ``n_bins`` bins)."""
     two_pi = 2.0 * np.pi
@@ -276,16 +276,14 @@ def _angle_bin(th, n_bins):
     return np.int64(w / two_pi * n_bins) % n_bins
 
 
-# The callers of `_center_ray` call it directly, not through one another: each level of Numba
-# inlining costs about 0.2 s of compilation on a first run.
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def center_ray_dir(polys, ctrl, counts, spans, reach, cx, cy, th, ux, uy, n_bins):
     """`_center_ray` for the ray at angle ``th``, direction ``(ux, uy) = (cos th, sin th)``."""
     b = _angle_bin(th, n_bins)
     return _center_ray(polys, ctrl, counts, spans, reach, cx, cy, ux, uy, b)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _center_outputs(r):
     """``lam, s, point, tangent`` for ``r`` rays, NaN (a miss) until written."""
     lam = np.empty(r, np.float64)
@@ -299,7 +297,7 @@ def _center_outputs(r):
     return lam, s, point, tangent
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _center_hit(polys, ctrl, counts, spans, reach, cx, cy, theta, n_bins, j, out):
     """Trace ray ``j`` of ``theta`` and write its hit, if any, into ``out`` (`_center_outputs`)."""
     th = theta[j]

@@ -17,7 +17,7 @@ __all__ = ["line_coeffs", "span_may_cross", "span_point", "span_roots"]
 _TANGENT_RTOL = 1e-11
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _f(c0: float, c1: float, c2: float, c3: float, t: float) -> float:
     return c0 + t * (c1 + t * (c2 + t * c3))
 
@@ -126,7 +126,7 @@ def span_roots(c0: float, c1: float, c2: float, c3: float, tol: float):
     return n, out0, out1, out2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def line_coeffs(polys: np.ndarray, i: int, px: float, py: float, ux: float, uy: float):
     c0 = ux * (polys[i, 0, 1] - py) - uy * (polys[i, 0, 0] - px)
     c1 = ux * polys[i, 1, 1] - uy * polys[i, 1, 0]
@@ -135,7 +135,7 @@ def line_coeffs(polys: np.ndarray, i: int, px: float, py: float, ux: float, uy: 
     return c0, c1, c2, c3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def span_may_cross(ctrl: np.ndarray, i: int, px: float, py: float, ux: float, uy: float):
     n = ctrl.shape[0]
     lo = np.inf
@@ -154,7 +154,7 @@ def span_may_cross(ctrl: np.ndarray, i: int, px: float, py: float, ux: float, uy
     return lo <= tol and hi >= -tol, tol
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def span_point(polys: np.ndarray, i: int, t: float) -> tuple[float, float]:
     x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
     y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
