@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import warnings
 
 from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._metric_options import add_metric_options
@@ -32,7 +31,6 @@ __all__ = [
     "ProgressBar",
     "add_estimation_options",
     "add_fit_options",
-    "MAX_IMAGE_PIXELS",
     "check_fit_limits",
     "check_image",
     "check_map_size",
@@ -119,41 +117,22 @@ def check_fit_limits(args: argparse.Namespace) -> None:
         )
 
 
-MAX_IMAGE_PIXELS = 64_000_000  # 8000 x 8000: a silhouette needs far fewer
-
-
 def check_image(path: str) -> None:
-    """Refuse a folder, or an image over `MAX_IMAGE_PIXELS`, from its header (nothing decoded).
+    """Refuse an image the readers would refuse, from its header (nothing decoded).
 
-    Point lists and files that are not images pass: their readers give the precise error.
+    `planargrasp.shape.images.image_size` checks it: a folder, a FIFO or a device, a file over
+    the byte limit or an image over the pixel limit (``PLANARGRASP_MAX_IMAGE_BYTES`` /
+    ``PLANARGRASP_MAX_IMAGE_PIXELS`` raise them), a missing or non-image file, each with the
+    message the reader would give. Point lists pass: their reader checks them.
     """
     import os
 
+    from planargrasp.shape.images import image_size
+
     if os.path.isdir(path):
         raise InputError("expected an image file, got a folder", source=path)
-    if os.path.splitext(path)[1].lower() in POINT_SUFFIXES or not os.path.isfile(path):
-        return
-    from PIL import Image
-
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            with Image.open(path) as img:
-                width, height = img.size
-    except Image.DecompressionBombError:  # over twice PIL's limit, so far over ours
-        raise InputError(
-            f"expected an image of at most {MAX_IMAGE_PIXELS / 1e6:g} megapixels, got one over "
-            f"{2 * Image.MAX_IMAGE_PIXELS / 1e6:.0f} megapixels (downsample it first)",
-            source=path,
-        ) from None
-    except Exception:  # not an image: read_mask reports it with the reason
-        return
-    if width * height > MAX_IMAGE_PIXELS:
-        raise InputError(
-            f"expected an image of at most {MAX_IMAGE_PIXELS / 1e6:g} megapixels, got "
-            f"{width} x {height} (downsample it first)",
-            source=path,
-        )
+    if os.path.splitext(path)[1].lower() not in POINT_SUFFIXES:
+        image_size(path)
 
 
 def fit_options(args: argparse.Namespace) -> dict:

@@ -43,6 +43,7 @@ __all__ = [
     "add_model_options",
     "add_shape_options",
     "aligned_from_fits",
+    "check_recorded_source",
     "shape_distribution",
     "shapes_from_args",
     "stored_from_args",
@@ -270,7 +271,12 @@ def stored_from_args(args: argparse.Namespace) -> tuple[object, dict, list, list
     if args.shapes and args.images:
         raise InputError("give images or --shapes FILE, not both", source="--shapes")
     if args.shapes:
-        return load_shapes(args.shapes), {"shapes_file": str(args.shapes)}, [], []
+        stored = load_shapes(args.shapes)
+        # plan (the command with --target) --plot draws its target's image: the first shape's
+        drawn = hasattr(args, "target") and args.plot and not args.target
+        if isinstance(stored, list) and drawn:
+            check_recorded_source(stored[0], args.shapes)
+        return stored, {"shapes_file": str(args.shapes)}, [], []
     if not args.images:
         raise InputError("expected images or --shapes FILE, got neither", source="images")
     stored, skipped, cleaned = load_images_with_skipped(args)
@@ -280,6 +286,62 @@ def stored_from_args(args: argparse.Namespace) -> tuple[object, dict, list, list
     if cleaned:
         attrs["shape_warnings"] = "; ".join(cleaned)
     return stored, attrs, skipped, cleaned
+
+
+def check_recorded_source(shape: object, shapes_file: str | None = None) -> None:
+    """Check the source image a saved class recorded for a shape, before any work reads it.
+
+    A class saved by ``fit --save`` records the path of each shape's image as it was given
+    (relative paths are looked up from the current folder). ``plan --shapes F --plot`` draws
+    the target's image (the class's first shape without ``--target``), so that image is
+    checked when the class is loaded, not after the planning: it must be there, be a regular
+    file (a FIFO is refused without being opened, so nothing blocks), be within the image
+    limits (`planargrasp.shape.images.open_image`, header only) and have the size recorded.
+
+    Parameters
+    ----------
+    shape : AlignedShape
+        A shape of the loaded class.
+    shapes_file : str, optional
+        The saved class, named in the messages.
+
+    Raises
+    ------
+    InputError
+        Naming the recorded path, the path looked up and the saved class.
+    """
+    import os
+
+    from planargrasp.shape.images import image_size
+
+    recorded = shape.source  # type: ignore[attr-defined]
+    if recorded is None:
+        return
+    looked_up = os.path.abspath(recorded)
+    where = f" (recorded in {shapes_file})" if shapes_file else ""
+    if not os.path.lexists(recorded):
+        raise InputError(
+            f"expected the class's source image at {recorded!r}{where}, looked up as "
+            f"{looked_up}: no such file (moved or removed?); run from the folder the class was "
+            "saved from, put the image back, or plan without --plot",
+            source="--shapes",
+        )
+    try:
+        size = image_size(recorded)
+    except InputError as exc:
+        raise InputError(
+            f"the class's source image {recorded!r}{where}, looked up as {looked_up}, cannot be "
+            f"used: {str(exc).removeprefix(f'{recorded}: ')}",
+            source="--shapes",
+        ) from None
+    expected = shape.image_shape  # type: ignore[attr-defined]
+    if expected is not None and tuple(expected) != size:
+        raise InputError(
+            f"expected the class's source image {recorded!r}{where}, looked up as {looked_up}, "
+            f"to be {expected[1]} x {expected[0]} pixels as recorded, got {size[1]} x {size[0]} "
+            "(the file was replaced)",
+            source="--shapes",
+        )
 
 
 def shapes_from_args(args: argparse.Namespace) -> ShapeInput:
@@ -330,17 +392,15 @@ def aligned_from_fits(fits: list[tuple[str, ClosedBSpline, object]], pixel_size:
     list of AlignedShape
         Image files keep their size (for mapping back to pixels); point lists have none.
     """
-    from PIL import Image
-
     from planargrasp.cli._common import POINT_SUFFIXES
     from planargrasp.shape.classes import AlignedShape, align_spline
+    from planargrasp.shape.images import image_size
 
     out = []
     for path, spline, report in fits:
         aligned, inv, inv_offset = align_spline(spline)
         size = None
         if Path(path).suffix.lower() not in POINT_SUFFIXES:
-            with Image.open(path) as img:
-                size = (img.height, img.width)
+            size = image_size(path)
         out.append(AlignedShape(aligned, inv, inv_offset, report, str(path), size, pixel_size))
     return out

@@ -34,6 +34,12 @@ def check_plans(
     theta1, theta2 : (P,) arrays
     shape : tuple
         The plans' batch shape, ``broadcast(center[..., 0], theta1, theta2)``.
+
+    Raises
+    ------
+    InputError
+        A center not of shape ``(..., 2)``, a NaN or infinite value, shapes that do not
+        broadcast, or no plan at all (an empty ``theta1``, ``theta2`` or ``center``).
     """
     c = np.asarray(center, dtype=float)
     t1 = np.asarray(theta1, dtype=float)
@@ -51,6 +57,15 @@ def check_plans(
             f"theta2 {t2.shape}",
             source="center, theta1, theta2",
         ) from None
+    if 0 in shape:
+        empty = [
+            n for n, v in (("center", c[..., 0]), ("theta1", t1), ("theta2", t2)) if not v.size
+        ]
+        raise InputError(
+            f"expected at least one plan, got none: {' and '.join(empty)} empty (plan shape "
+            f"{shape}); give each at least one value",
+            source=", ".join(empty),
+        )
     t1 = np.broadcast_to(t1, shape).reshape(-1)
     t2 = np.broadcast_to(t2, shape).reshape(-1)
     shared = c.reshape(2) if c.ndim == 1 else None

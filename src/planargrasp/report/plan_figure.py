@@ -21,9 +21,9 @@ _COLORS = ("tab:red", "tab:blue", "tab:green", "tab:orange", "tab:purple")
 
 
 def _image(shape: AlignedShape, ax: Axes) -> None:
-    from PIL import Image
+    from planargrasp.shape.images import open_image
 
-    with Image.open(shape.source) as img:
+    with open_image(shape.source) as img:  # the limits of every image read
         ax.imshow(np.asarray(img.convert("L")), cmap="gray", alpha=0.35)
     rc = shape.to_image(shape.spline.sample(600))
     ax.plot(np.r_[rc[:, 1], rc[0, 1]], np.r_[rc[:, 0], rc[0, 0]], "k-", lw=1)

@@ -27,7 +27,16 @@ from .contour import (
     points_from_image_coords,
 )
 from .fit import FitReport, fit_closed_spline
-from .images import MaskInfo, mask_from_file, mask_from_gray, read_mask
+from .images import (
+    MaskInfo,
+    image_size,
+    mask_from_file,
+    mask_from_gray,
+    max_image_bytes,
+    max_image_pixels,
+    open_image,
+    read_mask,
+)
 from .masks import (
     Silhouette,
     binomial_kernel,
@@ -66,11 +75,15 @@ __all__ = [
     "fit_closed_spline",
     "fit_contour",
     "image_coords_from_points",
+    "image_size",
     "key_mask",
     "load_class",
     "mask_from_file",
     "mask_from_gray",
+    "max_image_bytes",
+    "max_image_pixels",
     "n_ctrl_for_contour",
+    "open_image",
     "points_from_image_coords",
     "read_mask",
     "read_points",

@@ -250,6 +250,7 @@ def contour_from_file(
     level: float = 0.5,
     pixel_size: float = 1.0,
     strict_border: bool = False,
+    max_pixels: int | None = None,
 ) -> Contour:
     """Outer boundary of the object in an image file: read, clean, blur, trace.
 
@@ -261,8 +262,10 @@ def contour_from_file(
         Binomial blur order (see :func:`~planargrasp.shape.masks.binomial_kernel`). Default:
         relative to the object's size (:func:`~planargrasp.shape.masks.blur_order_for_size`),
         so the result does not depend on the image's resolution.
-    threshold, polarity
-        Passed to :func:`~planargrasp.shape.images.mask_from_file`.
+    threshold, polarity, max_pixels
+        Passed to :func:`~planargrasp.shape.images.mask_from_file` (``max_pixels``: the
+        largest image read, checked before decoding; default from the environment variable
+        ``PLANARGRASP_MAX_IMAGE_PIXELS``, else 64 megapixels).
     strict_border
         Passed to :func:`~planargrasp.shape.masks.clean_mask`: refuse objects touching the
         image border (default: accept them, with a warning and ``info.border`` set).
@@ -276,7 +279,7 @@ def contour_from_file(
         how the image was read (its ``border`` lists the sides the object touches).
     """
     source = os.fspath(path)
-    mask, info = mask_from_file(path, threshold=threshold, polarity=polarity)
+    mask, info = mask_from_file(path, threshold=threshold, polarity=polarity, max_pixels=max_pixels)
     mask = clean_mask(mask, strict_border=strict_border, source=source)
     info = replace(info, border=border_sides(mask))
     silhouette = blur_mask(mask, order=blur_order, source=source, info=info)

@@ -15,12 +15,26 @@ the object touches), carried by :class:`Silhouette` and the contours and shapes 
 A mask is a boolean ``(H, W)`` array indexed ``[row, col]``; :func:`blur_mask` returns a
 :class:`Silhouette`, the blurred object cropped to its bounding box and padded, whose
 ``offset`` maps its pixels back to the mask: ``original (row, col) = blurred (row, col) - offset``.
+
+**Limits.** Every image this package reads goes through :func:`open_image`, which refuses,
+before anything is decoded, a path that is not a regular file (a folder, a FIFO, a device,
+checked with ``stat`` so that a FIFO never blocks), a file over ``max_image_bytes()`` bytes and
+an image over ``max_image_pixels()`` pixels (from its header). The defaults,
+:data:`MAX_IMAGE_PIXELS` (64 megapixels, 8000 x 8000) and :data:`MAX_IMAGE_BYTES` (1 GiB), are
+raised by the environment variables ``PLANARGRASP_MAX_IMAGE_PIXELS`` and
+``PLANARGRASP_MAX_IMAGE_BYTES`` (read at each call, so they reach the command line, ``reproduce
+--data``, ``batch`` workers and the Python API alike) or per call by the readers' ``max_pixels``
+keyword. Pillow's own decompression-bomb limit never surfaces: the size is checked by this one.
 """
 
 from __future__ import annotations
 
 import os
+import stat
+import threading
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Literal
 
@@ -29,9 +43,28 @@ from PIL import Image, UnidentifiedImageError
 
 from planargrasp.errors import InputError, ShapeWarning
 
-__all__ = ["POLARITIES", "MaskInfo", "mask_from_file", "mask_from_gray", "read_mask"]
+__all__ = [
+    "MAX_IMAGE_BYTES",
+    "MAX_IMAGE_PIXELS",
+    "POLARITIES",
+    "MaskInfo",
+    "image_size",
+    "mask_from_file",
+    "mask_from_gray",
+    "max_image_bytes",
+    "max_image_pixels",
+    "open_image",
+    "read_mask",
+]
 
 POLARITIES = ("auto", "bright", "dark")
+MAX_IMAGE_PIXELS = 64_000_000
+"""Default pixel limit of every image read (8000 x 8000; a silhouette needs far fewer)."""
+MAX_IMAGE_BYTES = 2**30
+"""Default file-size limit of every image read (1 GiB: an uncompressed 16-bit RGBA 8000 x 8000
+TIFF is 512 MiB)."""
+PIXELS_ENV = "PLANARGRASP_MAX_IMAGE_PIXELS"
+BYTES_ENV = "PLANARGRASP_MAX_IMAGE_BYTES"
 _NATIVE_MODES = ("1", "L", "LA", "RGB", "RGBA", "I", "F")  # Pillow modes read without conversion
 _LUMA = np.array([0.299, 0.587, 0.114])
 
@@ -92,11 +125,156 @@ class MaskInfo:
         }
 
 
+def max_image_pixels() -> int:
+    """The pixel limit of image reads: ``PLANARGRASP_MAX_IMAGE_PIXELS``, else `MAX_IMAGE_PIXELS`.
+
+    Returns
+    -------
+    int
+        The largest image accepted, in pixels (width x height).
+
+    Raises
+    ------
+    InputError
+        The variable is set but not a positive whole number.
+    """
+    return _env_limit(PIXELS_ENV, MAX_IMAGE_PIXELS)
+
+
+def max_image_bytes() -> int:
+    """The file-size limit of image reads: ``PLANARGRASP_MAX_IMAGE_BYTES``, else `MAX_IMAGE_BYTES`.
+
+    Returns
+    -------
+    int
+        The largest image accepted, in bytes.
+
+    Raises
+    ------
+    InputError
+        The variable is set but not a positive whole number.
+    """
+    return _env_limit(BYTES_ENV, MAX_IMAGE_BYTES)
+
+
+def _check_file(path: str | os.PathLike[str]) -> os.stat_result:
+    """Refuse a path that is not a regular file within `max_image_bytes`, without opening it.
+
+    Parameters
+    ----------
+    path
+        The image file.
+
+    Returns
+    -------
+    os.stat_result
+        Its ``os.stat`` (symlinks followed).
+
+    Raises
+    ------
+    InputError
+        Naming the file: missing, not a regular file (a folder, a FIFO, a device, a socket: a
+        FIFO is never opened, so this never blocks), unreadable, or larger than the limit.
+    """
+    source = os.fspath(path)
+    try:
+        info = os.stat(source)
+    except FileNotFoundError:
+        raise InputError("file not found (expected an image file)", source=source) from None
+    except (OSError, ValueError) as exc:  # ValueError: a NUL byte in the name
+        reason = getattr(exc, "strerror", None) or exc
+        raise InputError(f"cannot read image ({reason})", source=source) from None
+    _check_stat(info, source)
+    return info
+
+
+@contextmanager
+def open_image(
+    path: str | os.PathLike[str], *, max_pixels: int | None = None
+) -> Iterator[Image.Image]:
+    """Open an image lazily (header read, pixels not decoded) after checking it against the limits.
+
+    Parameters
+    ----------
+    path
+        Image file readable by Pillow.
+    max_pixels
+        Largest width x height accepted; default `max_image_pixels` (the environment variable
+        ``PLANARGRASP_MAX_IMAGE_PIXELS``, else `MAX_IMAGE_PIXELS`).
+
+    Yields
+    ------
+    PIL.Image.Image
+        The opened image; ``load()``, ``convert()`` or ``np.asarray`` decode it. It is closed
+        on leaving the block.
+
+    Raises
+    ------
+    InputError
+        Naming the file: missing, not a regular file (a folder, a FIFO, a device: checked
+        with ``stat``, so a FIFO is never opened), over the byte limit, a file that is not an
+        image, or an image over the pixel limit (from its header, nothing decoded). Pillow's
+        ``DecompressionBombError`` is never raised: below the limit it is turned off for the
+        header, and where a decoder still raises it (a ``max_pixels`` above Pillow's
+        ``Image.MAX_IMAGE_PIXELS``) it becomes this error.
+    """
+    source = os.fspath(path)
+    limit = _pixel_limit(max_pixels)
+    _check_file(source)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    try:
+        fd = os.open(source, flags)  # non-blocking: a FIFO swapped in after the stat returns
+    except OSError as exc:
+        raise InputError(f"cannot read image ({exc.strerror or exc})", source=source) from None
+    with os.fdopen(fd, "rb") as f:
+        _check_stat(os.fstat(f.fileno()), source)  # the file opened is the file checked
+        try:
+            img = _open_header(f)
+        except (UnidentifiedImageError, OSError, SyntaxError, ValueError, EOFError) as exc:
+            raise InputError(_unreadable(exc), source=source) from None
+        with img:
+            width, height = img.size
+            if width * height > limit:
+                raise InputError(
+                    f"expected an image of at most {limit / 1e6:g} megapixels ({limit} pixels),"
+                    f" got {width} x {height} = {width * height / 1e6:g} megapixels (nothing"
+                    f" decoded; downsample it first, or raise the limit with the environment"
+                    f" variable {PIXELS_ENV} or max_pixels=)",
+                    source=source,
+                )
+            try:
+                yield img
+            except Image.DecompressionBombError as exc:
+                raise InputError(
+                    f"Pillow refused to decode the image ({exc}); raise PIL.Image.MAX_IMAGE_PIXELS"
+                    " as well as this package's limit",
+                    source=source,
+                ) from None
+
+
+def image_size(path: str | os.PathLike[str], *, max_pixels: int | None = None) -> tuple[int, int]:
+    """The ``(rows, cols)`` of an image file, from its header (see `open_image`).
+
+    Parameters
+    ----------
+    path, max_pixels
+        See `open_image`.
+
+    Returns
+    -------
+    tuple of int
+        Height and width in pixels.
+    """
+    with open_image(path, max_pixels=max_pixels) as img:
+        return int(img.height), int(img.width)
+
+
 def mask_from_file(
     path: str | os.PathLike[str],
     *,
     threshold: float | None = None,
     polarity: Literal["auto", "bright", "dark"] = "auto",
+    max_pixels: int | None = None,
 ) -> tuple[np.ndarray, MaskInfo]:
     """Read an image file (PNG, GIF, BMP, TIFF, JPEG, ...) into an object mask.
 
@@ -110,6 +288,8 @@ def mask_from_file(
     polarity
         ``"auto"`` (the background is the side covering most of the border), ``"bright"``
         (object brighter than the threshold) or ``"dark"``.
+    max_pixels
+        Largest image accepted (see `open_image`; default `max_image_pixels`).
 
     Returns
     -------
@@ -132,23 +312,18 @@ def mask_from_file(
     Raises
     ------
     InputError
-        Missing, unreadable or truncated file, constant image, a threshold that leaves no object
-        or no background, a bad ``polarity``.
+        Missing, unreadable or truncated file, not a regular file (a folder, a FIFO, a device),
+        over the size limits (checked before decoding), constant image, a threshold that leaves
+        no object or no background, a bad ``polarity``.
     """
     source = os.fspath(path)
-    if not os.path.isfile(source):
-        raise InputError("file not found (expected an image file)", source=source)
-    try:
-        with Image.open(source) as img:
+    with open_image(source, max_pixels=max_pixels) as img:
+        try:
             img.load()
             coded = _coded_gray(img)
             gray, channel = _gray_from_image(img) if coded is None else (None, "gray")
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError, EOFError) as exc:
-        raise InputError(
-            f"cannot read image (expected PNG, GIF, BMP, TIFF or JPEG; got a corrupted, truncated"
-            f" or non-image file: {exc})",
-            source=source,
-        ) from None
+        except (UnidentifiedImageError, OSError, SyntaxError, ValueError, EOFError) as exc:
+            raise InputError(_unreadable(exc), source=source) from None
     if coded is not None:
         _check_polarity(polarity)
         codes, levels, counts = coded
@@ -165,12 +340,13 @@ def read_mask(
     *,
     threshold: float | None = None,
     polarity: Literal["auto", "bright", "dark"] = "auto",
+    max_pixels: int | None = None,
 ) -> np.ndarray:
     """The mask of :func:`mask_from_file`, without its :class:`MaskInfo`.
 
     Parameters
     ----------
-    path, threshold, polarity
+    path, threshold, polarity, max_pixels
         See :func:`mask_from_file`.
 
     Returns
@@ -178,7 +354,7 @@ def read_mask(
     mask : (H, W) bool ndarray
         True on the object.
     """
-    return mask_from_file(path, threshold=threshold, polarity=polarity)[0]
+    return mask_from_file(path, threshold=threshold, polarity=polarity, max_pixels=max_pixels)[0]
 
 
 def mask_from_gray(
@@ -356,6 +532,87 @@ def _gray_from_image(img: Image.Image) -> tuple[np.ndarray, Literal["gray", "alp
     if img.mode in ("LA", "RGBA") and a[..., -1].min() < a[..., -1].max():
         return a[..., -1], "alpha"
     return (a[..., 0] if img.mode == "LA" else a[..., :3] @ _LUMA), "gray"
+
+
+_PIL_LIMIT_LOCK = threading.Lock()
+
+
+def _open_header(f: object) -> Image.Image:
+    """``Image.open`` with Pillow's own pixel limit off (the caller checks the size itself).
+
+    The limit is a Pillow global: it is restored at once, under a lock, so that concurrent
+    reads of this module never see each other's setting.
+    """
+    with _PIL_LIMIT_LOCK:
+        saved = Image.MAX_IMAGE_PIXELS
+        Image.MAX_IMAGE_PIXELS = None
+        try:
+            return Image.open(f)
+        finally:
+            Image.MAX_IMAGE_PIXELS = saved
+
+
+def _unreadable(exc: BaseException) -> str:
+    if isinstance(exc, UnidentifiedImageError):  # its text names the file object, not the file
+        exc = "cannot identify image file"
+    return (
+        "cannot read image (expected PNG, GIF, BMP, TIFF or JPEG; got a corrupted, truncated"
+        f" or non-image file: {exc})"
+    )
+
+
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a folder"),
+    (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _check_stat(info: os.stat_result, source: str) -> None:
+    """Refuse what is not a regular file, or a file over `max_image_bytes`."""
+    if not stat.S_ISREG(info.st_mode):
+        kind = next((name for test, name in _FILE_KINDS if test(info.st_mode)), "a special file")
+        raise InputError(
+            f"expected an image file, got {kind}: not a regular file (nothing was read)",
+            source=source,
+        )
+    limit = max_image_bytes()
+    if info.st_size > limit:
+        raise InputError(
+            f"expected an image file of at most {limit / 2**20:g} MiB, got"
+            f" {info.st_size / 2**20:.1f} MiB (nothing read; raise the limit with the"
+            f" environment variable {BYTES_ENV})",
+            source=source,
+        )
+
+
+def _pixel_limit(max_pixels: object) -> int:
+    if max_pixels is None:
+        return max_image_pixels()
+    if isinstance(max_pixels, bool) or not isinstance(max_pixels, int | np.integer):
+        raise InputError(
+            f"expected a positive whole number of pixels, got {max_pixels!r}", source="max_pixels"
+        )
+    if max_pixels < 1:
+        raise InputError(
+            f"expected a positive whole number of pixels, got {max_pixels}", source="max_pixels"
+        )
+    return int(max_pixels)
+
+
+def _env_limit(name: str, default: int) -> int:
+    text = os.environ.get(name, "").strip()
+    if not text:
+        return default
+    try:
+        value = float(text)  # "64000000", "64_000_000" or "6.4e7"
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value >= 1 and value == int(value)):
+        raise InputError(f"expected a positive whole number, got {text!r}", source=name)
+    return int(value)
 
 
 def _is_finite_number(value: object) -> bool:

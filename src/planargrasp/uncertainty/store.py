@@ -9,16 +9,24 @@ archive (no pickles) of float64/int64 arrays plus ``metadata``, UTF-8 JSON bytes
 ``planargrasp_version`` and the SHA-256 of every array. Floats are stored bit for bit, so maps
 from a loaded file are bit-identical to maps from the objects that were saved.
 
-Reading checks the archive (zip CRC), the format name, the version (a newer one is refused
-with the reason), every array's checksum and the objects' own invariants; any failure is an
-`InputError` naming the file.
+Reading checks, before anything is inflated, the archive's members (at most `MAX_MEMBERS`,
+their inflated sizes at most `MAX_INFLATED_BYTES` in all, the metadata at most
+`MAX_METADATA_BYTES`) and each array's ``.npy`` header (float64 or int64 only: no complex,
+string or object arrays; a size that fits its member); then the zip CRCs, the JSON's nesting
+depth (at most `MAX_JSON_DEPTH`), the format name, the version (a newer one is refused with the
+reason), every array's checksum, every value (finite everywhere; an invertible alignment, a
+positive pixel size, an image shape of two whole numbers from 1 to `MAX_IMAGE_SIDE`, ...) and
+the objects' own invariants. Any failure is an `InputError` naming the file and the field.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
+import re
+import stat
 import zipfile
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -35,12 +43,46 @@ from planargrasp.uncertainty.matching import MatchingErrorModel
 from planargrasp.uncertainty.pca import PCAShapeModel
 from planargrasp.uncertainty.shapes import ShapeSet
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "KINDS", "load_shapes", "save_shapes"]
+__all__ = [
+    "FORMAT",
+    "FORMAT_VERSION",
+    "KINDS",
+    "MAX_IMAGE_SIDE",
+    "MAX_INFLATED_BYTES",
+    "MAX_JSON_DEPTH",
+    "MAX_MEMBERS",
+    "MAX_METADATA_BYTES",
+    "load_shapes",
+    "save_shapes",
+]
 
 FORMAT = "planargrasp-shapes"
 FORMAT_VERSION = 1
 """Version of the layout written by `save_shapes`; `load_shapes` reads versions 1 to this."""
 KINDS = ("class", "set", "affine", "matching", "pca")
+MAX_INFLATED_BYTES = 2**30
+"""Largest sum of the inflated member sizes read (1 GiB; a class of 1000 shapes of 500 control
+points is 8 MB)."""
+MAX_METADATA_BYTES = 16 * 2**20
+"""Largest JSON metadata read (its ``sources`` list of paths is the only part that grows)."""
+MAX_MEMBERS = 64
+"""Most archive members read (the kinds have 4 to 10 arrays and the metadata)."""
+MAX_JSON_DEPTH = 16
+"""Deepest nesting of the JSON metadata read (written files have 2)."""
+MAX_IMAGE_SIDE = 1_000_000
+"""Largest recorded image side (rows or columns) read."""
+_MAX_CONDITION = 1e8  # of a stored alignment matrix: larger is taken as singular
+_MAX_SOURCE_CHARS = 4096
+_INT_FIELDS = {"n_ctrl", "base_n_ctrl", "outline_n_ctrl", "fit_counts", "image_shape"}
+_SPLINE = ("coef", "n_ctrl", "period")
+_FIELDS = {
+    "class": {*_SPLINE, "matrix", "offset", "fit_error", "fit_counts", "image_shape", "pixel_size"},
+    "set": {*_SPLINE, "weights"},
+    "affine": {*(f"base_{n}" for n in _SPLINE), "base_z", "mean", "cov"},
+    "matching": {*(f"outline_{n}" for n in _SPLINE), "keypoints", "noise_sigma"}
+    | {"observed_transform"},
+    "pca": {"mean", "modes", "variances", "scalars"},
+}
 
 Stored = list[AlignedShape] | ShapeSet | AffineShapeSpace | MatchingErrorModel | PCAShapeModel
 
@@ -192,15 +234,111 @@ def save_shapes(obj: Stored, path: str | os.PathLike[str] | BinaryIO) -> Path | 
     return path
 
 
+class _Invalid(ValueError):
+    """A stored value out of range: reported as the field and what was expected."""
+
+
+def _bad(field: str, message: str) -> _Invalid:
+    return _Invalid(f"field {field!r}: {message}")
+
+
+def _check_archive(zf: zipfile.ZipFile, path: Path) -> dict[str, zipfile.ZipInfo]:
+    """The members by array name, after the limits on their number and inflated sizes."""
+    infos = zf.infolist()
+    if len(infos) > MAX_MEMBERS:
+        raise ValueError(f"expected at most {MAX_MEMBERS} arrays, got {len(infos)} archive members")
+    total = sum(info.file_size for info in infos)
+    if total > MAX_INFLATED_BYTES:
+        largest = max(infos, key=lambda info: info.file_size)
+        raise InputError(
+            f"expected at most {MAX_INFLATED_BYTES / 2**30:g} GiB of arrays once inflated, got "
+            f"{total / 1e9:.2f} GB declared by a {path.stat().st_size / 1e6:.2f} MB file (the "
+            f"largest, {largest.filename!r}, inflates to {largest.file_size / 1e9:.2f} GB); "
+            "nothing was inflated: planargrasp writes no file this large, so this one is "
+            "corrupted or hostile",
+            source=str(path),
+        )
+    members: dict[str, zipfile.ZipInfo] = {}
+    for info in infos:
+        name = info.filename.removesuffix(".npy")
+        if name == info.filename or name in members or info.is_dir():
+            raise ValueError(f"expected distinct .npy archive members, got {info.filename!r}")
+        members[name] = info
+    if "metadata" not in members:
+        raise ValueError("no metadata")
+    if members["metadata"].file_size > MAX_METADATA_BYTES:
+        raise _bad(
+            "metadata",
+            f"expected at most {MAX_METADATA_BYTES / 2**20:g} MiB of JSON once inflated, got "
+            f"{members['metadata'].file_size / 2**20:.1f} MiB",
+        )
+    return members
+
+
+def _expected_dtype(name: str) -> np.dtype:
+    if name == "metadata":
+        return np.dtype(np.uint8)
+    return np.dtype(np.int64 if name in _INT_FIELDS else np.float64)
+
+
+def _read_member(zf: zipfile.ZipFile, name: str, info: zipfile.ZipInfo) -> np.ndarray:
+    """One array, its header checked (dtype, size) before its data is read."""
+    with zf.open(info) as f:
+        version = np.lib.format.read_magic(f)
+        if version not in ((1, 0), (2, 0)):
+            raise _bad(name, f"expected a .npy array of version 1.0 or 2.0, got {version}")
+        read_header = (
+            np.lib.format.read_array_header_1_0
+            if version == (1, 0)
+            else np.lib.format.read_array_header_2_0
+        )
+        shape, fortran, dtype = read_header(f)
+        expected = _expected_dtype(name)
+        if dtype.kind != expected.kind or dtype.itemsize != expected.itemsize:
+            raise _bad(
+                name,
+                f"expected a real {expected.name} array, got dtype {dtype} (complex, string and "
+                "object arrays are refused)",
+            )
+        nbytes = math.prod(shape) * dtype.itemsize
+        if nbytes > info.file_size:
+            raise _bad(
+                name,
+                f"expected an array that fits its {info.file_size} bytes, got a header "
+                f"declaring {shape} ({nbytes} bytes)",
+            )
+        data = f.read(nbytes)
+        if len(data) != nbytes or f.read(1):
+            raise _bad(name, f"expected {nbytes} bytes of data for shape {shape}, got another size")
+    array = np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+    return array.copy(order="K")
+
+
+def _json_depth(text: str) -> int:
+    """Deepest nesting of brackets in a JSON text, outside strings (no recursion)."""
+    bare = re.sub(r'"(?:[^"\\]|\\.)*"', "", text).encode()
+    codes = np.frombuffer(bare, dtype=np.uint8)
+    step = np.isin(codes, (ord("["), ord("{"))).astype(np.int64)
+    step -= np.isin(codes, (ord("]"), ord("}")))
+    return int(np.cumsum(step).max(initial=0))
+
+
 def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    with np.load(path, allow_pickle=False) as archive:
-        if "metadata" not in archive.files:
-            raise ValueError("no metadata")
-        meta = json.loads(archive["metadata"].tobytes().decode())
+    with zipfile.ZipFile(path) as zf:
+        members = _check_archive(zf, path)
+        raw = _read_member(zf, "metadata", members["metadata"])
+        text = raw.tobytes().decode()
+        depth = _json_depth(text)
+        if depth > MAX_JSON_DEPTH:
+            raise _bad(
+                "metadata",
+                f"expected JSON nested at most {MAX_JSON_DEPTH} deep, got {depth} levels",
+            )
+        meta = json.loads(text)
         if not isinstance(meta, dict) or meta.get("format") != FORMAT:
             raise ValueError("not a planargrasp shapes file")
         version = meta.get("format_version")
-        if not isinstance(version, int) or version < 1:
+        if not isinstance(version, int) or isinstance(version, bool) or version < 1:
             raise ValueError(f"bad format version {version!r}")
         if version > FORMAT_VERSION:
             raise InputError(
@@ -210,8 +348,162 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
                 "this version",
                 source=str(path),
             )
-        arrays = {name: archive[name] for name in archive.files if name != "metadata"}
+        kind = meta.get("kind")
+        if kind not in KINDS:
+            raise ValueError(f"unknown kind {kind!r} (expected one of {KINDS})")
+        names = set(members) - {"metadata"}
+        if names != _FIELDS[kind]:
+            missing, extra = sorted(_FIELDS[kind] - names), sorted(names - _FIELDS[kind])
+            raise _Invalid(
+                f"expected the arrays of a saved {kind!r}, got {missing or 'none'} missing and "
+                f"{extra or 'none'} unexpected"
+            )
+        arrays = {name: _read_member(zf, name, members[name]) for name in sorted(names)}
     return meta, arrays
+
+
+def _check_splines(a: dict[str, np.ndarray], prefix: str = "", count: int | None = None) -> int:
+    """Number of splines of the concatenated layout (shapes and counts checked)."""
+    coef, counts, periods = (a[f"{prefix}{n}"] for n in _SPLINE)
+    if coef.ndim != 2 or coef.shape[1] != 2:
+        raise _bad(f"{prefix}coef", f"expected control points (n, 2), got shape {coef.shape}")
+    if counts.ndim != 1 or len(counts) < 1 or (count is not None and len(counts) != count):
+        want = "at least one" if count is None else str(count)
+        raise _bad(f"{prefix}n_ctrl", f"expected {want} counts (m,), got shape {counts.shape}")
+    if counts.min() < 4 or counts.sum() != len(coef):
+        raise _bad(
+            f"{prefix}n_ctrl",
+            f"expected counts of at least 4 summing to the {len(coef)} control points, got "
+            f"{counts.min()} to {counts.max()} summing to {counts.sum()}",
+        )
+    if periods.shape != counts.shape or not (periods > 0).all():
+        raise _bad(
+            f"{prefix}period",
+            f"expected {len(counts)} periods > 0, got shape {periods.shape}, smallest "
+            f"{periods.min() if periods.size else 'none'}",
+        )
+    return len(counts)
+
+
+def _check_shape(a: dict[str, np.ndarray], name: str, shape: tuple[int, ...]) -> np.ndarray:
+    if a[name].shape != shape:
+        raise _bad(name, f"expected shape {shape}, got {a[name].shape}")
+    return a[name]
+
+
+def _check_at_least(a: dict[str, np.ndarray], name: str, low: float, strict: bool) -> None:
+    v = a[name]
+    bad = v <= low if strict else v < low
+    if bad.any():
+        rel = ">" if strict else ">="
+        raise _bad(name, f"expected values {rel} {low:g}, got {v[bad].reshape(-1)[0]!r}")
+
+
+def _check_class(a: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+    m = _check_splines(a)
+    matrix = _check_shape(a, "matrix", (m, 2, 2))
+    singular = np.linalg.svd(matrix, compute_uv=False)
+    bad = ~(singular[:, 1] > singular[:, 0] / _MAX_CONDITION)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise _bad(
+            "matrix",
+            f"expected invertible alignments (condition number below {_MAX_CONDITION:g}), got "
+            f"{matrix[i].tolist()} for shape {i}",
+        )
+    _check_shape(a, "offset", (m, 2))
+    _check_shape(a, "fit_error", (m, 2))
+    _check_at_least(a, "fit_error", 0.0, strict=False)
+    counts = _check_shape(a, "fit_counts", (m, 2))
+    if (counts < 0).any() or (counts > 2**31).any():
+        raise _bad("fit_counts", f"expected counts from 0 to 2**31, got {counts.tolist()}")
+    shape = _check_shape(a, "image_shape", (m, 2))
+    none = (shape == -1).all(axis=1)
+    sane = ((shape >= 1) & (shape <= MAX_IMAGE_SIDE)).all(axis=1)
+    if not (none | sane).all():
+        i = int(np.argmax(~(none | sane)))
+        raise _bad(
+            "image_shape",
+            f"expected (rows, cols) from 1 to {MAX_IMAGE_SIDE} (or -1, -1 for a point list), "
+            f"got {tuple(shape[i].tolist())} for shape {i}",
+        )
+    _check_shape(a, "pixel_size", (m,))
+    _check_at_least(a, "pixel_size", 0.0, strict=True)
+    sources = meta.get("sources", [None] * m)
+    if not isinstance(sources, list) or len(sources) != m:
+        raise _bad("sources", f"expected a list of {m} paths, got {type(sources).__name__}")
+    for i, source in enumerate(sources):
+        ok = source is None or (
+            isinstance(source, str) and 0 < len(source) <= _MAX_SOURCE_CHARS and "\0" not in source
+        )
+        if not ok:
+            raise _bad(
+                "sources",
+                f"expected a path (a string of 1 to {_MAX_SOURCE_CHARS} characters, no NUL) or "
+                f"null, got {str(source)[:80]!r} for shape {i}",
+            )
+
+
+def _check_values(kind: str, a: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
+    """Every stored value finite and in range (the objects check their own invariants)."""
+    for name, value in a.items():
+        if value.dtype.kind == "f" and not np.isfinite(value).all():
+            n = int(np.count_nonzero(~np.isfinite(value)))
+            raise _bad(name, f"expected finite values, got {n} NaN or infinite")
+    if kind == "class":
+        _check_class(a, meta)
+    elif kind == "set":
+        m = _check_splines(a)
+        _check_shape(a, "weights", (m,))
+        _check_at_least(a, "weights", 0.0, strict=False)
+    elif kind == "affine":
+        _check_splines(a, "base_", count=1)
+        if a["base_z"].ndim != 1:
+            raise _bad("base_z", f"expected shape (n,), got {a['base_z'].shape}")
+        _check_shape(a, "mean", (8,))
+        _check_shape(a, "cov", (8, 8))
+    elif kind == "matching":
+        _check_splines(a, "outline_", count=1)
+        if a["keypoints"].ndim != 2 or a["keypoints"].shape[1] != 2:
+            raise _bad("keypoints", f"expected shape (k, 2), got {a['keypoints'].shape}")
+        _check_shape(a, "noise_sigma", ())
+        _check_at_least(a, "noise_sigma", 0.0, strict=False)
+        _check_shape(a, "observed_transform", (2, 3))
+    else:
+        mean, modes = a["mean"], a["modes"]
+        if mean.ndim != 1 or modes.ndim != 2 or modes.shape[1] != len(mean):
+            raise _bad("modes", f"expected (k, {len(mean)}), got {modes.shape}")
+        _check_shape(a, "variances", (len(modes),))
+        _check_at_least(a, "variances", 0.0, strict=False)
+        period, total = _check_shape(a, "scalars", (2,))
+        if not (period > 0 and total >= 0):
+            raise _bad("scalars", f"expected a period > 0 and a variance >= 0, got {period, total}")
+
+
+def _check_path(path: Path) -> None:
+    """A regular file (a FIFO is never opened: it would block)."""
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        raise InputError(
+            "expected a saved shapes file, got no such file", source=str(path)
+        ) from None
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or exc
+        raise InputError(
+            f"cannot read the saved shapes file ({reason})", source=str(path)
+        ) from None
+    if not stat.S_ISREG(mode):
+        kind = (
+            "a folder"
+            if stat.S_ISDIR(mode)
+            else "a FIFO (named pipe)"
+            if stat.S_ISFIFO(mode)
+            else "a device or other special file"
+        )
+        raise InputError(
+            f"expected a saved shapes file, got {kind}: not a regular file", source=str(path)
+        )
 
 
 def load_shapes(path: str | os.PathLike[str]) -> Stored:
@@ -230,13 +522,15 @@ def load_shapes(path: str | os.PathLike[str]) -> Stored:
     Raises
     ------
     InputError
-        Naming the file: missing, not a shapes file, truncated or corrupted (zip CRC or array
-        checksum), written in a newer format version (with the versions involved), or holding
-        invalid values.
+        Naming the file: missing or not a regular file, not a shapes file, truncated or
+        corrupted (zip CRC or array checksum), over the size limits (inflated size, metadata
+        size or nesting depth: checked before reading), written in a newer format version
+        (with the versions involved), or holding invalid values (naming the field: e.g. NaN,
+        a singular alignment, a pixel size <= 0, an absurd image shape, complex or string
+        control points).
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError("expected a saved shapes file, got no such file", source=str(path))
+    _check_path(path)
     if not zipfile.is_zipfile(path):
         raise InputError(
             f"expected a planargrasp shapes file (.npz, format {FORMAT}), got a file that is "
@@ -246,16 +540,19 @@ def load_shapes(path: str | os.PathLike[str]) -> Stored:
     try:
         meta, arrays = _read(path)
         digests = meta.get("sha256", {})
-        if set(digests) != set(arrays) or any(_digest(v) != digests[k] for k, v in arrays.items()):
+        if not isinstance(digests, dict) or set(digests) != set(arrays):
             raise ValueError("array checksums do not match the metadata")
-        kind = meta.get("kind")
-        if kind not in KINDS:
-            raise ValueError(f"unknown kind {kind!r} (expected one of {KINDS})")
+        if any(_digest(v) != digests[k] for k, v in arrays.items()):
+            raise ValueError("array checksums do not match the metadata")
+        kind = meta["kind"]
+        _check_values(kind, arrays, meta)
         return _decode(kind, arrays, meta)
     except InputError as exc:
         if exc.source == str(path):
             raise
         raise InputError(f"invalid saved shapes: {exc}", source=str(path)) from None
+    except _Invalid as exc:
+        raise InputError(f"invalid saved shapes, {exc}", source=str(path)) from None
     except (
         OSError,
         EOFError,
@@ -263,6 +560,7 @@ def load_shapes(path: str | os.PathLike[str]) -> Stored:
         KeyError,
         IndexError,
         TypeError,
+        RecursionError,
         zipfile.BadZipFile,
     ) as exc:
         raise InputError(
