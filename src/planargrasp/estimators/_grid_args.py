@@ -46,7 +46,16 @@ def _mu(value: object) -> float:
 
 
 def _gripper(value: object) -> Gripper:
-    return as_gripper(value)
+    """The grid's gripper: point fingers and an unlimited opening (the closure table's
+    fingertip and opening factors are not there yet: `estimate_mc` models them)."""
+    gripper = as_gripper(value)
+    if not gripper.is_point:
+        raise InputError(
+            f"expected point fingers and an unlimited opening for the grid estimator (use "
+            f"estimate_mc for fingertips and opening limits), got {gripper!r}",
+            source="gripper",
+        )
+    return gripper
 
 
 def _metric(value: object) -> tuple[Metric, float, object, object]:

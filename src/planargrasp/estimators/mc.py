@@ -101,11 +101,13 @@ def _finger_contacts(
     bases: list[np.ndarray],
     offsets: list[np.ndarray],
     center_offsets: np.ndarray | None,
-) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Contact points and normals ``(P, S, 2)`` of each finger, each distinct ray traced once.
+    radius: float = 0.0,
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Contact points, normals, fingertip centers ``(P, S, 2)`` and the fingertip centers'
+    distances ``(P, S)`` of each finger, each distinct ray traced once.
 
     Finger ``f`` of plan ``j`` in sample ``k`` moves along ``bases[f][j] + offsets[f][k]``
-    from ``centers[j] (+ center_offsets[k])``.
+    from ``centers[j] (+ center_offsets[k])``; ``radius`` is the fingertips' (0: points).
     """
     n_samples = offsets[0].size
     keys, inverse = [], []
@@ -121,22 +123,25 @@ def _finger_contacts(
     angles = stacked[:, 2:3] + eps  # (U, S)
     point = np.empty((*angles.shape, 2))
     normal = np.empty((*angles.shape, 2))
+    distance = np.empty(angles.shape)
     if center_offsets is None:
         # One shared-center (angle-binned) kernel call per distinct center.
         uniq, group = np.unique(stacked[:, :2], axis=0, return_inverse=True)
         group = group.reshape(-1)
         for g, c in enumerate(uniq):
             rows = np.flatnonzero(group == g)
-            hit = contacts_from_rays(spline, c, angles[rows])
-            point[rows], normal[rows] = hit.point, hit.normal
+            hit = contacts_from_rays(spline, c, angles[rows], radius=radius)
+            point[rows], normal[rows], distance[rows] = hit.point, hit.normal, hit.distance
+        origins = stacked[:, None, :2]
     else:
         origins = stacked[:, None, :2] + center_offsets  # (U, S, 2)
-        hit = contacts_from_rays(spline, origins, angles)
-        point, normal = hit.point, hit.normal
+        hit = contacts_from_rays(spline, origins, angles, radius=radius)
+        point, normal, distance = hit.point, hit.normal, hit.distance
+    tip = origins + distance[..., None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
     out, start = [], 0
     for size, inv in zip(sizes, inverse, strict=True):
         rows = slice(start, start + size)
-        out.append((point[rows][inv], normal[rows][inv]))
+        out.append((point[rows][inv], normal[rows][inv], tip[rows][inv], distance[rows][inv]))
         start += size
     return out
 
@@ -258,8 +263,12 @@ def estimate_mc(
             rows = slice(lo, lo + chunk)
             bases = [t1[rows], t1[rows] if parallel else t2[rows]]
             where = centers[rows] if shared is None else np.broadcast_to(shared, (len(bases[0]), 2))
-            (p1, n1), (p2, n2) = _finger_contacts(spline, where, bases, [e1, e2], c_off)
+            (p1, n1, c1, l1), (p2, n2, c2, l2) = _finger_contacts(
+                spline, where, bases, [e1, e2], c_off, gripper.finger_radius
+            )
             fc = sample_values(p1, n1, p2, n2, mu_i, quality)
+            if gripper.limits_opening:  # a grasp the jaw cannot make fails
+                fc = np.where(gripper.opening_allows(c1, c2, l1, l2), fc, 0)
             closes[i, rows] = fc.sum(axis=-1)
             if squares is not None:
                 squares[i, rows] = (fc**2).sum(axis=-1)

@@ -17,6 +17,8 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
+from planargrasp.errors import InputError
+from planargrasp.grasp._fingertip_kernels import fingertip_hits
 from planargrasp.shape._kernels import center_hits, center_hits_serial, general_hits, span_bins
 from planargrasp.shape.spline import ClosedBSpline
 
@@ -156,7 +158,29 @@ def outermost_hit(
     return lam, s
 
 
-def contacts_from_rays(spline: ClosedBSpline, center: ArrayLike, theta: ArrayLike) -> Contacts:
+def _fingertip_rays(spline: ClosedBSpline, origin: np.ndarray, theta: np.ndarray, radius: float):
+    """`_rays` for fingertips of radius ``radius > 0`` (`_fingertip_kernels.fingertip_hits`)."""
+    p, th = np.broadcast_arrays(origin, theta[..., None])
+    shape = th.shape[:-1]
+    u = np.stack([np.cos(th[..., 0]), np.sin(th[..., 0])], axis=-1)
+    lam, sp, point, tangent = fingertip_hits(
+        spline.polys,
+        spline.span_circles,
+        np.ascontiguousarray(p.reshape(-1, 2)),
+        np.ascontiguousarray(u.reshape(-1, 2)),
+        float(radius),
+    )
+    return (
+        lam.reshape(shape),
+        (sp * spline.knot_spacing).reshape(shape),
+        point.reshape(*shape, 2),
+        tangent.reshape(*shape, 2),
+    )
+
+
+def contacts_from_rays(
+    spline: ClosedBSpline, center: ArrayLike, theta: ArrayLike, *, radius: float = 0.0
+) -> Contacts:
     """Contacts of fingers approaching ``center`` along directions ``theta``.
 
     Parameters
@@ -168,12 +192,25 @@ def contacts_from_rays(spline: ClosedBSpline, center: ArrayLike, theta: ArrayLik
         rays takes a faster path.
     theta : (...) array
         Finger directions in radians, counter-clockwise from +x.
+    radius : float
+        Fingertip radius ``r >= 0`` (shape units). 0: a point finger, the outermost hit of the
+        line. ``r > 0``: a disc whose center moves along the line and stops at first touch
+        (`planargrasp.grasp._fingertip_kernels`); ``distance`` is then the disc center's
+        distance from ``center`` and the contact the curve point it touches, found to
+        ``1e-12`` in each span's local parameter. A disc does not enter a slot narrower than
+        ``2 r``: it stops on the slot's rims.
 
     Returns
     -------
     Contacts
         Batch shape ``broadcast(center[..., 0], theta)``.
     """
-    lam, s, point, tangent = _rays(spline, np.asarray(center, float), np.asarray(theta, float))
+    if isinstance(radius, bool) or not (np.isfinite(radius) and radius >= 0):
+        raise InputError(f"expected a finite radius >= 0, got {radius!r}", source="radius")
+    origin, angles = np.asarray(center, float), np.asarray(theta, float)
+    if radius > 0:
+        lam, s, point, tangent = _fingertip_rays(spline, origin, angles, float(radius))
+    else:
+        lam, s, point, tangent = _rays(spline, origin, angles)
     normal = np.stack([-tangent[..., 1], tangent[..., 0]], axis=-1)
     return Contacts(point, normal, tangent, s, lam, np.isfinite(lam))

@@ -61,6 +61,17 @@ class Gripper:
         One actuator per finger (Eq. 15), or a parallel jaw (Eq. 16: ``theta2 = theta1 + pi``).
     variance : float
         Variance of each finger-direction error in rad**2, finite and >= 0 (the paper: 0.05).
+    finger_radius : float
+        Fingertip radius ``r >= 0`` in shape units (0: point fingers). A fingertip is a disc
+        whose center moves along the finger's line and stops at first touch
+        (`planargrasp.grasp.contacts.contacts_from_rays`).
+    opening : (float, float)
+        The opening range ``(w_min, w_max)``, ``0 <= w_min <= w_max`` (``w_max`` may be
+        infinite): a grasp succeeds only if it closes and the distance between the two
+        fingertip centers at contact is in range; a parallel jaw must also open around the
+        object, each fingertip center at first touch within ``w_max / 2`` of the jaw's center.
+        Today only the Monte Carlo estimator models ``finger_radius > 0`` and a finite range;
+        the grid estimator and the planner refuse them.
 
     Examples
     --------
@@ -76,6 +87,8 @@ class Gripper:
 
     kind: Literal["independent", "parallel"] = "independent"
     variance: float = DEFAULT_VARIANCE
+    finger_radius: float = 0.0
+    opening: tuple[float, float] = (0.0, math.inf)
 
     def __post_init__(self) -> None:
         if self.kind not in GRIPPER_KINDS:
@@ -84,16 +97,41 @@ class Gripper:
                 source="gripper",
             )
         object.__setattr__(self, "variance", nonnegative("variance", self.variance))
+        object.__setattr__(self, "finger_radius", nonnegative("finger_radius", self.finger_radius))
+        try:
+            lo, hi = (float(v) for v in self.opening)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"expected a pair (w_min, w_max), got {self.opening!r}", source="opening"
+            ) from None
+        if not (math.isfinite(lo) and 0 <= lo <= hi) or math.isnan(hi):
+            raise InputError(
+                f"expected 0 <= w_min <= w_max with w_min finite, got {self.opening!r}",
+                source="opening",
+            )
+        object.__setattr__(self, "opening", (lo, hi))
 
     @classmethod
-    def independent(cls, *, variance: float = DEFAULT_VARIANCE) -> Gripper:
+    def independent(
+        cls,
+        *,
+        variance: float = DEFAULT_VARIANCE,
+        finger_radius: float = 0.0,
+        opening: tuple[float, float] = (0.0, math.inf),
+    ) -> Gripper:
         """Two fingers, each on its own actuator (Eq. 15)."""
-        return cls("independent", variance)
+        return cls("independent", variance, finger_radius, opening)
 
     @classmethod
-    def parallel(cls, *, variance: float = DEFAULT_VARIANCE) -> Gripper:
+    def parallel(
+        cls,
+        *,
+        variance: float = DEFAULT_VARIANCE,
+        finger_radius: float = 0.0,
+        opening: tuple[float, float] = (0.0, math.inf),
+    ) -> Gripper:
         """A parallel jaw: the second finger opposite the first (Eq. 16)."""
-        return cls("parallel", variance)
+        return cls("parallel", variance, finger_radius, opening)
 
     @classmethod
     def from_name(cls, name: str, *, variance: float = DEFAULT_VARIANCE) -> Gripper:
@@ -101,7 +139,32 @@ class Gripper:
         return cls(name, variance)  # type: ignore[arg-type]
 
     def __repr__(self) -> str:
-        return f"Gripper.{self.kind}(variance={self.variance:g})"
+        extra = f", finger_radius={self.finger_radius:g}" if self.finger_radius else ""
+        if self.limits_opening:
+            extra += f", opening=({self.opening[0]:g}, {self.opening[1]:g})"
+        return f"Gripper.{self.kind}(variance={self.variance:g}{extra})"
+
+    @property
+    def limits_opening(self) -> bool:
+        """Whether the opening range excludes some widths (not ``(0, inf)``)."""
+        return self.opening != (0.0, math.inf)
+
+    @property
+    def is_point(self) -> bool:
+        """Point fingers with an unlimited opening: the paper's gripper."""
+        return self.finger_radius == 0 and not self.limits_opening
+
+    def opening_allows(
+        self, tip1: ArrayLike, tip2: ArrayLike, distance1: ArrayLike, distance2: ArrayLike
+    ) -> NDArray[np.bool_]:
+        """Whether grasps with fingertip centers ``tip1``, ``tip2`` (``(..., 2)``), at
+        ``distance1``, ``distance2`` from the approach center, fit the opening range."""
+        lo, hi = self.opening
+        width = np.linalg.norm(np.asarray(tip1) - np.asarray(tip2), axis=-1)
+        ok = (width >= lo) & (width <= hi)
+        if self.is_parallel and math.isfinite(hi):  # the jaw must open around the object
+            ok &= (np.asarray(distance1) <= hi / 2) & (np.asarray(distance2) <= hi / 2)
+        return ok
 
     @property
     def is_parallel(self) -> bool:

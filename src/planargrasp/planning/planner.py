@@ -33,8 +33,9 @@ from numpy.typing import ArrayLike
 from planargrasp.defaults import DEFAULT_TOP
 from planargrasp.errors import InputError
 from planargrasp.estimators._grid_args import DEFAULT_RESOLUTION, _confidence, _resolution
+from planargrasp.estimators._grid_args import _gripper as _grid_gripper
 from planargrasp.estimators.multicenter import center_maps
-from planargrasp.grasp.gripper import Gripper, as_gripper, positive_count
+from planargrasp.grasp.gripper import Gripper, positive_count
 from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.planning._candidates import (
     Candidate,
@@ -215,7 +216,7 @@ def plan_grasps(
     (2, 'parallel')
     """
     aligned, model = _shapes(shapes)
-    gripper, metric = as_gripper(gripper), as_metric(metric)
+    gripper, metric = _grid_gripper(gripper), as_metric(metric)
     search = as_search(search)
     k = _resolution(resolution, gripper.kind)
     top = positive_count(top, "top")

@@ -1,0 +1,167 @@
+"""Numba kernels of the fingertip contacts (`planargrasp.grasp.contacts`, ``radius > 0``).
+
+A fingertip is a disc of radius ``r`` whose center moves along the finger's line
+``p + lam u`` from far out (``lam`` large) toward ``p``, and stops at first touch. With
+``a(s) = (B(s) - p) . u`` and ``d(s) = (B(s) - p) . n`` (``n = (-u_y, u_x)``) the disc at ``lam``
+touches the curve point ``B(s)`` iff ``|d(s)| <= r`` and ``|a(s) - lam| <= sqrt(r^2 - d(s)^2)``,
+so the first touch is at
+
+    lam* = max { a(s) + sqrt(r^2 - d(s)^2) : |d(s)| <= r },
+
+and the contact is ``B(s*)`` at the maximizing ``s*``. Per span the feasible set
+``|d| <= r`` is found exactly (the roots of the cubics ``d -+ r``); on each feasible interval
+``f = a + sqrt(r^2 - d^2)`` is sampled at `SAMPLES` points and the best sample refined by a
+golden-section search to `T_TOL` in the span's local parameter. Spans whose control points
+keep farther than ``r`` from the line, or cannot beat the best ``lam`` so far, are skipped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planargrasp.shape._roots import span_point, span_roots
+
+SAMPLES = 12  # samples of f per feasible interval before the golden-section refinement
+T_TOL = 1e-12  # the refinement's tolerance in a span's local parameter t in [0, 1]
+_GOLD = 0.6180339887498949
+
+
+@njit(cache=True)
+def _cubic(c0: float, c1: float, c2: float, c3: float, t: float) -> float:
+    return c0 + t * (c1 + t * (c2 + t * c3))
+
+
+@njit(cache=True)
+def _reach(a: np.ndarray, d: np.ndarray, r: float, t: float) -> float:
+    """``f(t) = a(t) + sqrt(r^2 - d(t)^2)`` (``-inf`` where the disc cannot touch)."""
+    dt = _cubic(d[0], d[1], d[2], d[3], t)
+    q = r * r - dt * dt
+    if q < 0.0:
+        return -np.inf
+    return _cubic(a[0], a[1], a[2], a[3], t) + np.sqrt(q)
+
+
+@njit(cache=True)
+def _best_on(a: np.ndarray, d: np.ndarray, r: float, lo: float, hi: float):
+    """The largest ``f`` on ``[lo, hi]`` and where: sampled, then golden-section refined."""
+    best_t = lo
+    best_f = -np.inf
+    step = (hi - lo) / (SAMPLES - 1)
+    for k in range(SAMPLES):
+        t = lo + k * step
+        f = _reach(a, d, r, t)
+        if f > best_f:
+            best_f = f
+            best_t = t
+    x0 = best_t - step if best_t - step > lo else lo
+    x3 = best_t + step if best_t + step < hi else hi
+    x1 = x3 - _GOLD * (x3 - x0)
+    x2 = x0 + _GOLD * (x3 - x0)
+    f1 = _reach(a, d, r, x1)
+    f2 = _reach(a, d, r, x2)
+    for _ in range(80):
+        if x3 - x0 <= T_TOL:
+            break
+        if f1 >= f2:
+            x3, x2, f2 = x2, x1, f1
+            x1 = x3 - _GOLD * (x3 - x0)
+            f1 = _reach(a, d, r, x1)
+        else:
+            x0, x1, f1 = x1, x2, f2
+            x2 = x0 + _GOLD * (x3 - x0)
+            f2 = _reach(a, d, r, x2)
+    t = 0.5 * (x0 + x3)
+    f = _reach(a, d, r, t)
+    if f >= best_f:
+        return f, t
+    return best_f, best_t
+
+
+@njit(cache=True)
+def fingertip_hits(polys: np.ndarray, circles: np.ndarray, p: np.ndarray, u: np.ndarray, r: float):
+    """First touch of a disc of radius ``r > 0`` moving along each ray toward its origin.
+
+    Parameters
+    ----------
+    polys : (n, 4, 2) power-form span polynomials.
+    circles : (n, 3) a circle (x, y, radius) holding each span's control points.
+    p : (R, 2) ray origins; u : (R, 2) unit directions.
+    r : the disc's radius, > 0.
+
+    Returns
+    -------
+    lam : (R,) the disc center's distance along the ray at first touch, NaN on a miss.
+    s_span : (R,) span index plus local parameter of the contact, NaN on a miss.
+    point : (R, 2) contact points; tangent : (R, 2) unit tangents there (NaN on a miss).
+    """
+    n_rays = p.shape[0]
+    n = polys.shape[0]
+    lam = np.full(n_rays, np.nan)
+    s_span = np.full(n_rays, np.nan)
+    point = np.full((n_rays, 2), np.nan)
+    tangent = np.full((n_rays, 2), np.nan)
+    a = np.empty(4)
+    d = np.empty(4)
+    for j in range(n_rays):
+        px = p[j, 0]
+        py = p[j, 1]
+        ux = u[j, 0]
+        uy = u[j, 1]
+        best = -np.inf
+        best_i = -1
+        best_t = 0.0
+        for i in range(n):
+            cx = circles[i, 0] - px
+            cy = circles[i, 1] - py
+            rad = circles[i, 2]
+            if abs(ux * cy - uy * cx) > rad + r:
+                continue  # every point of the span is farther than r from the line
+            if ux * cx + uy * cy + rad + r <= best:
+                continue  # cannot beat the best touch so far
+            for k in range(4):
+                bx = polys[i, k, 0] - (px if k == 0 else 0.0)
+                by = polys[i, k, 1] - (py if k == 0 else 0.0)
+                a[k] = ux * bx + uy * by
+                d[k] = ux * by - uy * bx
+            n1, r10, r11, r12 = span_roots(d[0] - r, d[1], d[2], d[3], 0.0)
+            n2, r20, r21, r22 = span_roots(d[0] + r, d[1], d[2], d[3], 0.0)
+            cuts = np.empty(8)
+            m = 0
+            cuts[m] = 0.0
+            m += 1
+            for c in (r10, r11, r12, r20, r21, r22):
+                if c == c and 0.0 < c < 1.0:
+                    cuts[m] = c
+                    m += 1
+            cuts[m] = 1.0
+            m += 1
+            cuts[:m].sort()
+            for k in range(m - 1):
+                lo = cuts[k]
+                hi = cuts[k + 1]
+                if hi - lo <= 0.0:
+                    continue
+                mid = 0.5 * (lo + hi)
+                dm = _cubic(d[0], d[1], d[2], d[3], mid)
+                if abs(dm) > r:
+                    continue
+                f, t = _best_on(a, d, r, lo, hi)
+                if f > best:
+                    best = f
+                    best_i = i
+                    best_t = t
+        if best_i >= 0:
+            lam[j] = best
+            s_span[j] = best_i + best_t
+            x, y = span_point(polys, best_i, best_t)
+            point[j, 0] = x
+            point[j, 1] = y
+            i = best_i
+            t = best_t
+            dx = polys[i, 1, 0] + t * (2.0 * polys[i, 2, 0] + 3.0 * t * polys[i, 3, 0])
+            dy = polys[i, 1, 1] + t * (2.0 * polys[i, 2, 1] + 3.0 * t * polys[i, 3, 1])
+            norm = np.sqrt(dx * dx + dy * dy)
+            tangent[j, 0] = dx / norm
+            tangent[j, 1] = dy / norm
+    return lam, s_span, point, tangent
