@@ -289,9 +289,13 @@ def load_class(
     strict_border: bool = False,
     files: Sequence[str | os.PathLike[str]] | None = None,
     on_error: Literal["raise", "skip"] = "raise",
-    max_pixels: int | None = None,
 ) -> list[AlignedShape]:
     """Load, fit and align every image of class ``name`` in ``directory``.
+
+    Every image is checked from its header before it is decoded
+    (`~planargrasp.shape.images.open_image`): a regular file of at most
+    ``PLANARGRASP_MAX_IMAGE_BYTES`` (1 GiB) and ``PLANARGRASP_MAX_IMAGE_PIXELS`` (64
+    megapixels), the environment variables that raise the limits.
 
     Parameters
     ----------
@@ -326,12 +330,6 @@ def load_class(
         ``"skip"``: such files are left out, each with a `~planargrasp.errors.SkippedFileWarning`
         (its ``path`` and ``reason``; `~planargrasp.errors.collect_shape_warnings` records them
         with the other shape warnings).
-    max_pixels : int, optional
-        Largest image read (width x height), checked from each file's header before anything
-        is decoded; default from the environment variable ``PLANARGRASP_MAX_IMAGE_PIXELS``,
-        else 64 megapixels (see `~planargrasp.shape.images.open_image`, which also refuses
-        files over ``PLANARGRASP_MAX_IMAGE_BYTES``, 1 GiB by default, and what is not a
-        regular file).
 
     Returns
     -------
@@ -379,7 +377,6 @@ def load_class(
                     polarity=polarity,
                     strict_border=strict_border,
                     files=[path],
-                    max_pixels=max_pixels,
                 )
             except (InputError, OSError) as exc:
                 reason = str(exc).removeprefix(f"{path}: ")
@@ -400,7 +397,6 @@ def load_class(
                 polarity=polarity,
                 pixel_size=pixel_size,
                 strict_border=strict_border,
-                max_pixels=max_pixels,
             )
             spline, report = fit_contour(
                 contour, n_ctrl=n_ctrl, smoothing=smoothing, max_error=pixel_size
