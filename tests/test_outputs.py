@@ -122,7 +122,7 @@ def test_folder_lock_refuses_a_live_run_and_takes_over_a_dead_one(tmp_path):
     assert (out / LOCK_NAME).exists()  # the other run's lock is not ours to remove
     (out / LOCK_NAME).write_text("999999999\n")
     with atomic_folder(out) as tmp:
-        assert (out / LOCK_NAME).read_text().strip() == str(os.getpid())
+        assert json.loads((out / LOCK_NAME).read_text())["pid"] == os.getpid()
         (tmp / "x.png").write_text("x")
     assert sorted(p.name for p in out.iterdir()) == ["x.png"]
     assert not any(p.name.startswith(TEMP_PREFIX) for p in out.iterdir())

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from planargrasp.cli._args import int_arg
 from planargrasp.cli.outputs import atomic_folder
+from planargrasp.errors import InputError
 
 __all__ = ["add_parser"]
 
@@ -16,6 +18,11 @@ def _cmd_atlas(args: argparse.Namespace) -> int:
     from planargrasp.report.atlas import write_atlas
 
     store = BatchStore.open(args.store)
+    if args.out.exists() and os.path.samefile(args.out, args.store):
+        raise InputError(
+            f"expected an output folder other than the store, got the store {args.store}",
+            source=f"--out {args.out}",
+        )
     with atomic_folder(args.out) as tmp:
         paths = write_atlas(store, tmp, dpi=args.dpi)
     names = ", ".join(p.name for p in paths.values())

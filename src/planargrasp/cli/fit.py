@@ -14,7 +14,7 @@ from planargrasp.cli._common import (
     check_fit_limits,
     check_image,
 )
-from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
+from planargrasp.cli.outputs import PLOT_SUFFIXES, OutputGroup, input_files
 from planargrasp.errors import InputError, ShapeWarning
 
 if TYPE_CHECKING:
@@ -92,13 +92,13 @@ def _fit_or_error(path: str, args: argparse.Namespace) -> dict:
         return {"file": path, "error": f"{path}: cannot fit ({type(exc).__name__}: {exc})"}
 
 
-def _plot_fits(results: list[dict], args: argparse.Namespace) -> None:
+def _plot_fits(results: list[dict], args: argparse.Namespace, outputs: OutputGroup) -> None:
     from planargrasp.report.figures import DEFAULT_DPI
     from planargrasp.report.plot import plot_fit
     from planargrasp.shape.images import read_mask
     from planargrasp.shape.masks import clean_mask
 
-    with atomic_output(args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot") as f:
+    with outputs.write("--plot") as f:
         import matplotlib
 
         matplotlib.use("Agg")
@@ -127,26 +127,25 @@ def _plot_fits(results: list[dict], args: argparse.Namespace) -> None:
 
 def _cmd_fit(args: argparse.Namespace) -> int:
     check_fit_limits(args)
-    if args.plot:  # fail before the work if the plot cannot be written
-        check_output(args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot")
-        if any(Path(p).suffix.lower() in POINT_SUFFIXES for p in args.images):
-            raise InputError(
-                "--plot draws fits over images; point lists cannot be drawn", source="--plot"
-            )
-    if args.save:
-        check_output(args.save, inputs=args.images, option="--save")
-    records = [_fit_or_error(path, args) for path in args.images]
-    good = [r for r in records if r["error"] is None]
-    failed = [r for r in records if r["error"] is not None]
-    if args.save and good:
-        from planargrasp.cli._shape_options import aligned_from_fits
-        from planargrasp.uncertainty.store import save_shapes
+    if args.plot and any(Path(p).suffix.lower() in POINT_SUFFIXES for p in args.images):
+        raise InputError(
+            "--plot draws fits over images; point lists cannot be drawn", source="--plot"
+        )
+    with OutputGroup(inputs=input_files(args)) as outputs:  # checked before the work
+        outputs.add(args.plot, option="--plot", suffixes=PLOT_SUFFIXES)
+        outputs.add(args.save, option="--save")
+        records = [_fit_or_error(path, args) for path in args.images]
+        good = [r for r in records if r["error"] is None]
+        failed = [r for r in records if r["error"] is not None]
+        if args.save and good:
+            from planargrasp.cli._shape_options import aligned_from_fits
+            from planargrasp.uncertainty.store import save_shapes
 
-        fits = [(r["file"], r["_spline"], r["_report"]) for r in good]
-        with atomic_output(args.save, inputs=args.images, option="--save") as out:
-            save_shapes(aligned_from_fits(fits, args.pixel_size), out)
-    if args.plot and good:
-        _plot_fits(good, args)
+            fits = [(r["file"], r["_spline"], r["_report"]) for r in good]
+            with outputs.write("--save") as out:
+                save_shapes(aligned_from_fits(fits, args.pixel_size), out)
+        if args.plot and good:
+            _plot_fits(good, args, outputs)
     public = [{k: v for k, v in r.items() if not k.startswith("_")} for r in records]
     if args.json:
         print(dumps_strict(public))

@@ -2,26 +2,28 @@
 
 Commands: ``fit`` (silhouettes to splines), ``map`` (probability maps), ``best`` (best approaches
 at given centers), ``plan`` (the best grasps over the whole object, in image coordinates) and
-``reproduce`` (the paper's experiments end to end). Every error caused by the input is printed
+``reproduce`` (the paper's experiments end to end), ``batch`` and ``atlas`` (many classes), and
+``doctor`` (finish or clean up after a killed run). Every error caused by the input is printed
 as ``planargrasp: error: <message>`` without a traceback. Exit status (``EXIT_STATUS`` in
 `planargrasp.cli._common`): 0 success, 1 partial (``fit``: some files failed, the others
-printed), 2 usage or input error, 130 interrupted (Ctrl-C). Outputs follow
-`planargrasp.cli.outputs`: a user's file is replaced only when the command succeeded, and a
-failed or interrupted run leaves nothing half-written.
+printed), 2 usage or input error, 130 interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM),
+129 hung up (SIGHUP). Outputs follow `planargrasp.cli.outputs`: a command's outputs are
+replaced as a group and only when it succeeded; a failed or interrupted run leaves nothing
+half-written, and its message says what was and was not replaced.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import os
 import signal
 import sys
-import threading
 from collections.abc import Sequence
 
 import planargrasp
-from planargrasp.cli import atlas, batch, fit, maps, plan, reproduce
+from planargrasp.cli import atlas, batch, doctor, fit, maps, plan, reproduce
 from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.errors import InputError
 
@@ -89,6 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_parser(sub)
     batch.add_parser(sub)
     atlas.add_parser(sub)
+    doctor.add_parser(sub)
     return parser
 
 
@@ -109,7 +112,7 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0 success, 2 bad input)."""
+    """Run the CLI; returns the exit status (0 success, 1 partial, 2 bad input, 128 + signal)."""
     parser = build_parser()
     argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
@@ -117,15 +120,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version, or a usage error (status 2)
         return int(exc.code or 0)
     from planargrasp._process import tune_allocator_once
-    from planargrasp.cli.outputs import INTERRUPTED
+    from planargrasp.cli import outputs
 
     tune_allocator_once()  # the process edge: the maps' arrays reuse freed memory (_process)
-    INTERRUPTED.clear()
-    previous = _catch_sigint()
+    restore = outputs.handle_signals()
     try:
         status = int(args.func(args) or 0)
-        if INTERRUPTED.is_set():  # swallowed somewhere below: nothing was committed
-            raise KeyboardInterrupt
+        if outputs.INTERRUPTED.is_set():  # swallowed somewhere below: nothing was committed
+            raise outputs.Terminated(outputs.last_signal())
         return status
     except InputError as exc:
         print(f"planargrasp: error: {exc}", file=sys.stderr)
@@ -141,13 +143,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    except KeyboardInterrupt:  # outputs were cleaned up on the way out (cli.outputs)
-        print("planargrasp: interrupted; nothing was written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # SIGINT, SIGTERM, SIGHUP (outputs.Terminated)
+        signum = exc.signum if isinstance(exc, outputs.Terminated) else signal.SIGINT
+        name = signal.Signals(signum).name
+        with contextlib.suppress(OSError, ValueError):
+            print(f"planargrasp: interrupted ({name}); {outputs.outcome()}", file=sys.stderr)
+        return 128 + signum
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
-            sys.unraisablehook = sys.__unraisablehook__
+        restore()
 
 
 def run() -> None:
@@ -168,25 +171,6 @@ def run() -> None:
     if "multiprocessing" in sys.modules and sys.modules["multiprocessing"].active_children():
         sys.exit(status)
     os._exit(status)
-
-
-def _catch_sigint():
-    """Note every SIGINT (so no output is committed after one) and raise KeyboardInterrupt."""
-    from planargrasp.cli.outputs import INTERRUPTED
-
-    if threading.current_thread() is not threading.main_thread():
-        return None
-
-    def handler(signum, frame):
-        INTERRUPTED.set()
-        raise KeyboardInterrupt
-
-    def unraisable(info, default=sys.unraisablehook):  # one raised inside a finalizer
-        if not issubclass(info.exc_type, KeyboardInterrupt):
-            default(info)
-
-    sys.unraisablehook = unraisable
-    return signal.signal(signal.SIGINT, handler)
 
 
 if __name__ == "__main__":  # pragma: no cover

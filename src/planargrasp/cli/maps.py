@@ -18,8 +18,7 @@ from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import gripper_from_args, metric_from_args
 from planargrasp.cli._options import add_check_samples_option, add_top_option
 from planargrasp.cli._shape_options import ShapeInput, add_shape_options, shapes_from_args
-from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
-from planargrasp.errors import InputError
+from planargrasp.cli.outputs import PLOT_SUFFIXES, OutputGroup, input_files
 
 __all__ = ["add_best_parser", "add_map_parser"]
 
@@ -98,32 +97,27 @@ def _dataset(stack, notes: list[str]):
 def _cmd_map(args: argparse.Namespace) -> int:
     from planargrasp.planning.maps import save_maps
 
-    outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
-    for option, (target, suffixes) in outputs.items():
-        if target:  # fail before the work if the output cannot be written
-            check_output(target, inputs=args.images, suffixes=suffixes, option=option)
-    if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
-        raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
-    shapes = _prepare(args)
-    stack, notes = _maps(args, shapes)
-    ds = _dataset(stack, notes) if args.out or args.plot else None
-    if args.out:
-        with atomic_output(args.out, inputs=args.images, option="--out") as f:
-            save_maps(ds, f)
-    if args.plot:
-        from planargrasp.report.figures import DEFAULT_DPI, figure_maps, figure_parallel
+    with OutputGroup(inputs=input_files(args)) as outputs:  # checked before the work
+        outputs.add(args.out, option="--out")
+        outputs.add(args.plot, option="--plot", suffixes=PLOT_SUFFIXES)
+        shapes = _prepare(args)
+        stack, notes = _maps(args, shapes)
+        ds = _dataset(stack, notes) if args.out or args.plot else None
+        if args.out:
+            with outputs.write("--out") as f:
+                save_maps(ds, f)
+        if args.plot:
+            from planargrasp.report.figures import DEFAULT_DPI, figure_maps, figure_parallel
 
-        with atomic_output(
-            args.plot, inputs=args.images, suffixes=PLOT_SUFFIXES, option="--plot"
-        ) as f:
-            c = list(ds["center"].values)
-            spline = shapes.typical
-            if args.gripper == "parallel":
-                fig = figure_parallel(ds, spline, c=c[: min(len(c), 5)])
-            else:
-                fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
-            fmt = Path(args.plot).suffix.lstrip(".").lower()
-            fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+            with outputs.write("--plot") as f:
+                c = list(ds["center"].values)
+                spline = shapes.typical
+                if args.gripper == "parallel":
+                    fig = figure_parallel(ds, spline, c=c[: min(len(c), 5)])
+                else:
+                    fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
+                fmt = Path(args.plot).suffix.lstrip(".").lower()
+                fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
     score = stack.integrated()
     attrs = stack.dataset_attrs()
     label = attrs.get("metric_value", "P(force closure)")

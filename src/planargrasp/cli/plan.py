@@ -59,7 +59,7 @@ from planargrasp.cli._options import (
     add_variance_option,
 )
 from planargrasp.cli._shape_options import add_model_options, stored_from_args
-from planargrasp.cli.outputs import PLOT_SUFFIXES, atomic_output, check_output
+from planargrasp.cli.outputs import PLOT_SUFFIXES, OutputGroup, input_files
 from planargrasp.errors import InputError, collect_shape_warnings
 
 __all__ = ["add_parser", "target_shape"]
@@ -151,10 +151,6 @@ def _metric_json(attrs: dict) -> dict:
     return out
 
 
-def _inputs(args: argparse.Namespace) -> list:
-    return [*args.images, *([args.shapes] if args.shapes else [])]
-
-
 def _class_from_args(args: argparse.Namespace) -> tuple[list, list[str]]:
     """The class to plan for (images, or a class saved by ``fit --save``) and the cleaning
     messages of its images."""
@@ -225,23 +221,11 @@ def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
     }
 
 
-def _cmd_plan(args: argparse.Namespace) -> int:
+def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
+    """The work of ``plan``: the class, the target, the plans, written into ``outputs``."""
     from planargrasp.planning.planner import PlanSearch, plan_grasps
     from planargrasp.planning.where import save_where
 
-    metric = metric_from_args(args)  # a bad combination fails before anything is read or written
-    if args.resolution > MAX_PLAN_RESOLUTION:
-        raise InputError(
-            f"expected at most {MAX_PLAN_RESOLUTION} directions for plan (each plan's fine map "
-            f"has 2 to 4 times as many), got {args.resolution}",
-            source="--resolution",
-        )
-    outputs = {"--out": (args.out, None), "--plot": (args.plot, PLOT_SUFFIXES)}
-    for option, (path, suffixes) in outputs.items():
-        if path:  # fail before the work if the output cannot be written (creates nothing)
-            check_output(path, inputs=_inputs(args), suffixes=suffixes, option=option)
-    if args.out and args.plot and Path(args.out).resolve() == Path(args.plot).resolve():
-        raise InputError(f"expected two different files, got {args.out} twice", source="--plot")
     shapes, cleaned = _class_from_args(args)
     target, _ = target_shape(args, shapes, cleaned) if args.target else (shapes[0], False)
     model = shapes  # the class, exact; a sampled model runs the PAC search
@@ -264,24 +248,36 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             delta=args.delta,
         ),
     )
-    size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
-    unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
-    fig = None
-    if args.plot:  # drawn before anything is written, so a failing plot leaves no --out file
+    if args.plot:  # drawn first: a figure that fails costs no disk writes
         from planargrasp.report.plan_figure import figure_plans
 
         fig = figure_plans(result, target)
     if args.out:
-        with atomic_output(args.out, inputs=_inputs(args), option="--out") as f:
+        with outputs.write("--out") as f:
             save_where(result, f)
-    if fig is not None:
+    if args.plot:
         from planargrasp.report.figures import DEFAULT_DPI
 
-        with atomic_output(
-            args.plot, inputs=_inputs(args), suffixes=PLOT_SUFFIXES, option="--plot"
-        ) as f:
+        with outputs.write("--plot") as f:
             fmt = Path(args.plot).suffix.lstrip(".").lower()
             fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+    return result, shapes, target, cleaned
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    metric = metric_from_args(args)  # a bad combination fails before anything is read or written
+    if args.resolution > MAX_PLAN_RESOLUTION:
+        raise InputError(
+            f"expected at most {MAX_PLAN_RESOLUTION} directions for plan (each plan's fine map "
+            f"has 2 to 4 times as many), got {args.resolution}",
+            source="--resolution",
+        )
+    with OutputGroup(inputs=input_files(args)) as outputs:  # checked before the work
+        outputs.add(args.out, option="--out")
+        outputs.add(args.plot, option="--plot", suffixes=PLOT_SUFFIXES)
+        result, shapes, target, cleaned = _plan(args, metric, outputs)
+    size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
+    unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
     if args.json:
         doc = {
             "schema_version": SCHEMA_VERSION,
