@@ -25,6 +25,7 @@ __all__ = [
     "show_progress",
     "EXIT_STATUS",
     "EXIT_STATUS_COMPUTE",
+    "STOPPED",
     "MAX_CENTER",
     "MAX_RESOLUTION",
     "MAX_VARIANCE",
@@ -44,15 +45,20 @@ __all__ = [
 ]
 
 POINT_SUFFIXES = (".csv", ".npy", ".json")
+STOPPED = (
+    "130, 143, 129 stopped by SIGINT (Ctrl-C), SIGTERM, SIGHUP (nothing half-written: the "
+    "outputs are all old or, if the signal came during their commit, all new, as the message "
+    "says)"
+)
 EXIT_STATUS = (
     "exit status: 0 success; 1 partial (fit and batch: some inputs failed, the others were "
     "done); 2 usage or input error (bad option, unreadable or unusable file, output that "
-    "cannot be written); 130 interrupted"
+    "cannot be written); " + STOPPED
 )
 EXIT_STATUS_COMPUTE = (
     "exit status: 0 success (with --skip-bad, the images left out are listed as warnings); 2 "
     "usage or input error (bad option, unreadable or unusable image, output that cannot be "
-    "written: nothing is written then); 130 interrupted"
+    "written: nothing is written then); " + STOPPED
 )
 
 

@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 from planargrasp.cli._args import int_arg
+from planargrasp.cli._common import STOPPED
 from planargrasp.cli.outputs import atomic_folder
 from planargrasp.errors import InputError
 
@@ -40,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "typical shape with its best grasps; classes still missing or failed are listed.",
         epilog="exit status: 0 the atlas was written; 2 usage or input error (not a store, a "
         "store with no result yet, an output folder that cannot be written: nothing is "
-        "replaced); 130 interrupted",
+        "replaced); " + STOPPED,
     )
     p.add_argument("store", type=Path, help="a store written by planargrasp batch")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")

@@ -16,6 +16,7 @@ from planargrasp.cli._args import float_list_arg, int_arg
 from planargrasp.cli._common import (
     MAX_CENTER,
     MAX_MAP_BYTES,
+    STOPPED,
     add_fit_options,
     add_progress_option,
     fit_options,
@@ -142,7 +143,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "silhouettes, computed on a Dask cluster and written into one store (a folder of "
         "NetCDF pieces). Run the same command again to finish a killed run.",
         epilog="exit status: 0 every class done; 1 some classes failed (recorded in the store's "
-        "manifest, the others done); 2 usage or input error; 130 interrupted",
+        "manifest, the others done); 2 usage or input error; " + STOPPED,
     )
     p.add_argument("data", type=Path, help="folder of silhouettes CLASS-<number>.png")
     p.add_argument("--out", type=Path, required=True, metavar="STORE", help="store folder")

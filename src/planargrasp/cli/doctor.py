@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from planargrasp.cli import _journal
-from planargrasp.cli._common import EXIT_STATUS
+from planargrasp.cli._common import STOPPED
 from planargrasp.errors import InputError
 
 __all__ = ["add_parser"]
@@ -55,7 +55,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "were killed, so that their outputs are all new; remove the temporary files and "
         "folders (.planargrasp-*) of dead runs and stale locks (.planargrasp.lock). A live "
         "run's files are left alone.",
-        epilog=EXIT_STATUS,
+        epilog="exit status: 0 done (what was finished or removed is printed); 2 a path that "
+        "is not a folder or a file in one; " + STOPPED,
     )
     p.add_argument("paths", nargs="*", default=["."], help="folders, or files in them (default: .)")
     p.set_defaults(func=_cmd_doctor)

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 from planargrasp.cli._common import (
     POINT_SUFFIXES,
+    STOPPED,
     add_fit_options,
     check_fit_limits,
     check_image,
@@ -182,7 +183,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Fit each file and print one record per file; a file that fails gets a "
         "record with its error and the others go on.",
         epilog="exit status: 0 every file fitted; 1 some failed (a record with its error each, "
-        "the others fitted); 2 usage error or every file failed; 130 interrupted",
+        "the others fitted); 2 usage error or every file failed; " + STOPPED,
     )
     p.add_argument(
         "images",

@@ -7,7 +7,13 @@ import sys
 from pathlib import Path
 
 from planargrasp.cli._args import float_list_arg
-from planargrasp.cli._common import MAX_CENTER, add_progress_option, compile_notice, show_progress
+from planargrasp.cli._common import (
+    MAX_CENTER,
+    STOPPED,
+    add_progress_option,
+    compile_notice,
+    show_progress,
+)
 from planargrasp.cli._options import (
     add_mu_option,
     add_resolution_option,
@@ -104,7 +110,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "numbers, written as report.md with its figures, results.json and the maps (NetCDF).",
         epilog="exit status: 0 the report was written (a failed claim is reported in it, not "
         "an error); 2 usage or input error (bad option, unusable image: nothing is replaced); "
-        "130 interrupted",
+        + STOPPED,
     )
     p.add_argument(
         "--data",
