@@ -117,7 +117,10 @@ def _cmd_map(args: argparse.Namespace) -> int:
                 else:
                     fig = figure_maps(ds, spline, c=c[: min(len(c), 4)])
                 fmt = Path(args.plot).suffix.lstrip(".").lower()
-                fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+                try:
+                    fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+                finally:
+                    _close(fig)
     score = stack.integrated()
     attrs = stack.dataset_attrs()
     label = attrs.get("metric_value", "P(force closure)")
@@ -144,6 +147,13 @@ def _cmd_map(args: argparse.Namespace) -> int:
     for c, value in zip(stack.c, score, strict=True):
         print(f"center c={c:+.3f}: integrated {label} = {_number(value)}")
     return 0
+
+
+def _close(fig) -> None:
+    """Release a figure of pyplot's (a long-lived caller of `main` keeps no figures)."""
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
 
 
 def _number(value: float) -> str:

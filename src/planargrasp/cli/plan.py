@@ -252,15 +252,21 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
         from planargrasp.report.plan_figure import figure_plans
 
         fig = figure_plans(result, target)
-    if args.out:
-        with outputs.write("--out") as f:
-            save_where(result, f)
-    if args.plot:
-        from planargrasp.report.figures import DEFAULT_DPI
+    try:
+        if args.out:
+            with outputs.write("--out") as f:
+                save_where(result, f)
+        if args.plot:
+            from planargrasp.report.figures import DEFAULT_DPI
 
-        with outputs.write("--plot") as f:
-            fmt = Path(args.plot).suffix.lstrip(".").lower()
-            fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+            with outputs.write("--plot") as f:
+                fmt = Path(args.plot).suffix.lstrip(".").lower()
+                fig.savefig(f, format=fmt, dpi=getattr(args, "dpi", DEFAULT_DPI))
+    finally:
+        if args.plot:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)  # a long-lived caller of `main` keeps no figures
     return result, shapes, target, cleaned
 
 
