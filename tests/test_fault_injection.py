@@ -282,3 +282,80 @@ def test_real_sigterm_and_sighup_during_the_work(bottles, tmp_path, signum, stat
     assert "Traceback" not in err
     assert _state(tmp_path, names) == {n: b"old " + n.encode() for n in names}
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(names)
+
+
+def _fake_reproduce(tag):
+    """A stand-in for the report (the transaction is what is tested): 6 files, ``tag`` in each."""
+
+    def reproduce(data, *, out, **kw):
+        names = ["report.md", "fig-classes.png", "fig-maps-bottle.png", "maps-bottle.nc"]
+        names += [f"fig-{tag}.png"]
+        for name in names:
+            (out / name).write_text(f"{tag} {name}")
+        doc = {"files": [*names, "results.json"], "tag": tag}
+        (out / "results.json").write_text(__import__("json").dumps(doc))
+        return {"config": {}, "claims": []}
+
+    return reproduce
+
+
+def _folder(d):
+    return {p.name: p.read_bytes() for p in d.iterdir()}
+
+
+@pytest.mark.parametrize("sig", [*sorted(SIGNALS), "SIGKILL"])
+def test_reproduce_signal_at_random_points(sig, tmp_path, monkeypatch, capsys):
+    import planargrasp.report.reproduce as report
+
+    out = tmp_path / "rp"
+    argv = ["reproduce", "--classes", "bottle", "--resolution", "16", "--out", out]
+    argv += ["--no-progress"]
+    monkeypatch.setattr("planargrasp.cli.reproduce._first_run", lambda: None)
+    states = {}
+    for tag in ("old", "new"):
+        shutil.rmtree(out, ignore_errors=True)
+        monkeypatch.setattr(report, "reproduce", _fake_reproduce(tag))
+        steps = _count_points(monkeypatch, argv, capsys)
+        states[tag] = _folder(out)
+    (tmp_path / "old").mkdir()
+    rng = np.random.default_rng([7, len(sig)])
+    points = np.concatenate([rng.permutation(len(steps)), rng.integers(0, len(steps), POINTS)])
+    seen = set()
+    for k in points[:POINTS]:
+        shutil.rmtree(out)
+        out.mkdir()
+        for name, data in states["old"].items():
+            (out / name).write_bytes(data)
+        (out / "mine.txt").write_text("the user's")
+        calls, snapshot = {"n": 0}, tmp_path / "snapshot"
+        shutil.rmtree(snapshot, ignore_errors=True)
+
+        def fault(step, k=k, calls=calls, snapshot=snapshot):
+            if calls["n"] == k:
+                if sig == "SIGKILL":
+                    shutil.copytree(out, snapshot)
+                else:
+                    signal.raise_signal(SIGNALS[sig])
+            calls["n"] += 1
+
+        monkeypatch.setattr(outputs, "_fault", fault)
+        code, err = _run(argv, capsys)
+        if sig == "SIGKILL":
+            assert code == 0, err
+            shutil.rmtree(out)
+            shutil.copytree(snapshot, out)
+            with monkeypatch.context() as m:
+                m.setattr(_journal, "owner_alive", lambda pid, start: False)
+                m.setattr(_journal, "_pid_alive", lambda pid: False)  # and its lock's
+                assert main(["doctor", str(out)]) == 0
+            err = capsys.readouterr().out
+        else:
+            assert code == 128 + SIGNALS[sig], err
+        now = _folder(out)
+        assert now.pop("mine.txt") == b"the user's"
+        assert now in (states["old"], states["new"]), err
+        if sig != "SIGKILL":
+            said_new = "the outputs were written" in err
+            assert said_new == (now == states["new"]) and (said_new or "nothing was written" in err)
+        seen.add(now == states["new"])
+    assert seen == {True, False}
