@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from planargrasp.cli._args import int_arg
+from planargrasp.cli._common import STOPPED
 from planargrasp.cli.outputs import atomic_folder
+from planargrasp.errors import InputError
 
 __all__ = ["add_parser"]
 
@@ -16,6 +19,11 @@ def _cmd_atlas(args: argparse.Namespace) -> int:
     from planargrasp.report.atlas import write_atlas
 
     store = BatchStore.open(args.store)
+    if args.out.exists() and os.path.samefile(args.out, args.store):
+        raise InputError(
+            f"expected an output folder other than the store, got the store {args.store}",
+            source=f"--out {args.out}",
+        )
     with atomic_folder(args.out) as tmp:
         paths = write_atlas(store, tmp, dpi=args.dpi)
     names = ", ".join(p.name for p in paths.values())
@@ -33,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "typical shape with its best grasps; classes still missing or failed are listed.",
         epilog="exit status: 0 the atlas was written; 2 usage or input error (not a store, a "
         "store with no result yet, an output folder that cannot be written: nothing is "
-        "replaced); 130 interrupted",
+        "replaced); " + STOPPED,
     )
     p.add_argument("store", type=Path, help="a store written by planargrasp batch")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
