@@ -240,7 +240,9 @@ def test_stale_locks_are_taken_over_with_a_message(tmp_path, capsys, content, wh
 
 
 @pytest.mark.parametrize(
-    "content", [_lock_text(), _lock_text(host="elsewhere"), str(os.getpid())], ids=str
+    "content",
+    [_lock_text(), _lock_text(host="elsewhere"), str(os.getpid())],
+    ids=["this-host", "other-host", "pid-only"],  # the contents hold this worker's pid
 )
 def test_live_locks_are_refused(tmp_path, content):
     out = tmp_path / "run"
