@@ -26,7 +26,7 @@ def data(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def no_cluster(monkeypatch: pytest.MonkeyPatch) -> None:
     """Connecting to the cluster fails, as with an unreachable ``--scheduler``."""
 
-    def refuse(scheduler, workers):
+    def refuse(*args, **kwargs):
         raise InputError("cannot connect to the scheduler (refused)", source="--scheduler")
 
     monkeypatch.setattr(engine, "_client", refuse)

@@ -3,8 +3,11 @@
 Layout of a store ``STORE/``::
 
     settings.json      every setting that shapes the results (written once, checked on resume)
-    manifest.json      one entry per task: status (done, failed, missing), file, error, seconds
-    log.jsonl          one line per task computed, with the run it was computed in
+    manifest.json      one entry per task: status (done, failed, missing), file, error, seconds,
+                       and the piece's ``sha256``
+    log.jsonl          one line per task computed, with the run it was computed in and the
+                       piece's ``sha256``
+    .lock              the running run's lock (`planargrasp.batch.lock`)
     maps/CLASS--GRIPPER.nc    probability maps of one class for one gripper
     plans/CLASS--GRIPPER.nc   the planner's top plans (``--plan``)
 
@@ -21,34 +24,49 @@ Maps are stored as float32 ``probability`` (the grid estimator is exact over a f
 ``lower = upper = probability`` and ``std_error = 0``; they are not repeated) and, with the
 ``error_estimate`` setting, the per-center ``discretization_error``; all settings are
 attributes of each piece.
+
+Every file of a store is checked when it is read. ``settings.json`` and ``manifest.json`` must
+be JSON objects of the expected form (at most `MAX_JSON_BYTES`), else an `InputError` names the
+file. Each piece's SHA-256 is computed by the worker that wrote it and recorded in the log and
+the manifest; a piece is done only when it opens, has the variables and dims of its kind for the
+store's settings (`piece_problem`), and matches its recorded checksum. A piece that fails these
+checks (`BatchStore.verify_piece`) is recomputed by the next run and named by ``atlas``. A piece
+with no recorded checksum (written by a run killed before the client heard of it, or by an
+older version) is accepted when it opens and has the right form; its checksum is recorded then.
 """
 
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import hashlib
 import json
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import xarray as xr
 
+from planargrasp.batch.lock import LOCK_NAME, StoreLock
 from planargrasp.errors import InputError
 
 __all__ = [
+    "MAX_JSON_BYTES",
     "SCHEMA_VERSION",
     "BatchStore",
     "atomic_write_bytes",
     "atomic_write_dataset",
+    "file_sha256",
+    "piece_problem",
     "settings_hash",
 ]
 
 SCHEMA_VERSION = 1
+MAX_JSON_BYTES = 64 << 20
+"""The largest ``settings.json`` or ``manifest.json`` read (a store of 10^5 tasks is ~30 MB)."""
 _TMP = ".tmp-"
 
 
@@ -148,8 +166,178 @@ def atomic_write_dataset(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     return path
 
 
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """The SHA-256 of a file's bytes, as hex.
+
+    Parameters
+    ----------
+    path : path
+
+    Returns
+    -------
+    str
+        64 hex digits.
+    """
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 def _json_bytes(value: Any) -> bytes:
     return (json.dumps(value, indent=2, allow_nan=False) + "\n").encode()
+
+
+def _damaged(file: Path, what: str) -> InputError:
+    return InputError(f"damaged store file: expected {what}", source=str(file))
+
+
+def _read_json(file: Path) -> dict[str, Any]:
+    """A store's JSON file as a dict (`InputError` naming the file when it is not one)."""
+    try:
+        size = file.stat().st_size
+        if size > MAX_JSON_BYTES:
+            raise _damaged(file, f"at most {MAX_JSON_BYTES >> 20} MiB of JSON, got {size} bytes")
+        value = json.loads(file.read_bytes().decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+        if isinstance(exc, InputError):
+            raise
+        reason = "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+        raise _damaged(file, f"a JSON object, got unreadable JSON ({reason})") from None
+    if not isinstance(value, dict):
+        raise _damaged(file, f"a JSON object, got a JSON {type(value).__name__}")
+    return value
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _str_list(value: Any) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, str) for v in value)
+
+
+_SETTINGS_CHECKS: dict[str, tuple[str, Callable[[Any], bool]]] = {
+    "data": ("a folder name", lambda v: isinstance(v, str) and bool(v)),
+    "classes": ("a list of class names", _str_list),
+    "center": (
+        "a list of numbers",
+        lambda v: isinstance(v, list) and bool(v) and all(_is_number(c) for c in v),
+    ),
+    "gripper": (
+        "a list of independent, parallel",
+        lambda v: _str_list(v) and set(v) <= {"independent", "parallel"},
+    ),
+    "plan": ("true or false", lambda v: isinstance(v, bool)),
+    "top": ("a positive integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "shape_model": ("a name", lambda v: isinstance(v, str)),
+    "mu": ("a number", _is_number),
+    "variance": ("a number", _is_number),
+    "resolution": (
+        "a positive integer",
+        lambda v: isinstance(v, int) and not isinstance(v, bool) and v > 0,
+    ),
+    "seed": ("an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "fit": ("an object", lambda v: isinstance(v, dict)),
+}
+
+
+def _settings_of(file: Path) -> dict[str, Any]:
+    """The settings in ``settings.json``, checked (`InputError` naming the file)."""
+    document = _read_json(file)
+    settings = document.get("settings")
+    if not isinstance(settings, dict):
+        raise _damaged(file, "an object with the run's 'settings'")
+    for key, (what, ok) in _SETTINGS_CHECKS.items():
+        if key not in settings or not ok(settings[key]):
+            got = repr(settings.get(key, "nothing"))[:80]
+            raise _damaged(file, f"settings '{key}' to be {what}, got {got}")
+    return settings
+
+
+def _manifest_of(file: Path) -> dict[str, Any]:
+    """``manifest.json``, checked (`InputError` naming the file)."""
+    document = _read_json(file)
+    tasks = document.get("tasks", {})
+    if not isinstance(tasks, dict):
+        raise _damaged(file, "'tasks' to be an object of task entries")
+    for key, entry in tasks.items():
+        ok = (
+            isinstance(entry, dict)
+            and isinstance(entry.get("class"), str)
+            and isinstance(entry.get("error"), str | None)
+            and isinstance(entry.get("sha256", ""), str)
+        )
+        if not ok:
+            raise _damaged(file, f"task {key[:80]!r} to have a 'class', an 'error' and a 'sha256'")
+    failed = document.get("failed_classes", {})
+    if not isinstance(failed, dict):
+        raise _damaged(file, "'failed_classes' to be an object")
+    return document
+
+
+def _kind_of(relative: str) -> tuple[str, str]:
+    """``(folder, gripper)`` of a piece's relative path ``maps/CLASS--GRIPPER.nc``."""
+    folder, _, name = relative.partition("/")
+    return folder, name[: -len(".nc")].rpartition("--")[2]
+
+
+def piece_problem(ds: xr.Dataset, relative: str, settings: dict[str, Any]) -> str | None:
+    """What is wrong with a piece's form for the store's settings, or None.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The piece, opened.
+    relative : str
+        Its path in the store (``maps/CLASS--GRIPPER.nc`` or ``plans/CLASS--GRIPPER.nc``),
+        which says its kind and gripper.
+    settings : dict
+        The store's settings.
+
+    Returns
+    -------
+    str or None
+        E.g. ``"expected a variable 'probability' with dims (center, theta1), got dims (c,
+        theta1)"``.
+    """
+    folder, gripper = _kind_of(relative)
+    if folder == "maps":
+        angles = ("theta1", "theta2") if gripper == "independent" else ("theta1",)
+        need = {"probability": ("center", *angles), "typical_coef": ("ctrl", "xy")}
+        sizes = {"center": len(settings["center"])}
+        sizes.update({a: settings["resolution"] for a in angles})
+        coords = ("center", "center_x", "center_y", *angles)
+        attrs = ("n_shapes", "typical_period")
+    else:
+        need = {n: ("rank",) for n in ("center_x", "center_y", "theta1", "theta2")}
+        need["probability"] = ("rank",)
+        sizes, coords, attrs = {}, (), ()
+    for name, dims in need.items():
+        if name not in ds.variables:
+            return f"expected a variable '{name}', got none"
+        got = tuple(ds[name].dims)
+        if got != dims:
+            return (
+                f"expected the variable '{name}' with dims ({', '.join(dims)}), got dims "
+                f"({', '.join(map(str, got))})"
+            )
+        if not np.issubdtype(ds[name].dtype, np.number):
+            return f"expected numbers in '{name}', got {ds[name].dtype}"
+    for dim, size in sizes.items():
+        if ds.sizes.get(dim) != size:
+            return f"expected {size} values along '{dim}', got {ds.sizes.get(dim)}"
+    for name in coords:
+        if name not in ds.coords:
+            return f"expected a coordinate '{name}', got none"
+    for name in attrs:
+        if name not in ds.attrs:
+            return f"expected an attribute '{name}', got none"
+    stamp = ds.attrs.get("batch_settings_hash")
+    if stamp is not None and stamp != settings_hash(settings):
+        return "expected a piece of this store's settings, got one of other settings"
+    return None
 
 
 def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
@@ -173,34 +361,51 @@ class BatchStore:
 
     path: Path
 
-    @classmethod
-    def create_or_resume(cls, path: str | os.PathLike[str], settings: dict[str, Any]) -> BatchStore:
-        """Open the store at ``path`` for a run with ``settings``, creating it if needed.
+    @staticmethod
+    def check_folder(path: str | os.PathLike[str]) -> Path:
+        """The absolute store path, checked: not a file, its parent an existing folder.
 
         Raises
         ------
         InputError
-            ``path`` is a file, its parent folder does not exist, or the store was made with
-            other settings (the message lists the differences).
         """
         path = Path(path).absolute()
         if path.exists() and not path.is_dir():
             raise InputError("expected a store folder, got a file", source=str(path))
         if not path.parent.is_dir():
             raise InputError(f"expected an existing folder, got {path.parent}", source=str(path))
+        return path
+
+    @classmethod
+    def create_or_resume(cls, path: str | os.PathLike[str], settings: dict[str, Any]) -> BatchStore:
+        """Open the store at ``path`` for a run with ``settings``, creating it if needed.
+
+        This makes the new-or-resumed decision; a run makes it holding the store's lock
+        (`planargrasp.batch.engine.run_batch` takes `StoreLock` first), so two runs cannot both
+        decide "new store".
+
+        Raises
+        ------
+        InputError
+            ``path`` is a file, its parent folder does not exist, the store was made with
+            other settings (the message lists the differences), or its ``settings.json`` is
+            damaged (the message names it).
+        """
+        path = cls.check_folder(path)
         store = cls(path)
         file = path / "settings.json"
         if path.is_dir() and file.exists():
-            old = json.loads(file.read_text())
-            diff = _differences(old.get("settings", {}), settings)
+            diff = _differences(_settings_of(file), settings)
             if diff:
                 raise InputError(
                     "this store was made with different settings, so it cannot be resumed "
                     "(use the same options, or a new --out): " + "; ".join(diff),
                     source=str(path),
                 )
+            if (path / "manifest.json").exists():
+                _manifest_of(path / "manifest.json")  # a damaged manifest: named, not trusted
             return store
-        if path.is_dir() and any(path.iterdir()):
+        if path.is_dir() and any(not p.name.startswith(LOCK_NAME) for p in path.iterdir()):
             raise InputError(
                 "expected an empty or new folder for a new store (no settings.json here)",
                 source=str(path),
@@ -213,42 +418,107 @@ class BatchStore:
 
     @classmethod
     def open(cls, path: str | os.PathLike[str]) -> BatchStore:
-        """Open an existing store for reading."""
+        """Open an existing store for reading.
+
+        Raises
+        ------
+        InputError
+            No ``settings.json``, or a damaged one (the message names it).
+        """
         path = Path(path)
-        if not (path / "settings.json").is_file():
+        file = path / "settings.json"
+        if not file.is_file():
             raise InputError("expected a batch store (no settings.json found)", source=str(path))
+        _settings_of(file)
         return cls(path)
 
     @property
     def settings(self) -> dict[str, Any]:
-        """The settings the store was made with."""
-        return json.loads((self.path / "settings.json").read_text())["settings"]
+        """The settings the store was made with (checked: `InputError` naming the file)."""
+        return _settings_of(self.path / "settings.json")
 
     @contextlib.contextmanager
-    def locked(self) -> Iterator[None]:
-        """Hold the store's lock (one run at a time); remove temporary files of killed runs."""
-        fd = os.open(self.path / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+    def locked(self, *, notice: Callable[[str], None] | None = None) -> Iterator[None]:
+        """Hold the store's lock (`StoreLock`); remove temporary files of killed runs.
+
+        Parameters
+        ----------
+        notice : callable, optional
+            Told when a stale lock is taken over.
+        """
+        lock = StoreLock(self.path)
+        lock.acquire(notice=notice)
         try:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                raise InputError(
-                    "the store is in use by another run", source=str(self.path)
-                ) from None
-            for sub in ("maps", "plans"):
-                for tmp in (self.path / sub).glob(f"{_TMP}*"):
-                    tmp.unlink(missing_ok=True)
+            self.sweep()
             yield
         finally:
-            os.close(fd)
+            lock.release()
+
+    def sweep(self) -> None:
+        """Remove the temporary files of killed runs (call it holding the lock)."""
+        for sub in ("maps", "plans"):
+            for tmp in (self.path / sub).glob(f"{_TMP}*"):
+                tmp.unlink(missing_ok=True)
+        for tmp in self.path.glob(f"{_TMP}*"):
+            if tmp.is_file():
+                tmp.unlink(missing_ok=True)
 
     def piece(self, relative: str) -> Path:
         """Absolute path of a piece given its path relative to the store."""
         return self.path / relative
 
     def is_done(self, relative: str) -> bool:
-        """Whether the piece exists (written atomically, so it is complete)."""
+        """Whether the piece exists (written atomically, so it is complete; `verify_piece`
+        checks it)."""
         return (self.path / relative).is_file()
+
+    def checksums(self) -> dict[str, str]:
+        """The recorded SHA-256 of each piece (relative path -> hex): the manifest's, then the
+        log's (later records win)."""
+        out: dict[str, str] = {}
+        file = self.path / "manifest.json"
+        if file.exists():
+            for entry in _manifest_of(file).get("tasks", {}).values():
+                if entry.get("sha256") and isinstance(entry.get("file"), str):
+                    out[entry["file"]] = entry["sha256"]
+        for rec in self.log():
+            if rec.get("ok") and isinstance(rec.get("sha256"), str):
+                if isinstance(rec.get("file"), str):
+                    out[rec["file"]] = rec["sha256"]
+        return out
+
+    def verify_piece(
+        self, relative: str, *, expected: str | None = None, settings: dict[str, Any] | None = None
+    ) -> tuple[str | None, str | None]:
+        """Check one stored piece.
+
+        Parameters
+        ----------
+        relative : str
+            The piece's path in the store.
+        expected : str, optional
+            Its recorded SHA-256; None: not recorded (the form is checked alone).
+        settings : dict, optional
+            The store's settings (read when not given).
+
+        Returns
+        -------
+        (sha256, problem)
+            The piece's checksum (None when it is missing) and what is wrong with it (None
+            when it is a good piece).
+        """
+        file = self.path / relative
+        if not file.is_file():
+            return None, "missing"
+        sha = file_sha256(file)
+        if expected is not None and sha != expected:
+            return sha, "its checksum differs from the one recorded when it was written"
+        try:
+            with xr.open_dataset(file, engine="h5netcdf") as ds:
+                problem = piece_problem(ds, relative, settings or self.settings)
+        except Exception as exc:  # any failure to read it is a damaged piece
+            problem = f"it cannot be read ({type(exc).__name__}: {str(exc)[:200]})"
+        return sha, problem
 
     def write_manifest(self, manifest: dict[str, Any]) -> None:
         """Replace ``manifest.json`` atomically."""
@@ -256,9 +526,10 @@ class BatchStore:
         atomic_write_bytes(self.path / "manifest.json", _json_bytes(document))
 
     def manifest(self) -> dict[str, Any]:
-        """The manifest (empty dict before the first run wrote one)."""
+        """The manifest (empty dict before the first run wrote one; checked: `InputError`
+        naming the file when damaged)."""
         file = self.path / "manifest.json"
-        return json.loads(file.read_text()) if file.exists() else {}
+        return _manifest_of(file) if file.exists() else {}
 
     def append_log(self, record: dict[str, Any]) -> None:
         """Append one JSON line to ``log.jsonl`` and fsync it."""
@@ -269,20 +540,45 @@ class BatchStore:
             os.fsync(f.fileno())
 
     def log(self) -> list[dict[str, Any]]:
-        """The records of ``log.jsonl`` (a line cut short by a kill is skipped)."""
+        """The records of ``log.jsonl`` (a line cut short by a kill, or not an object, is
+        skipped)."""
         file = self.path / "log.jsonl"
         if not file.exists():
             return []
         records = []
-        for line in file.read_text(encoding="utf-8").splitlines():
-            with contextlib.suppress(json.JSONDecodeError):
-                records.append(json.loads(line))
+        for line in file.read_text(encoding="utf-8", errors="replace").splitlines():
+            with contextlib.suppress(ValueError, RecursionError):
+                rec = json.loads(line)
+                if isinstance(rec, dict):
+                    records.append(rec)
         return records
 
     def load_piece(self, relative: str) -> xr.Dataset:
         """One piece, read into memory."""
         with xr.open_dataset(self.path / relative, engine="h5netcdf") as ds:
             return ds.load()
+
+    def checked_piece(self, relative: str, *, expected: str | None = None) -> xr.Dataset:
+        """One piece, verified (`verify_piece`) and read into memory.
+
+        Raises
+        ------
+        InputError
+            Naming the piece and what is wrong with it.
+        """
+        _, problem = self.verify_piece(relative, expected=expected)
+        if problem is not None:
+            raise InputError(
+                f"damaged store piece: {problem}; run the batch command again to recompute it",
+                source=str(self.path / relative),
+            )
+        try:
+            return self.load_piece(relative)
+        except Exception as exc:  # changed since it was checked
+            raise InputError(
+                f"damaged store piece: it cannot be read ({type(exc).__name__}: {exc})",
+                source=str(self.path / relative),
+            ) from None
 
     def pieces(self, kind: str = "maps", gripper_kind: str | None = None) -> list[str]:
         """Relative paths of the stored pieces of one kind (and gripper kind), sorted."""
@@ -294,13 +590,14 @@ class BatchStore:
 
     def maps(self, gripper_kind: str) -> xr.Dataset:
         """The maps of every stored class for one gripper kind (``"independent"`` or
-        ``"parallel"``), stacked along a ``class`` dim."""
+        ``"parallel"``), stacked along a ``class`` dim (each piece verified)."""
         names = self.pieces("maps", gripper_kind)
         if not names:
             raise InputError(
                 f"no maps for the {gripper_kind} gripper in the store", source=str(self.path)
             )
-        parts = [self.load_piece(n) for n in names]
+        sums = self.checksums()
+        parts = [self.checked_piece(n, expected=sums.get(n)) for n in names]
         parts = [p.drop_vars([v for v in p.data_vars if "typical" in v]) for p in parts]
         classes = [p.attrs["class_name"] for p in parts]
         out = xr.concat(parts, dim="class", combine_attrs="drop_conflicts")

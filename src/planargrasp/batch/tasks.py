@@ -340,9 +340,10 @@ def compute_piece(
     -------
     dict
         ``task`` (key), ``index``, ``class_name``, ``ok``, ``error`` (str or None), ``seconds``
-        (this piece's compute and write time), ``fit_seconds``.
+        (this piece's compute and write time), ``fit_seconds``, ``sha256`` (the written
+        piece's checksum, None on error).
     """
-    from planargrasp.batch.store import atomic_write_dataset
+    from planargrasp.batch.store import atomic_write_dataset, file_sha256
 
     set_up_worker()
     start = time.perf_counter()
@@ -352,14 +353,16 @@ def compute_piece(
         "class_name": task.class_name,
         "fit_seconds": fitted.seconds,
     }
-    error = fitted.error
+    error, sha = fitted.error, None
     if error is None:
         try:
             ds = PIECES[task.kind](fitted, task, settings, task_seed(settings["seed"], task.index))
-            atomic_write_dataset(ds, Path(store) / task.piece)
+            path = atomic_write_dataset(ds, Path(store) / task.piece)
+            sha = file_sha256(path)  # the run holds the store's lock: nothing else writes it
         except Exception as exc:  # recorded with the task; the run goes on
             error = error_message(exc)
-    return {**record, "ok": error is None, "error": error, "seconds": time.perf_counter() - start}
+    seconds = time.perf_counter() - start
+    return {**record, "ok": error is None, "error": error, "seconds": seconds, "sha256": sha}
 
 
 def warm_up() -> float:

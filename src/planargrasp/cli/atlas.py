@@ -13,11 +13,12 @@ __all__ = ["add_parser"]
 
 def _cmd_atlas(args: argparse.Namespace) -> int:
     from planargrasp.batch.store import BatchStore
-    from planargrasp.report.atlas import write_atlas
+    from planargrasp.report.atlas import atlas_rows, write_atlas
 
     store = BatchStore.open(args.store)
+    rows = atlas_rows(store)  # every store file checked before the output folder is touched
     with atomic_folder(args.out) as tmp:
-        paths = write_atlas(store, tmp, dpi=args.dpi)
+        paths = write_atlas(store, tmp, dpi=args.dpi, rows=rows)
     names = ", ".join(p.name for p in paths.values())
     print(f"atlas of {len(store.settings['classes'])} classes: {names} in {args.out}")
     return 0
@@ -32,8 +33,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "plans with their probabilities) as CSV and Markdown, and a gallery of each class's "
         "typical shape with its best grasps; classes still missing or failed are listed.",
         epilog="exit status: 0 the atlas was written; 2 usage or input error (not a store, a "
-        "store with no result yet, an output folder that cannot be written: nothing is "
-        "replaced); 130 interrupted",
+        "store with no result yet, a damaged store file (named), an output folder that cannot "
+        "be written: nothing is replaced); 130 interrupted",
     )
     p.add_argument("store", type=Path, help="a store written by planargrasp batch")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")

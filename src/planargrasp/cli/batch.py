@@ -2,17 +2,29 @@
 
 The store (``--out``) is a folder of NetCDF pieces (`planargrasp.batch.store`). A run that is
 killed and started again with the same command computes only what is missing; a different
-command into the same store is refused. A class that fails (unreadable image, no object) is
+command into the same store is refused, and so is a second run into a store in use (the
+store's lock, `planargrasp.batch.lock`). A class that fails (unreadable image, no object) is
 reported with its error and the others go on; the exit status is then 1.
+
+Signals: SIGINT (Ctrl-C), SIGTERM (``timeout``, systemd, Docker, SLURM) and SIGHUP end the run
+the same way: the cluster (its workers and their warm-up) is closed, a new store that got no
+result is removed, a store with results is kept (finished pieces are complete; run the same
+command again to finish it), and the exit status is 128 + the signal's number (130, 143, 129).
+Where the process edge (`planargrasp.cli.main`) does not handle SIGTERM and SIGHUP itself, the
+command turns them into an interruption for the time of the run.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
-from planargrasp.cli._args import float_list_arg, int_arg
+from planargrasp.cli._args import float_arg, float_list_arg, int_arg
 from planargrasp.cli._common import (
     MAX_CENTER,
     MAX_MAP_BYTES,
@@ -75,8 +87,56 @@ class _Bar:
             self._bar.close()
 
 
+class _Signalled(KeyboardInterrupt):
+    """SIGTERM or SIGHUP during a run, where no handler of the process edge caught it."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise `_Signalled` (a KeyboardInterrupt with ``signum``) while the
+    run lasts, unless a handler is installed already (then it is left alone)."""
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+
+        def handler(signum: int, frame: object) -> None:
+            raise _Signalled(signum)
+
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(signum) is signal.SIG_DFL:
+                previous[signum] = signal.signal(signum, handler)
+    try:
+        yield
+    finally:
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+
+
+def _interrupted(out: Path, exc: KeyboardInterrupt) -> int:
+    """Say what an interrupted run left in the store; the exit status 128 + signal."""
+    from planargrasp.cli.outputs import INTERRUPTED
+
+    signum = int(getattr(exc, "signum", signal.SIGINT))
+    INTERRUPTED.clear()  # said here: the store is consistent, whatever was interrupted
+    name = signal.Signals(signum).name if signum in signal.Signals._value2member_map_ else signum
+    if not (out / "settings.json").is_file():
+        kept = "the new store was removed (it had no result yet)"
+    else:
+        n = sum(1 for sub in ("maps", "plans") for p in (out / sub).glob("[!.]*.nc"))
+        kept = f"the store {out} keeps {n} finished pieces; run the same command to finish it"
+    print(f"planargrasp: interrupted ({name}); {kept}", file=sys.stderr)
+    return 128 + signum
+
+
+def _notice(text: str) -> None:
+    print(f"planargrasp: note: {text}", file=sys.stderr)
+
+
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from planargrasp.batch.engine import DASK_MISSING, require_dask, run_batch
+    from planargrasp.batch.engine import DASK_MISSING, require_dask, run_batch, scheduler_address
     from planargrasp.batch.settings import batch_settings
     from planargrasp.batch.tasks import planner_available
 
@@ -89,6 +149,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
             "the planner is not available (planargrasp.planning.planner cannot be imported)",
             source="--plan",
         )
+    if args.scheduler is not None:
+        scheduler_address(args.scheduler)  # a bad address: said before any work
     k = args.resolution
     need = 8 * 8 * k * k * len(args.center)  # one independent-finger piece, as `map` counts
     if "independent" in args.grippers and need > MAX_MAP_BYTES:
@@ -116,9 +178,21 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     show = sys.stderr.isatty() if args.progress is None else args.progress
     bar = _Bar() if show else None
     try:
-        report = run_batch(
-            settings, args.out, scheduler=args.scheduler, workers=args.workers, progress=bar
-        )
+        with _terminate_as_interrupt():
+            report = run_batch(
+                settings,
+                args.out,
+                scheduler=args.scheduler,
+                workers=args.workers,
+                progress=bar,
+                connect_timeout=args.connect_timeout,
+                notice=_notice,
+            )
+    except KeyboardInterrupt as exc:
+        if bar is not None:
+            bar.close()
+            bar = None
+        return _interrupted(args.out.absolute(), exc)
     finally:
         if bar is not None:
             bar.close()
@@ -142,7 +216,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "silhouettes, computed on a Dask cluster and written into one store (a folder of "
         "NetCDF pieces). Run the same command again to finish a killed run.",
         epilog="exit status: 0 every class done; 1 some classes failed (recorded in the store's "
-        "manifest, the others done); 2 usage or input error; 130 interrupted",
+        "manifest, the others done); 2 usage or input error (also: the store is in use by another "
+        "run, or one of its files is damaged); 130, 143, 129 interrupted by SIGINT, SIGTERM, "
+        "SIGHUP (a new store without results is removed, a store with results is kept)",
     )
     p.add_argument("data", type=Path, help="folder of silhouettes CLASS-<number>.png")
     p.add_argument("--out", type=Path, required=True, metavar="STORE", help="store folder")
@@ -185,7 +261,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="existing Dask scheduler, tcp://host:port (default: a local cluster)",
+        help="existing Dask scheduler, SCHEME://HOST:PORT with SCHEME tcp, tls, ws, wss or ucx, "
+        "or HOST:PORT for tcp (default: a local cluster)",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=float_arg("--connect-timeout", minimum=0.0, strict=True, maximum=3600.0),
+        default=10.0,
+        metavar="SECONDS",
+        help="with --scheduler: seconds to wait for the scheduler to answer, > 0 and <= 3600; "
+        "a port that is not a Dask scheduler fails after this (default 10)",
     )
     p.add_argument(
         "--workers",

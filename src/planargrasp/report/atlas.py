@@ -80,9 +80,17 @@ def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
         ``mean`` (gripper -> list per center), ``best`` (gripper -> dict with ``c``, ``x``,
         ``y``, ``theta1``, ``theta2``, ``probability``, ``source``) and ``typical`` (coef,
         period) for drawing; ``typical`` is None where no maps are stored.
+
+    Raises
+    ------
+    InputError
+        A damaged store file: ``settings.json`` or ``manifest.json`` (named), or a piece that
+        cannot be read, has another form, or differs from its recorded checksum (the piece is
+        named; running the batch command again recomputes it).
     """
     settings = store.settings
     manifest = store.manifest().get("tasks", {})
+    sums = store.checksums()
     rows = []
     for name in settings["classes"]:
         row: dict[str, Any] = {
@@ -99,7 +107,7 @@ def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
             piece = f"maps/{name}--{gripper}.nc"
             if not store.is_done(piece):
                 continue
-            ds = store.load_piece(piece)
+            ds = store.checked_piece(piece, expected=sums.get(piece))
             dims = [d for d in ("theta1", "theta2") if d in ds["probability"].dims]
             row["mean"][gripper] = ds["probability"].astype(np.float64).mean(dims).values.tolist()
             row["best"][gripper] = _best_from_maps(ds)
@@ -107,7 +115,8 @@ def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
             row["typical"] = (ds["typical_coef"].values, float(ds.attrs["typical_period"]))
             plans = f"plans/{name}--{gripper}.nc"
             if store.is_done(plans):
-                row["best"][gripper] = _best_from_plans(store.load_piece(plans))
+                found = store.checked_piece(plans, expected=sums.get(plans))
+                row["best"][gripper] = _best_from_plans(found)
         if errors or len(row["mean"]) < len(settings["gripper"]):
             row["status"] = errors[0] if errors else "missing (run the batch command again)"
         rows.append(row)
@@ -292,7 +301,13 @@ def figure_gallery(rows: list[dict[str, Any]], *, ncols: int = 10) -> Any:
     return fig
 
 
-def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[str, Path]:
+def write_atlas(
+    store: BatchStore,
+    out: str | Path,
+    *,
+    dpi: int = 100,
+    rows: list[dict[str, Any]] | None = None,
+) -> dict[str, Path]:
     """Write ``atlas.csv``, ``atlas.md`` and ``gallery.png`` into the folder ``out``.
 
     Parameters
@@ -302,6 +317,9 @@ def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[s
         An existing folder.
     dpi : int
         Resolution of ``gallery.png``.
+    rows : list of dict, optional
+        `atlas_rows` of ``store``, when read already (the command line reads and checks them
+        before it touches its output folder).
 
     Returns
     -------
@@ -317,7 +335,7 @@ def write_atlas(store: BatchStore, out: str | Path, *, dpi: int = 100) -> dict[s
     import matplotlib.pyplot as plt
 
     out = Path(out)
-    rows = atlas_rows(store)
+    rows = atlas_rows(store) if rows is None else rows
     if not any(r["status"] == "ok" for r in rows):
         raise InputError(
             f"expected a store with results, got none for its {len(rows)} classes (run the "
