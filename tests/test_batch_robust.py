@@ -331,14 +331,17 @@ def test_two_runs_into_one_new_store_one_is_refused(data, tmp_path, monkeypatch)
 
 
 def test_two_batch_commands_started_together(data, tmp_path) -> None:
-    """Two real ``planargrasp batch`` processes into one new store, started together. Each
-    round costs one full local-cluster run, so 3 rounds here (not 20; the exact in-process test
-    above does 20): one computes, the other is refused (or, had it started after the first
-    finished, finds everything done), and the store is complete with each piece computed
-    once."""
+    """Two real ``planargrasp batch`` processes into one new store, started together.
+
+    Each round costs one full local-cluster run (6-10 s on 2 busy cores), so 5 rounds here, not
+    20, to stay near a minute; the exact in-process test above does 20. One run computes, the
+    other is refused (or, had it started after the first finished, finds everything done), and
+    the store is complete with each piece computed once.
+    """
     env = {**os.environ, **THREADS}
     cmd = [sys.executable, "-m", "planargrasp", "batch", str(data), *TINY]
-    for i in range(3):
+    refusals = 0
+    for i in range(5):
         out = tmp_path / f"store-{i}"
         procs = [
             subprocess.Popen(
@@ -357,6 +360,7 @@ def test_two_batch_commands_started_together(data, tmp_path) -> None:
             assert "Traceback" not in stderr
             if rc == 2:
                 assert "the store is in use by another run" in stderr
+                refusals += 1
             elif "0 computed" in stdout:
                 assert "4 already in the store" in stdout
         store = BatchStore.open(out)
@@ -367,6 +371,7 @@ def test_two_batch_commands_started_together(data, tmp_path) -> None:
         for name, sha in store.checksums().items():
             assert file_sha256(out / name) == sha
         assert not (out / ".lock").exists()
+    assert refusals >= 1  # the runs did overlap: the race was exercised
 
 
 def _dead_pid() -> int:
@@ -437,8 +442,14 @@ def _interrupt_in_warm_up(data: Path, out: Path, signum: int) -> tuple[int, str,
         assert proc.poll() is None, proc.communicate()
         time.sleep(1.0)  # into the cluster's start or warm-up
         assert not list((out / "maps").glob("[!.]*.nc")), "a piece was written already"
-        if signum == signal.SIGINT:
-            os.killpg(proc.pid, signum)  # a terminal's Ctrl-C: the whole group
+        if signum == signal.SIGINT:  # a terminal's Ctrl-C reaches the whole group; one
+            for _ in range(600):  # during the cluster's start is dropped: pressed until it ends
+                os.killpg(proc.pid, signum)
+                try:
+                    proc.wait(timeout=0.2)
+                    break
+                except subprocess.TimeoutExpired:
+                    pass
         else:
             proc.send_signal(signum)  # timeout(1), kill(1): the command only
         _, stderr = proc.communicate(timeout=120)

@@ -387,7 +387,8 @@ def _client(scheduler: str | None, workers: int | None, timeout: float) -> tuple
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
-        silence_logs=logging.ERROR,
+        silence_logs=logging.CRITICAL,  # a task's errors come back in its record; the
+        # workers' own log (a heartbeat failing as an interrupted run closes) is noise
         env={name: "1" for name in THREAD_VARIABLES},
         preload=["planargrasp.batch._worker_setup"],
     )
@@ -413,9 +414,12 @@ def _signals_wait() -> Iterator[None]:
 
 
 class _HeldSignals:
-    """SIGINT, SIGTERM and SIGHUP held while the cluster starts (a cluster half made by an
-    interrupted constructor could not be closed); `deliver` then runs the handlers that were
-    in place for the signals that came."""
+    """Signals while the cluster starts (a cluster half made by an interrupted constructor
+    could not be closed): SIGTERM and SIGHUP are held, and `deliver` then runs the handlers
+    that were in place for them. SIGINT is ignored meanwhile: a starting worker process
+    inherits that (a held or caught signal it does not), so a terminal's Ctrl-C that reaches
+    the whole process group prints no worker traceback; a Ctrl-C during the start (a few
+    seconds) is dropped, the next one ends the run."""
 
     def __init__(self) -> None:
         self.previous: dict[int, Any] = {}
@@ -424,8 +428,9 @@ class _HeldSignals:
     def __enter__(self) -> _HeldSignals:
         if threading.current_thread() is threading.main_thread():
             for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                how = signal.SIG_IGN if signum == signal.SIGINT else self._note
                 with contextlib.suppress(ValueError, OSError):
-                    self.previous[signum] = signal.signal(signum, self._note)
+                    self.previous[signum] = signal.signal(signum, how)
         return self
 
     def _note(self, signum: int, frame: Any) -> None:

@@ -267,7 +267,7 @@ def _manifest_of(file: Path) -> dict[str, Any]:
             isinstance(entry, dict)
             and isinstance(entry.get("class"), str)
             and isinstance(entry.get("error"), str | None)
-            and isinstance(entry.get("sha256", ""), str)
+            and isinstance(entry.get("sha256"), str | None)
         )
         if not ok:
             raise _damaged(file, f"task {key[:80]!r} to have a 'class', an 'error' and a 'sha256'")
