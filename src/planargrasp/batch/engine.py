@@ -386,7 +386,7 @@ def _client(scheduler: str | None, workers: int | None, timeout: float) -> tuple
         n_workers=workers or os.cpu_count() or 1,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # a free port: no clash with another cluster (None is 8787)
         silence_logs=logging.CRITICAL,  # a task's errors come back in its record; the
         # workers' own log (a heartbeat failing as an interrupted run closes) is noise
         env={name: "1" for name in THREAD_VARIABLES},
