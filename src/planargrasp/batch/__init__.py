@@ -2,8 +2,9 @@
 
 Modules: ``settings`` (the settings of a run), ``tasks`` (the task list, one task per class and
 piece, and the functions the workers run: a class's fit, a piece), ``store`` (`BatchStore`: a
-folder of NetCDF pieces with a settings file, a manifest and a log), ``engine`` (`run_batch`:
-the missing tasks on a Dask cluster).
+folder of checksummed NetCDF pieces with a settings file, a manifest and a log), ``lock`` (the
+store's lock: pid, start time, host), ``engine`` (`run_batch`: the missing tasks on a Dask
+cluster).
 
 Dask is the "batch" extra (``pip install 'planargrasp[batch]'``): none of these modules
 imports it, only `run_batch` needs it (and says so, `planargrasp.batch.engine.require_dask`).
