@@ -10,6 +10,7 @@ from planargrasp.cli._common import (
     EXIT_STATUS_COMPUTE,
     ProgressBar,
     add_estimation_options,
+    check_fit_limits,
     check_map_size,
     compile_notice,
     show_progress,
@@ -44,6 +45,7 @@ def _center_warnings(stack, shapes: list) -> list[str]:
 def _prepare(args: argparse.Namespace) -> ShapeInput:
     """Checks before the work, then the shapes (class or model) and the skipped files."""
     check_map_size(args)
+    check_fit_limits(args)  # before the first run's compile notice: a bad option says only so
     plain = args.estimator == "grid" and args.metric == "closure" and args.friction is None
     if not (compile_notice() and plain):
         return shapes_from_args(args)

@@ -68,23 +68,8 @@ def _threads_for(n_rays: int) -> Iterator[None]:
 def _outermost_hits(
     polys: np.ndarray, ctrl: np.ndarray, circles: np.ndarray, p: np.ndarray, u: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Largest positive ``lam`` with ``p + lam u`` on the curve, per ray (`general_hits`).
-
-    Parameters
-    ----------
-    polys : (n, 4, 2) power-form span polynomials.
-    ctrl : (n, 2) control points (span ``i`` uses ``ctrl[i:i+4]`` cyclically).
-    circles : (n, 3) a circle (x, y, radius) holding each span's control points.
-    p : (R, 2) ray origins.
-    u : (R, 2) unit ray directions.
-
-    Returns
-    -------
-    lam : (R,) distance of the outermost hit along the ray, NaN on a miss.
-    s_span : (R,) span index plus local parameter of the hit, NaN on a miss.
-    point : (R, 2) contact points, NaN on a miss.
-    tangent : (R, 2) unit tangents at the contacts, NaN on a miss.
-    """
+    """`planargrasp.shape._kernels.general_hits` (its arguments and results) on one thread
+    below `_PARALLEL_MIN_RAYS` rays."""
     with _threads_for(p.shape[0]):
         return general_hits(polys, ctrl, circles, p, u)
 
