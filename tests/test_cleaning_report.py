@@ -94,11 +94,15 @@ def test_a_large_hole_gets_its_own_line_and_the_netcdf_attribute(images, tmp_pat
     assert share > MAJOR_SHARE
 
 
+def _single_image_note(text: str) -> bool:  # what `plan` says of one image's P, not cleaning
+    return "one image: P covers" in text or "every plan is at P = 1" in text
+
+
 def test_clean_images_get_no_warning(images, capsys):
     assert main(["plan", images["clean"], *FAST_PLAN, "--json"]) == 0
     out, err = capsys.readouterr()
-    assert "warning" not in err
-    assert json.loads(out)["warnings"] == []
+    assert [line for line in err.splitlines() if not _single_image_note(line)] == []
+    assert [w for w in json.loads(out)["warnings"] if not _single_image_note(w)] == []
 
 
 def test_a_new_target_image_is_reported_too(images, tmp_path, capsys):

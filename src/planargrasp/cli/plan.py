@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, int_arg
@@ -87,6 +88,35 @@ def _xy(a) -> list | None:
 
 def _num(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
+
+
+def covered_uncertainty(
+    args: argparse.Namespace, n_shapes: int, probabilities: list[float]
+) -> tuple[list[str], list[str]]:
+    """What a plan's P integrates over, in words, and the notes for a single image.
+
+    One image under the class model has no shape spread: P covers the finger-direction noise
+    only, and the notes say so (and, when every plan is at P = 1, what to add).
+    """
+    if args.shape_model != "class":
+        shape = f"the {args.shape_model} shape model's spread"
+    elif n_shapes == 1:
+        shape = "no shape spread (one image)"
+    else:
+        shape = f"the spread of the class's {n_shapes} shapes"
+    covers = [f"finger-direction noise (variance {args.variance:g} rad^2)", shape]
+    notes = []
+    if args.shape_model == "class" and n_shapes == 1:
+        notes.append(
+            "one image: P covers the finger-direction noise only; give more images of the "
+            "class, or --shape-model affine, matching or pca, for shape uncertainty"
+        )
+        if probabilities and min(probabilities) >= 0.9999:
+            notes.append(
+                "every plan is at P = 1: the noise alone cannot tell them apart; a shape model "
+                "(--shape-model) or a larger --variance ranks them"
+            )
+    return covers, notes
 
 
 def target_shape(args: argparse.Namespace, shapes: list, cleaned: list[str] | None = None):
@@ -284,6 +314,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         result, shapes, target, cleaned = _plan(args, metric, outputs)
     size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
     unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
+    covers, notes = covered_uncertainty(args, len(shapes), [p.probability for p in result.plans])
+    for note in notes:
+        print(f"planargrasp: warning: {note}", file=sys.stderr)
     if args.json:
         doc = {
             "schema_version": SCHEMA_VERSION,
@@ -302,6 +335,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "pixel_size": size,
                 "shape_model": args.shape_model,
                 "method": result.method,
+                "covers": covers,
                 **(_pac_json(args, result) if result.method == "pac" else {}),
                 **_metric_json(result.metric),
             },
@@ -314,7 +348,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "probability": "1",
             },
             "plans": [_plan_json(p, unit, result.confidence, p.mc_interval) for p in result.plans],
-            "warnings": cleaned,
+            "warnings": cleaned + notes,
         }
         print(dumps_strict(doc))
         return 0
@@ -324,8 +358,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     what = f"the {args.shape_model} shape model of" if pac else "the class of"
     print(
         f"best grasps ({result.gripper}, {law}, variance={result.variance:g}) of {what} "
-        f"{len(shapes)} shapes, {len(result.centers)} centers; target {target.source}"
+        f"{len(shapes)} shape{'s' * (len(shapes) != 1)}, {len(result.centers)} centers; "
+        f"target {target.source}"
     )
+    print(f"P covers: {', '.join(covers)}")
     interval = result.plans[0].mc_interval if result.plans else "wilson"
     how = (
         f"PAC search (the first plan within {args.epsilon:g} of the best candidate with "
