@@ -46,3 +46,15 @@ def test_a_class_and_a_shape_model_say_what_they_cover(capsys, images):
     assert "the spread of the class's 3 shapes" in out and "one image" not in err
     out, err = _plan(capsys, images[0], "--shape-model", "affine")
     assert "the affine shape model's spread" in out and "one image" not in err
+
+
+def test_map_says_what_p_covers_too(capsys, images):
+    assert main(["map", images[0], "--resolution", "16"]) == 0
+    out, err = capsys.readouterr()
+    assert "P covers: finger-direction noise (variance 0.05 rad^2), no shape spread" in out
+    assert "warning: one image" in err
+    assert main(["map", *images, "--resolution", "16", "--json"]) == 0
+    out, err = capsys.readouterr()
+    doc = json.loads(out)
+    assert doc["settings"]["covers"][1] == "the spread of the class's 3 shapes"
+    assert "one image" not in err and not any("one image" in w for w in doc["warnings"])

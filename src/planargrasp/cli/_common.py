@@ -36,6 +36,7 @@ __all__ = [
     "check_image",
     "check_map_size",
     "compile_notice",
+    "covered_uncertainty",
     "fit_options",
     "load_images_as_class",
     "load_images_with_skipped",
@@ -356,3 +357,32 @@ def add_estimation_options(p: argparse.ArgumentParser) -> None:
     )
     add_fit_options(p)
     add_metric_options(p)
+
+
+def covered_uncertainty(
+    args: argparse.Namespace, n_shapes: int, probabilities: list[float]
+) -> tuple[list[str], list[str]]:
+    """What a plan's P integrates over, in words, and the notes for a single image.
+
+    One image under the class model has no shape spread: P covers the finger-direction noise
+    only, and the notes say so (and, when every plan is at P = 1, what to add).
+    """
+    if args.shape_model != "class":
+        shape = f"the {args.shape_model} shape model's spread"
+    elif n_shapes == 1:
+        shape = "no shape spread (one image)"
+    else:
+        shape = f"the spread of the class's {n_shapes} shapes"
+    covers = [f"finger-direction noise (variance {args.variance:g} rad^2)", shape]
+    notes = []
+    if args.shape_model == "class" and n_shapes == 1:
+        notes.append(
+            "one image: P covers the finger-direction noise only; give more images of the "
+            "class, or --shape-model affine, matching or pca, for shape uncertainty"
+        )
+        if probabilities and min(probabilities) >= 0.9999:
+            notes.append(
+                "every plan is at P = 1: the noise alone cannot tell them apart; a shape model "
+                "(--shape-model) or a larger --variance ranks them"
+            )
+    return covers, notes

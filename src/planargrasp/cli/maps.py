@@ -13,6 +13,7 @@ from planargrasp.cli._common import (
     check_fit_limits,
     check_map_size,
     compile_notice,
+    covered_uncertainty,
     show_progress,
 )
 from planargrasp.cli._json import dumps_strict
@@ -126,6 +127,10 @@ def _cmd_map(args: argparse.Namespace) -> int:
     score = stack.integrated()
     attrs = stack.dataset_attrs()
     label = attrs.get("metric_value", "P(force closure)")
+    n_class = len(shapes.aligned) if shapes.aligned else 0
+    covers, single = covered_uncertainty(args, n_class, [])
+    for note in single:
+        print(f"planargrasp: warning: {note}", file=sys.stderr)
     if args.json:
         keys = ("mu", "variance", "gripper", "estimator", "resolution", "metric", "friction")
         rows = [
@@ -133,11 +138,12 @@ def _cmd_map(args: argparse.Namespace) -> int:
             for c, (x, y), v in zip(stack.c, stack.centers, score, strict=True)
         ]
         warnings = [f"skipped {p}: {r}" for p, r in shapes.skipped] + shapes.cleaned + notes
+        warnings += single
         print(
             dumps_strict(
                 {
                     "schema_version": 1,
-                    "settings": {k: attrs[k] for k in keys if k in attrs},
+                    "settings": {**{k: attrs[k] for k in keys if k in attrs}, "covers": covers},
                     "frame": "class (aligned, lengths in sqrt(lambda1); docs/conventions.md)",
                     "value": f"integrated {label}: the map's mean over the finger directions",
                     "centers": rows,
@@ -146,6 +152,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
             )
         )
         return 0
+    print(f"P covers: {', '.join(covers)}")
     for c, value in zip(stack.c, score, strict=True):
         print(f"center c={c:+.3f}: integrated {label} = {_number(value)}")
     return 0

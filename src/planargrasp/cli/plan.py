@@ -43,7 +43,12 @@ import sys
 from pathlib import Path
 
 from planargrasp.cli._args import float_arg, int_arg
-from planargrasp.cli._common import EXIT_STATUS_COMPUTE, add_fit_options, fit_options
+from planargrasp.cli._common import (
+    EXIT_STATUS_COMPUTE,
+    add_fit_options,
+    covered_uncertainty,
+    fit_options,
+)
 from planargrasp.cli._json import dumps_strict
 from planargrasp.cli._metric_options import (
     add_metric_options,
@@ -88,35 +93,6 @@ def _xy(a) -> list | None:
 
 def _num(v: float) -> float | None:
     return float(v) if math.isfinite(v) else None
-
-
-def covered_uncertainty(
-    args: argparse.Namespace, n_shapes: int, probabilities: list[float]
-) -> tuple[list[str], list[str]]:
-    """What a plan's P integrates over, in words, and the notes for a single image.
-
-    One image under the class model has no shape spread: P covers the finger-direction noise
-    only, and the notes say so (and, when every plan is at P = 1, what to add).
-    """
-    if args.shape_model != "class":
-        shape = f"the {args.shape_model} shape model's spread"
-    elif n_shapes == 1:
-        shape = "no shape spread (one image)"
-    else:
-        shape = f"the spread of the class's {n_shapes} shapes"
-    covers = [f"finger-direction noise (variance {args.variance:g} rad^2)", shape]
-    notes = []
-    if args.shape_model == "class" and n_shapes == 1:
-        notes.append(
-            "one image: P covers the finger-direction noise only; give more images of the "
-            "class, or --shape-model affine, matching or pca, for shape uncertainty"
-        )
-        if probabilities and min(probabilities) >= 0.9999:
-            notes.append(
-                "every plan is at P = 1: the noise alone cannot tell them apart; a shape model "
-                "(--shape-model) or a larger --variance ranks them"
-            )
-    return covers, notes
 
 
 def target_shape(args: argparse.Namespace, shapes: list, cleaned: list[str] | None = None):
