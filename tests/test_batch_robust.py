@@ -23,8 +23,9 @@ import numba
 import pytest
 import xarray as xr
 
+from planargrasp._processes import start_time as process_start
 from planargrasp.batch import engine
-from planargrasp.batch.lock import StoreLock, process_start
+from planargrasp.batch.lock import StoreLock
 from planargrasp.batch.settings import batch_settings
 from planargrasp.batch.store import BatchStore, atomic_write_dataset, file_sha256
 from planargrasp.batch.tasks import compute_piece, fit_class, task_list

@@ -34,9 +34,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from planargrasp._processes import pid_alive as _pid_alive
+from planargrasp._processes import start_time
 from planargrasp.errors import InputError
 
-__all__ = ["LOCK_NAME", "StoreLock", "process_start"]
+__all__ = ["LOCK_NAME", "StoreLock"]
 
 LOCK_NAME = ".lock"
 _GUARD_NAME = ".lock.break"
@@ -45,43 +47,11 @@ _GUARD_STALE_SECONDS = 30.0  # a take-over guard older than this was left by a k
 Notice = Callable[[str], None]
 
 
-def process_start(pid: int) -> int | None:
-    """The start time of process ``pid`` (clock ticks since boot), or None when unknown.
-
-    Parameters
-    ----------
-    pid : int
-
-    Returns
-    -------
-    int or None
-        Field 22 of ``/proc/<pid>/stat``; None without ``/proc`` or when the process is gone.
-    """
-    try:
-        text = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    try:  # the command name (field 2) is in parentheses and may hold spaces
-        return int(text[text.rindex(")") + 2 :].split()[19])
-    except (ValueError, IndexError):
-        return None
-
-
 def _boot_id() -> str | None:
     try:
         return Path("/proc/sys/kernel/random/boot_id").read_text().strip()
     except OSError:
         return None
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError, ValueError):
-        return True
-    return True
 
 
 def _holder(data: bytes) -> dict[str, Any] | None:
@@ -134,7 +104,7 @@ class StoreLock:
         pid = os.getpid()
         record = {
             "pid": pid,
-            "start": process_start(pid),
+            "start": start_time(pid),
             "host": socket.gethostname(),
             "boot": _boot_id(),
             "time": round(time.time(), 3),
@@ -192,7 +162,7 @@ class StoreLock:
             return f"its run ({_describe(record)}) was before the last reboot"
         if not _pid_alive(pid):
             return f"its run ({_describe(record)}) is gone"
-        now = process_start(pid)
+        now = start_time(pid)
         if start is not None and now is not None and now != start:
             return f"its run ({_describe(record)}) is gone (pid {pid} is now another process)"
         raise InputError(

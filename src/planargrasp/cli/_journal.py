@@ -38,6 +38,8 @@ import sys
 import time
 from pathlib import Path
 
+from planargrasp._processes import pid_alive as _pid_alive
+from planargrasp._processes import start_time
 from planargrasp.errors import InputError
 
 __all__ = [
@@ -67,39 +69,9 @@ FOREIGN_LOCK_AGE_S = 86_400.0  # another host's lock: taken over after a day
 _OWNED = re.compile(r"^\.planargrasp-(?:commit-|stale-)?(\d+)\.(\d+)-")
 
 
-def start_time(pid: int) -> int | None:
-    """The start time of process ``pid`` (clock ticks since boot, or psutil's ms), or None."""
-    try:
-        with open(f"/proc/{pid}/stat", "rb") as file:
-            fields = file.read().rsplit(b")", 1)[1].split()
-        return int(fields[19])  # field 22; fields[0] is field 3 (the state)
-    except (OSError, IndexError, ValueError):
-        pass
-    try:
-        import psutil
-    except ImportError:
-        return None
-    try:
-        return int(psutil.Process(pid).create_time() * 1000)
-    except Exception:  # no such process, or access denied
-        return None
-
-
 def owner() -> str:
     """This process as ``<pid>.<start>`` (start 0 when unknown)."""
     return f"{os.getpid()}.{start_time(os.getpid()) or 0}"
-
-
-def _pid_alive(pid: int) -> bool:
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError, ValueError):
-        return True
-    return True
 
 
 def owner_alive(pid: int, start: int) -> bool:
