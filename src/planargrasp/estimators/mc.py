@@ -102,9 +102,10 @@ def _finger_contacts(
     offsets: list[np.ndarray],
     center_offsets: np.ndarray | None,
     radius: float = 0.0,
-) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-    """Contact points, normals, fingertip centers ``(P, S, 2)`` and the fingertip centers'
-    distances ``(P, S)`` of each finger, each distinct ray traced once.
+    tips: bool = False,
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray]]:
+    """Contact points, normals, fingertip centers ``(P, S, 2)`` (None unless ``tips``) and the
+    fingertip centers' distances ``(P, S)`` of each finger, each distinct ray traced once.
 
     Finger ``f`` of plan ``j`` in sample ``k`` moves along ``bases[f][j] + offsets[f][k]``
     from ``centers[j] (+ center_offsets[k])``; ``radius`` is the fingertips' (0: points).
@@ -137,11 +138,15 @@ def _finger_contacts(
         origins = stacked[:, None, :2] + center_offsets  # (U, S, 2)
         hit = contacts_from_rays(spline, origins, angles, radius=radius)
         point, normal, distance = hit.point, hit.normal, hit.distance
-    tip = origins + distance[..., None] * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    tip = None
+    if tips:  # only an opening range needs them
+        u = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+        tip = origins + distance[..., None] * u
     out, start = [], 0
     for size, inv in zip(sizes, inverse, strict=True):
         rows = slice(start, start + size)
-        out.append((point[rows][inv], normal[rows][inv], tip[rows][inv], distance[rows][inv]))
+        t = None if tip is None else tip[rows][inv]
+        out.append((point[rows][inv], normal[rows][inv], t, distance[rows][inv]))
         start += size
     return out
 
@@ -264,7 +269,7 @@ def estimate_mc(
             bases = [t1[rows], t1[rows] if parallel else t2[rows]]
             where = centers[rows] if shared is None else np.broadcast_to(shared, (len(bases[0]), 2))
             (p1, n1, c1, l1), (p2, n2, c2, l2) = _finger_contacts(
-                spline, where, bases, [e1, e2], c_off, gripper.finger_radius
+                spline, where, bases, [e1, e2], c_off, gripper.finger_radius, gripper.limits_opening
             )
             fc = sample_values(p1, n1, p2, n2, mu_i, quality)
             if gripper.limits_opening:  # a grasp the jaw cannot make fails
