@@ -15,7 +15,7 @@ from planargrasp.uncertainty.affine_space import AffineShapeSpace
 from planargrasp.uncertainty.matching import MatchingErrorModel
 from planargrasp.uncertainty.pca import PCAShapeModel
 from planargrasp.uncertainty.shapes import ShapeSet
-from planargrasp.uncertainty.store import FORMAT_VERSION, load_shapes, save_shapes
+from planargrasp.uncertainty.store import FORMAT_VERSION, _digest, load_shapes, save_shapes
 
 VARIABLES = ("probability", "std_error", "lower", "upper")
 
@@ -164,3 +164,44 @@ def test_fit_save_to_a_bad_target_does_no_work(capsys, tmp_path, images):
     code, _, err = run(capsys, "fit", bad, "--save", tmp_path / "x.npz")
     assert code == 2 and "bad.png" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.png"]  # nothing written
+
+
+@pytest.mark.parametrize("name", ["set", "affine", "matching", "pca"])
+def test_model_round_trip_keeps_the_length_scale(tmp_path, aligned, name):
+    """A saved model converts a gripper's lengths as the model it was saved from did."""
+    model = models(aligned)[name]
+    if name == "matching":  # built from a plain spline: give it the scale of a pixel class
+        model = MatchingErrorModel(
+            model.outline, model.keypoints, 0.02, model.observed_transform, length_scale=0.004
+        )
+    assert not np.allclose(model.length_scale, 1.0)  # the test would not see a lost scale
+    back = load_shapes(save_shapes(model, tmp_path / "m.npz"))
+    np.testing.assert_array_equal(back.length_scale, model.length_scale)
+
+
+def resave(src, dst, version, **arrays):
+    """``src`` written again as ``dst`` in ``version``, with ``arrays`` replaced (None: dropped)
+    and the checksums recomputed, as another writer would make it."""
+    with np.load(src) as archive:
+        meta = json.loads(archive["metadata"].tobytes())
+        kept = {k: archive[k] for k in archive.files if k != "metadata"}
+    for name, value in arrays.items():
+        kept.pop(name) if value is None else kept.update({name: np.asarray(value)})
+    meta.update(format_version=version, sha256={k: _digest(v) for k, v in kept.items()})
+    np.savez(dst, metadata=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **kept)
+    return dst
+
+
+def test_a_version_1_model_reads_with_length_scale_1(tmp_path, aligned):
+    good = save_shapes(models(aligned)["pca"], tmp_path / "v2.npz")
+    assert load_shapes(resave(good, tmp_path / "v1.npz", 1, length_scale=None)).length_scale == 1
+    with pytest.raises(InputError, match="length_scale"):  # version 2 needs it
+        load_shapes(resave(good, tmp_path / "bad.npz", 2, length_scale=None))
+
+
+@pytest.mark.parametrize("name", ["set", "affine"])
+def test_a_non_positive_length_scale_is_refused(tmp_path, aligned, name):
+    good = save_shapes(models(aligned)[name], tmp_path / "good.npz")
+    bad = -np.load(good)["length_scale"]
+    with pytest.raises(InputError, match="length_scale"):
+        load_shapes(resave(good, tmp_path / "bad.npz", FORMAT_VERSION, length_scale=bad))

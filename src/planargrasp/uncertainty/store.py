@@ -57,8 +57,12 @@ __all__ = [
 ]
 
 FORMAT = "planargrasp-shapes"
-FORMAT_VERSION = 1
-"""Version of the layout written by `save_shapes`; `load_shapes` reads versions 1 to this."""
+FORMAT_VERSION = 2
+"""Version of the layout written by `save_shapes`; `load_shapes` reads versions 1 to this.
+
+Version 2 adds ``length_scale`` to a set and to the shape models (the class-frame length of one
+source unit, which converts a `Gripper`'s lengths); a version-1 file has none and reads with
+length scale 1 (its gripper lengths are then in class-frame units)."""
 KINDS = ("class", "set", "affine", "matching", "pca")
 MAX_INFLATED_BYTES = 2**30
 """Largest sum of the inflated member sizes read (1 GiB; a class of 1000 shapes of 500 control
@@ -83,6 +87,13 @@ _FIELDS = {
     | {"observed_transform"},
     "pca": {"mean", "modes", "variances", "scalars"},
 }
+_SCALED = ("set", "affine", "matching", "pca")  # kinds that store ``length_scale`` (version 2)
+
+
+def _fields(kind: str, version: int) -> set[str]:
+    """The array names of a saved ``kind`` in format ``version``."""
+    return _FIELDS[kind] | ({"length_scale"} if version >= 2 and kind in _SCALED else set())
+
 
 Stored = list[AlignedShape] | ShapeSet | AffineShapeSpace | MatchingErrorModel | PCAShapeModel
 
@@ -118,7 +129,8 @@ def _encode(obj: object) -> tuple[str, dict[str, np.ndarray], dict[str, Any]]:
         arrays["pixel_size"] = np.array([a.pixel_size for a in obj], dtype=np.float64)
         return "class", arrays, {"sources": [a.source for a in obj]}
     if isinstance(obj, ShapeSet):
-        return "set", {**_splines(list(obj.shapes)), "weights": np.array(obj.weights)}, {}
+        arrays = {**_splines(list(obj.shapes)), "weights": np.array(obj.weights)}
+        return "set", {**arrays, "length_scale": np.array(obj.length_scale, dtype=float)}, {}
     if isinstance(obj, AffineShapeSpace):
         if obj.q_sampler is not None:
             raise InputError(
@@ -127,18 +139,21 @@ def _encode(obj: object) -> tuple[str, dict[str, np.ndarray], dict[str, Any]]:
                 source="shapes",
             )
         arrays = {**_splines([obj.base], "base_"), "base_z": np.array(obj.base_z)}
-        return "affine", {**arrays, "mean": np.array(obj.mean), "cov": np.array(obj.cov)}, {}
+        arrays |= {"mean": np.array(obj.mean), "cov": np.array(obj.cov)}
+        return "affine", {**arrays, "length_scale": np.array(obj.length_scale)}, {}
     if isinstance(obj, MatchingErrorModel):
         arrays = {
             **_splines([obj.outline], "outline_"),
             "keypoints": np.array(obj.keypoints),
             "noise_sigma": np.array(obj.noise_sigma),
             "observed_transform": np.array(obj.observed_transform),
+            "length_scale": np.array(obj.length_scale),
         }
         return "matching", arrays, {}
     if isinstance(obj, PCAShapeModel):
         arrays = {name: np.array(getattr(obj, name)) for name in ("mean", "modes", "variances")}
         arrays["scalars"] = np.array([obj.period, obj.total_variance])
+        arrays["length_scale"] = np.array(obj.length_scale)
         return "pca", arrays, {}
     raise InputError(
         f"expected a list of AlignedShape, a ShapeSet, an AffineShapeSpace, a "
@@ -170,16 +185,23 @@ def _decode(kind: str, a: dict[str, np.ndarray], meta: dict[str, Any]) -> Stored
             )
         return out
     if kind == "set":
-        return ShapeSet(_unsplines(a), a["weights"])
+        scales = a.get("length_scale")  # None in a version-1 file: 1 per plain spline
+        return ShapeSet(_unsplines(a), a["weights"], length_scale=scales)
+    scale = float(a["length_scale"]) if "length_scale" in a else 1.0
     if kind == "affine":
-        return AffineShapeSpace(_unsplines(a, "base_")[0], a["base_z"], a["mean"], a["cov"])
+        base = _unsplines(a, "base_")[0]
+        return AffineShapeSpace(base, a["base_z"], a["mean"], a["cov"], length_scale=scale)
     if kind == "matching":
         outline = _unsplines(a, "outline_")[0]
         return MatchingErrorModel(
-            outline, a["keypoints"], float(a["noise_sigma"]), a["observed_transform"]
+            outline,
+            a["keypoints"],
+            float(a["noise_sigma"]),
+            a["observed_transform"],
+            length_scale=scale,
         )
     period, total = (float(v) for v in a["scalars"])
-    return PCAShapeModel(a["mean"], a["modes"], a["variances"], period, total)
+    return PCAShapeModel(a["mean"], a["modes"], a["variances"], period, total, scale)
 
 
 def _digest(array: np.ndarray) -> str:
@@ -352,8 +374,9 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
         if kind not in KINDS:
             raise ValueError(f"unknown kind {kind!r} (expected one of {KINDS})")
         names = set(members) - {"metadata"}
-        if names != _FIELDS[kind]:
-            missing, extra = sorted(_FIELDS[kind] - names), sorted(names - _FIELDS[kind])
+        expected = _fields(kind, version)
+        if names != expected:
+            missing, extra = sorted(expected - names), sorted(names - expected)
             raise _Invalid(
                 f"expected the arrays of a saved {kind!r}, got {missing or 'none'} missing and "
                 f"{extra or 'none'} unexpected"
