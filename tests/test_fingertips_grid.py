@@ -12,6 +12,8 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
+from skimage.measure import points_in_poly
 
 import planargrasp as pg
 from planargrasp.errors import ShapeWarning
@@ -244,17 +246,28 @@ def test_monte_carlo_and_the_grid_agree(mpeg7_dir, name, kind):
 # ---------------------------------------------------------------------------- physical
 
 
-def _disc_overlaps(aligned, mask, center_class, radius_px, tol_px) -> bool:
-    """Whether mask pixels lie inside the disc of radius ``radius_px - tol_px`` at the
-    fingertip center (class frame), the disc mapped to the image."""
-    rc = aligned.to_image(center_class[None])[0] / 1.0  # (row, col)
-    rows, cols = np.nonzero(mask)
-    d = np.hypot(rows - rc[0], cols - rc[1])
-    return bool(np.any(d < radius_px - tol_px))
+def _outline_px(aligned) -> np.ndarray:
+    """The spline's outline in the image, (4000, 2) (row, col)."""
+    s = np.linspace(0, aligned.spline.period, 4000, endpoint=False)
+    return aligned.to_image(aligned.spline.evaluate(s))
 
 
-@pytest.mark.parametrize("name", ["deer", "fork"])
+def _fit_excess(aligned, mask) -> float:
+    """How far (px) the mask sticks out of the planner's spline anywhere: the largest distance
+    of a mask outline pixel center outside it (where the blur rounded a sharp tip)."""
+    padded = np.pad(mask, 1)
+    inner = padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
+    pixels = np.argwhere(mask & ~inner).astype(float)
+    outline = _outline_px(aligned)
+    outside = ~points_in_poly(pixels, outline)
+    return float(cKDTree(outline).query(pixels[outside])[0].max()) if outside.any() else 0.0
+
+
+@pytest.mark.parametrize("name", ["deer", "fork", "device0"])
 def test_no_top_plan_fingertip_overlaps_a_shape(mpeg7_dir, name):
+    """Each top plan's fingertip disc is tangent to the planner's spline (to 1e-3 px) and
+    overlaps the mask by at most ``max(1.5, 0.75 + e)`` px, ``e`` the shape's fit excess, fixed
+    per shape before any plan (device0's star tips are rounded by the blur: ``e`` about 3 px)."""
     shapes, model = _class(mpeg7_dir, name, 5)
     radius = 0.03 * _size_px(shapes)
     jaw = Gripper.parallel(finger_radius=radius)
@@ -267,18 +280,21 @@ def test_no_top_plan_fingertip_overlaps_a_shape(mpeg7_dir, name):
         search=pg.PlanSearch(n_centers=25, mc_samples=0),
     )
     assert len(res.plans) == 3
-    tol = 1.5  # pixels: the spline fit's error and the mask's pixel grid
-    for plan in res.plans:
-        theta = np.array([plan.theta1, plan.theta2])
-        for a, scale in zip(shapes, model.length_scale, strict=True):
+    for a, scale in zip(shapes, model.length_scale, strict=True):
+        mask = read_mask(a.source)
+        tol = max(1.5, 0.75 + _fit_excess(a, mask))  # pixels: the fit and the pixel grid
+        rows, cols = np.nonzero(mask)
+        outline = _outline_px(a)
+        for plan in res.plans:
+            theta = np.array([plan.theta1, plan.theta2])
             hit = contacts_from_rays(a.spline, plan.center, theta, radius=radius * scale)
-            mask = read_mask(a.source)
-            for f in range(2):
-                if not hit.hit[f]:
-                    continue
+            for f in np.flatnonzero(hit.hit):
                 u = np.array([np.cos(theta[f]), np.sin(theta[f])])
-                tip = plan.center + hit.distance[f] * u
-                assert not _disc_overlaps(a, mask, tip, radius, tol), (a.source, f)
+                rc = a.to_image((plan.center + hit.distance[f] * u)[None])[0]
+                gap = np.min(np.hypot(*(outline - rc).T)) - radius
+                assert gap >= -1e-3, (a.source, f, gap)
+                depth = radius - np.min(np.hypot(rows - rc[0], cols - rc[1]))
+                assert depth <= tol, (a.source, f, depth, tol)
 
 
 @pytest.mark.parametrize("name", ["fork", "deer"])
