@@ -192,3 +192,17 @@ def test_fingertip_circles_in_the_image_follow_the_shape_scale(ellipses):
     members = pg.ShapeSet(keys)  # AlignedShapes: each with its own length scale
     radii = class_radii(pg.Gripper.parallel(finger_radius=2.0), members, members.enumerate()[0])
     np.testing.assert_allclose(radii, 2.0 / np.sqrt([abs(np.linalg.det(k.matrix)) for k in keys]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["independent", "parallel"])
+def test_top3_on_guitars_touch_different_places(kind):
+    """Issue 21's guitars (not in the MPEG-7 folder): on a built-in synthetic guitar class (two
+    bouts and a waist, a thin neck) the top 3 contacts are the stated distance apart."""
+    shapes = pg.synthetic_class("guitar", n=12, rng=3, size=200)
+    gripper = pg.Gripper.from_name(kind)
+    res = plan_grasps(shapes, gripper=gripper, top=3, rng=0, search=PlanSearch(mc_samples=0))
+    rule = _rule([s.spline for s in shapes], gripper)
+    assert len(res.plans) == 3 and res.contact_distance == pytest.approx(rule.contact_distance)
+    d = _pairwise(rule, [p.center for p in res.plans], [[p.theta1, p.theta2] for p in res.plans])
+    assert min(d) >= res.contact_distance, d

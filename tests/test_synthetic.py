@@ -47,7 +47,7 @@ def named_class(request: pytest.FixtureRequest) -> tuple[str, list[np.ndarray]]:
 
 
 def test_class_names() -> None:
-    assert CLASS_NAMES == ("bottle", "key")
+    assert CLASS_NAMES == ("bottle", "key", "guitar")
 
 
 @pytest.mark.parametrize("name", CLASS_NAMES)
@@ -152,7 +152,9 @@ def test_write_class_mpeg7_names_and_pixels(tmp_path) -> None:
 
 
 def test_bad_name_lists_valid_names() -> None:
-    with pytest.raises(ValueError, match=r"name: expected one of 'bottle', 'key', got 'cup'"):
+    with pytest.raises(
+        ValueError, match=r"name: expected one of 'bottle', 'key', 'guitar', got 'cup'"
+    ):
         shape_class("cup")
     with pytest.raises(InputError, match="name"):
         write_class(".", "bottles")

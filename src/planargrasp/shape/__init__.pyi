@@ -49,7 +49,14 @@ from .masks import (
 from .outlines import contour_from_points, read_points
 from .segment import Segmentation, implausible_object, segment_photo
 from .spline import ClosedBSpline
-from .synthetic import bottle_mask, key_mask, shape_class, synthetic_class, write_class
+from .synthetic import (
+    bottle_mask,
+    guitar_mask,
+    key_mask,
+    shape_class,
+    synthetic_class,
+    write_class,
+)
 
 __all__ = [
     "AlignedShape",
@@ -81,6 +88,7 @@ __all__ = [
     "from_opencv_contour",
     "from_polygon",
     "from_svg_path",
+    "guitar_mask",
     "image_coords_from_points",
     "image_size",
     "implausible_object",

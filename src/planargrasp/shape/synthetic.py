@@ -1,7 +1,8 @@
-"""Seeded synthetic shape classes like the MPEG-7 bottles and keys of the paper.
+"""Seeded synthetic shape classes like the MPEG-7 bottles and keys of the paper, and guitars.
 
-Shapes are polygons in an object frame (length 1 along +x, thin end -- bottle neck, key teeth --
-at +x), rotated, scaled and translated into a square image, rasterized by `skimage.draw.polygon`.
+Shapes are polygons in an object frame (length 1 along +x, thin end -- bottle neck, key teeth,
+guitar neck -- at +x), rotated, scaled and translated into a square image, rasterized by
+`skimage.draw.polygon`.
 Every cross-section perpendicular to the axis is an interval containing the axis, so the union
 of the parts is one component without holes.
 """
@@ -28,13 +29,14 @@ if TYPE_CHECKING:
 __all__ = [
     "CLASS_NAMES",
     "bottle_mask",
+    "guitar_mask",
     "key_mask",
     "shape_class",
     "synthetic_class",
     "write_class",
 ]
 
-CLASS_NAMES: tuple[str, ...] = ("bottle", "key")
+CLASS_NAMES: tuple[str, ...] = ("bottle", "key", "guitar")
 
 
 def _superellipse(center: tuple[float, float], a: float, b: float, p: float) -> np.ndarray:
@@ -138,6 +140,22 @@ def _key_parts(rng: np.random.Generator, holes: bool) -> tuple[list[np.ndarray],
     return parts, [_superellipse((center, 0.0), radius, radius, 2.0)] if holes else []
 
 
+def _guitar_parts(rng: np.random.Generator) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    lower = rng.uniform(0.15, 0.19)  # lower bout half-width (and half-length)
+    upper = lower * rng.uniform(0.65, 0.85)  # upper bout
+    gap = rng.uniform(0.75, 0.95)  # bout centers apart, in bout radii: the waist's depth
+    x1 = lower * rng.uniform(0.95, 1.05)
+    x2 = x1 + gap * (lower + upper)
+    p = rng.uniform(2.0, 2.6)  # round (2) to slightly squarer bouts
+    parts = [_superellipse((x1, 0.0), x1, lower, p), _superellipse((x2, 0.0), upper, upper, p)]
+    neck = rng.uniform(0.022, 0.032)  # neck half-width
+    head = neck * rng.uniform(1.3, 1.8)  # headstock half-width
+    start = 1.0 - rng.uniform(0.08, 0.13)  # the head (the bouts end before 0.7)
+    parts.append(np.array([[x2, -neck], [start, -neck], [start, neck], [x2, neck]]))
+    parts.append(np.array([[start, -head], [1.0, -head * 0.9], [1.0, head * 0.9], [start, head]]))
+    return parts, []
+
+
 def bottle_mask(
     rng: ArrayLike | np.random.Generator | None = None,
     *,
@@ -197,6 +215,28 @@ def key_mask(
     return _render(partial(_key_parts, holes=bool(holes)), rng, size, margin, max_rotation)
 
 
+def guitar_mask(
+    rng: ArrayLike | np.random.Generator | None = None,
+    *,
+    size: int = 256,
+    margin: int = 12,
+    max_rotation: float = np.pi,
+) -> np.ndarray:
+    """Random guitar silhouette: a lower and an upper bout with a waist, a neck and a head.
+
+    Parameters
+    ----------
+    rng, size, margin, max_rotation
+        As in `bottle_mask`.
+
+    Returns
+    -------
+    mask : (size, size) bool ndarray
+        One 8-connected component without holes; the neck is the thin end.
+    """
+    return _render(_guitar_parts, rng, size, margin, max_rotation)
+
+
 def shape_class(
     name: str,
     *,
@@ -204,7 +244,7 @@ def shape_class(
     rng: ArrayLike | np.random.Generator | None = None,
     size: int = 256,
 ) -> list[np.ndarray]:
-    """`n` random silhouettes of class `name` ("bottle" or "key"), drawn from one generator.
+    """`n` random silhouettes of class `name` ("bottle", "key" or "guitar"), from one generator.
 
     Parameters
     ----------
@@ -223,7 +263,7 @@ def shape_class(
     if (n := operator.index(n)) < 0:
         raise InputError(f"expected an integer >= 0, got {n}", source="n")
     rng = np.random.default_rng(rng)
-    draw = bottle_mask if name == "bottle" else key_mask
+    draw = {"bottle": bottle_mask, "key": key_mask, "guitar": guitar_mask}[name]
     return [draw(rng, size=size) for _ in range(n)]
 
 
@@ -237,7 +277,8 @@ def write_class(
 ) -> list[Path]:
     """Write `shape_class(name, ...)` as 0/255 grayscale PNGs with MPEG-7 file names.
 
-    Names as in MPEG-7 CE-Shape-1: `bottle-01.png`, `bottle-02.png`, ...; `key-1.png`, ...
+    Names as in MPEG-7 CE-Shape-1: `bottle-01.png`, `bottle-02.png`, ...; `key-1.png`, ...;
+    `guitar-1.png`, ...
 
     Parameters
     ----------
@@ -256,7 +297,7 @@ def write_class(
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     for i, mask in enumerate(masks, start=1):
-        paths.append(directory / (f"bottle-{i:02d}.png" if name == "bottle" else f"key-{i}.png"))
+        paths.append(directory / (f"bottle-{i:02d}.png" if name == "bottle" else f"{name}-{i}.png"))
         Image.fromarray(mask.astype(np.uint8) * 255).save(paths[-1])
     return paths
 
@@ -278,7 +319,7 @@ def synthetic_class(
     Parameters
     ----------
     name : str
-        One of `CLASS_NAMES` ("bottle" or "key").
+        One of `CLASS_NAMES` ("bottle", "key" or "guitar").
     n : int
         Number of shapes.
     rng : None, int or numpy.random.Generator
