@@ -184,4 +184,4 @@ def test_quickstart_python_runs(mpeg7_dir, tmp_path):
     assert lines[0].startswith("PlanResult(grid, parallel, mu=1, variance=0.05, 3 plans over ")
     assert lines[1].strip().startswith("GraspPlan(#1 P=")
     assert (tmp_path / "plans.png").stat().st_size > 10_000
-    assert '"schema_version": 1' in result.stdout
+    assert '"schema_version": 2' in result.stdout

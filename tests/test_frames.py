@@ -75,7 +75,7 @@ def test_plan_cli_json_frames_and_pixel_size(capsys, images, tmp_path):
     files = sorted(images.glob("bottle-*.png"))
     one = _json(capsys, "plan", *files, *FAST, "--json")
     half = _json(capsys, "plan", *files, *FAST, "--json", "--pixel-size", "0.5")
-    assert one["schema_version"] == 1 and set(one["frames"]) >= {"class", "image", "metric"}
+    assert one["schema_version"] == 2 and set(one["frames"]) >= {"class", "image", "metric"}
     assert one["units"]["angle"] == "rad" and one["settings"]["pixel_size"] == 1.0
     for p, q in zip(one["plans"], half["plans"], strict=True):
         assert q["probability"] == pytest.approx(p["probability"], abs=1e-9)

@@ -57,9 +57,13 @@ def test_contacts_are_top_level_in_the_target_frame(planned):
 def test_to_json_is_strict_and_matches_the_command_line(planned, keys, capsys):
     result, _ = planned
     doc = json.loads(result.to_json(), parse_constant=pytest.fail)
-    assert doc == result.to_dict() and doc["schema_version"] == 1
+    assert doc == result.to_dict() and doc["schema_version"] == 2
     alone = json.loads(result.plans[0].to_json())  # a plan alone does not know the confidence
-    assert alone == {**doc["plans"][0], "check": alone["check"]}
+    interval = alone["probability_interval"]  # the check's interval, without its level
+    assert alone == {**doc["plans"][0], "check": alone["check"], "probability_interval": interval}
+    assert interval == {
+        k: v for k, v in doc["plans"][0]["probability_interval"].items() if k != "confidence"
+    }
     assert alone["check"] == {
         k: v for k, v in doc["plans"][0]["check"].items() if k != "confidence"
     }

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from planargrasp.cli._args import float_arg
-from planargrasp.cli._options import PRESET_NAMES, was_given
+from planargrasp.cli._options import PRESET_NAMES, StoreGiven, was_given
 from planargrasp.errors import InputError
 
 if TYPE_CHECKING:
@@ -67,6 +67,7 @@ def add_metric_options(p: argparse.ArgumentParser) -> None:
         "--metric",
         choices=METRICS,
         default="closure",
+        action=StoreGiven,
         help="closure: P(force closure); epsilon: expected Ferrari-Canny epsilon, or "
         "P(epsilon >= --epsilon0); min-friction: also P(closure) at mu = 0.2, 0.4, ..., 1.2 and "
         "the smallest of them with P >= 0.5 (default closure)",
@@ -89,6 +90,7 @@ def add_metric_options(p: argparse.ArgumentParser) -> None:
         "--epsilon-norm",
         choices=("l1", "linf"),
         default="l1",
+        action=StoreGiven,
         help="epsilon's force bound: l1 (sum of normal forces <= 1) or linf (each <= 1) "
         "(default l1)",
     )

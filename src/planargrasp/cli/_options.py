@@ -31,7 +31,11 @@ __all__ = [
     "MAX_VARIANCE",
     "PRESET_NAMES",
     "StoreGiven",
+    "add_calibration_option",
+    "add_cell_option",
     "add_check_samples_option",
+    "add_csv_option",
+    "add_frame_option",
     "add_gripper_length_options",
     "add_gripper_option",
     "add_mu_option",
@@ -135,6 +139,7 @@ def add_mu_option(p: argparse.ArgumentParser) -> None:
         "--mu",
         type=float_arg("--mu", minimum=0.0, strict=True),
         default=DEFAULT_MU,
+        action=StoreGiven,
         help=f"friction coefficient, any finite number > 0 (default {DEFAULT_MU:g}; very "
         "large: the friction cone is a half-plane)",
     )
@@ -204,4 +209,52 @@ def add_check_samples_option(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_CHECK_SAMPLES,
         help="Monte Carlo check of each plan with fresh draws: noise draws per shape and plan, "
         f"0 to {MAX_CHECK_SAMPLES} (default {DEFAULT_CHECK_SAMPLES}; 0: no check)",
+    )
+
+
+def add_calibration_option(p: argparse.ArgumentParser) -> None:
+    """``--calibration FILE``: the camera-to-table map (the file of ``scene --calibration``)."""
+    p.add_argument(
+        "--calibration",
+        metavar="FILE",
+        default=None,
+        help='camera-to-table calibration, JSON: {"pixels": [[u, v], ...], "table": [[x, y], '
+        '...]} (at least 4 pairs, u = column, v = row) or {"pixel_size": S, "origin": [x, y], '
+        '"yaw": RAD}, with optional "units" (mm) and "frame_id" (table); the plans are then '
+        "stated in the table frame (default: none)",
+    )
+
+
+def add_frame_option(p: argparse.ArgumentParser) -> None:
+    """``--frame``: the frame of the robot's outputs (pose, CSV, text)."""
+    p.add_argument(
+        "--frame",
+        choices=("image", "metric", "table"),
+        default=None,
+        help="frame of the printed plans, the JSON pose and the CSV: image (pixels, x = "
+        "column, y up), metric (the image frame times --pixel-size) or table (the "
+        "calibration's) (default: table with a calibration, else image)",
+    )
+
+
+def add_csv_option(p: argparse.ArgumentParser) -> None:
+    """``--csv FILE``: the plans as a table, one per row."""
+    p.add_argument(
+        "--csv",
+        metavar="FILE.csv",
+        default=None,
+        help="write the plans, one per row (rank, P, interval, x, y, yaw, width, opening, "
+        "contacts, frame), in the --frame frame (default: none)",
+    )
+
+
+def add_cell_option(p: argparse.ArgumentParser) -> None:
+    """``--cell FILE.toml``: gripper, calibration, noise, metric and output frame in one file."""
+    p.add_argument(
+        "--cell",
+        metavar="FILE.toml",
+        default=None,
+        help="the work cell from one TOML file: [gripper], [calibration], [noise], [metric], "
+        "[output] and pixel_size (docs/file-formats.md); an option given on the command line "
+        "wins over the cell's value for it (default: none)",
     )

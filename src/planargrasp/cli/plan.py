@@ -69,7 +69,11 @@ from planargrasp.cli._metric_options import (
     metric_from_args,
 )
 from planargrasp.cli._options import (
+    add_calibration_option,
+    add_cell_option,
     add_check_samples_option,
+    add_csv_option,
+    add_frame_option,
     add_gripper_option,
     add_mu_option,
     add_resolution_option,
@@ -88,28 +92,13 @@ from planargrasp.cli.view import (
     write_view,
 )
 from planargrasp.errors import InputError, collect_shape_warnings
+from planargrasp.planning._export import FRAMES, SCHEMA_VERSION, plan_to_dict
 
 __all__ = ["add_parser", "target_shape"]
 
 # Upper limits of the planner's own options (memory and time stay bounded).
 MAX_PLAN_RESOLUTION = 1440  # the fine maps: (2 K)**2 floats per kept plan
 MAX_LATTICE = 10_000  # about 10 ms per center at K = 360 on 20 shapes
-
-SCHEMA_VERSION = 1
-FRAMES = {
-    "class": "aligned class frame: origin at the shape's area centroid, +x along the principal "
-    "axis toward the thin end, +y by a proper rotation; unit sqrt(lambda1) of the shape",
-    "image": "target image in pixels: x = col, y = H - 1 - row (x right, y up), origin at the "
-    "center of the bottom-left pixel; angles CCW from +x",
-    "image_rc": "target image as (row, col): row down from the center of the top-left pixel",
-    "metric": "the image frame times --pixel-size (user units)",
-}
-
-
-def _xy(a) -> list | None:
-    import numpy as np
-
-    return [float(v) for v in a] if np.all(np.isfinite(a)) else None
 
 
 def _num(v: float) -> float | None:
@@ -217,60 +206,6 @@ def _pac_json(args: argparse.Namespace, result) -> dict:
     }
 
 
-def _plan_json(p, unit: str, confidence: float, interval: str) -> dict:
-    im = p.images[0]
-    extra = (
-        {}
-        if p.ladder is None
-        else {"ladder": [float(v) for v in p.ladder], "mu_needed": _num(p.mu_needed)}
-    )
-    return {
-        "rank": p.rank,
-        "probability": p.probability,
-        "discretization_error": _num(p.discretization_error),
-        "check": {
-            "method": "mc",
-            "probability": _num(p.mc_probability),
-            "lower": _num(p.mc_lower),
-            "upper": _num(p.mc_upper),
-            "n_samples": p.mc_samples,
-            "confidence": confidence,
-            "interval": interval,
-        },
-        **extra,
-        **({} if math.isnan(p.pac_lower) else {"pac_lower": p.pac_lower}),
-        "class": {
-            "center": _xy(p.center),
-            "theta1": p.theta1,
-            "theta2": p.theta2,
-            "opening": _num(im.opening_metric / im.class_unit_metric),
-            "finger_radius": im.finger_radius_metric / im.class_unit_metric,
-        },
-        "image": {
-            "source": im.source,
-            "center": _xy(im.center_xy),
-            "center_rc": _xy(im.center_rc),
-            "theta1": im.theta1,
-            "theta2": im.theta2,
-            "contacts": [_xy(c) for c in im.contact_xy],
-            "contacts_rc": [_xy(c) for c in im.contact_rc],
-            "normals": [_xy(n) for n in im.normal_xy],
-            "fingertips": [_xy(c) for c in im.fingertip_xy],
-            "finger_radius": im.finger_radius_xy,
-            "opening": _num(im.opening_xy),
-        },
-        "metric": {
-            "center": _xy(im.center_metric),
-            "contacts": [_xy(c) for c in im.contact_metric],
-            "width": _num(im.width_metric),
-            "fingertips": [_xy(c) for c in im.fingertip_metric],
-            "finger_radius": im.finger_radius_metric,
-            "opening": _num(im.opening_metric),
-            "unit": unit,
-        },
-    }
-
-
 def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
     """The work of ``plan``: the class, the target, the plans, written into ``outputs``."""
     from planargrasp.planning.planner import PlanSearch, plan_grasps
@@ -284,6 +219,7 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
         from planargrasp.cli._shape_options import shape_distribution
 
         model = shape_distribution(args, shapes)
+    args.pose_noise_from = _pose_noise_from(args, target)
     args.pose = pose_from_args(args, target, sampled_model=args.shape_model != "class")
     result = plan_grasps(
         model,
@@ -311,7 +247,7 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
             write_view(outputs, page, title=f"planargrasp plan: {target.source}")
         if args.out:
             with outputs.write("--out") as f:
-                save_where(_with_gripper_attrs(result, request), f)
+                save_where(_with_gripper_attrs(result, request, args), f)
         if args.plot:
             from planargrasp.report.figures import DEFAULT_DPI
 
@@ -326,12 +262,58 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
     return result, shapes, target, cleaned, request
 
 
-def _with_gripper_attrs(result, request):
-    """``result`` whose "where to grasp" map records the whole gripper (`GripperRequest.attrs`)."""
+def _with_gripper_attrs(result, request, args: argparse.Namespace | None = None):
+    """``result`` whose "where to grasp" map records the whole gripper (`GripperRequest.attrs`),
+    and the cell file, the calibration and the output frame when there are any."""
+    import json
     from dataclasses import replace
 
     where = result.where_values
-    return replace(result, where_values=replace(where, attrs={**where.attrs, **request.attrs()}))
+    more: dict = {}
+    cell = getattr(args, "cell_record", None)
+    if cell is not None:
+        more |= cell.attrs()
+    cal = getattr(args, "calibration_map", None)
+    if cal is not None:
+        more["calibration"] = json.dumps(cal.as_dict(), allow_nan=False)
+    if cell is not None or cal is not None or getattr(args, "frame", None) is not None:
+        more["output_frame"] = _frame_name(args)
+    attrs = {**where.attrs, **request.attrs(), **more}
+    return replace(result, where_values=replace(where, attrs=attrs))
+
+
+def _frame_name(args: argparse.Namespace) -> str:
+    """The output frame: ``--frame``, else ``table`` with a calibration, else ``image``."""
+    if args.frame is not None:
+        return args.frame
+    return "table" if args.calibration_map is not None else "image"
+
+
+def _pose_noise_from(args: argparse.Namespace, target) -> str:
+    """Where the pose noise comes from; with a calibration and no pose-noise option, its
+    reprojection error sets the default (`planargrasp.planning.calibration.pose_noise_sigma`:
+    max(1 px, RMS / sqrt(2) in pixels at the target image's centre))."""
+    from planargrasp.planning.calibration import pose_noise_sigma
+    from planargrasp.uncertainty.pose import DEFAULT_IMAGE_POSE_SIGMA
+
+    if args.no_pose_noise:
+        return "none (--no-pose-noise)"
+    if args.pose_noise or args.pose_covariance:
+        return "options"
+    cal, shape = args.calibration_map, getattr(target, "image_shape", None)
+    if args.shape_model != "class":
+        return "none (sampled shape model)"
+    if cal is None or shape is None:
+        return "default"
+    uv = ((shape[1] - 1) / 2, (shape[0] - 1) / 2)
+    sigma = pose_noise_sigma(cal, uv, floor=DEFAULT_IMAGE_POSE_SIGMA)
+    if sigma <= DEFAULT_IMAGE_POSE_SIGMA:
+        return f"default (calibration RMS {cal.rms_error:g} {cal.units} is under it)"
+    args.pose_noise = repr(float(sigma) * float(target.pixel_size))
+    return (
+        f"calibration: RMS {cal.rms_error:g} {cal.units} / sqrt(2) = {sigma:.3g} px per axis at "
+        "the image centre"
+    )
 
 
 def _html_view(
@@ -353,7 +335,53 @@ def _html_view(
     )
 
 
+def _output_map(target, calibration, frame: str):
+    """The `Calibration` of the output frame for ``target`` (`output_calibration`)."""
+    from types import SimpleNamespace
+
+    from planargrasp.planning._export import output_calibration
+
+    shape = getattr(target, "image_shape", None) or (1, 1)
+    im = SimpleNamespace(image_shape=shape, pixel_size=float(target.pixel_size))
+    return output_calibration(im, calibration, frame)
+
+
+def _frame_record(cal) -> dict:
+    """``output_frame``: the frame the robot's fields are in, its unit and axes."""
+    axes = {
+        "image": FRAMES["image"],
+        "metric": FRAMES["metric"],
+    }.get(cal.frame_id, FRAMES["table"])
+    return {"frame_id": cal.frame_id, "units": cal.units, "axes": axes}
+
+
+def _write_csv(outputs: OutputGroup, plans: list[dict]) -> None:
+    import csv
+    import io
+
+    from planargrasp.planning._export import CSV_COLUMNS, plan_csv_rows
+
+    text = io.StringIO()
+    writer = csv.writer(text, lineterminator="\n")
+    writer.writerow(CSV_COLUMNS)
+    writer.writerows(plan_csv_rows(plans))
+    with outputs.write("--csv") as f:
+        f.write(text.getvalue().encode("utf-8"))
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from planargrasp.cli._cell import apply_cell, calibration_from_args, read_cell
+
+    args.cell_record = None if args.cell is None else read_cell(args.cell)  # first: all checked
+    if args.cell_record is not None:
+        apply_cell(args, args.cell_record)
+    args.calibration_map = calibration_from_args(args, args.cell_record)
+    if args.frame == "table" and args.calibration_map is None:
+        raise InputError(
+            "expected a calibration (--calibration FILE, or the cell's [calibration]) for the "
+            "table frame, got none",
+            source="--frame",
+        )
     metric = metric_from_args(args)  # a bad combination fails before anything is read or written
     gripper_request(args)  # so does a bad gripper option or file (the mm check waits for --shapes)
     if args.resolution > MAX_PLAN_RESOLUTION:
@@ -362,11 +390,22 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"has 2 to 4 times as many), got {args.resolution}",
             source="--resolution",
         )
-    with OutputGroup(inputs=input_files(args)) as outputs:  # checked before the work
+    inputs = input_files(args) + [f for f in (args.cell, args.calibration) if f]
+    with OutputGroup(inputs=inputs) as outputs:  # checked before the work
         outputs.add(args.out, option="--out")
         outputs.add(args.plot, option="--plot", suffixes=PLOT_SUFFIXES)
         outputs.add(args.html, option="--html", suffixes=HTML_SUFFIXES)
+        outputs.add(args.csv, option="--csv", suffixes=(".csv",))
         result, shapes, target, cleaned, request = _plan(args, metric, outputs)
+        frame = _frame_name(args)
+        plans = [
+            plan_to_dict(
+                p, confidence=result.confidence, calibration=args.calibration_map, frame=frame
+            )
+            for p in result.plans
+        ]
+        if args.csv:
+            _write_csv(outputs, plans)
     size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
     unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
     covers, notes = covered_uncertainty(
@@ -384,6 +423,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         ]
     for note in notes:
         print(f"planargrasp: warning: {note}", file=sys.stderr)
+    cal = args.calibration_map
+    out_frame = _frame_record(_output_map(target, cal, frame))
     if args.json:
         from planargrasp.planning._distinct import DEFAULT_CONTACT_SEPARATION
 
@@ -409,18 +450,24 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "method": result.method,
                 "covers": covers,
                 **pose_json(args.pose, unit, args.pose_point),
+                "pose_noise_from": args.pose_noise_from,
+                "calibration": None if cal is None else cal.as_dict(),
+                "frame": frame,
+                "cell": None if args.cell_record is None else args.cell_record.record(),
                 **(_pac_json(args, result) if result.method == "pac" else {}),
                 **_metric_json(result.metric),
             },
             "frames": FRAMES,
+            "output_frame": out_frame,
             "units": {
                 "class": "sqrt(lambda1) of the shape",
                 "image": "pixel",
                 "metric": unit,
+                "output": out_frame["units"],
                 "angle": "rad",
                 "probability": "1",
             },
-            "plans": [_plan_json(p, unit, result.confidence, p.mc_interval) for p in result.plans],
+            "plans": plans,
             "warnings": cleaned + notes,
         }
         print(dumps_strict(doc))
@@ -459,21 +506,43 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"probability >= {1 - args.delta:g}; loose where the search drew few shapes (it "
             "stops drawing at centers it has ruled out)"
         )
-    for p in result.plans:
+    print(_frame_line(out_frame))
+    for p, d in zip(result.plans, plans, strict=True):
         im = p.images[0]
         error = f"lower bound {p.pac_lower:.4f}" if pac else f"+-{p.discretization_error:.4f} grid"
         mc = f"{p.mc_probability:.4f} [{p.mc_lower:.4f}, {p.mc_upper:.4f}]" if checked else "-"
+        scale = (d["opening"] or math.nan) / im.opening_metric if im.opening_metric else math.nan
+        radius = im.finger_radius_metric * scale
         print(
-            f"#{p.rank} P={p.probability:.4f} ({error}) check {mc}  class c=("
-            f"{p.center[0]:+.3f}, {p.center[1]:+.3f}) theta=({p.theta1:.3f}, {p.theta2:.3f})  "
-            f"image (row, col)=({im.center_rc[0]:.1f}, {im.center_rc[1]:.1f}) theta=("
-            f"{im.theta1:.3f}, {im.theta2:.3f}) width={im.width_metric:.2f} {unit}"
-            f" opening={im.opening_metric:.2f} {unit}"
-            + (f" fingertip r={im.finger_radius_metric:g}" if im.finger_radius_metric else "")
+            f"#{p.rank} P={p.probability:.4f} ({error}) check {mc}  "
+            + _robot_text(d)
+            + (f" fingertip r={radius:.4g}" if math.isfinite(radius) and radius else "")
             + ("" if p.ladder is None else f"  mu_needed={_needed(p.mu_needed)}")
             + (_outside_note(p, pac, result.confidence) if checked else "")
         )
     return 0
+
+
+def _frame_line(frame: dict) -> str:
+    """The printed plans' frame, named: its id, axes and units."""
+    return (
+        f"frame {frame['frame_id']} ({frame['axes']}); lengths in {frame['units']}, yaw in "
+        "degrees CCW from +x along contact 1 -> contact 2, (x, y) the jaw centre (the "
+        "contacts' midpoint)"
+    )
+
+
+def _robot_text(d: dict) -> str:
+    """A plan's pose, width, opening and contacts in the output frame (``-`` for a miss)."""
+    if d["pose"] is None:
+        return "(x, y)=- yaw=- width=- opening=- contacts miss"
+    pos = d["pose"]["position"]
+    c1, c2 = d["contacts"]
+    return (
+        f"(x, y)=({pos['x']:.2f}, {pos['y']:.2f}) yaw={math.degrees(d['yaw']):.2f} "
+        f"width={d['width']:.2f} opening={d['opening']:.2f} contacts ({c1[0]:.2f}, "
+        f"{c1[1]:.2f}) ({c2[0]:.2f}, {c2[1]:.2f})"
+    )
 
 
 def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
@@ -532,10 +601,15 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         "'lower bound' (pac_lower in the JSON) is its P's lower confidence bound from the "
         "search's draws at that level, loose where the search drew few shapes (default 0.05)",
     )
-    p.add_argument("--json", action="store_true", help="machine-readable output (schema 1)")
+    p.add_argument("--json", action="store_true", help="machine-readable output (schema 2)")
     p.add_argument("--out", metavar="FILE.nc", help="write the 'where to grasp' map (NetCDF)")
     p.add_argument("--plot", metavar="FILE", help="draw the plans and the map (PNG, PDF, SVG)")
     add_html_option(p)
     add_fit_options(p)
     add_pose_options(p)
+    g = p.add_argument_group("robot cell (docs/file-formats.md, 'Cell files')")
+    add_cell_option(g)
+    add_calibration_option(g)
+    add_frame_option(g)
+    add_csv_option(g)
     p.set_defaults(func=_cmd_plan)

@@ -132,13 +132,14 @@ def _read_source(path: Path) -> tuple[str, Any]:
         ) from exc
     if not (
         isinstance(doc, dict)
-        and doc.get("schema_version") == 1
+        and doc.get("schema_version") in (1, 2)
         and "plans" in doc
         and isinstance(doc.get("settings"), dict)
         and "resolution" in doc["settings"]
     ):
         raise InputError(
-            "expected the JSON of 'planargrasp plan --json' (schema 1), got another JSON document",
+            "expected the JSON of 'planargrasp plan --json' (schema 1 or 2), got another JSON "
+            "document",
             source=str(path),
         )
     return "plan", doc

@@ -16,7 +16,13 @@ from .friction import (
 from .gripper import Gripper, wrapped_normal_cdf
 from .metric import Metric
 from .plans import check_plans
-from .presets import GripperFile, GripperPreset, gripper_preset, read_gripper_file
+from .presets import (
+    GripperFile,
+    GripperPreset,
+    gripper_file_from_table,
+    gripper_preset,
+    read_gripper_file,
+)
 from .quality import epsilon_quality, epsilon_unit, primitive_wrenches
 
 __all__ = [
@@ -40,6 +46,7 @@ __all__ = [
     "epsilon_unit",
     "force_closure",
     "force_closure_unit",
+    "gripper_file_from_table",
     "gripper_preset",
     "outermost_hit",
     "parse_friction",

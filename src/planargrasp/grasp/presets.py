@@ -42,6 +42,7 @@ __all__ = [
     "PRESETS",
     "GripperFile",
     "GripperPreset",
+    "gripper_file_from_table",
     "gripper_preset",
     "read_gripper_file",
 ]
@@ -278,7 +279,13 @@ def read_gripper_file(path: str | os.PathLike[str]) -> GripperFile:
         bad value, a length without ``units``, a preset with lengths in pixels.
     """
     path = os.fspath(path)
-    table = _table(path)
+    return gripper_file_from_table(_table(path), source=path)
+
+
+def gripper_file_from_table(table: dict[str, Any], *, source: str) -> GripperFile:
+    """`read_gripper_file` of a TOML table already read (a cell file's ``[gripper]``); the
+    errors name ``source`` and the key."""
+    path = source
     unknown = sorted(set(table) - set(GRIPPER_FILE_KEYS))
     if unknown:
         raise InputError(

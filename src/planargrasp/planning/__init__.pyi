@@ -1,6 +1,14 @@
 """The public names of `planargrasp.planning`, imported on first use (see `__init__.py`)."""
 
-from .calibration import Calibration, TablePose, fit_homography, table_pose
+from .calibration import (
+    Calibration,
+    TablePose,
+    calibration_from_dict,
+    fit_homography,
+    image_frame,
+    pose_noise_sigma,
+    table_pose,
+)
 from .centers import ClassAxis, approach_centers, class_axis, plan_grid, shape_set, typical_shape
 from .frames import ImagePlan, plan_in_image
 from .lattice import Lattice, class_lattice, inside_fraction
@@ -35,11 +43,13 @@ __all__ = [
     "WhereValues",
     "approach_centers",
     "best_plans",
+    "calibration_from_dict",
     "class_axis",
     "class_lattice",
     "closure_partners",
     "fit_homography",
     "fixed_budget",
+    "image_frame",
     "inside_fraction",
     "integrated_score",
     "kl_bounds",
@@ -48,6 +58,7 @@ __all__ = [
     "plan_grid",
     "plan_in_image",
     "plan_scene",
+    "pose_noise_sigma",
     "probability_maps",
     "save_maps",
     "save_where",

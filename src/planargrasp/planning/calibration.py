@@ -20,6 +20,7 @@ axis in table units (divide by the local scale, `Calibration.scale_at`, for pixe
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -27,7 +28,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from planargrasp.errors import InputError
 
-__all__ = ["Calibration", "TablePose", "fit_homography", "table_pose"]
+__all__ = [
+    "Calibration",
+    "TablePose",
+    "calibration_from_dict",
+    "fit_homography",
+    "image_frame",
+    "pose_noise_sigma",
+    "table_pose",
+]
 
 _COLLINEAR = 1e-6  # smallest singular-value ratio of centred points accepted as "not collinear"
 _CONDITION = 1e10  # largest condition number of H accepted
@@ -237,6 +246,101 @@ def table_pose(calibration: Calibration, contacts_rc: ArrayLike) -> TablePose:
     yaw = float(np.arctan2(axis[1], axis[0]))
     q = np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
     return TablePose(xy.mean(axis=0), yaw, float(np.hypot(*axis)), q, xy, np.array([0.0, 0, -1]))
+
+
+def calibration_from_dict(data: object, *, source: str = "calibration") -> Calibration:
+    """A `Calibration` from the calibration file's fields (``planargrasp scene --calibration``).
+
+    Parameters
+    ----------
+    data : dict
+        Either ``{"pixels": [[u, v], ...], "table": [[x, y], ...]}`` (at least 4 pairs, fitted
+        by `fit_homography`) or ``{"pixel_size": s, "origin": [x, y], "yaw": rad}``
+        (`Calibration.from_pixel_size`), both with optional ``"units"`` (default ``"mm"``)
+        and ``"frame_id"`` (default ``"table"``).
+    source : str
+        The file (or the cell file's table) named in the errors.
+
+    Raises
+    ------
+    InputError
+        Naming ``source``: not a table, neither form, a bad value, too few, collinear or
+        degenerate points.
+    """
+    if not isinstance(data, dict):
+        raise InputError(
+            f"expected a table with pixels/table or pixel_size, got {type(data).__name__}",
+            source=source,
+        )
+    extra = {k: data[k] for k in ("frame_id", "units") if k in data}
+    for key, value in extra.items():
+        if not isinstance(value, str) or not value:
+            raise InputError(
+                f"key {key!r}: expected a non-empty string, got {value!r}", source=source
+            )
+    known = {"pixels", "table", "pixel_size", "origin", "yaw", "frame_id", "units"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise InputError(
+            f"unknown key {unknown[0]!r} (expected keys: {', '.join(sorted(known))})",
+            source=source,
+        )
+    try:
+        if "pixels" in data or "table" in data:
+            return fit_homography(data.get("pixels", []), data.get("table", []), **extra)
+        if "pixel_size" in data:
+            yaw = data.get("yaw", 0.0)
+            if isinstance(yaw, bool) or not isinstance(yaw, int | float):
+                raise InputError(f"key 'yaw': expected a number (rad), got {yaw!r}", source=source)
+            size = data["pixel_size"]
+            if isinstance(size, bool):
+                raise InputError(
+                    f"key 'pixel_size': expected a number, got {size!r}", source=source
+                )
+            return Calibration.from_pixel_size(
+                size,
+                origin=data.get("origin", (0.0, 0.0)),
+                yaw=float(yaw),
+                **extra,
+            )
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, InputError):
+            message = str(exc).removeprefix(f"{exc.source}: ")
+        else:
+            message = f"bad calibration values ({exc})"
+        raise InputError(message, source=source) from None
+    raise InputError(
+        f'expected "pixels" and "table" point pairs or a "pixel_size", got keys {sorted(data)}',
+        source=source,
+    )
+
+
+def image_frame(
+    image_shape: tuple[int, int], *, pixel_size: float = 1.0, units: str = "pixel"
+) -> Calibration:
+    """The target image's own frame as a `Calibration`: x = column, y = ``H - 1 - row`` (up).
+
+    Times ``pixel_size`` (``frame_id`` ``"metric"``) when it is not 1, else in pixels
+    (``frame_id`` ``"image"``). With z toward the camera, the frame is right-handed and, for a
+    top-down camera, its z is the table's normal, so `table_pose` states a plan in it as in
+    the table frame.
+    """
+    h = int(image_shape[0])
+    frame_id = "image" if pixel_size == 1.0 else "metric"
+    return Calibration.from_pixel_size(
+        float(pixel_size), origin=(0.0, (h - 1) * float(pixel_size)), frame_id=frame_id, units=units
+    )
+
+
+def pose_noise_sigma(calibration: Calibration, uv: ArrayLike, *, floor: float) -> float:
+    """The pose-noise translation standard deviation (pixels per axis) a calibration implies.
+
+    ``max(floor, rms_error / sqrt(2) / scale_at(uv))``: the fit's reprojection RMS (a 2-D
+    distance, table units) split over the two axes and turned into pixels at ``uv`` (the
+    target image's centre), never below ``floor`` (the default 1 px of the pose issue).
+    """
+    scale = float(calibration.scale_at(np.asarray(uv, dtype=float)))
+    return max(float(floor), float(calibration.rms_error) / math.sqrt(2.0) / scale)
 
 
 def _apply(m: np.ndarray, p: np.ndarray) -> np.ndarray:
