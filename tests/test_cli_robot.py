@@ -395,3 +395,32 @@ def test_missing_cell_and_table_frame_without_calibration(keys, tmp_path, capsys
     assert not csv_out.exists()
     code, _, err = _run(capsys, "plan", *keys, *FAST, "--csv", tmp_path / "p.txt")
     assert code == 2 and "--csv" in err and not (tmp_path / "p.txt").exists()
+
+
+def test_a_failed_csv_keeps_the_old_file_and_writes_nothing_else(
+    keys, tmp_path, capsys, monkeypatch
+):
+    import planargrasp.planning._export as export
+    from planargrasp.errors import InputError
+
+    old = tmp_path / "p.csv"
+    old.write_text("old\n")
+
+    def broken(plans):
+        raise InputError("a row cannot be written", source="--csv")
+
+    monkeypatch.setattr(export, "plan_csv_rows", broken)
+    code, out, err = _run(capsys, "plan", *keys, *FAST, "--csv", old, "--out", tmp_path / "w.nc")
+    assert code == 2 and out == "" and "a row cannot be written" in err
+    assert old.read_text() == "old\n" and sorted(f.name for f in tmp_path.iterdir()) == ["p.csv"]
+
+
+def test_without_a_check_the_interval_is_the_grid_error(keys, schema, capsys):
+    jsonschema = pytest.importorskip("jsonschema")
+    doc = _json(capsys, "plan", *keys, *FAST[:-2], "--check-samples", "0")
+    jsonschema.validate(doc, schema)
+    for p in doc["plans"]:
+        iv = p["probability_interval"]
+        assert iv["method"] == "grid error" and iv["confidence"] is None
+        assert iv["upper"] == pytest.approx(p["probability"] + p["discretization_error"])
+        assert iv["lower"] == pytest.approx(max(0.0, p["probability"] - p["discretization_error"]))

@@ -2,7 +2,7 @@
 
 JSON output (``--json``, strict: every number finite, a missing contact is ``null``)::
 
-    {"schema_version": 1,
+    {"schema_version": 2,
      "settings": {"gripper", "gripper_name", "gripper_from", "finger_radius",
                   "opening": [w_min, w_max | null], "gripper_units",
                   "mu", "variance", "resolution", "top", "confidence",
@@ -12,10 +12,16 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                   "friction_median", "rho", "epsilon_norm", "epsilon0", "torque_origin",
                   "mu_ladder",                       (the metric keys its metric has)
                   "shape_model", "method": "grid" | "pac",
-                  "epsilon", "delta", "shape_samples", "uniform_samples", "stopped"},  (pac)
-     "frames": {"class": ..., "image": ..., "image_rc": ..., "metric": ...},   (descriptions)
+                  "epsilon", "delta", "shape_samples", "uniform_samples", "stopped",  (pac)
+                  "pose_noise", "pose_noise_from", "frame": "image" | "metric" | "table",
+                  "calibration": {"frame_id", "units", "homography", "rms_error",
+                                  "max_error", "n_points", ...} | null,
+                  "cell": {"file", "text", "applied", "overridden", "rule"} | null},
+     "frames": {"class": ..., "image": ..., "image_rc": ..., "metric": ...,
+                "table": ...},                                          (descriptions)
+     "output_frame": {"frame_id", "units", "axes"},       (the frame of the robot's fields)
      "units": {"class": ..., "image": "pixel", "metric": <unit of --pixel-size>,
-               "angle": "rad", "probability": "1"},
+               "output": <output_frame.units>, "angle": "rad", "probability": "1"},
      "plans": [{"rank", "probability", "discretization_error",
                 "check": {"method": "mc", "probability", "lower", "upper",
                           "confidence", "n_samples", "interval"},
@@ -29,7 +35,14 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                           "finger_radius", "opening"},           (pixels)
                 "metric": {"center": [x, y], "contacts": [...], "width",
                            "fingertips": [...], "finger_radius", "opening",
-                           "unit"}}, ...],
+                           "unit"},
+                "images": [{...the image block, "metric": {...}}],   (one per target image)
+                "probability_interval": {"lower", "upper", "confidence", "method"},
+                "frame": {"frame_id", "units"},              (schema 2: the robot's fields)
+                "pose": {"frame_id", "position": {"x", "y", "z"},
+                         "orientation": {"x", "y", "z", "w"}} | null,
+                "yaw", "approach": {"x", "y", "z"}, "width", "opening",
+                "contacts": [[x, y], [x, y]]}, ...],
      "warnings": ["<image>: what the loading changed", ...]}   (`planargrasp.cli._cleaning`)
 
 ``settings.contact_separation`` is the fraction of the typical shape's diameter below which two
@@ -45,6 +58,27 @@ epsilon, or P(epsilon >= ``--epsilon0``)); ``check`` is an independent Monte Car
 of the same quantity with fresh draws and its interval (``interval``: ``wilson``, or
 ``empirical-bernstein`` for the expected epsilon). Under ``--friction`` ``settings.mu`` is the
 law's median.
+
+Schema 2 (issue 23) adds, per plan, what a robot takes, in one output frame
+(``settings.frame``, ``--frame``; default ``table`` with ``--calibration`` or a cell's
+calibration, else ``image``): ``pose`` (the jaw centre, the midpoint of the two contacts, at
+``z = 0`` on the table plane, and the quaternion ``(x, y, z, w)`` of ``yaw`` about the frame's
+z axis, as ``geometry_msgs/Pose``, with the frame's ``frame_id``), ``yaw`` (radians in (-pi,
+pi], CCW from +x, the closing axis from contact 1 to contact 2), ``approach`` (the unit vector
+the jaw moves along, straight down: ``(0, 0, -1)``), ``width`` (between the contacts),
+``opening`` (between the fingertip centres), ``contacts``, lengths in ``output_frame.units``;
+a miss on the target gives ``null`` for all of them. The frames ``image`` (pixels, x = column,
+y up, z toward the camera) and ``metric`` (times ``--pixel-size``) are right-handed with z
+toward the camera, so for a top-down camera z is the table's normal in all three.
+``probability_interval`` is the check's interval of the value (``method`` ``"check
+(wilson)"``, at ``confidence``); without a check (``--check-samples 0``) the grid's error bound
+``P -+ discretization_error`` (``"grid error"``, lower clipped at 0) or the PAC search's
+``[pac_lower, P]`` (``"pac lower bound"``), with ``confidence`` null. The document is checked
+against the JSON schema shipped as ``planargrasp/planning/plan.schema.json``
+(``tests/test_cli_robot.py``). ``--csv FILE`` writes the same numbers, one plan per row
+(`planargrasp.planning._export.CSV_COLUMNS`); ``--cell FILE.toml`` reads the gripper, the
+calibration, the noise, the metric and the output frame from one file (`planargrasp.cli._cell`,
+``docs/file-formats.md``), recorded in ``settings.cell`` and in ``--out``'s attributes.
 """
 
 from __future__ import annotations
@@ -213,6 +247,11 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
 
     shapes, cleaned = _class_from_args(args)
     request = gripper_request(args, shapes=shapes)  # lengths in the class's source units
+    cell = args.cell_record
+    if cell is not None and "[gripper]" in cell.applied:  # say where the gripper came from
+        from dataclasses import replace
+
+        request = replace(request, origin=f"{request.origin} (from --cell {cell.path})")
     target, _ = target_shape(args, shapes, cleaned) if args.target else (shapes[0], False)
     model = shapes  # the class, exact; a sampled model runs the PAC search
     if args.shape_model != "class":

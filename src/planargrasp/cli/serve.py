@@ -8,7 +8,7 @@ compiled kernels warm (one plan per class at start-up, ``--no-warm`` skips it) a
   ``gripper``, ``metric``, ``top``, ``mu``, ``variance``, ``resolution``, ``n_centers``,
   ``check_samples``, ``seed``, ``friction``, ``target`` -- the values the options of the same
   name of ``plan`` take (``n_centers`` is ``--n-centers``). The answer is the document that
-  ``planargrasp plan IMAGES --json`` prints for those options (schema 1), byte for byte;
+  ``planargrasp plan IMAGES --json`` prints for those options (schema 2), byte for byte;
 * ``GET /health``: ``{"status": "ok", "classes": [...]}``.
 
 Errors are JSON ``{"error": MESSAGE, "status": CODE}``: 400 for a body that is not a JSON object,
