@@ -283,9 +283,12 @@ def test_a_run_repeats_from_its_output_alone(keys, tmp_path, capsys):
     cell = tmp_path / "cell.toml"
     cell.write_text(CELL)
     where = tmp_path / "where.nc"
-    first = _json(capsys, "plan", *keys, *FAST[2:], "--cell", cell, "--out", where)
+    page = tmp_path / "view.html"
+    argv = ["plan", *keys, *FAST[2:], "--cell", cell, "--out", where, "--html", page]
+    first = _json(capsys, *argv)
     with xr.open_dataset(where) as ds:
         assert ds.attrs["cell_text"] == CELL and ds.attrs["output_frame"] == "metric"
+    assert json.dumps(CELL)[1:-1] in page.read_text()  # the page's settings hold it too
     again = tmp_path / "again.toml"
     again.write_text(first["settings"]["cell"]["text"])
     second = _json(capsys, "plan", *keys, *FAST[2:], "--cell", again)

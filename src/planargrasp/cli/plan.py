@@ -362,7 +362,18 @@ def _html_view(
     from planargrasp.report.html_view import plan_view
 
     drawn = [target] + [s for s in shapes if s is not target]
-    settings = view_settings(args, target=target.source, method=result.method)
+    robot: dict = {}  # the cell and the calibration, as the JSON and --out record them
+    if args.cell_record is not None:
+        robot["cell"] = args.cell_record.record()["file"]
+        robot["cell_text"] = args.cell_record.text
+    if args.calibration_map is not None:
+        cal = args.calibration_map
+        robot["calibration"] = (
+            f"{cal.frame_id}, {cal.n_points} points, RMS {cal.rms_error:.3g} {cal.units}"
+        )
+    if robot or args.frame is not None:
+        robot["frame"] = _frame_name(args)
+    settings = view_settings(args, target=target.source, method=result.method, **robot)
     return plan_view(
         result,
         model,
@@ -385,13 +396,9 @@ def _output_map(target, calibration, frame: str):
     return output_calibration(im, calibration, frame)
 
 
-def _frame_record(cal) -> dict:
+def _frame_record(cal, frame: str) -> dict:
     """``output_frame``: the frame the robot's fields are in, its unit and axes."""
-    axes = {
-        "image": FRAMES["image"],
-        "metric": FRAMES["metric"],
-    }.get(cal.frame_id, FRAMES["table"])
-    return {"frame_id": cal.frame_id, "units": cal.units, "axes": axes}
+    return {"frame_id": cal.frame_id, "units": cal.units, "axes": FRAMES[frame]}
 
 
 def _write_csv(outputs: OutputGroup, plans: list[dict]) -> None:
@@ -463,7 +470,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     for note in notes:
         print(f"planargrasp: warning: {note}", file=sys.stderr)
     cal = args.calibration_map
-    out_frame = _frame_record(_output_map(target, cal, frame))
+    out_frame = _frame_record(_output_map(target, cal, frame), frame)
     if args.json:
         from planargrasp.planning._distinct import DEFAULT_CONTACT_SEPARATION
 
