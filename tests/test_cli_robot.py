@@ -119,6 +119,23 @@ def test_plan_table_pose_equals_the_known_pose(keys, calibration_file, capsys):
         assert p["pose"]["frame_id"] == "table" and p["pose"]["position"]["z"] == 0.0
 
 
+def test_a_pixel_size_calibration_is_a_similarity_of_the_image_frame(keys, tmp_path, capsys):
+    """Top-down camera, 0.25 mm/px, turned 40 degrees: yaw turns by 40, lengths scale by 0.25."""
+    path = tmp_path / "down.json"
+    path.write_text(json.dumps({"pixel_size": 0.25, "origin": [300, 50], "yaw": 0.7}))
+    doc = _json(capsys, "plan", *keys, *FAST, "--calibration", path)
+    c, s = math.cos(0.7), math.sin(0.7)
+    for p in doc["plans"]:
+        rc = np.array(p["image"]["contacts_rc"])
+        table = np.array([300.0, 50.0]) + (0.25 * np.c_[rc[:, 1], -rc[:, 0]]) @ [[c, s], [-s, c]]
+        np.testing.assert_allclose(p["contacts"], table, atol=1e-9)
+        (x1, y1), (x2, y2) = p["image"]["contacts"]  # the image frame (y up) turned by the yaw
+        turn = math.remainder(p["yaw"] - math.atan2(y2 - y1, x2 - x1) - 0.7, 2 * math.pi)
+        assert abs(turn) < 1e-9
+        assert p["width"] == pytest.approx(0.25 * math.hypot(x2 - x1, y2 - y1), rel=1e-9)
+        assert p["opening"] == pytest.approx(0.25 * p["image"]["opening"], rel=1e-9)
+
+
 def test_the_calibration_file_is_the_one_scene_reads(calibration_file, tmp_path):
     from planargrasp.cli._cell import read_calibration
     from planargrasp.cli.scene import _read_calibration

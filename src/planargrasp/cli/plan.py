@@ -393,7 +393,7 @@ def _output_map(target, calibration, frame: str):
 
     shape = getattr(target, "image_shape", None) or (1, 1)
     im = SimpleNamespace(image_shape=shape, pixel_size=float(target.pixel_size))
-    return output_calibration(im, calibration, frame)
+    return output_calibration(im, calibration=calibration, frame=frame)
 
 
 def _frame_record(cal, frame: str) -> dict:

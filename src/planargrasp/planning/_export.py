@@ -122,7 +122,7 @@ def _image(im: Any) -> tuple[dict, dict]:
     return image, metric
 
 
-def output_calibration(im: Any, calibration: Any = None, frame: str | None = None) -> Any:
+def output_calibration(im: Any, *, calibration: Any = None, frame: str | None = None) -> Any:
     """The `~planargrasp.planning.calibration.Calibration` of the output ``frame``.
 
     ``frame`` is ``"table"`` (``calibration``, required), ``"metric"`` (the image frame times
@@ -262,7 +262,8 @@ def plan_to_dict(
     out["images"] = [{**image, "metric": metric} for image, metric in blocks]
     if plan.images:
         out["probability_interval"] = _interval(plan, confidence)
-        out |= _robot(plan.images[0], output_calibration(plan.images[0], calibration, frame))
+        target = plan.images[0]
+        out |= _robot(target, output_calibration(target, calibration=calibration, frame=frame))
     return out
 
 
