@@ -653,7 +653,7 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
     add_html_option(p)
     add_fit_options(p)
     add_pose_options(p)
-    g = p.add_argument_group("robot cell (docs/file-formats.md, 'Cell files')")
+    g = p.add_argument_group("robot cell (docs/file-formats.md)")
     add_cell_option(g)
     add_calibration_option(g)
     add_frame_option(g)
