@@ -47,7 +47,7 @@ def test_lengths_are_pixels_without_pixel_size_and_its_unit_with_it():
     assert r.unit == "pixel" and r.name is None
     assert r.settings()["opening"] == [0.0, 120.0] and r.settings()["gripper_units"] == "pixel"
     mm = gripper_request(_args("--finger-radius", "3", "--pixel-size", "0.1"))
-    assert mm.gripper.finger_radius == 3.0 and mm.unit == "unit of --pixel-size"
+    assert mm.gripper.finger_radius == 3.0 and mm.unit == "mm"
     assert mm.settings()["opening"] == [0.0, None]  # strict JSON: no upper limit is null
     assert mm.attrs()["opening_max"] == "none"
 
@@ -73,7 +73,7 @@ def test_a_gripper_file_with_the_options_over_it(tmp_path):
     px = _toml(tmp_path, 'kind = "parallel"\nunits = "px"\nfinger_radius = 6\nvariance = 0.2\n')
     r = gripper_request(_args("--gripper-file", str(px), "--pixel-size", "0.5"))
     assert r.gripper == Gripper.parallel(variance=0.2, finger_radius=3.0)  # 6 px of 0.5 mm
-    assert r.unit == "unit of --pixel-size"
+    assert r.unit == "mm"
     r = gripper_request(_args("--gripper-file", str(px), "--variance", "0.05"))
     assert r.gripper.variance == 0.05  # a given --variance wins over the file's
     r = gripper_request(_args("--gripper-file", str(px), "--opening", "1,2"))

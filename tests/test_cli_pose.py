@@ -42,7 +42,7 @@ def test_pose_options_are_recorded_in_the_images_unit(capsys, bottles):
     pose = doc["settings"]["pose_noise"]
     assert pose["translation_std"] == pytest.approx(0.2)
     assert pose["rotation_deg"] == pytest.approx(2.0)
-    assert pose["unit"] == "0.1 x pixel"
+    assert pose["unit"] == "mm"
     np.testing.assert_allclose(pose["translation_covariance"], [[0.04, 0], [0, 0.04]])
     with_point = _plan(capsys, bottles, "--pose-noise", "1,3", "--pose-point", "60,60")
     assert with_point["settings"]["pose_noise"]["point"] == "60,60"

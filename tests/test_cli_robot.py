@@ -178,7 +178,7 @@ def test_json_matches_the_shipped_schema(keys, calibration_file, schema, frame, 
     jsonschema.validate(doc, schema)
     assert doc["schema_version"] == 2 and doc["settings"]["frame"] == frame
     assert all(math.isfinite(v) for v in _numbers(doc))
-    units = {"image": "pixel", "metric": "0.5 x pixel", "table": "mm"}[frame]
+    units = {"image": "pixel", "metric": "mm", "table": "mm"}[frame]
     assert doc["output_frame"]["units"] == units and doc["units"]["output"] == units
     for p in doc["plans"]:
         q = p["pose"]["orientation"]

@@ -88,7 +88,10 @@ def add_fit_options(p: argparse.ArgumentParser) -> None:
         type=float_arg("--pixel-size", minimum=0.0, strict=True),
         default=1.0,
         action=StoreGiven,  # given: the gripper's lengths are in its unit (mm for presets)
-        help="length of one pixel in your units",
+        help=(
+            "length of one pixel in mm: every length given (--finger-radius, --opening, ...) "
+            "or printed is then in mm"
+        ),
     )
     p.add_argument(
         "--threshold",

@@ -130,8 +130,7 @@ class GripperRequest:
         Where it came from: ``"--gripper parallel"``, ``"--gripper robotiq-2f-85"``,
         ``"--gripper-file FILE"`` (and the overriding options).
     unit : str
-        The unit of its lengths: ``"pixel"``, ``"mm"`` (a preset or a mm file with
-        ``--pixel-size``) or ``"unit of --pixel-size"``.
+        The unit of its lengths: ``"pixel"``, or ``"mm"`` with ``--pixel-size`` (mm per pixel).
     """
 
     gripper: Gripper
@@ -281,7 +280,7 @@ def gripper_request(
     if pixel_size is None:
         unit = "pixel"
     else:  # a preset's or a mm file's: the pixel size is in mm, and so are the options
-        unit = "mm" if units == "mm" else "unit of --pixel-size"
+        unit = "mm"  # --pixel-size is in mm per pixel
     saved_model = getattr(args, "shapes", None) and shapes is not None and not shapes
     if saved_model and not gripper.is_point:  # its length_scale is not saved: no unit
         raise InputError(

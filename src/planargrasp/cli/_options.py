@@ -120,7 +120,7 @@ def add_gripper_length_options(p: argparse.ArgumentParser) -> None:
         default=None,
         metavar="MIN,MAX",
         help="opening range of the fingertip centers, e.g. 0,85: a grasp wider or narrower "
-        "fails, in the unit of --pixel-size (without it in pixels) (default: unlimited, or "
+        "fails, in mm with --pixel-size (without it in pixels) (default: unlimited, or "
         "the preset's or --gripper-file's)",
     )
     p.add_argument(

@@ -20,7 +20,7 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
      "frames": {"class": ..., "image": ..., "image_rc": ..., "metric": ...,
                 "table": ...},                                          (descriptions)
      "output_frame": {"frame_id", "units", "axes"},       (the frame of the robot's fields)
-     "units": {"class": ..., "image": "pixel", "metric": <unit of --pixel-size>,
+     "units": {"class": ..., "image": "pixel", "metric": "mm" (with --pixel-size),
                "output": <output_frame.units>, "angle": "rad", "probability": "1"},
      "plans": [{"rank", "probability", "discretization_error",
                 "check": {"method": "mc", "probability", "lower", "upper",
@@ -126,7 +126,7 @@ from planargrasp.cli.view import (
     write_view,
 )
 from planargrasp.errors import InputError, collect_shape_warnings
-from planargrasp.planning._export import FRAMES, SCHEMA_VERSION, plan_to_dict
+from planargrasp.planning._export import FRAMES, SCHEMA_VERSION, length_unit, plan_to_dict
 
 __all__ = ["add_parser", "target_shape"]
 
@@ -453,7 +453,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if args.csv:
             _write_csv(outputs, plans)
     size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
-    unit = "pixel" if size == 1.0 else f"{size:g} x pixel"
+    unit = length_unit(size)
     covers, notes = covered_uncertainty(
         argparse.Namespace(**{**vars(args), "variance": request.gripper.variance}),
         len(shapes),

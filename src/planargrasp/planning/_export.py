@@ -95,8 +95,14 @@ def _value(v: Any) -> Any:
     return None if v == "none" else v
 
 
+def length_unit(pixel_size: float) -> str:
+    """The unit of image-derived lengths: ``"pixel"``, or ``"mm"`` with a pixel size (the
+    command line's ``--pixel-size`` is in mm per pixel, as the presets' lengths are)."""
+    return "pixel" if pixel_size == 1.0 else "mm"
+
+
 def _image(im: Any) -> tuple[dict, dict]:
-    unit = "pixel" if im.pixel_size == 1.0 else f"{im.pixel_size:g} x pixel"
+    unit = length_unit(im.pixel_size)
     image = {
         "source": im.source,
         "center": _xy(im.center_xy),
@@ -146,7 +152,7 @@ def output_calibration(im: Any, *, calibration: Any = None, frame: str | None = 
             )
         return calibration
     if frame == "metric":
-        unit = "pixel" if im.pixel_size == 1.0 else f"{im.pixel_size:g} x pixel"
+        unit = length_unit(im.pixel_size)
         cal = image_frame(im.image_shape, pixel_size=im.pixel_size, units=unit)
         return replace(cal, frame_id="metric") if im.pixel_size == 1.0 else cal
     return image_frame(im.image_shape)
