@@ -52,6 +52,7 @@ def test_the_fused_contacts_are_the_traced_first_touches(bottles, k, parallel):
                     spline.polys,
                     spline.coef,
                     spline.span_circles,
+                    spline.span_bounds,
                     spline.knot_spacing,
                     spline.period,
                     profile,

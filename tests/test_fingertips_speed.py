@@ -59,6 +59,7 @@ def test_the_fused_kernel_gives_the_contacts_of_tip_contacts_bit_for_bit(bottles
                     spline.polys,
                     spline.coef,
                     spline.span_circles,
+                    spline.span_bounds,
                     spline.knot_spacing,
                     spline.period,
                     profile,

@@ -142,12 +142,68 @@ def offset_tangents(polys: np.ndarray, cx: float, cy: float, r: float, samples: 
     return out[:count]
 
 
+@njit(cache=True)
+def _sampled_jump(polys, n, spacing, period, s, point, i, i1, ratio, pieces, r):
+    """The sampled test of `arc_jumps` on interval ``i`` (``i1`` the next grid direction)."""
+    ds = s[i1] - s[i]
+    if ds < 0.0:
+        ds += period
+    chord = np.hypot(point[i1, 0] - point[i, 0], point[i1, 1] - point[i, 1])
+    px, py = point[i, 0], point[i, 1]
+    arc = 0.0
+    cusp = False
+    for q in range(pieces + 1):
+        v = (s[i] + ds * q / pieces) / spacing
+        f = np.floor(v)
+        span = np.int64(f) % n
+        t = v - f
+        c = polys[span]
+        dx = c[1, 0] + t * (2.0 * c[2, 0] + 3.0 * t * c[3, 0])
+        dy = c[1, 1] + t * (2.0 * c[2, 1] + 3.0 * t * c[3, 1])
+        ddx = 2.0 * c[2, 0] + 6.0 * t * c[3, 0]
+        ddy = 2.0 * c[2, 1] + 6.0 * t * c[3, 1]
+        speed = np.sqrt(dx * dx + dy * dy)
+        curvature = (dx * ddy - dy * ddx) / (speed * speed * speed)  # > 0 convex (CCW)
+        cusp |= curvature * r <= -CUSP
+        if q == 0:
+            continue
+        x = c[0, 0] + t * (c[1, 0] + t * (c[2, 0] + t * c[3, 0]))
+        y = c[0, 1] + t * (c[1, 1] + t * (c[2, 1] + t * c[3, 1]))
+        arc += np.hypot(x - px, y - py)
+        px, py = x, y
+    return cusp or arc > ratio * chord + 1e-12 * period
+
+
+@njit(cache=True)
+def _polygon_length(c, ta, tb):
+    """The length of the cubic Bezier control polygon of span ``c`` (4, 2) on ``[ta, tb]``: at
+    least the arc length there (the curve is the Bezier curve of these control points)."""
+    dt = (tb - ta) / 3.0
+    x0 = c[0, 0] + ta * (c[1, 0] + ta * (c[2, 0] + ta * c[3, 0]))
+    y0 = c[0, 1] + ta * (c[1, 1] + ta * (c[2, 1] + ta * c[3, 1]))
+    x3 = c[0, 0] + tb * (c[1, 0] + tb * (c[2, 0] + tb * c[3, 0]))
+    y3 = c[0, 1] + tb * (c[1, 1] + tb * (c[2, 1] + tb * c[3, 1]))
+    x1 = x0 + dt * (c[1, 0] + ta * (2.0 * c[2, 0] + 3.0 * ta * c[3, 0]))
+    y1 = y0 + dt * (c[1, 1] + ta * (2.0 * c[2, 1] + 3.0 * ta * c[3, 1]))
+    x2 = x3 - dt * (c[1, 0] + tb * (2.0 * c[2, 0] + 3.0 * tb * c[3, 0]))
+    y2 = y3 - dt * (c[1, 1] + tb * (2.0 * c[2, 1] + 3.0 * tb * c[3, 1]))
+    return np.hypot(x1 - x0, y1 - y0) + np.hypot(x2 - x1, y2 - y1) + np.hypot(x3 - x2, y3 - y2)
+
+
 @njit(cache=True, nogil=True)
-def arc_jumps(polys, period, s, point, ratio, pieces, r):
+def arc_jumps(polys, bounds, period, s, point, ratio, pieces, r):
     """Intervals ``i`` where the fingertip contact may jump, shape (K,) bool: the forward arc
     ``s_i -> s_i+1`` between the two grid contacts is longer than ``ratio`` times their chord
     (summed over ``pieces`` chords), or it holds a concave point of curvature radius at most
-    ``r / CUSP`` (where the offset curve has a cusp: the disc cannot follow the curve there)."""
+    ``r / CUSP`` (where the offset curve has a cusp: the disc cannot follow the curve there).
+
+    ``bounds``: the spline's `planargrasp.shape.spline.ClosedBSpline.span_bounds`. An interval
+    is sampled only where a rigorous bound does not already decide both tests: its arc is at
+    most the length of its cubic Bezier control polygons (one per span it crosses), and its
+    curvature at least its spans' ``curvature_min``, both with a margin against rounding.
+    An interval within both bounds could not be flagged by its samples either, so the result
+    is that of sampling every interval, bit for bit (``tests/test_fingertips_arcjumps.py``).
+    """
     k = s.size
     n = polys.shape[0]
     spacing = period / n
@@ -159,30 +215,27 @@ def arc_jumps(polys, period, s, point, ratio, pieces, r):
         ds = s[i1] - s[i]
         if ds < 0.0:
             ds += period
-        chord = np.hypot(point[i1, 0] - point[i, 0], point[i1, 1] - point[i, 1])
-        px, py = point[i, 0], point[i, 1]
+        # The samples' parameters run from v0 to v1 (the sampled test's own arithmetic).
+        v0 = (s[i] + ds * 0 / pieces) / spacing
+        v1 = (s[i] + ds * pieces / pieces) / spacing
         arc = 0.0
-        cusp = False
-        for q in range(pieces + 1):
-            v = (s[i] + ds * q / pieces) / spacing
-            f = np.floor(v)
-            span = np.int64(f) % n
-            t = v - f
-            c = polys[span]
-            dx = c[1, 0] + t * (2.0 * c[2, 0] + 3.0 * t * c[3, 0])
-            dy = c[1, 1] + t * (2.0 * c[2, 1] + 3.0 * t * c[3, 1])
-            ddx = 2.0 * c[2, 0] + 6.0 * t * c[3, 0]
-            ddy = 2.0 * c[2, 1] + 6.0 * t * c[3, 1]
-            speed = np.sqrt(dx * dx + dy * dy)
-            curvature = (dx * ddy - dy * ddx) / (speed * speed * speed)  # > 0 convex (CCW)
-            cusp |= curvature * r <= -CUSP
-            if q == 0:
-                continue
-            x = c[0, 0] + t * (c[1, 0] + t * (c[2, 0] + t * c[3, 0]))
-            y = c[0, 1] + t * (c[1, 1] + t * (c[2, 1] + t * c[3, 1]))
-            arc += np.hypot(x - px, y - py)
-            px, py = x, y
-        out[i] = cusp or arc > ratio * chord + 1e-12 * period
+        curvature = 0.0
+        size = 0.0
+        j0 = np.int64(np.floor(v0))
+        j1 = np.int64(np.floor(v1))
+        for j in range(j0, j1 + 1):
+            span = j % n
+            ta = v0 - j if j == j0 else 0.0
+            tb = v1 - j if j == j1 else 1.0
+            arc += _polygon_length(polys[span], ta, tb)
+            curvature = min(curvature, bounds[span, 0])
+            size = max(size, bounds[span, 1])
+        chord = np.hypot(point[i1, 0] - point[i, 0], point[i1, 1] - point[i, 1])
+        margin = 1e-12 * (pieces + 4 * (j1 - j0) + 5) * size
+        short = arc * (1.0 + 1e-9) + margin <= ratio * chord + 1e-12 * period
+        if short and r * curvature * (1.0 + 1e-9) > -CUSP:
+            continue
+        out[i] = _sampled_jump(polys, n, spacing, period, s, point, i, i1, ratio, pieces, r)
     return out
 
 
@@ -311,7 +364,9 @@ def _grid_trace(
         return _trace(spline, center, theta, radius)
     kc = k // q
     point, normal, s, tip, reach = _trace(spline, center, theta[::q], radius)
-    jump = arc_jumps(spline.polys, spline.period, s, point, ARC_RATIO, _ARC_PIECES, radius)
+    jump = arc_jumps(
+        spline.polys, spline.span_bounds, spline.period, s, point, ARC_RATIO, _ARC_PIECES, radius
+    )
     hit = np.isfinite(s)
     jump |= hit != np.roll(hit, -1)
     for guard in (-1e-9, 0.0, 1e-9):
@@ -380,7 +435,16 @@ def tip_contacts(
         point, normal, s, tip, reach = traced[k]
         more = tangents
         if radius > 0:
-            jumps = arc_jumps(spline.polys, spline.period, s, point, ARC_RATIO, _ARC_PIECES, radius)
+            jumps = arc_jumps(
+                spline.polys,
+                spline.span_bounds,
+                spline.period,
+                s,
+                point,
+                ARC_RATIO,
+                _ARC_PIECES,
+                radius,
+            )
             more = np.concatenate([tangents, (2 * np.pi / k) * (np.flatnonzero(jumps) + 0.5)])
         nsub, jump, start, n_nodes = plan_nodes(
             k,
@@ -484,7 +548,7 @@ def _trace_rays(polys, ctrl, circles, knot_spacing, cx, cy, theta, r):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _tip_grid_trace(polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, tangents):
+def _tip_grid_trace(polys, ctrl, circles, bounds, knot_spacing, period, cx, cy, k, r, tangents):
     """`_grid_trace` in one kernel (``r > 0``), the same arithmetic."""
     q = coarse_step(k)
     theta = (2.0 * np.pi / k) * np.arange(k)
@@ -494,7 +558,7 @@ def _tip_grid_trace(polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, ta
     point, normal, s, tip, reach = _trace_rays(
         polys, ctrl, circles, knot_spacing, cx, cy, theta[::q].copy(), r
     )
-    jump = arc_jumps(polys, period, s, point, ARC_RATIO, _ARC_PIECES, r)
+    jump = arc_jumps(polys, bounds, period, s, point, ARC_RATIO, _ARC_PIECES, r)
     for i in range(kc):
         i1 = i + 1 if i + 1 < kc else 0
         if np.isfinite(s[i]) != np.isfinite(s[i1]):
@@ -545,7 +609,7 @@ def _tip_grid_trace(polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, ta
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def tip_center_contacts(
-    polys, ctrl, circles, knot_spacing, period, profile, cx, cy, k, parallel, r
+    polys, ctrl, circles, bounds, knot_spacing, period, profile, cx, cy, k, parallel, r
 ):
     """`tip_contacts` of one shape at one center and one resolution ``k``, in one kernel
     (``r > 0``; the planner's inner loop, `planargrasp.estimators.multicenter`).
@@ -559,9 +623,9 @@ def tip_center_contacts(
     """
     tangents = offset_tangents(polys, cx, cy, r, TANGENT_BRACKETS)
     point, normal, s, tip, reach = _tip_grid_trace(
-        polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, tangents
+        polys, ctrl, circles, bounds, knot_spacing, period, cx, cy, k, r, tangents
     )
-    jumps = arc_jumps(polys, period, s, point, ARC_RATIO, _ARC_PIECES, r)
+    jumps = arc_jumps(polys, bounds, period, s, point, ARC_RATIO, _ARC_PIECES, r)
     n_jumps = 0
     for i in range(k):
         if jumps[i]:

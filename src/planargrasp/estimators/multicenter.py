@@ -186,6 +186,7 @@ def _tip_maps(shapes, scales, center, k, parallel, mu, gripper, raw, cell) -> No
                         spline.polys,
                         spline.coef,
                         spline.span_circles,
+                        spline.span_bounds,
                         spline.knot_spacing,
                         spline.period,
                         profile,

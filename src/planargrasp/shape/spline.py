@@ -131,6 +131,69 @@ class ClosedBSpline:
         rad = np.linalg.norm(pts - mid[:, None], axis=-1).max(axis=1)
         return np.concatenate([mid, rad[:, None]], axis=1)
 
+    @cached_property
+    def span_bounds(self) -> np.ndarray:
+        """Per span, rigorous bounds over its local ``t`` in [0, 1], shape (n, 2).
+
+        The columns, each widened against rounding (relative ``1e-12`` of the coefficients'
+        norms):
+
+        * ``curvature_min <=`` the least signed curvature ``(P' x P'') / |P'|^3`` (positive
+          convex on the counter-clockwise contours): the exact minimum of the numerator (a
+          quadratic in ``t``) over the cube of a lower bound on ``|P'|``, the distance from 0
+          to the hodograph's Bernstein control triangle (the convex hull property); 0 where
+          the numerator is never negative, ``-inf`` where the triangle holds 0 (no bound);
+        * ``size >= max |P|``: the sum of the power-form coefficients' norms, the scale of the
+          rounding errors of evaluating the span.
+
+        They let a test along the curve (`planargrasp.estimators._tip_nodes.arc_jumps`) skip
+        an arc that cannot pass it without sampling it.
+        """
+        c = self.polys  # (n, 4, 2): P = c0 + c1 t + c2 t^2 + c3 t^3
+        c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
+        hull = np.stack([c1, c1 + c2, c1 + 2.0 * c2 + 3.0 * c3], axis=1)  # (n, 3, 2)
+        norm = np.linalg.norm(c, axis=-1)  # (n, 4)
+        d_size = norm[:, 1] + 2.0 * norm[:, 2] + 3.0 * norm[:, 3]  # bounds |P'| and its error
+        dd_size = 2.0 * norm[:, 2] + 6.0 * norm[:, 3]
+
+        def cross(a, b):
+            return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+        # P' x P'' = a0 + a1 t + a2 t^2, its exact minimum on [0, 1]
+        a0, a1, a2 = 2.0 * cross(c1, c2), 6.0 * cross(c1, c3), 6.0 * cross(c2, c3)
+        low = np.minimum(a0, a0 + a1 + a2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vertex = -a1 / (2.0 * a2)
+            inside = (a2 > 0) & (vertex > 0) & (vertex < 1)
+            low = np.where(inside, np.minimum(low, a0 - a1 * a1 / (4.0 * a2)), low)
+        low = low - 1e-12 * d_size * dd_size
+        # The distance from 0 to the control triangle (0 where the triangle holds it).
+        dist = np.full(len(c), np.inf)
+        sides = []
+        for e in range(3):
+            p, q = hull[:, e], hull[:, (e + 1) % 3]
+            edge = q - p
+            length2 = np.einsum("nd,nd->n", edge, edge)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                f = np.clip(
+                    np.where(length2 > 0, -np.einsum("nd,nd->n", p, edge) / length2, 0), 0, 1
+                )
+            dist = np.minimum(dist, np.linalg.norm(p + f[:, None] * edge, axis=-1))
+            sides.append(cross(edge, -p))
+        sides = np.stack(sides, axis=1)
+        holds = np.all(sides >= 0, axis=1) | np.all(sides <= 0, axis=1)
+        speed_min = np.where(holds, 0.0, dist) - 1e-12 * d_size
+        with np.errstate(divide="ignore", invalid="ignore"):
+            curvature_min = np.where(
+                low >= 0,
+                0.0,
+                np.where(
+                    speed_min > 0, low / np.where(speed_min > 0, speed_min, 1.0) ** 3, -np.inf
+                ),
+            )
+        size = norm.sum(axis=1)
+        return np.ascontiguousarray(np.stack([curvature_min, size], axis=1))
+
     def _span(self, s: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         u = np.mod(np.asarray(s, dtype=float), self.period) / self.knot_spacing
         i = np.minimum(np.floor(u).astype(np.intp), self.n_ctrl - 1)

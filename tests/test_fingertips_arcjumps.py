@@ -1,0 +1,149 @@
+"""The arc and cusp tests of the fingertip grid contacts (issue 21, speed): `arc_jumps` skips
+the intervals that the spline's rigorous per-span bounds (`ClosedBSpline.span_bounds`, the
+Bezier control polygons) already decide, and gives the flags of sampling every interval bit
+for bit."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from numba import njit
+
+import planargrasp as pg
+from planargrasp.estimators._tip_nodes import ARC_RATIO, CUSP, _trace, arc_jumps
+from planargrasp.shape.fit import fit_closed_spline
+
+PIECES = 8  # the module's `_ARC_PIECES`
+CLASSES = ("bottle", "deer", "fork", "device3", "key", "octopus")
+
+
+@njit(cache=True)
+def sampled_arc_jumps(polys, period, s, point, ratio, pieces, r):
+    """The sampled test of every interval: `arc_jumps` as it was before the bounds."""
+    k = s.size
+    n = polys.shape[0]
+    spacing = period / n
+    out = np.zeros(k, np.bool_)
+    for i in range(k):
+        i1 = i + 1 if i + 1 < k else 0
+        if not (np.isfinite(s[i]) and np.isfinite(s[i1])):
+            continue
+        ds = s[i1] - s[i]
+        if ds < 0.0:
+            ds += period
+        chord = np.hypot(point[i1, 0] - point[i, 0], point[i1, 1] - point[i, 1])
+        px, py = point[i, 0], point[i, 1]
+        arc = 0.0
+        cusp = False
+        for q in range(pieces + 1):
+            v = (s[i] + ds * q / pieces) / spacing
+            f = np.floor(v)
+            span = np.int64(f) % n
+            t = v - f
+            c = polys[span]
+            dx = c[1, 0] + t * (2.0 * c[2, 0] + 3.0 * t * c[3, 0])
+            dy = c[1, 1] + t * (2.0 * c[2, 1] + 3.0 * t * c[3, 1])
+            ddx = 2.0 * c[2, 0] + 6.0 * t * c[3, 0]
+            ddy = 2.0 * c[2, 1] + 6.0 * t * c[3, 1]
+            speed = np.sqrt(dx * dx + dy * dy)
+            curvature = (dx * ddy - dy * ddx) / (speed * speed * speed)  # > 0 convex (CCW)
+            cusp |= curvature * r <= -CUSP
+            if q == 0:
+                continue
+            x = c[0, 0] + t * (c[1, 0] + t * (c[2, 0] + t * c[3, 0]))
+            y = c[0, 1] + t * (c[1, 1] + t * (c[2, 1] + t * c[3, 1]))
+            arc += np.hypot(x - px, y - py)
+            px, py = x, y
+        out[i] = cusp or arc > ratio * chord + 1e-12 * period
+    return out
+
+
+@pytest.fixture(scope="module")
+def splines(mpeg7_dir):
+    out = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for name in CLASSES:
+            out[name] = [a.spline for a in pg.load_class(mpeg7_dir, name)[:2]]
+    return out
+
+
+def _box(spline: pg.ClosedBSpline) -> tuple[np.ndarray, np.ndarray]:
+    pts = spline.evaluate(np.linspace(0, spline.period, 400, endpoint=False))
+    return pts.min(0), pts.max(0)
+
+
+@pytest.mark.parametrize("name", CLASSES)
+def test_the_bounded_arc_tests_are_the_sampled_ones_bit_for_bit(splines, name):
+    rng = np.random.default_rng(21)
+    flagged = 0
+    for spline in splines[name]:
+        lo, hi = _box(spline)
+        size = float(np.max(hi - lo))
+        for _ in range(6):
+            center = lo + rng.uniform(-0.2, 1.2, size=2) * (hi - lo)
+            k = int(rng.choice([30, 60, 180, 360]))
+            theta = (2 * np.pi / k) * np.arange(k)
+            for radius in size * np.exp(rng.uniform(np.log(1e-3), np.log(0.2), size=2)):
+                point, _, s, _, _ = _trace(spline, center, theta, radius)
+                args = (spline.period, s, point, ARC_RATIO, PIECES, radius)
+                want = sampled_arc_jumps(spline.polys, *args)
+                got = arc_jumps(spline.polys, spline.span_bounds, *args)
+                np.testing.assert_array_equal(got, want)
+                flagged += want.sum()
+    assert flagged > 0  # some intervals flagged: the comparison can fail
+
+
+def test_random_arcs_and_large_radii_flag_the_same_intervals(splines):
+    # Arcs of any length between points on the curve (wrapping past the period included),
+    # and radii up to the size of the object, where most spans cannot pass the cusp bound.
+    rng = np.random.default_rng(7)
+    flagged = 0
+    for name in CLASSES:
+        for spline in splines[name]:
+            lo, hi = _box(spline)
+            size = float(np.max(hi - lo))
+            for _ in range(20):
+                k = int(rng.integers(3, 200))
+                s = np.sort(rng.uniform(0, spline.period, k))
+                s[rng.uniform(size=k) < 0.1] = np.nan
+                point = spline.evaluate(np.nan_to_num(s))
+                for radius in (0.0, 1e-3 * size, 0.05 * size, size):
+                    args = (spline.period, s, point, ARC_RATIO, PIECES, radius)
+                    want = sampled_arc_jumps(spline.polys, *args)
+                    got = arc_jumps(spline.polys, spline.span_bounds, *args)
+                    np.testing.assert_array_equal(got, want)
+                    flagged += want.sum()
+    assert flagged > 0
+
+
+@pytest.mark.parametrize("name", CLASSES)
+def test_the_span_bounds_hold_on_dense_samples(splines, name):
+    t = np.linspace(0.0, 1.0, 257)
+    for spline in splines[name]:
+        c = spline.polys  # (n, 4, 2)
+        bounds = spline.span_bounds
+        assert bounds.shape == (spline.n_ctrl, 2)
+        p = c[:, None, 0] + t[:, None] * (
+            c[:, None, 1] + t[:, None] * (c[:, None, 2] + t[:, None] * c[:, None, 3])
+        )
+        d = c[:, None, 1] + t[:, None] * (2 * c[:, None, 2] + 3 * t[:, None] * c[:, None, 3])
+        dd = 2 * c[:, None, 2] + 6 * t[:, None] * c[:, None, 3]
+        cross = d[..., 0] * dd[..., 1] - d[..., 1] * dd[..., 0]
+        curvature = cross / np.linalg.norm(d, axis=-1) ** 3
+        assert np.all(curvature >= bounds[:, :1])
+        assert np.all(np.linalg.norm(p, axis=-1) <= bounds[:, 1:])
+        assert np.mean(np.isfinite(bounds[:, 0])) > 0.9  # most spans have a curvature bound
+
+
+def test_the_curvature_bound_of_a_circle_is_tight():
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    spline, _ = fit_closed_spline(np.c_[np.cos(t), np.sin(t)], n_ctrl=40)
+    bounds = spline.span_bounds
+    assert np.all(bounds[:, 0] == 0.0)  # convex everywhere: no negative curvature
+    # reversed orientation: every span concave, curvature -1 bounded from below close to it
+    flipped = pg.ClosedBSpline(spline.coef[::-1].copy(), spline.period)
+    low = flipped.span_bounds[:, 0]
+    assert np.all(low <= -1.0 + 1e-3) and np.all(low > -1.2)
