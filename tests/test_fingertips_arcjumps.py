@@ -1,7 +1,8 @@
 """The arc and cusp tests of the fingertip grid contacts (issue 21, speed): `arc_jumps` skips
 the intervals that the spline's rigorous per-span bounds (`ClosedBSpline.span_bounds`, the
 Bezier control polygons) already decide, and gives the flags of sampling every interval bit
-for bit."""
+for bit. The contacts followed along the offset curve (a safeguarded Newton root per node)
+are the traced first touches to 1e-9 on several classes."""
 
 from __future__ import annotations
 
@@ -12,10 +13,19 @@ import pytest
 from numba import njit
 
 import planargrasp as pg
-from planargrasp.estimators._tip_nodes import ARC_RATIO, CUSP, _trace, arc_jumps
+from planargrasp.estimators._grid_nodes import shape_profile
+from planargrasp.estimators._tip_nodes import (
+    ARC_RATIO,
+    CUSP,
+    _trace,
+    arc_jumps,
+    tip_center_contacts,
+)
+from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.shape.fit import fit_closed_spline
 
 PIECES = 8  # the module's `_ARC_PIECES`
+TOL = 1e-9  # the stated tolerance of the followed contacts (docs/conventions.md)
 CLASSES = ("bottle", "deer", "fork", "device3", "key", "octopus")
 
 
@@ -147,3 +157,45 @@ def test_the_curvature_bound_of_a_circle_is_tight():
     flipped = pg.ClosedBSpline(spline.coef[::-1].copy(), spline.period)
     low = flipped.span_bounds[:, 0]
     assert np.all(low <= -1.0 + 1e-3) and np.all(low > -1.2)
+
+
+@pytest.mark.parametrize("name", CLASSES)
+@pytest.mark.parametrize("parallel", [True, False])
+def test_the_followed_contacts_are_the_traced_first_touches(splines, name, parallel):
+    # The grid directions and nodes found along the offset curve (safeguarded Newton in
+    # `fill_tip_nodes`) against a ray trace of each, to the stated 1e-9 in shape units.
+    rng = np.random.default_rng(5)
+    compared = 0
+    for spline in splines[name]:
+        profile = shape_profile(spline)
+        lo, hi = _box(spline)
+        size = float(np.max(hi - lo))
+        for center in lo + rng.uniform(0.25, 0.75, size=(3, 2)) * (hi - lo):
+            k = 180 if parallel else 120
+            radius = size * float(rng.uniform(0.01, 0.08))
+            got = tip_center_contacts(
+                spline.polys,
+                spline.coef,
+                spline.span_circles,
+                spline.span_bounds,
+                spline.knot_spacing,
+                spline.period,
+                profile,
+                center[0],
+                center[1],
+                k,
+                parallel,
+                radius,
+            )
+            point, _, nsub, start, node_point, _, _, reach, _, node_reach = got
+            grid = contacts_from_rays(spline, center, 2 * np.pi * np.arange(k) / k, radius=radius)
+            np.testing.assert_allclose(point, grid.point, rtol=0, atol=TOL)
+            np.testing.assert_allclose(reach, grid.distance, rtol=0, atol=TOL)
+            refined = np.flatnonzero(start >= 0)
+            rows = np.concatenate([start[i] + np.arange(nsub[i] + 1) for i in refined])
+            angles = np.concatenate([(i + np.arange(nsub[i] + 1) / nsub[i]) for i in refined])
+            hit = contacts_from_rays(spline, center, 2 * np.pi / k * angles, radius=radius)
+            np.testing.assert_allclose(node_point[rows], hit.point, rtol=0, atol=TOL)
+            np.testing.assert_allclose(node_reach[rows], hit.distance, rtol=0, atol=TOL)
+            compared += np.isfinite(reach).sum() + np.isfinite(node_reach[rows]).sum()
+    assert compared > 1000

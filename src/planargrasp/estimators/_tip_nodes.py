@@ -255,13 +255,47 @@ def _offset_point(polys, n, spacing, s, r):
     return x, y, nx, ny, x - r * nx, y - r * ny
 
 
+@njit(cache=True, error_model="numpy")
+def _offset_cross(polys, n, spacing, s, r, cx, cy, ux, uy):
+    """``g = (Q(s) - c) x u`` (positive before the ray) and ``dg/ds``, with
+    ``Q' = P' (1 + r kappa)`` (the offset curve's tangent; ``kappa`` the signed curvature)."""
+    v = s / spacing
+    f = np.floor(v)
+    i = np.int64(f) % n
+    t = v - f
+    x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
+    y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
+    dx = polys[i, 1, 0] + t * (2.0 * polys[i, 2, 0] + 3.0 * t * polys[i, 3, 0])
+    dy = polys[i, 1, 1] + t * (2.0 * polys[i, 2, 1] + 3.0 * t * polys[i, 3, 1])
+    ddx = 2.0 * polys[i, 2, 0] + 6.0 * t * polys[i, 3, 0]
+    ddy = 2.0 * polys[i, 2, 1] + 6.0 * t * polys[i, 3, 1]
+    speed2 = dx * dx + dy * dy
+    speed = np.sqrt(speed2)
+    qx = x + r * dy / speed
+    qy = y - r * dx / speed
+    stretch = 1.0 + r * (dx * ddy - dy * ddx) / (speed2 * speed)
+    return (qx - cx) * uy - (qy - cy) * ux, (dx * uy - dy * ux) * stretch / spacing
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
-def fill_tip_nodes(polys, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n):
+def fill_tip_nodes(
+    polys, bounds, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n
+):
     """Node contacts, normals, fingertip centers, ``lam`` and curve parameters, and the rows
     left to trace.
 
-    Parameters as `planargrasp.estimators._node_kernels.fill_nodes`, with the grid's fingertip
-    centers ``tip`` (K, 2) and ``reach`` (K,) and the radius ``r``; ``n``: the node count.
+    Parameters as `planargrasp.estimators._node_kernels.fill_nodes`, with the spline's
+    `planargrasp.shape.spline.ClosedBSpline.span_bounds`, the grid's fingertip centers ``tip``
+    (K, 2) and ``reach`` (K,) and the radius ``r``; ``n``: the node count.
+
+    A node is followed along the offset curve only where its ray crosses the arc between the
+    interval's two grid contacts once. The direction of ``Q - c`` turns one way along the
+    arc unless ``Q`` turns back, where ``1 + r kappa < 0`` (a swallowtail of the offset
+    curve, with three crossings) or at a tangent ray (a jump interval already): the nodes of
+    an interval with a span of ``r curvature_min <= -1`` are left to the ray trace, so a root
+    is never the crossing of an inner loop. Each root is a safeguarded Newton iteration
+    (``dQ/ds = P' (1 + r kappa)``; a bisection step where Newton's leaves the bracket or
+    does not halve the step before it), to ``1e-13`` in ``s``.
     """
     k = point.shape[0]
     n_spans = polys.shape[0]
@@ -292,6 +326,13 @@ def fill_tip_nodes(polys, period, cx, cy, r, point, normal, tip, reach, s, nsub,
             continue
         lo0 = s[i]
         hi0 = s[i1] if s[i1] >= s[i] else s[i1] + period
+        loop = False
+        for j in range(np.int64(np.floor(lo0 / spacing)), np.int64(np.floor(hi0 / spacing)) + 1):
+            loop |= r * bounds[j % n_spans, 0] <= -1.0
+        if loop:
+            for a in range(1, m):
+                pending[row + a] = True
+            continue
         ax, ay = tip[i, 0] - cx, tip[i, 1] - cy
         bx, by = tip[i1, 0] - cx, tip[i1, 1] - cy
         for a in range(1, m):
@@ -303,28 +344,32 @@ def fill_tip_nodes(polys, period, cx, cy, r, point, normal, tip, reach, s, nsub,
             if not (glo > 0.0 and ghi < 0.0):
                 pending[row + a] = True
                 continue
-            side = 0
-            x = lo
+            # Safeguarded Newton from the chord's crossing: a bisection step where Newton's
+            # leaves the bracket or does not halve the step before it.
+            x = lo + (hi - lo) * glo / (glo - ghi)
+            last = hi - lo
             for _ in range(100):
-                x = lo + (hi - lo) * glo / (glo - ghi)
-                if not (lo < x < hi):
-                    x = 0.5 * (lo + hi)
-                qx, qy = _offset_point(polys, n_spans, spacing, x, r)[4:]
-                g = (qx - cx) * uy - (qy - cy) * ux
+                g, dg = _offset_cross(polys, n_spans, spacing, x, r, cx, cy, ux, uy)
                 if g == 0.0:
                     break
                 if g > 0.0:
-                    lo, glo = x, g
-                    if side == 1:
-                        ghi *= 0.5
-                    side = 1
+                    lo = x
                 else:
-                    hi, ghi = x, g
-                    if side == -1:
-                        glo *= 0.5
-                    side = -1
-                if hi - lo <= 1e-13 * (spacing + abs(x)):
+                    hi = x
+                tol = 1e-13 * (spacing + abs(x))
+                step = g / dg
+                nxt = x - step
+                if abs(step) <= tol:  # converged (a root at the bracket's end included)
+                    x = min(max(nxt, lo), hi)
                     break
+                if not (lo < nxt < hi) or abs(2.0 * step) > abs(last):
+                    nxt = 0.5 * (lo + hi)
+                    step = x - nxt
+                    if hi - lo <= tol:
+                        x = nxt
+                        break
+                last = step
+                x = nxt
             px, py, nx, ny, qx, qy = _offset_point(polys, n_spans, spacing, x, r)
             node_point[row + a, 0] = px
             node_point[row + a, 1] = py
@@ -375,6 +420,7 @@ def _grid_trace(
     start = np.arange(kc, dtype=np.int64) * (q + 1)
     filled = fill_tip_nodes(
         spline.polys,
+        spline.span_bounds,
         spline.period,
         center[0],
         center[1],
@@ -460,6 +506,7 @@ def tip_contacts(
         )
         node_point, node_normal, node_tip, node_reach, _, todo_rows = fill_tip_nodes(
             spline.polys,
+            spline.span_bounds,
             spline.period,
             center[0],
             center[1],
@@ -569,7 +616,21 @@ def _tip_grid_trace(polys, ctrl, circles, bounds, knot_spacing, period, cx, cy, 
     nsub = np.full(kc, q, dtype=np.int64)
     start = np.arange(kc) * (q + 1)
     filled = fill_tip_nodes(
-        polys, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, kc * (q + 1)
+        polys,
+        bounds,
+        period,
+        cx,
+        cy,
+        r,
+        point,
+        normal,
+        tip,
+        reach,
+        s,
+        nsub,
+        jump,
+        start,
+        kc * (q + 1),
     )
     node_point, node_normal, node_tip, node_reach, node_s, pending = filled
     fine_point = np.empty((k, 2))
@@ -651,7 +712,7 @@ def tip_center_contacts(
         JUMP_SPLIT,
     )
     node_point, node_normal, node_tip, node_reach, _, pending = fill_tip_nodes(
-        polys, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n_nodes
+        polys, bounds, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n_nodes
     )
     n_pending = 0
     for row in range(n_nodes):
