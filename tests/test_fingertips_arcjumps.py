@@ -1,8 +1,9 @@
 """The arc and cusp tests of the fingertip grid contacts (issue 21, speed): `arc_jumps` skips
 the intervals that the spline's rigorous per-span bounds (`ClosedBSpline.span_bounds`, the
 Bezier control polygons) already decide, and gives the flags of sampling every interval bit
-for bit. The contacts followed along the offset curve (a safeguarded Newton root per node)
-are the traced first touches to 1e-9 on several classes."""
+for bit, and so are the jaw maps of the planner's fused kernel. The contacts followed along
+the offset curve (a safeguarded Newton root per node) are the traced first touches to 1e-9 on
+several classes."""
 
 from __future__ import annotations
 
@@ -13,7 +14,9 @@ import pytest
 from numba import njit
 
 import planargrasp as pg
-from planargrasp.estimators._grid_nodes import shape_profile
+from planargrasp.estimators._grid_maps import _accumulate, opening_bounds
+from planargrasp.estimators._grid_nodes import GridContacts, shape_profile
+from planargrasp.estimators._tip_kernels import tip_center_jaw_map
 from planargrasp.estimators._tip_nodes import (
     ARC_RATIO,
     CUSP,
@@ -22,6 +25,7 @@ from planargrasp.estimators._tip_nodes import (
     tip_center_contacts,
 )
 from planargrasp.grasp.contacts import contacts_from_rays
+from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.fit import fit_closed_spline
 
 PIECES = 8  # the module's `_ARC_PIECES`
@@ -199,3 +203,68 @@ def test_the_followed_contacts_are_the_traced_first_touches(splines, name, paral
             np.testing.assert_allclose(node_reach[rows], hit.distance, rtol=0, atol=TOL)
             compared += np.isfinite(reach).sum() + np.isfinite(node_reach[rows]).sum()
     assert compared > 1000
+
+
+def test_the_fused_jaw_map_is_the_per_shape_path_bit_for_bit(splines):
+    # `tip_center_jaw_map` (all shapes in one call, the planner's jaw with fingertips) against
+    # the per-shape contacts accumulated in chunks, as `multicenter._tip_maps` did before.
+    shapes = splines["bottle"] + splines["deer"] + splines["key"]
+    profiles = [shape_profile(s) for s in shapes]
+    weights = np.full(len(shapes), 1.0 / len(shapes))
+    scales = np.linspace(0.8, 1.2, len(shapes))
+    gripper = Gripper("parallel", 0.05, 0.02, (0.1, 1.5))
+    ob = opening_bounds(gripper, scales)
+
+    def offsets(sizes):
+        return np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+
+    k, mu = 90, 0.8
+    for center in ([0.0, 0.0], [0.2, -0.1], [-0.3, 0.25]):
+        raw, cell = np.zeros(k), np.zeros(k)
+        tip_center_jaw_map(
+            np.concatenate([s.polys for s in shapes]),
+            offsets([s.n_ctrl for s in shapes]),
+            np.concatenate([s.coef for s in shapes]),
+            offsets([s.n_ctrl for s in shapes]),
+            np.concatenate([s.span_circles for s in shapes]),
+            np.concatenate([s.span_bounds for s in shapes]),
+            np.array([s.knot_spacing for s in shapes]),
+            np.array([s.period for s in shapes]),
+            np.concatenate(profiles),
+            offsets([p.size for p in profiles]),
+            gripper.finger_radius * scales,
+            ob,
+            weights,
+            center[0],
+            center[1],
+            k,
+            mu,
+            raw,
+            cell,
+        )
+        want_raw, want_cell = np.zeros(k), np.zeros(k)
+        parts = [
+            GridContacts(
+                *tip_center_contacts(
+                    s.polys,
+                    s.coef,
+                    s.span_circles,
+                    s.span_bounds,
+                    s.knot_spacing,
+                    s.period,
+                    p,
+                    center[0],
+                    center[1],
+                    k,
+                    True,
+                    gripper.finger_radius * float(sc),
+                )
+            )
+            for s, p, sc in zip(shapes, profiles, scales, strict=True)
+        ]
+        for lo in (0, 4):  # two chunks
+            sl = slice(lo, lo + 4)
+            _accumulate(parts[sl], weights[sl], mu, want_raw, want_cell, None, ob[sl])
+        np.testing.assert_array_equal(raw, want_raw)
+        np.testing.assert_array_equal(cell, want_cell)
+        assert np.ptp(cell) > 0.1  # a map with something to compare

@@ -31,8 +31,15 @@ from numba import njit, prange
 
 from planargrasp.estimators._cell_area import closes, margin, segment, square
 from planargrasp.estimators._grid_kernels import _most_splits
+from planargrasp.estimators._tip_nodes import tip_center_contacts
 
-__all__ = ["tip_accumulate_parallel", "tip_accumulate_rows", "tip_edge_flags", "tip_rows_threaded"]
+__all__ = [
+    "tip_accumulate_parallel",
+    "tip_accumulate_rows",
+    "tip_center_jaw_map",
+    "tip_edge_flags",
+    "tip_rows_threaded",
+]
 
 
 @njit(cache=True)
@@ -444,3 +451,72 @@ def tip_accumulate_parallel(pt, nr, tc, lm, nsub, start, qp, qn, qc, ql, mu, ob,
                 total += segment(m0, m1)
                 m0 = m1
             cell[i] += w * total / s
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def tip_center_jaw_map(
+    polys,
+    poff,
+    ctrl,
+    coff,
+    circles,
+    bounds,
+    knot_spacing,
+    period,
+    profile,
+    proff,
+    radius,
+    ob,
+    weight,
+    cx,
+    cy,
+    k,
+    mu,
+    raw,
+    cell,
+):
+    """The parallel jaw's ``raw`` and ``cell`` (K,) at one center with fingertips, all shapes in
+    one call (the planner's inner loop, `planargrasp.estimators.multicenter`).
+
+    Each shape's contacts are `planargrasp.estimators._tip_nodes.tip_center_contacts`
+    (``radius[m] > 0`` in its units) and are accumulated by `tip_accumulate_parallel`, shape
+    by shape in order: the maps of calling the two per shape, bit for bit. The shapes are
+    packed: spans ``polys[poff[m]:poff[m + 1]]`` (with their ``circles`` and ``bounds``),
+    control points ``ctrl[coff[m]:coff[m + 1]]``, turning profiles
+    ``profile[proff[m]:proff[m + 1]]``; ``ob`` (M, 3) and ``weight`` (M,) as in
+    `tip_accumulate_parallel`.
+    """
+    for m in range(weight.shape[0]):
+        a, b = poff[m], poff[m + 1]
+        out = tip_center_contacts(
+            polys[a:b],
+            ctrl[coff[m] : coff[m + 1]],
+            circles[a:b],
+            bounds[a:b],
+            knot_spacing[m],
+            period[m],
+            profile[proff[m] : proff[m + 1]],
+            cx,
+            cy,
+            k,
+            True,
+            radius[m],
+        )
+        point, normal, nsub, start, node_point, node_normal, tip, reach, node_tip, node_reach = out
+        tip_accumulate_parallel(
+            point.reshape((1, k, 2)),
+            normal.reshape((1, k, 2)),
+            tip.reshape((1, k, 2)),
+            reach.reshape((1, k)),
+            nsub.reshape((1, k)),
+            start.reshape((1, k)),
+            node_point,
+            node_normal,
+            node_tip,
+            node_reach,
+            mu,
+            ob[m : m + 1],
+            weight[m : m + 1],
+            raw,
+            cell,
+        )

@@ -41,6 +41,7 @@ from planargrasp.estimators._multi_kernels import (
     shape_center_contacts,
 )
 from planargrasp.estimators._smoothing import _mirror, _smooth
+from planargrasp.estimators._tip_kernels import tip_center_jaw_map
 from planargrasp.estimators._tip_nodes import tip_center_contacts
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
@@ -117,6 +118,8 @@ class _Packed:
     poff: np.ndarray
     ctrl: np.ndarray
     coff: np.ndarray
+    circles: np.ndarray  # per span, as polys: `ClosedBSpline.span_circles`
+    bounds: np.ndarray  # ... and `ClosedBSpline.span_bounds` (fingertips)
     knot_spacing: np.ndarray
     period: np.ndarray
     profile: np.ndarray
@@ -136,6 +139,8 @@ def _pack(shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]) -> _Packed
         poff=offsets([s.polys.shape[0] for s in splines]),
         ctrl=np.ascontiguousarray(np.concatenate([s.coef for s in splines]), dtype=np.float64),
         coff=offsets([s.coef.shape[0] for s in splines]),
+        circles=np.ascontiguousarray(np.concatenate([s.span_circles for s in splines])),
+        bounds=np.ascontiguousarray(np.concatenate([s.span_bounds for s in splines])),
         knot_spacing=np.array([s.knot_spacing for s in splines], dtype=np.float64),
         period=np.array([s.period for s in splines], dtype=np.float64),
         profile=np.ascontiguousarray(np.concatenate([p for _, _, p, _ in shapes]), dtype=float),
@@ -173,9 +178,34 @@ def _metric_maps(shapes, center, k, parallel, mu, metric, raw, cell) -> None:
         _multi_metrics.accumulate(stacked(parts), weights, mu, metric, raw, cell)
 
 
-def _tip_maps(shapes, scales, center, k, parallel, mu, gripper, raw, cell) -> None:
+def _tip_maps(packed, scales, center, k, parallel, mu, gripper, raw, cell) -> None:
     """The raw and cell maps with fingertips or an opening range (`grid_map`'s path:
-    `planargrasp.estimators._tip_nodes` and `_tip_kernels`)."""
+    `planargrasp.estimators._tip_nodes` and `_tip_kernels`). The parallel jaw with fingertips
+    is one kernel call for all the shapes (`tip_center_jaw_map`, the same maps bit for bit)."""
+    if parallel and gripper.finger_radius > 0:
+        tip_center_jaw_map(
+            packed.polys,
+            packed.poff,
+            packed.ctrl,
+            packed.coff,
+            packed.circles,
+            packed.bounds,
+            packed.knot_spacing,
+            packed.period,
+            packed.profile,
+            packed.proff,
+            gripper.finger_radius * np.asarray(scales, float),
+            opening_bounds(gripper, scales),
+            packed.weight,
+            float(center[0]),
+            float(center[1]),
+            k,
+            mu,
+            raw,
+            cell,
+        )
+        return
+    shapes = packed.shapes
     for lo in range(0, len(shapes), _SHAPE_CHUNK):
         chunk = shapes[lo : lo + _SHAPE_CHUNK]
         scale = scales[lo : lo + _SHAPE_CHUNK]
@@ -216,7 +246,7 @@ def _one_center(
     shape = (k,) if parallel else (k, k)
     raw, cell = np.zeros(shape), np.zeros(shape)
     if tips is not None:
-        _tip_maps(packed.shapes, tips[1], center, k, parallel, mu, tips[0], raw, cell)
+        _tip_maps(packed, tips[1], center, k, parallel, mu, tips[0], raw, cell)
         return _finish_map(raw, cell, parallel, variance, mu, metric)
     if metric is not None:
         _metric_maps(packed.shapes, center, k, parallel, mu, metric, raw, cell)
