@@ -23,10 +23,16 @@ steps per sub-interval) plus those where the first touch can jump:
 
 Inside an interval without a jump the fingertip center moves continuously along the offset
 curve from one grid contact to the next, crossing each node's ray once: the node is the root
-of ``(Q(s) - x0) x u(theta)`` on that arc (`fill_tip_nodes`, the Illinois method; the point
-fingers' Newton step with ``P`` replaced by ``Q``), far cheaper than a ray trace. The nodes of
-jump intervals, and any whose root is not bracketed, are traced with the fingertip. The grid
-directions themselves are found the same way between every `coarse_step`-th one, traced.
+of ``(Q(s) - x0) x u(theta)`` on that arc (`fill_tip_nodes`, a safeguarded Newton iteration
+with ``dQ/ds = P' (1 + r kappa)``), far cheaper than a ray trace. The nodes of jump intervals,
+of intervals where a span's curvature bound lets the offset curve loop back (``r kappa <= -1``,
+a swallowtail: the ray could cross it three times) and any whose root is not bracketed are
+traced with the fingertip. The grid directions themselves are found the same way between
+every `coarse_step`-th one, traced.
+
+The arc and cusp tests sample an interval only where the spline's rigorous bounds do not
+decide them (`arc_jumps`: the Bezier control polygons bound the arc, `ClosedBSpline.span_bounds`
+the curvature), with the flags of sampling every interval bit for bit.
 
 Tolerance: the contacts and ``lam`` found along the curve are the traced first touches to
 ``1e-9`` in shape units (roots to ``1e-13`` in ``s``; docs/conventions.md, "Fingertips and

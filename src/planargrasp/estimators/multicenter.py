@@ -319,7 +319,9 @@ def center_maps(
         `grid_map`'s path per center (closure at ``mu`` only): with a radius ``r > 0`` each
         shape's contacts are one Numba call per center
         (`planargrasp.estimators._tip_nodes.tip_center_contacts`, the contacts of
-        `tip_contacts` bit for bit), with ``r = 0`` `tip_contacts` itself.
+        `tip_contacts` bit for bit), and for the parallel jaw the contacts and the map of all
+        the shapes are one call (`planargrasp.estimators._tip_kernels.tip_center_jaw_map`);
+        with ``r = 0`` `tip_contacts` itself.
     peaks : int
         Local maxima kept per center.
     keep_maps : bool
