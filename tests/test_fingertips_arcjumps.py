@@ -24,6 +24,7 @@ from planargrasp.estimators._tip_nodes import (
     arc_jumps,
     tip_center_contacts,
 )
+from planargrasp.estimators.multicenter import center_maps
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.fit import fit_closed_spline
@@ -268,3 +269,26 @@ def test_the_fused_jaw_map_is_the_per_shape_path_bit_for_bit(splines):
         np.testing.assert_array_equal(raw, want_raw)
         np.testing.assert_array_equal(cell, want_cell)
         assert np.ptp(cell) > 0.1  # a map with something to compare
+
+
+def test_the_fused_jaw_maps_do_not_depend_on_the_threads(splines):
+    # The kernel holds no Python lock; centers on two threads give the maps of one thread.
+    shapes = splines["bottle"] + splines["fork"]
+    weights = np.full(len(shapes), 1.0 / len(shapes))
+    gripper = Gripper("parallel", 0.05, 0.02, (0.0, 1.5))
+    centers = np.array([[0.0, 0.0], [0.1, -0.2], [-0.3, 0.15], [0.05, 0.4]])
+    maps = [
+        center_maps(
+            shapes,
+            weights,
+            centers,
+            resolution=72,
+            mu=1.0,
+            gripper=gripper,
+            keep_maps=True,
+            threads=threads,
+        ).maps
+        for threads in (1, 2)
+    ]
+    np.testing.assert_array_equal(maps[0], maps[1])
+    assert np.ptp(maps[0]) > 0.1
