@@ -23,10 +23,16 @@ steps per sub-interval) plus those where the first touch can jump:
 
 Inside an interval without a jump the fingertip center moves continuously along the offset
 curve from one grid contact to the next, crossing each node's ray once: the node is the root
-of ``(Q(s) - x0) x u(theta)`` on that arc (`fill_tip_nodes`, the Illinois method; the point
-fingers' Newton step with ``P`` replaced by ``Q``), far cheaper than a ray trace. The nodes of
-jump intervals, and any whose root is not bracketed, are traced with the fingertip. The grid
-directions themselves are found the same way between every `coarse_step`-th one, traced.
+of ``(Q(s) - x0) x u(theta)`` on that arc (`fill_tip_nodes`, a safeguarded Newton iteration
+with ``dQ/ds = P' (1 + r kappa)``), far cheaper than a ray trace. The nodes of jump intervals,
+of intervals where a span's curvature bound lets the offset curve loop back (``r kappa <= -1``,
+a swallowtail: the ray could cross it three times) and any whose root is not bracketed are
+traced with the fingertip. The grid directions themselves are found the same way between
+every `coarse_step`-th one, traced.
+
+The arc and cusp tests sample an interval only where the spline's rigorous bounds do not
+decide them (`arc_jumps`: the Bezier control polygons bound the arc, `ClosedBSpline.span_bounds`
+the curvature), with the flags of sampling every interval bit for bit.
 
 Tolerance: the contacts and ``lam`` found along the curve are the traced first touches to
 ``1e-9`` in shape units (roots to ``1e-13`` in ``s``; docs/conventions.md, "Fingertips and
@@ -142,12 +148,68 @@ def offset_tangents(polys: np.ndarray, cx: float, cy: float, r: float, samples: 
     return out[:count]
 
 
+@njit(cache=True)
+def _sampled_jump(polys, n, spacing, period, s, point, i, i1, ratio, pieces, r):
+    """The sampled test of `arc_jumps` on interval ``i`` (``i1`` the next grid direction)."""
+    ds = s[i1] - s[i]
+    if ds < 0.0:
+        ds += period
+    chord = np.hypot(point[i1, 0] - point[i, 0], point[i1, 1] - point[i, 1])
+    px, py = point[i, 0], point[i, 1]
+    arc = 0.0
+    cusp = False
+    for q in range(pieces + 1):
+        v = (s[i] + ds * q / pieces) / spacing
+        f = np.floor(v)
+        span = np.int64(f) % n
+        t = v - f
+        c = polys[span]
+        dx = c[1, 0] + t * (2.0 * c[2, 0] + 3.0 * t * c[3, 0])
+        dy = c[1, 1] + t * (2.0 * c[2, 1] + 3.0 * t * c[3, 1])
+        ddx = 2.0 * c[2, 0] + 6.0 * t * c[3, 0]
+        ddy = 2.0 * c[2, 1] + 6.0 * t * c[3, 1]
+        speed = np.sqrt(dx * dx + dy * dy)
+        curvature = (dx * ddy - dy * ddx) / (speed * speed * speed)  # > 0 convex (CCW)
+        cusp |= curvature * r <= -CUSP
+        if q == 0:
+            continue
+        x = c[0, 0] + t * (c[1, 0] + t * (c[2, 0] + t * c[3, 0]))
+        y = c[0, 1] + t * (c[1, 1] + t * (c[2, 1] + t * c[3, 1]))
+        arc += np.hypot(x - px, y - py)
+        px, py = x, y
+    return cusp or arc > ratio * chord + 1e-12 * period
+
+
+@njit(cache=True)
+def _polygon_length(c, ta, tb):
+    """The length of the cubic Bezier control polygon of span ``c`` (4, 2) on ``[ta, tb]``: at
+    least the arc length there (the curve is the Bezier curve of these control points)."""
+    dt = (tb - ta) / 3.0
+    x0 = c[0, 0] + ta * (c[1, 0] + ta * (c[2, 0] + ta * c[3, 0]))
+    y0 = c[0, 1] + ta * (c[1, 1] + ta * (c[2, 1] + ta * c[3, 1]))
+    x3 = c[0, 0] + tb * (c[1, 0] + tb * (c[2, 0] + tb * c[3, 0]))
+    y3 = c[0, 1] + tb * (c[1, 1] + tb * (c[2, 1] + tb * c[3, 1]))
+    x1 = x0 + dt * (c[1, 0] + ta * (2.0 * c[2, 0] + 3.0 * ta * c[3, 0]))
+    y1 = y0 + dt * (c[1, 1] + ta * (2.0 * c[2, 1] + 3.0 * ta * c[3, 1]))
+    x2 = x3 - dt * (c[1, 0] + tb * (2.0 * c[2, 0] + 3.0 * tb * c[3, 0]))
+    y2 = y3 - dt * (c[1, 1] + tb * (2.0 * c[2, 1] + 3.0 * tb * c[3, 1]))
+    return np.hypot(x1 - x0, y1 - y0) + np.hypot(x2 - x1, y2 - y1) + np.hypot(x3 - x2, y3 - y2)
+
+
 @njit(cache=True, nogil=True)
-def arc_jumps(polys, period, s, point, ratio, pieces, r):
+def arc_jumps(polys, bounds, period, s, point, ratio, pieces, r):
     """Intervals ``i`` where the fingertip contact may jump, shape (K,) bool: the forward arc
     ``s_i -> s_i+1`` between the two grid contacts is longer than ``ratio`` times their chord
     (summed over ``pieces`` chords), or it holds a concave point of curvature radius at most
-    ``r / CUSP`` (where the offset curve has a cusp: the disc cannot follow the curve there)."""
+    ``r / CUSP`` (where the offset curve has a cusp: the disc cannot follow the curve there).
+
+    ``bounds``: the spline's `planargrasp.shape.spline.ClosedBSpline.span_bounds`. An interval
+    is sampled only where a rigorous bound does not already decide both tests: its arc is at
+    most the length of its cubic Bezier control polygons (one per span it crosses), and its
+    curvature at least its spans' ``curvature_min``, both with a margin against rounding.
+    An interval within both bounds could not be flagged by its samples either, so the result
+    is that of sampling every interval, bit for bit (``tests/test_fingertips_arcjumps.py``).
+    """
     k = s.size
     n = polys.shape[0]
     spacing = period / n
@@ -159,30 +221,27 @@ def arc_jumps(polys, period, s, point, ratio, pieces, r):
         ds = s[i1] - s[i]
         if ds < 0.0:
             ds += period
-        chord = np.hypot(point[i1, 0] - point[i, 0], point[i1, 1] - point[i, 1])
-        px, py = point[i, 0], point[i, 1]
+        # The samples' parameters run from v0 to v1 (the sampled test's own arithmetic).
+        v0 = (s[i] + ds * 0 / pieces) / spacing
+        v1 = (s[i] + ds * pieces / pieces) / spacing
         arc = 0.0
-        cusp = False
-        for q in range(pieces + 1):
-            v = (s[i] + ds * q / pieces) / spacing
-            f = np.floor(v)
-            span = np.int64(f) % n
-            t = v - f
-            c = polys[span]
-            dx = c[1, 0] + t * (2.0 * c[2, 0] + 3.0 * t * c[3, 0])
-            dy = c[1, 1] + t * (2.0 * c[2, 1] + 3.0 * t * c[3, 1])
-            ddx = 2.0 * c[2, 0] + 6.0 * t * c[3, 0]
-            ddy = 2.0 * c[2, 1] + 6.0 * t * c[3, 1]
-            speed = np.sqrt(dx * dx + dy * dy)
-            curvature = (dx * ddy - dy * ddx) / (speed * speed * speed)  # > 0 convex (CCW)
-            cusp |= curvature * r <= -CUSP
-            if q == 0:
-                continue
-            x = c[0, 0] + t * (c[1, 0] + t * (c[2, 0] + t * c[3, 0]))
-            y = c[0, 1] + t * (c[1, 1] + t * (c[2, 1] + t * c[3, 1]))
-            arc += np.hypot(x - px, y - py)
-            px, py = x, y
-        out[i] = cusp or arc > ratio * chord + 1e-12 * period
+        curvature = 0.0
+        size = 0.0
+        j0 = np.int64(np.floor(v0))
+        j1 = np.int64(np.floor(v1))
+        for j in range(j0, j1 + 1):
+            span = j % n
+            ta = v0 - j if j == j0 else 0.0
+            tb = v1 - j if j == j1 else 1.0
+            arc += _polygon_length(polys[span], ta, tb)
+            curvature = min(curvature, bounds[span, 0])
+            size = max(size, bounds[span, 1])
+        chord = np.hypot(point[i1, 0] - point[i, 0], point[i1, 1] - point[i, 1])
+        margin = 1e-12 * (pieces + 4 * (j1 - j0) + 5) * size
+        short = arc * (1.0 + 1e-9) + margin <= ratio * chord + 1e-12 * period
+        if short and r * curvature * (1.0 + 1e-9) > -CUSP:
+            continue
+        out[i] = _sampled_jump(polys, n, spacing, period, s, point, i, i1, ratio, pieces, r)
     return out
 
 
@@ -202,13 +261,47 @@ def _offset_point(polys, n, spacing, s, r):
     return x, y, nx, ny, x - r * nx, y - r * ny
 
 
+@njit(cache=True, error_model="numpy")
+def _offset_cross(polys, n, spacing, s, r, cx, cy, ux, uy):
+    """``g = (Q(s) - c) x u`` (positive before the ray) and ``dg/ds``, with
+    ``Q' = P' (1 + r kappa)`` (the offset curve's tangent; ``kappa`` the signed curvature)."""
+    v = s / spacing
+    f = np.floor(v)
+    i = np.int64(f) % n
+    t = v - f
+    x = polys[i, 0, 0] + t * (polys[i, 1, 0] + t * (polys[i, 2, 0] + t * polys[i, 3, 0]))
+    y = polys[i, 0, 1] + t * (polys[i, 1, 1] + t * (polys[i, 2, 1] + t * polys[i, 3, 1]))
+    dx = polys[i, 1, 0] + t * (2.0 * polys[i, 2, 0] + 3.0 * t * polys[i, 3, 0])
+    dy = polys[i, 1, 1] + t * (2.0 * polys[i, 2, 1] + 3.0 * t * polys[i, 3, 1])
+    ddx = 2.0 * polys[i, 2, 0] + 6.0 * t * polys[i, 3, 0]
+    ddy = 2.0 * polys[i, 2, 1] + 6.0 * t * polys[i, 3, 1]
+    speed2 = dx * dx + dy * dy
+    speed = np.sqrt(speed2)
+    qx = x + r * dy / speed
+    qy = y - r * dx / speed
+    stretch = 1.0 + r * (dx * ddy - dy * ddx) / (speed2 * speed)
+    return (qx - cx) * uy - (qy - cy) * ux, (dx * uy - dy * ux) * stretch / spacing
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
-def fill_tip_nodes(polys, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n):
+def fill_tip_nodes(
+    polys, bounds, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n
+):
     """Node contacts, normals, fingertip centers, ``lam`` and curve parameters, and the rows
     left to trace.
 
-    Parameters as `planargrasp.estimators._node_kernels.fill_nodes`, with the grid's fingertip
-    centers ``tip`` (K, 2) and ``reach`` (K,) and the radius ``r``; ``n``: the node count.
+    Parameters as `planargrasp.estimators._node_kernels.fill_nodes`, with the spline's
+    `planargrasp.shape.spline.ClosedBSpline.span_bounds`, the grid's fingertip centers ``tip``
+    (K, 2) and ``reach`` (K,) and the radius ``r``; ``n``: the node count.
+
+    A node is followed along the offset curve only where its ray crosses the arc between the
+    interval's two grid contacts once. The direction of ``Q - c`` turns one way along the
+    arc unless ``Q`` turns back, where ``1 + r kappa < 0`` (a swallowtail of the offset
+    curve, with three crossings) or at a tangent ray (a jump interval already): the nodes of
+    an interval with a span of ``r curvature_min <= -1`` are left to the ray trace, so a root
+    is never the crossing of an inner loop. Each root is a safeguarded Newton iteration
+    (``dQ/ds = P' (1 + r kappa)``; a bisection step where Newton's leaves the bracket or
+    does not halve the step before it), to ``1e-13`` in ``s``.
     """
     k = point.shape[0]
     n_spans = polys.shape[0]
@@ -239,6 +332,13 @@ def fill_tip_nodes(polys, period, cx, cy, r, point, normal, tip, reach, s, nsub,
             continue
         lo0 = s[i]
         hi0 = s[i1] if s[i1] >= s[i] else s[i1] + period
+        loop = False
+        for j in range(np.int64(np.floor(lo0 / spacing)), np.int64(np.floor(hi0 / spacing)) + 1):
+            loop |= r * bounds[j % n_spans, 0] <= -1.0
+        if loop:
+            for a in range(1, m):
+                pending[row + a] = True
+            continue
         ax, ay = tip[i, 0] - cx, tip[i, 1] - cy
         bx, by = tip[i1, 0] - cx, tip[i1, 1] - cy
         for a in range(1, m):
@@ -250,28 +350,32 @@ def fill_tip_nodes(polys, period, cx, cy, r, point, normal, tip, reach, s, nsub,
             if not (glo > 0.0 and ghi < 0.0):
                 pending[row + a] = True
                 continue
-            side = 0
-            x = lo
+            # Safeguarded Newton from the chord's crossing: a bisection step where Newton's
+            # leaves the bracket or does not halve the step before it.
+            x = lo + (hi - lo) * glo / (glo - ghi)
+            last = hi - lo
             for _ in range(100):
-                x = lo + (hi - lo) * glo / (glo - ghi)
-                if not (lo < x < hi):
-                    x = 0.5 * (lo + hi)
-                qx, qy = _offset_point(polys, n_spans, spacing, x, r)[4:]
-                g = (qx - cx) * uy - (qy - cy) * ux
+                g, dg = _offset_cross(polys, n_spans, spacing, x, r, cx, cy, ux, uy)
                 if g == 0.0:
                     break
                 if g > 0.0:
-                    lo, glo = x, g
-                    if side == 1:
-                        ghi *= 0.5
-                    side = 1
+                    lo = x
                 else:
-                    hi, ghi = x, g
-                    if side == -1:
-                        glo *= 0.5
-                    side = -1
-                if hi - lo <= 1e-13 * (spacing + abs(x)):
+                    hi = x
+                tol = 1e-13 * (spacing + abs(x))
+                step = g / dg
+                nxt = x - step
+                if abs(step) <= tol:  # converged (a root at the bracket's end included)
+                    x = min(max(nxt, lo), hi)
                     break
+                if not (lo < nxt < hi) or abs(2.0 * step) > abs(last):
+                    nxt = 0.5 * (lo + hi)
+                    step = x - nxt
+                    if hi - lo <= tol:
+                        x = nxt
+                        break
+                last = step
+                x = nxt
             px, py, nx, ny, qx, qy = _offset_point(polys, n_spans, spacing, x, r)
             node_point[row + a, 0] = px
             node_point[row + a, 1] = py
@@ -311,7 +415,9 @@ def _grid_trace(
         return _trace(spline, center, theta, radius)
     kc = k // q
     point, normal, s, tip, reach = _trace(spline, center, theta[::q], radius)
-    jump = arc_jumps(spline.polys, spline.period, s, point, ARC_RATIO, _ARC_PIECES, radius)
+    jump = arc_jumps(
+        spline.polys, spline.span_bounds, spline.period, s, point, ARC_RATIO, _ARC_PIECES, radius
+    )
     hit = np.isfinite(s)
     jump |= hit != np.roll(hit, -1)
     for guard in (-1e-9, 0.0, 1e-9):
@@ -320,6 +426,7 @@ def _grid_trace(
     start = np.arange(kc, dtype=np.int64) * (q + 1)
     filled = fill_tip_nodes(
         spline.polys,
+        spline.span_bounds,
         spline.period,
         center[0],
         center[1],
@@ -380,7 +487,16 @@ def tip_contacts(
         point, normal, s, tip, reach = traced[k]
         more = tangents
         if radius > 0:
-            jumps = arc_jumps(spline.polys, spline.period, s, point, ARC_RATIO, _ARC_PIECES, radius)
+            jumps = arc_jumps(
+                spline.polys,
+                spline.span_bounds,
+                spline.period,
+                s,
+                point,
+                ARC_RATIO,
+                _ARC_PIECES,
+                radius,
+            )
             more = np.concatenate([tangents, (2 * np.pi / k) * (np.flatnonzero(jumps) + 0.5)])
         nsub, jump, start, n_nodes = plan_nodes(
             k,
@@ -396,6 +512,7 @@ def tip_contacts(
         )
         node_point, node_normal, node_tip, node_reach, _, todo_rows = fill_tip_nodes(
             spline.polys,
+            spline.span_bounds,
             spline.period,
             center[0],
             center[1],
@@ -484,7 +601,7 @@ def _trace_rays(polys, ctrl, circles, knot_spacing, cx, cy, theta, r):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _tip_grid_trace(polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, tangents):
+def _tip_grid_trace(polys, ctrl, circles, bounds, knot_spacing, period, cx, cy, k, r, tangents):
     """`_grid_trace` in one kernel (``r > 0``), the same arithmetic."""
     q = coarse_step(k)
     theta = (2.0 * np.pi / k) * np.arange(k)
@@ -494,7 +611,7 @@ def _tip_grid_trace(polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, ta
     point, normal, s, tip, reach = _trace_rays(
         polys, ctrl, circles, knot_spacing, cx, cy, theta[::q].copy(), r
     )
-    jump = arc_jumps(polys, period, s, point, ARC_RATIO, _ARC_PIECES, r)
+    jump = arc_jumps(polys, bounds, period, s, point, ARC_RATIO, _ARC_PIECES, r)
     for i in range(kc):
         i1 = i + 1 if i + 1 < kc else 0
         if np.isfinite(s[i]) != np.isfinite(s[i1]):
@@ -505,7 +622,21 @@ def _tip_grid_trace(polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, ta
     nsub = np.full(kc, q, dtype=np.int64)
     start = np.arange(kc) * (q + 1)
     filled = fill_tip_nodes(
-        polys, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, kc * (q + 1)
+        polys,
+        bounds,
+        period,
+        cx,
+        cy,
+        r,
+        point,
+        normal,
+        tip,
+        reach,
+        s,
+        nsub,
+        jump,
+        start,
+        kc * (q + 1),
     )
     node_point, node_normal, node_tip, node_reach, node_s, pending = filled
     fine_point = np.empty((k, 2))
@@ -545,7 +676,7 @@ def _tip_grid_trace(polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, ta
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def tip_center_contacts(
-    polys, ctrl, circles, knot_spacing, period, profile, cx, cy, k, parallel, r
+    polys, ctrl, circles, bounds, knot_spacing, period, profile, cx, cy, k, parallel, r
 ):
     """`tip_contacts` of one shape at one center and one resolution ``k``, in one kernel
     (``r > 0``; the planner's inner loop, `planargrasp.estimators.multicenter`).
@@ -559,9 +690,9 @@ def tip_center_contacts(
     """
     tangents = offset_tangents(polys, cx, cy, r, TANGENT_BRACKETS)
     point, normal, s, tip, reach = _tip_grid_trace(
-        polys, ctrl, circles, knot_spacing, period, cx, cy, k, r, tangents
+        polys, ctrl, circles, bounds, knot_spacing, period, cx, cy, k, r, tangents
     )
-    jumps = arc_jumps(polys, period, s, point, ARC_RATIO, _ARC_PIECES, r)
+    jumps = arc_jumps(polys, bounds, period, s, point, ARC_RATIO, _ARC_PIECES, r)
     n_jumps = 0
     for i in range(k):
         if jumps[i]:
@@ -587,7 +718,7 @@ def tip_center_contacts(
         JUMP_SPLIT,
     )
     node_point, node_normal, node_tip, node_reach, _, pending = fill_tip_nodes(
-        polys, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n_nodes
+        polys, bounds, period, cx, cy, r, point, normal, tip, reach, s, nsub, jump, start, n_nodes
     )
     n_pending = 0
     for row in range(n_nodes):
