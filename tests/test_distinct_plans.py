@@ -20,6 +20,7 @@ from planargrasp.planning.frames import plan_in_image
 from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.analytic import ellipse_points
 from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.shape.synthetic import write_class
 
 
 def _class(mpeg7_dir: Path, name: str) -> list:
@@ -206,3 +207,20 @@ def test_top3_on_guitars_touch_different_places(kind):
     assert len(res.plans) == 3 and res.contact_distance == pytest.approx(rule.contact_distance)
     d = _pairwise(rule, [p.center for p in res.plans], [[p.theta1, p.theta2] for p in res.plans])
     assert min(d) >= res.contact_distance, d
+
+
+def test_cli_contact_separation_is_the_rule_and_is_recorded(tmp_path, capsys):
+    files = write_class(tmp_path, "key", n=3, rng=0, size=96)
+    argv = ["plan", *map(str, files), "--top", "3", "--check-samples", "0", "--resolution", "36"]
+    distances = {}
+    for sep in ("0", "0.1"):
+        assert main([*argv, "--contact-separation", sep, "--json"]) == 0
+        s = json.loads(capsys.readouterr().out)["settings"]
+        assert s["contact_separation"] == float(sep)
+        distances[sep] = s["contact_distance"]
+    assert distances["0"] == 0 < distances["0.1"]
+    for bad in ("-0.1", "nan", "2"):
+        out = tmp_path / "p.json"
+        code = main([*argv, "--contact-separation", bad, "--json", "--out", str(out)])
+        err = capsys.readouterr().err
+        assert code == 2 and "--contact-separation" in err and not out.exists()

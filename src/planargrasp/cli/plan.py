@@ -125,6 +125,7 @@ from planargrasp.cli.view import (
     view_settings,
     write_view,
 )
+from planargrasp.defaults import DEFAULT_CONTACT_SEPARATION
 from planargrasp.errors import InputError, collect_shape_warnings
 from planargrasp.planning._export import FRAMES, SCHEMA_VERSION, length_unit, plan_to_dict
 
@@ -273,6 +274,7 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
             mc_samples=args.check_samples,
             epsilon=args.epsilon,
             delta=args.delta,
+            contact_separation=args.contact_separation,
         ),
         pose=args.pose,
     )
@@ -472,8 +474,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     cal = args.calibration_map
     out_frame = _frame_record(_output_map(target, cal, frame), frame)
     if args.json:
-        from planargrasp.planning._distinct import DEFAULT_CONTACT_SEPARATION
-
         doc = {
             "schema_version": SCHEMA_VERSION,
             "settings": {
@@ -486,7 +486,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "confidence": result.confidence,
                 "n_centers": len(result.centers),
                 "spacing": _num(result.spacing),
-                "contact_separation": DEFAULT_CONTACT_SEPARATION,
+                "contact_separation": args.contact_separation,
                 "contact_distance": result.contact_distance,
                 "images": [str(p) for p in args.images] or [a.source for a in shapes],
                 "shapes_file": args.shapes,
@@ -627,6 +627,17 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         type=int_arg("--n-centers", maximum=MAX_LATTICE),
         default=200,
         help=f"least lattice centers, 1 to {MAX_LATTICE} (default 200)",
+    )
+    p.add_argument(
+        "--contact-separation",
+        type=float_arg("--contact-separation", minimum=0.0, maximum=1.0),
+        default=DEFAULT_CONTACT_SEPARATION,
+        metavar="F",
+        help=(
+            "top plans are distinct when their contacts on the typical shape are more than F x "
+            "its diameter apart (at least two fingertip radii); 0: by center and direction "
+            f"only (default {DEFAULT_CONTACT_SEPARATION:g})"
+        ),
     )
     add_check_samples_option(p)
     add_seed_option(p)

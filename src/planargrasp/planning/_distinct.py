@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from planargrasp.defaults import DEFAULT_CONTACT_SEPARATION
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.planning._candidates import Candidate, close
@@ -41,7 +42,6 @@ from planargrasp.uncertainty.shapes import ShapeSet
 
 __all__ = ["DEFAULT_CONTACT_SEPARATION", "DistinctPlans", "contact_distance", "shape_diameter"]
 
-DEFAULT_CONTACT_SEPARATION = 0.05  # fraction of the typical shape's diameter
 _OUTLINE_POINTS = 512  # outline points of the diameter
 
 
