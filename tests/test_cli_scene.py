@@ -38,6 +38,22 @@ def test_scene_json_in_the_table_frame(tmp_path, scene_png, capsys):
     assert plan["width"] == pytest.approx(25.0, abs=0.1)  # the 50 px wide block at 0.5 mm/px
 
 
+def test_scene_calibration_with_a_lens_undistorts_the_contacts(tmp_path, scene_png, capsys):
+    from planargrasp.planning.calibration import LensDistortion
+
+    lens = LensDistortion(fx=300.0, fy=300.0, cx=150.0, cy=100.0, k1=-0.2, p1=1e-3)
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps({"pixel_size": 0.5, "lens": lens.as_dict()}))
+    assert main(["scene", str(scene_png), "--calibration", str(cal), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["calibration"]["lens"] == lens.as_dict()
+    plan = record["objects"][0]["plans"][0]
+    uv = np.array(plan["contacts_rc"])[:, ::-1]
+    expected = 0.5 * lens.undistort(uv) * [1, -1]  # pixel_size 0.5, v down = -y
+    np.testing.assert_allclose(plan["contacts_table"], expected, atol=1e-9)
+    assert not np.allclose(expected, 0.5 * uv * [1, -1], atol=0.05)  # the lens matters here
+
+
 def test_scene_from_a_photo(tmp_path, capsys):
     yy, xx = np.mgrid[0:200, 0:300]
     gray = 90 + 0.2 * xx + np.random.default_rng(0).normal(scale=2, size=xx.shape)
@@ -59,6 +75,8 @@ def test_scene_from_a_photo(tmp_path, capsys):
             "collinear",
         ),
         ({"pixel_size": -1}, "positive pixel size"),
+        ({"pixel_size": 0.5, "lens": {"fx": 100.0, "k1": 0.1}}, "fx, fy, cx, cy required"),
+        ({"pixel_size": 0.5, "lens": {"fx": -1.0, "fy": 1, "cx": 0, "cy": 0}}, "focal length"),
         ({"what": 1}, "pixel_size"),
     ],
 )

@@ -6,8 +6,11 @@ segmenter) or a photo of objects on a table (segmented by
 object's plans are ranked by P(closure and clear) (`planargrasp.planning.scene`). With
 ``--calibration FILE`` (JSON: ``{"pixels": [[u, v], ...], "table": [[x, y], ...], "units":
 "mm", "frame_id": "table"}`` with at least 4 pairs, or ``{"pixel_size": 0.5, "origin": [x, y],
-"yaw": 0.0}``), every plan is also stated in the table frame. The text output uses one frame,
-named: image pixels, x = column, y up; the table frame in its units when calibrated.
+"yaw": 0.0}``, either optionally with ``"lens": {"fx": .., "fy": .., "cx": .., "cy": .., "k1":
+.., "k2": .., "p1": .., "p2": .., "k3": ..}``, OpenCV's distortion model: pixels are undistorted
+before the homography, see docs/scenes.md), every plan is also stated in the table frame. The
+text output uses one frame, named: image pixels, x = column, y up; the table frame in its units
+when calibrated.
 """
 
 from __future__ import annotations
@@ -59,7 +62,12 @@ def _read_image(path: str, args: argparse.Namespace) -> np.ndarray:
 
 
 def _read_calibration(path: str):
-    from planargrasp.planning.calibration import Calibration, fit_homography
+    from planargrasp.planning.calibration import (
+        Calibration,
+        fit_homography_with_lens,
+        lens_from_dict,
+        with_lens,
+    )
 
     try:
         with open(path, encoding="utf-8") as f:
@@ -72,15 +80,18 @@ def _read_calibration(path: str):
         raise InputError("expected a JSON object with pixels/table or pixel_size", source=path)
     extra = {k: data[k] for k in ("frame_id", "units") if k in data}
     try:
+        lens = lens_from_dict(data.get("lens"))
         if "pixels" in data or "table" in data:
-            return fit_homography(data.get("pixels", []), data.get("table", []), **extra)
+            pixels, table = data.get("pixels", []), data.get("table", [])
+            return fit_homography_with_lens(pixels, table, lens=lens, **extra)
         if "pixel_size" in data:
-            return Calibration.from_pixel_size(
+            cal = Calibration.from_pixel_size(
                 float(data["pixel_size"]),
                 origin=data.get("origin", (0.0, 0.0)),
                 yaw=float(data.get("yaw", 0.0)),
                 **extra,
             )
+            return with_lens(cal, lens)
     except (TypeError, ValueError) as exc:
         if isinstance(exc, InputError):
             raise InputError(str(exc), source=path) from None

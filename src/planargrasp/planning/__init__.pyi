@@ -1,6 +1,16 @@
 """The public names of `planargrasp.planning`, imported on first use (see `__init__.py`)."""
 
-from .calibration import Calibration, TablePose, fit_homography, table_pose
+from .calibration import (
+    Calibration,
+    LensCalibration,
+    LensDistortion,
+    TablePose,
+    fit_homography,
+    fit_homography_with_lens,
+    lens_from_dict,
+    table_pose,
+    with_lens,
+)
 from .centers import ClassAxis, approach_centers, class_axis, plan_grid, shape_set, typical_shape
 from .frames import ImagePlan, plan_in_image
 from .lattice import Lattice, class_lattice, inside_fraction
@@ -26,6 +36,8 @@ __all__ = [
     "GraspPlan",
     "ImagePlan",
     "Lattice",
+    "LensCalibration",
+    "LensDistortion",
     "PlanResult",
     "PlanSearch",
     "SceneObject",
@@ -39,10 +51,12 @@ __all__ = [
     "class_lattice",
     "closure_partners",
     "fit_homography",
+    "fit_homography_with_lens",
     "fixed_budget",
     "inside_fraction",
     "integrated_score",
     "kl_bounds",
+    "lens_from_dict",
     "load_maps",
     "plan_grasps",
     "plan_grid",
@@ -56,4 +70,5 @@ __all__ = [
     "shape_set",
     "table_pose",
     "typical_shape",
+    "with_lens",
 ]

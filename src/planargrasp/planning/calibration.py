@@ -27,7 +27,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from planargrasp.errors import InputError
 
-__all__ = ["Calibration", "TablePose", "fit_homography", "table_pose"]
+__all__ = [
+    "Calibration",
+    "LensCalibration",
+    "LensDistortion",
+    "TablePose",
+    "fit_homography",
+    "fit_homography_with_lens",
+    "lens_from_dict",
+    "table_pose",
+    "with_lens",
+]
 
 _COLLINEAR = 1e-6  # smallest singular-value ratio of centred points accepted as "not collinear"
 _CONDITION = 1e10  # largest condition number of H accepted
@@ -286,3 +296,234 @@ def _normaliser(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     s = np.sqrt(2) / d
     t = np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1]])
     return t, (p - c) * s
+
+
+# ----------------------------------------------------------------------------- lens undistortion
+
+
+@dataclass(frozen=True)
+class LensDistortion:
+    """A camera's lens distortion, in OpenCV's convention (Brown-Conrady, radial + tangential).
+
+    A pixel ``(u, v)`` of the ideal (pinhole) camera has normalised coordinates
+    ``x = (u - cx) / fx``, ``y = (v - cy) / fy``; the lens moves it to ``(x_d, y_d)`` with
+    ``r^2 = x^2 + y^2``::
+
+        x_d = x (1 + k1 r^2 + k2 r^4 + k3 r^6) + 2 p1 x y + p2 (r^2 + 2 x^2)
+        y_d = y (1 + k1 r^2 + k2 r^4 + k3 r^6) + p1 (r^2 + 2 y^2) + 2 p2 x y
+
+    and the image shows it at ``(fx x_d + cx, fy y_d + cy)`` (OpenCV's ``distCoeffs`` =
+    ``(k1, k2, p1, p2[, k3])`` with the camera matrix ``[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``).
+    `undistort` inverts it as OpenCV's ``undistortPoints`` does (the fixed point
+    ``x = (x_d - tangential(x)) / radial(x)``), then polishes with Newton steps so that the
+    result maps back within 1e-9 px (`distort` of it).
+
+    Attributes
+    ----------
+    fx, fy : float
+        Focal lengths in pixels (> 0).
+    cx, cy : float
+        Principal point in pixels (u = column, v = row).
+    k1, k2, k3 : float
+        Radial coefficients.
+    p1, p2 : float
+        Tangential coefficients.
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    k1: float = 0.0
+    k2: float = 0.0
+    p1: float = 0.0
+    p2: float = 0.0
+    k3: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise InputError(f"expected a number, got {value!r}", source=name)
+            if not np.isfinite(value) or (name in ("fx", "fy") and value <= 0):
+                what = "a positive focal length in pixels" if name in ("fx", "fy") else "finite"
+                raise InputError(f"expected {what}, got {value!r}", source=name)
+            object.__setattr__(self, name, float(value))
+
+    @classmethod
+    def from_opencv(cls, camera_matrix: ArrayLike, dist_coeffs: ArrayLike) -> LensDistortion:
+        """From OpenCV's ``cameraMatrix`` (3, 3) and ``distCoeffs`` (4 or 5: k1, k2, p1, p2, k3)."""
+        k = np.asarray(camera_matrix, dtype=float)
+        d = np.asarray(dist_coeffs, dtype=float).ravel()
+        if k.shape != (3, 3):
+            raise InputError(f"expected a (3, 3) camera matrix, got {k.shape}", source="camera")
+        if d.size not in (4, 5):
+            raise InputError(
+                f"expected 4 or 5 distortion coefficients (k1, k2, p1, p2[, k3]), got {d.size}",
+                source="dist_coeffs",
+            )
+        d = np.r_[d, 0.0][:5]
+        return cls(k[0, 0], k[1, 1], k[0, 2], k[1, 2], d[0], d[1], d[2], d[3], d[4])
+
+    def _normalised(self, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return (uv[..., 0] - self.cx) / self.fx, (uv[..., 1] - self.cy) / self.fy
+
+    def _forward(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r2 = x * x + y * y
+        radial = 1 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+        xd = x * radial + 2 * self.p1 * x * y + self.p2 * (r2 + 2 * x * x)
+        yd = y * radial + self.p1 * (r2 + 2 * y * y) + 2 * self.p2 * x * y
+        return xd, yd
+
+    def distort(self, uv: ArrayLike) -> NDArray[np.float64]:
+        """Where the lens shows ``(..., 2)`` ideal pixel positions (u, v)."""
+        uv = np.asarray(uv, dtype=float)
+        xd, yd = self._forward(*self._normalised(uv))
+        return np.stack([self.fx * xd + self.cx, self.fy * yd + self.cy], axis=-1)
+
+    def undistort(self, uv: ArrayLike) -> NDArray[np.float64]:
+        """The ideal pixel positions of ``(..., 2)`` observed (distorted) ones (u, v).
+
+        Raises
+        ------
+        InputError
+            Points the iteration cannot invert (beyond the lens model's fold, or not finite).
+        """
+        uv = np.asarray(uv, dtype=float)
+        xd, yd = self._normalised(uv)
+        x, y = xd.copy(), yd.copy()
+        for _ in range(20):  # OpenCV's fixed point
+            r2 = x * x + y * y
+            radial = 1 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+            dx = 2 * self.p1 * x * y + self.p2 * (r2 + 2 * x * x)
+            dy = self.p1 * (r2 + 2 * y * y) + 2 * self.p2 * x * y
+            x, y = (xd - dx) / radial, (yd - dy) / radial
+        for _ in range(8):  # Newton on forward(x, y) = (xd, yd)
+            fx_, fy_ = self._forward(x, y)
+            ex, ey = fx_ - xd, fy_ - yd
+            (a, b), (c, d) = self._jacobian(x, y)
+            det = a * d - b * c
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x, y = x - (d * ex - b * ey) / det, y - (a * ey - c * ex) / det
+        out = np.stack([self.fx * x + self.cx, self.fy * y + self.cy], axis=-1)
+        back = self.distort(out)
+        if not (np.isfinite(out).all() and np.allclose(back, uv, rtol=0, atol=1e-6)):
+            raise InputError(
+                "expected pixel positions inside the lens model's valid region, got points that"
+                " the undistortion cannot invert (check the distortion coefficients)",
+                source="lens",
+            )
+        return out
+
+    def _jacobian(self, x: np.ndarray, y: np.ndarray) -> tuple[tuple, tuple]:
+        r2 = x * x + y * y
+        radial = 1 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+        dradial = self.k1 + r2 * (2 * self.k2 + 3 * self.k3 * r2)  # d radial / d r2
+        p1, p2 = self.p1, self.p2
+        a = radial + 2 * x * x * dradial + 2 * p1 * y + 6 * p2 * x
+        b = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y
+        c = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y
+        d = radial + 2 * y * y * dradial + 6 * p1 * y + 2 * p2 * x
+        return (a, b), (c, d)
+
+    def as_dict(self) -> dict[str, float]:
+        """JSON-ready fields (OpenCV's names)."""
+        return {k: getattr(self, k) for k in ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")}
+
+
+@dataclass(frozen=True, eq=False)
+class LensCalibration(Calibration):
+    """A `Calibration` whose pixels are first undistorted by a `LensDistortion`.
+
+    ``matrix`` maps *undistorted* pixels to the table; `table_from_pixels` takes the pixels as
+    the camera shows them (distorted), undistorts them, then applies the homography;
+    `pixels_from_table` is the way back (homography inverse, then `LensDistortion.distort`).
+    Everything that maps points through a calibration (`table_pose`, scenes) thus corrects the
+    lens. Build one with `with_lens` or `fit_homography_with_lens`.
+    """
+
+    lens: LensDistortion | None = None
+
+    def table_from_pixels(self, uv: ArrayLike) -> NDArray[np.float64]:
+        """Map ``(..., 2)`` observed pixel (u, v) positions to table (x, y) (undistorted first)."""
+        uv = np.asarray(uv, dtype=float)
+        if self.lens is not None:
+            uv = self.lens.undistort(uv)
+        return _apply(self.matrix, uv)
+
+    def pixels_from_table(self, xy: ArrayLike) -> NDArray[np.float64]:
+        """Map ``(..., 2)`` table (x, y) points to the pixels (u, v) the camera shows."""
+        uv = _apply(self.inverse, np.asarray(xy, dtype=float))
+        return uv if self.lens is None else self.lens.distort(uv)
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready fields, with ``lens`` (the coefficients) and the homography's convention."""
+        out = super().as_dict()
+        out["lens"] = None if self.lens is None else self.lens.as_dict()
+        out["homography_of"] = "undistorted pixels" if self.lens is not None else "pixels"
+        return out
+
+
+def with_lens(calibration: Calibration, lens: LensDistortion | None) -> Calibration:
+    """``calibration`` (its homography taken on undistorted pixels) with ``lens`` in front."""
+    if lens is None:
+        return calibration
+    if not isinstance(lens, LensDistortion):
+        raise InputError(f"expected a LensDistortion, got {type(lens).__name__}", source="lens")
+    return LensCalibration(
+        calibration.matrix,
+        frame_id=calibration.frame_id,
+        units=calibration.units,
+        rms_error=calibration.rms_error,
+        max_error=calibration.max_error,
+        n_points=calibration.n_points,
+        lens=lens,
+    )
+
+
+def fit_homography_with_lens(
+    pixels: ArrayLike,
+    table: ArrayLike,
+    *,
+    lens: LensDistortion | None,
+    frame_id: str = "table",
+    units: str = "mm",
+) -> Calibration:
+    """`fit_homography` on observed pixels undistorted by ``lens`` first (``None``: as it is).
+
+    The reprojection error is that of the undistorted pixels, in table units.
+    """
+    uv = np.asarray(pixels, dtype=float)
+    if lens is not None and uv.ndim == 2 and uv.shape[-1] == 2 and np.isfinite(uv).all():
+        uv = lens.undistort(uv)
+    return with_lens(fit_homography(uv, table, frame_id=frame_id, units=units), lens)
+
+
+def lens_from_dict(data: object) -> LensDistortion | None:
+    """The lens of a calibration file's ``"lens"`` entry (None when absent).
+
+    Either OpenCV's names ``{"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"}`` (the
+    coefficients default to 0, ``fx``, ``fy``, ``cx``, ``cy`` required), or OpenCV's arrays
+    ``{"camera_matrix": [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], "dist_coeffs": [k1, k2, p1,
+    p2(, k3)]}``.
+    """
+    if data is None:
+        return None
+    if not isinstance(data, dict):
+        raise InputError(
+            f"expected the lens as an object of fx, fy, cx, cy, k1, k2, p1, p2, k3, got {data!r}",
+            source="lens",
+        )
+    if "camera_matrix" in data or "dist_coeffs" in data:
+        return LensDistortion.from_opencv(
+            data.get("camera_matrix", np.zeros((0,))), data.get("dist_coeffs", [])
+        )
+    names = ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3")
+    unknown = sorted(set(data) - set(names))
+    missing = [k for k in names[:4] if k not in data]
+    if unknown or missing:
+        raise InputError(
+            f"expected lens keys {', '.join(names)} (fx, fy, cx, cy required), got {sorted(data)}",
+            source="lens",
+        )
+    return LensDistortion(**data)
