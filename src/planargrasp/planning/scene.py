@@ -4,16 +4,18 @@
 boolean mask or a label image, and for every object of at least ``min_pixels`` pixels:
 
 1. fits its outline in the image frame (pixels, x = col, y = (H - 1) - row, y up: the frame of
-   `planargrasp.shape.contour`), aligns it as `load_class` does, and plans it alone
-   (`plan_grasps` on that one-image class, its lattice and plan separation in class units: the
-   uncertainty is the gripper's finger-direction noise), the plans stated in the image frame;
+   `planargrasp.shape.contour`), aligns it as `load_class` does, and plans it (`plan_grasps`
+   with the object as the target image, as ``planargrasp plan --target`` does, its lattice
+   and plan separation in class units) under its **shape uncertainty** (``shapes``, below) and
+   the gripper's finger-direction noise, the plans stated in the image frame;
 2. scores every candidate plan by **P(closure and clear)**: at the plan's approach center the
    grid estimator's closure indicator on ``K`` x ``K`` finger directions (``K`` for the
    parallel jaw) is multiplied by one *clearance indicator per finger direction* before the
    noise convolution, so the probability counts only executed approaches whose both fingers
    stay clear;
 3. ranks by it, keeps the ``top`` plans whose nominal approach is clear, and names, for every
-   candidate whose nominal approach is blocked, the neighbours that block it.
+   candidate whose nominal approach is blocked, the neighbours that block it (a candidate of a
+   class whose finger misses the object's own outline is dropped).
 
 **Clearance** (`Clearance`). Finger ``i`` moves along its ray, toward the approach center,
 from its start at the gripper's opening to its contact. Its footprint is a rectangle
@@ -28,6 +30,20 @@ when that is unlimited, the jaw opened ``finger_width`` wider than it needs: ``f
 past the farther of the two contacts of the parallel jaw (both fingers start at the same
 distance), past the finger's own contact for independent fingers. The
 obstacles are the other objects and, with ``border=True``, the outside of the image.
+
+**Shape uncertainty** (``shapes``). By default an object is its own outline (a one-image
+class: only the finger noise). A *class* (a sequence of `AlignedShape` as `load_class` gives,
+a `ShapeSet`, or any shape distribution in the class's aligned frame) is applied to every
+object: each object is its target, the plans are those of ``plan_grasps(class,
+targets=[object])``. A *callable* ``model(own)`` builds a distribution around each object's
+own `AlignedShape` (an affine space or matching errors of its outline, as ``planargrasp scene
+--shape-model`` does). A continuous distribution is represented, per object, by ``n_shapes``
+draws (default `DEFAULT_SCENE_SHAPES`), shared by its planning and its scoring, so ``P`` is
+the average over those draws (Monte Carlo error about ``sqrt(P (1 - P) / n_shapes)``). The
+closure indicator averages over the shapes (mapped into the image by the object's alignment);
+the clearance indicator is that of the object's observed outline (the fingers start and stop
+where the image shows the object, and the neighbours are where the image shows them), so
+``P(closure and clear) = smooth(mean_shapes[closure] x clear)``.
 
 Lengths are in pixels; with a `~planargrasp.planning.calibration.Calibration` each plan is
 also stated in the table frame (`~planargrasp.planning.calibration.table_pose`).
@@ -46,9 +62,18 @@ from planargrasp.grasp.gripper import Gripper
 from planargrasp.grasp.metric import Metric
 from planargrasp.planning.calibration import Calibration, TablePose, table_pose
 
-__all__ = ["SCENE_SCHEMA", "Clearance", "SceneObject", "ScenePlan", "SceneResult", "plan_scene"]
+__all__ = [
+    "DEFAULT_SCENE_SHAPES",
+    "SCENE_SCHEMA",
+    "Clearance",
+    "SceneObject",
+    "ScenePlan",
+    "SceneResult",
+    "plan_scene",
+]
 
-SCENE_SCHEMA_VERSION = 1
+SCENE_SCHEMA_VERSION = 2  # 2: shape_uncertainty, per object n_shapes
+DEFAULT_SCENE_SHAPES = 50  # draws of a continuous shape model per object
 
 
 @dataclass(frozen=True)
@@ -131,6 +156,7 @@ class SceneObject:
     spline : its `~planargrasp.shape.spline.ClosedBSpline` in the image frame (pixels, y up).
     plans : the clear plans, best first (``rank`` 1, 2, ...).
     blocked : the candidates whose nominal approach is blocked, each naming its ``blockers``.
+    n_shapes : the shapes its probabilities average over (1: its own outline).
     """
 
     label: int
@@ -138,6 +164,7 @@ class SceneObject:
     spline: Any
     plans: tuple[ScenePlan, ...]
     blocked: tuple[ScenePlan, ...]
+    n_shapes: int = 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +176,10 @@ class SceneResult:
     objects : one `SceneObject` per object, by label.
     labels : (H, W) int32 label image (0: table).
     clearance, gripper, calibration : the settings.
+    shape_model : where the shape uncertainty came from: ``"outline"`` (none: each object's
+        own outline), ``"class"`` (a finite class given for the objects), ``"affine"``,
+        ``"matching"``, ``"pca"`` (a continuous model, drawn ``n_shapes`` times per object), or
+        the distribution's type name.
     """
 
     objects: tuple[SceneObject, ...]
@@ -156,6 +187,7 @@ class SceneResult:
     clearance: Clearance
     gripper: Gripper
     calibration: Calibration | None
+    shape_model: str = "outline"
 
     def as_json(self) -> dict[str, object]:
         """The robot-ready record (strict JSON: every number finite; see `SCENE_SCHEMA`)."""
@@ -176,6 +208,12 @@ class SceneResult:
                 "border": self.clearance.border,
             },
             "calibration": cal.as_dict() if cal else None,
+            "shape_uncertainty": {
+                "model": self.shape_model,
+                "n_shapes": [obj.n_shapes for obj in self.objects],
+                "probability": "P(closure and clear): the mean over the shapes of closure, times"
+                " the clearance on the observed outline, smoothed by the finger noise",
+            },
             "objects": [],
         }
         for obj in self.objects:
@@ -183,6 +221,7 @@ class SceneResult:
                 {
                     "label": obj.label,
                     "area_px": obj.area,
+                    "n_shapes": obj.n_shapes,
                     "plans": [_plan_json(p) for p in obj.plans],
                     "blocked": [_plan_json(p) for p in obj.blocked],
                 }
@@ -202,6 +241,8 @@ def plan_scene(
     resolution: int = 180,
     rng: np.random.Generator | int | None = None,
     segment: dict[str, Any] | None = None,
+    shapes: Any = None,
+    n_shapes: int | None = None,
 ) -> SceneResult:
     """Plan every object of a top-down scene with its neighbours as obstacles.
 
@@ -227,9 +268,18 @@ def plan_scene(
     resolution
         Directions ``K`` per finger.
     rng
-        Seed of the planner's Monte Carlo check.
+        Seed of the draws of a continuous shape model (one `SeedSequence` child per object, so
+        an object's draws do not depend on the others).
     segment
         Keywords of `segment_photo` for a photo (``threshold``, ``polarity``, ...).
+    shapes
+        Each object's shape uncertainty (module docstring): None (its own outline), a class
+        or distribution in the class's aligned frame applied to every object (each object its
+        target), or a callable ``model(own: AlignedShape) -> distribution`` built around
+        each object's own outline.
+    n_shapes
+        Draws of a continuous distribution per object (default `DEFAULT_SCENE_SHAPES`); a
+        finite class is enumerated unless given.
 
     Returns
     -------
@@ -261,66 +311,111 @@ def plan_scene(
             f" {int(areas.max()) if areas.size else 0} px); expected one or more objects",
             source="image",
         )
-    rng = np.random.default_rng(rng)
+    if n_shapes is not None and (
+        isinstance(n_shapes, bool) or not isinstance(n_shapes, int) or n_shapes < 1
+    ):
+        raise InputError(
+            f"expected a positive whole number of shapes, got {n_shapes!r}", source="n_shapes"
+        )
+    seeds = np.random.SeedSequence(np.random.default_rng(rng).integers(2**63)).spawn(len(planned))
     outline = labels * (labels != ndimage.grey_erosion(labels, size=3, mode="nearest"))
     outline |= labels * (labels != ndimage.grey_dilation(labels, size=3, mode="nearest"))
-    objects = []
-    for label in planned:
+    objects, names = [], set()
+    for label, seed in zip(planned, seeds, strict=True):
+        own = _aligned_shape(labels == label, f"object {label}")
+        model, name = _object_shapes(shapes, own, n_shapes, np.random.default_rng(seed))
+        names.add(name)
         objects.append(
             _plan_object(
                 labels,
                 outline,
+                own,
+                model,
                 label,
                 gripper,
                 metric,
                 clearance,
-                top,
+                (top, resolution),
                 calibration,
-                resolution,
-                rng,
             )
         )
     labels.flags.writeable = False
-    return SceneResult(tuple(objects), labels, clearance, gripper, calibration)
+    shape_model = names.pop() if len(names) == 1 else "+".join(sorted(names))
+    return SceneResult(tuple(objects), labels, clearance, gripper, calibration, shape_model)
+
+
+def _object_shapes(
+    shapes: Any, own: Any, n_shapes: int | None, rng: np.random.Generator
+) -> tuple[Any, str]:
+    """The finite shape set (class frame) an object is planned on, and the model's name."""
+    from planargrasp.uncertainty.shapes import ShapeSet
+
+    if shapes is None:
+        return ShapeSet([own]), "outline"
+    model = shapes(own) if callable(shapes) and not hasattr(shapes, "is_finite") else shapes
+    if isinstance(model, list | tuple):
+        model = ShapeSet(list(model))
+    if not hasattr(model, "is_finite") or not hasattr(model, "sample"):
+        raise InputError(
+            "expected a class (AlignedShape sequence, ShapeSet), a shape distribution or a"
+            f" callable returning one, got {type(model).__name__}",
+            source="shapes",
+        )
+    names = {
+        "ShapeSet": "class",
+        "AffineShapeSpace": "affine",
+        "MatchingErrorModel": "matching",
+        "PCAShapeModel": "pca",
+    }
+    name = names.get(type(model).__name__, type(model).__name__)
+    if model.is_finite and n_shapes is None:
+        return model, name
+    draws = model.sample(DEFAULT_SCENE_SHAPES if n_shapes is None else n_shapes, rng=rng)
+    scale = np.full(len(draws), ShapeSet([own]).length_scale[0])  # source units: its pixels
+    if model.is_finite:
+        scale = model.scales_of(draws) if hasattr(model, "scales_of") else None
+    return ShapeSet(draws, length_scale=scale), name
 
 
 def _plan_object(
     labels: np.ndarray,
     outline: np.ndarray,
+    own: Any,
+    model: Any,
     label: int,
     gripper: Gripper,
     metric: Metric | None,
     clearance: Clearance,
-    top: int,
+    sizes: tuple[int, int],
     calibration: Calibration | None,
-    resolution: int,
-    rng: np.random.Generator,
 ) -> SceneObject:
+    """Plan one object (``own``, its `AlignedShape`) on ``model`` (a `ShapeSet`, class frame)."""
     from planargrasp.estimators.grid import grid_maps
     from planargrasp.grasp.contacts import contacts_from_rays
     from planargrasp.planning.planner import PlanSearch, plan_grasps
     from planargrasp.uncertainty.shapes import ShapeSet
 
+    top, k = sizes
     h, w = labels.shape
-    mask = labels == label
-    shape = _aligned_shape(mask, f"object {label}")
-    spline = shape.spline.transformed(shape.matrix, shape.offset)  # the image frame
+    spline = own.spline.transformed(own.matrix, own.offset)  # the image frame
     obstacles = _obstacle_points(outline, label, clearance.border, (h, w))
     candidates = plan_grasps(
-        [shape],
+        model,
         gripper=gripper,
         metric=metric,
         top=max(2 * top, 8),
-        resolution=resolution,
-        rng=rng,
+        targets=[own],
+        resolution=k,
+        rng=0,  # unused: no Monte Carlo check, a finite set
         search=PlanSearch(mc_samples=0),
     )
-    k = resolution
+    splines, weights = model.enumerate()
+    in_image = ShapeSet([s.transformed(own.matrix, own.offset) for s in splines], weights)
     theta = 2 * np.pi * np.arange(k) / k
     scored = []
     centers = np.array([plan.images[0].center_xy for plan in candidates.plans], dtype=float)
     maps = grid_maps(
-        ShapeSet([spline]),
+        in_image,
         centers,
         gripper=gripper,
         metric=metric,
@@ -337,6 +432,8 @@ def _plan_object(
         p_joint = float(_interp(joint, t1, t2))
         p_closure = float(_interp(closure, t1, t2))
         nominal = contacts_from_rays(spline, center, np.array([t1, t2]))
+        if not np.isfinite(nominal.point).all():
+            continue  # a plan of the class whose finger misses this object's outline
         start = _start_distance(gripper, nominal.distance, clearance)
         ok, names = _clear(
             center, np.array([t1, t2]), nominal.distance, start, clearance, obstacles
@@ -380,7 +477,8 @@ def _plan_object(
         for r, p in enumerate(clear_plans[:top], start=1)
     )
     blocked = tuple(p for p in scored if p.blockers)
-    return SceneObject(label, int(mask.sum()), spline, kept, blocked)
+    area = int(np.count_nonzero(labels == label))
+    return SceneObject(label, area, spline, kept, blocked, len(splines))
 
 
 def _aligned_shape(mask: np.ndarray, source: str) -> Any:
