@@ -4,17 +4,22 @@ Run:  .venv/bin/python benchmarks/bench_scene.py [--data DIR] [--repeat 3]
 
 Work: the 5-object scene of ``tests/test_scene.py`` (apple, bottle, Bone, car, hat; 300 x 420
 px, the bottle close to the apple), `plan_scene` with the default parallel jaw and
-``Clearance(finger_width=8)``: per object a fit, `plan_grasps` (no Monte Carlo check), grid maps
-at its candidate centers and the clearance indicators. Baseline in the same run: `plan_grasps`
-of one of them (the apple, fitted and aligned once outside the timing, as `load_class` does)
-with the default `PlanSearch` (as ``planargrasp plan`` runs it, with its Monte Carlo check),
-and the same without the check.
-Both warm (compiled kernels loaded by a first call). Prints a Markdown table.
+``Clearance(finger_width=8)``: per object a fit, `plan_grasps` (``top + 2`` candidates, no
+Monte Carlo check), grid maps at its candidate centers and the clearance indicators, all
+candidates at once. Baselines in the same run: `plan_grasps` of one of them (the apple, the
+cheapest of the five) with the default `PlanSearch` (as ``planargrasp plan`` runs it, with its
+Monte Carlo check), (a) fitted and aligned once outside the timing, as `load_class` does, and
+(b) with its fit inside the timing, as ``planargrasp plan IMAGE`` fits its image (the scene
+fits its objects inside its timing); (a) without the check; and (c) each of the five objects
+planned alone as (a), their mean (the scene's ratio to (c) is its cost over planning each
+object on its own: 5 means no overhead).
+All warm (compiled kernels loaded by a first call). Prints a Markdown table, and ``uptime``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -47,23 +52,48 @@ def main() -> None:
     def single_no_mc() -> object:
         return plan_grasps([apple], gripper=jaw, rng=0, search=PlanSearch(mc_samples=0))
 
-    for fn in (scene, single, single_no_mc):
+    def single_fitted() -> object:
+        return plan_grasps([_aligned_shape(labels == 1, "apple")], gripper=jaw, rng=0)
+
+    each = [_aligned_shape(labels == k, f"object {k}") for k in range(1, 6)]
+
+    def every_alone() -> object:  # the five objects, each planned alone (fits outside)
+        return [plan_grasps([shape], gripper=jaw, rng=0) for shape in each]
+
+    for fn in (scene, single, single_no_mc, single_fitted, every_alone):
         fn()  # warm
-    t_scene = median_time(scene, args.repeat)
-    t_single = median_time(single, args.repeat)
-    t_bare = median_time(single_no_mc, args.repeat)
-    print(f"`{' '.join(sys.argv)}`\n")
+    times = {}
+    for _ in range(args.repeat):  # interleaved, so that a change of load hits all alike
+        for fn in (single, scene, single_fitted, single_no_mc, every_alone):
+            times.setdefault(fn.__name__, []).append(median_time(fn, 1))
+    t = {name: sorted(v)[len(v) // 2] for name, v in times.items()}
+    t_scene, t_single, t_fit, t_bare, t_all = (
+        t["scene"],
+        t["single"],
+        t["single_fitted"],
+        t["single_no_mc"],
+        t["every_alone"],
+    )
+    print(f"`{' '.join(sys.argv)}`; load average {os.getloadavg()[0]:.2f} (1 min)\n")
     print("| what | time | ratio |\n|---|---|---|")
     print(
         f"| plan_scene, 5 objects, clearance | {t_scene:.2f} s | {t_scene / t_single:.2f}x"
-        " the one-object plan |"
+        f" (a), {t_scene / t_fit:.2f}x (b) |"
     )
-    print(f"| plan_grasps, the apple (default, Monte Carlo check) | {t_single:.2f} s | 1 |")
+    print(f"| (a) plan_grasps, the apple (default, Monte Carlo check) | {t_single:.3f} s | 1 |")
     print(
-        f"| plan_grasps, the apple, no Monte Carlo check | {t_bare:.2f} s |"
+        f"| (b) the same with the apple's fit, as `plan IMAGE` | {t_fit:.3f} s |"
+        f" {t_fit / t_single:.2f}x |"
+    )
+    print(
+        f"| plan_grasps, the apple, no Monte Carlo check | {t_bare:.3f} s |"
         f" {t_bare / t_single:.2f}x |"
     )
-    print(f"| scene per object | {t_scene / 5:.2f} s | {t_scene / 5 / t_single:.2f}x |")
+    print(
+        f"| (c) the five objects each planned alone as (a), mean | {t_all / 5:.3f} s |"
+        f" {t_all / 5 / t_single:.2f}x; the scene is {t_scene / (t_all / 5):.2f}x (c) |"
+    )
+    print(f"| scene per object | {t_scene / 5:.3f} s | {t_scene / 5 / t_single:.2f}x (a) |")
 
 
 if __name__ == "__main__":

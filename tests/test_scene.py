@@ -187,6 +187,7 @@ def test_probability_of_closure_and_clear_agrees_with_monte_carlo():
     # the noise) against draws of the executed jaw angle, each checked for closure (exact
     # contacts) and clearance at its own angle.
     from planargrasp.estimators.grid import grid_map
+    from planargrasp.estimators.gridmap import periodic_interp
     from planargrasp.grasp.closure import force_closure
     from planargrasp.grasp.contacts import contacts_from_rays
     from planargrasp.grasp.gripper import Gripper
@@ -219,7 +220,7 @@ def test_probability_of_closure_and_clear_agrees_with_monte_carlo():
     joint = sc._joint(raw, ok, jaw)
     rng = np.random.default_rng(0)
     for plan_theta in (0.0, 0.35, 0.6):
-        p_grid = sc._interp(joint, plan_theta, plan_theta + np.pi)
+        p_grid = periodic_interp(joint, plan_theta, plan_theta + np.pi)
         drawn = plan_theta + rng.normal(scale=np.sqrt(0.05), size=4000)
         both = np.stack([drawn, drawn + np.pi])
         c = contacts_from_rays(spline, center, both)
@@ -233,4 +234,42 @@ def test_probability_of_closure_and_clear_agrees_with_monte_carlo():
         se = np.sqrt(max(p_mc * (1 - p_mc), 1e-4) / drawn.size)
         assert abs(p_mc - p_grid) < 4 * se + 0.02, (plan_theta, p_mc, p_grid)
         if plan_theta > 0:  # toward the neighbour: far below P(closure), which is ~1 here
-            assert p_grid < 0.5 < sc._interp(sc._joint(raw, np.ones(k, bool), jaw), plan_theta, 0)
+            assert (
+                p_grid < 0.5 < periodic_interp(sc._joint(raw, np.ones(k, bool), jaw), plan_theta, 0)
+            )
+
+
+def test_clearance_of_every_direction_at_once_equals_the_direction_by_direction_rule():
+    # _clear_turns (all centers and directions at once, each obstacle point tested only on
+    # the directions whose ray passes within half a finger of it) against _clear (every point
+    # against every direction), on random scenes of discs.
+    from planargrasp.grasp.contacts import contacts_from_rays
+    from planargrasp.grasp.gripper import Gripper
+    from planargrasp.planning import scene as sc
+
+    rng = np.random.default_rng(5)
+    rr, cc = np.mgrid[0:160, 0:200]
+    blocked = []
+    for trial in range(4):
+        labels = np.zeros((160, 200), np.int32)
+        labels[((rr - 80) / 25.0) ** 2 + ((cc - 100) / 40.0) ** 2 < 1] = 1
+        for k in range(2, 6):
+            r0, c0 = rng.uniform(30, 130), rng.uniform(30, 170)
+            disc = ((rr - r0) ** 2 + (cc - c0) ** 2 < rng.uniform(50, 300)) & (labels == 0)
+            labels[disc] = k
+        outline = labels * (labels != ndimage.grey_erosion(labels, size=3, mode="nearest"))
+        shape = sc._aligned_shape(labels == 1, "ellipse")
+        spline = shape.spline.transformed(shape.matrix, shape.offset)
+        clear = Clearance(finger_width=rng.uniform(3, 12), border=bool(trial % 2))
+        obstacles = sc._obstacle_points(outline, 1, clear.border, labels.shape)
+        jaw = Gripper.parallel() if trial < 2 else Gripper.independent()
+        centers = np.c_[rng.uniform(80, 120, 3), rng.uniform(70, 90, 3)]
+        theta = 2 * np.pi * np.arange(180) / 180
+        d = contacts_from_rays(spline, centers[:, None, :], theta).distance
+        start = sc._start_distance(jaw, d, clear)
+        fast = sc._clear_turns(centers, theta, d, start, clear, obstacles)
+        for m in range(3):
+            slow, _ = sc._clear(centers[m], theta, d[m], start[m], clear, obstacles)
+            np.testing.assert_array_equal(fast[m], slow)
+        blocked.append(1 - fast.mean())
+    assert max(blocked) > 0.05, blocked  # the neighbours block some directions

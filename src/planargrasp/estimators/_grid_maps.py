@@ -16,10 +16,10 @@ from planargrasp.estimators._grid_args import (
 )
 from planargrasp.estimators._grid_kernels import accumulate_parallel
 from planargrasp.estimators._grid_nodes import GridContacts, grid_contacts, stacked
-from planargrasp.estimators._smoothing import _mirror, _smooth
+from planargrasp.estimators._smoothing import _mirror, smooth_cells
 from planargrasp.estimators._tip_kernels import tip_accumulate_parallel
 from planargrasp.estimators._tip_nodes import stacked_tips, tip_contacts
-from planargrasp.estimators.gridmap import GridMap, _periodic_interp
+from planargrasp.estimators.gridmap import GridMap, periodic_interp
 from planargrasp.estimators.metrics import accumulate as _accumulate_metric
 from planargrasp.estimators.metrics import unscale
 from planargrasp.grasp.gripper import Gripper
@@ -76,7 +76,7 @@ def _finish(raw: np.ndarray, cell: np.ndarray, variance: float) -> tuple[np.ndar
     """Probability and raw indicator map from the accumulated maps."""
     if raw.ndim == 2:
         raw, cell = _mirror(raw), _mirror(cell)
-    probability = _smooth(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
+    probability = smooth_cells(cell, variance) if variance > 0 else np.clip(raw, 0.0, 1.0)
     return probability, raw
 
 
@@ -195,9 +195,9 @@ def _grid_map(
         if fine.shape[0] == 2 * coarse.shape[0]:
             fine_at = fine[::2] if parallel else fine[::2, ::2]
         elif parallel:
-            fine_at = _periodic_interp(fine, t, 0.0)
+            fine_at = periodic_interp(fine, t, 0.0)
         else:
-            fine_at = _periodic_interp(fine, t[:, None], t[None, :])
+            fine_at = periodic_interp(fine, t[:, None], t[None, :])
         diff = fine_at - coarse
         max_error, rms_error = float(np.max(np.abs(diff))), float(np.sqrt(np.mean(diff**2)))
     return GridMap(

@@ -31,7 +31,7 @@ def _spectra(k: int, variance: float) -> tuple[np.ndarray, np.ndarray]:
     return half, both
 
 
-def _smooth(cell: np.ndarray, variance: float) -> np.ndarray:
+def smooth_cells(cell: np.ndarray, variance: float) -> np.ndarray:
     """Circular convolution of cell averages with the cell-integrated noise kernel."""
     k = cell.shape[0]
     half, both = _spectra(k, float(variance))

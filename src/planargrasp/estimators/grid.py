@@ -70,7 +70,7 @@ from planargrasp.estimators._grid_args import (
 from planargrasp.estimators._grid_maps import _grid_map
 from planargrasp.estimators._grid_nodes import shape_profile
 from planargrasp.estimators._pose_quadrature import pose_grid_maps
-from planargrasp.estimators.gridmap import GridMap, _estimate, _periodic_interp
+from planargrasp.estimators.gridmap import GridMap, _estimate, periodic_interp
 from planargrasp.estimators.result import Estimate
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.grasp.metric import Metric
@@ -291,7 +291,7 @@ def estimate_grid(
     for g, gm in enumerate(maps):
         rows = group == g
         p[rows] = gm.at(t1[rows], t2[rows])
-        se[rows] = _periodic_interp(gm.std_error, t1[rows], t2[rows])
+        se[rows] = periodic_interp(gm.std_error, t1[rows], t2[rows])
         err[rows], rms[rows] = gm.discretization_error, gm.discretization_rms
     extra = {
         "resolution": maps[0].resolution,

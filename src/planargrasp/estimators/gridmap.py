@@ -21,7 +21,7 @@ def _frozen(value: ArrayLike) -> NDArray[np.float64]:
     return array
 
 
-def _periodic_interp(values: np.ndarray, theta1: ArrayLike, theta2: ArrayLike) -> np.ndarray:
+def periodic_interp(values: np.ndarray, theta1: ArrayLike, theta2: ArrayLike) -> np.ndarray:
     """Bilinear (2-D ``values``) or linear (1-D, ``theta2`` ignored) periodic interpolation."""
     t1 = np.asarray(theta1, dtype=np.float64)
     t2 = np.asarray(theta2, dtype=np.float64)
@@ -108,7 +108,7 @@ class GridMap:
         ndarray, shape ``broadcast(theta1, theta2)``
             Bilinear on the torus (independent) or linear in ``theta1`` (parallel).
         """
-        return np.asarray(_periodic_interp(self.probability, theta1, theta2))
+        return np.asarray(periodic_interp(self.probability, theta1, theta2))
 
     def to_estimate(self, *, confidence: float = 0.95) -> Estimate:
         """The map as an `Estimate` on its grid (plan shape ``probability.shape``).

@@ -40,7 +40,7 @@ from planargrasp.estimators._multi_kernels import (
     local_maxima,
     shape_center_contacts,
 )
-from planargrasp.estimators._smoothing import _mirror, _smooth
+from planargrasp.estimators._smoothing import _mirror, smooth_cells
 from planargrasp.estimators._tip_nodes import tip_center_contacts
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
@@ -248,7 +248,7 @@ def _one_center(
 def _finish_map(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
     """The map from the accumulated upper triangle (or jaw line): mirrored, then smoothed."""
     if variance > 0:  # the noise-free indicator map is not needed
-        p = _smooth(cell if parallel else _mirror(cell), variance)
+        p = smooth_cells(cell if parallel else _mirror(cell), variance)
     else:
         p = np.clip(raw if parallel else _mirror(raw), 0.0, 1.0)
     return p if metric is None else _multi_metrics.finish(p, mu, metric)

@@ -440,6 +440,13 @@ class LensCalibration(Calibration):
     `pixels_from_table` is the way back (homography inverse, then `LensDistortion.distort`).
     Everything that maps points through a calibration (`table_pose`, scenes) thus corrects the
     lens. Build one with `with_lens` or `fit_homography_with_lens`.
+
+    Attributes
+    ----------
+    matrix, frame_id, units, rms_error, max_error, n_points
+        As in `Calibration` (``matrix`` of the undistorted pixels).
+    lens : LensDistortion or None
+        The lens in front of the homography.
     """
 
     lens: LensDistortion | None = None
@@ -465,7 +472,20 @@ class LensCalibration(Calibration):
 
 
 def with_lens(calibration: Calibration, lens: LensDistortion | None) -> Calibration:
-    """``calibration`` (its homography taken on undistorted pixels) with ``lens`` in front."""
+    """``calibration`` (its homography taken on undistorted pixels) with ``lens`` in front.
+
+    Parameters
+    ----------
+    calibration : Calibration
+        The homography of undistorted pixels (``from_pixel_size`` or `fit_homography`).
+    lens : LensDistortion or None
+        None returns ``calibration`` itself.
+
+    Returns
+    -------
+    Calibration
+        A `LensCalibration`.
+    """
     if lens is None:
         return calibration
     if not isinstance(lens, LensDistortion):
@@ -491,7 +511,22 @@ def fit_homography_with_lens(
 ) -> Calibration:
     """`fit_homography` on observed pixels undistorted by ``lens`` first (``None``: as it is).
 
-    The reprojection error is that of the undistorted pixels, in table units.
+    Parameters
+    ----------
+    pixels : (N, 2) array_like
+        Observed (distorted) (u, v) = (column, row) positions, N >= 4.
+    table : (N, 2) array_like
+        The same points on the table, in ``units``.
+    lens : LensDistortion or None
+        The camera's lens.
+    frame_id, units
+        As in `fit_homography`.
+
+    Returns
+    -------
+    Calibration
+        A `LensCalibration` with the reprojection error of the undistorted pixels (table
+        units).
     """
     uv = np.asarray(pixels, dtype=float)
     if lens is not None and uv.ndim == 2 and uv.shape[-1] == 2 and np.isfinite(uv).all():
@@ -506,6 +541,15 @@ def lens_from_dict(data: object) -> LensDistortion | None:
     coefficients default to 0, ``fx``, ``fy``, ``cx``, ``cy`` required), or OpenCV's arrays
     ``{"camera_matrix": [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], "dist_coeffs": [k1, k2, p1,
     p2(, k3)]}``.
+
+    Parameters
+    ----------
+    data : dict or None
+        The entry as read from JSON or TOML.
+
+    Returns
+    -------
+    LensDistortion or None
     """
     if data is None:
         return None

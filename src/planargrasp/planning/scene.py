@@ -51,7 +51,7 @@ also stated in the table frame (`~planargrasp.planning.calibration.table_pose`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -74,6 +74,8 @@ __all__ = [
 
 SCENE_SCHEMA_VERSION = 2  # 2: shape_uncertainty, per object n_shapes
 DEFAULT_SCENE_SHAPES = 50  # draws of a continuous shape model per object
+_SPARE = 2  # candidates asked of the planner beyond ``top``, for the blocked ones
+_MAX_ROUNDS = 3  # times the planner is asked again (twice as many) when too few are clear
 
 
 @dataclass(frozen=True)
@@ -389,31 +391,73 @@ def _plan_object(
     sizes: tuple[int, int],
     calibration: Calibration | None,
 ) -> SceneObject:
-    """Plan one object (``own``, its `AlignedShape`) on ``model`` (a `ShapeSet`, class frame)."""
-    from planargrasp.estimators.grid import grid_maps
-    from planargrasp.grasp.contacts import contacts_from_rays
+    """Plan one object (``own``, its `AlignedShape`) on ``model`` (a `ShapeSet`, class frame).
+
+    The planner is asked for ``top + _SPARE`` candidates; when fewer than ``top`` of them are
+    clear and the planner had more to give, it is asked again for twice as many (at most
+    ``_MAX_ROUNDS`` times).
+    """
     from planargrasp.planning.planner import PlanSearch, plan_grasps
     from planargrasp.uncertainty.shapes import ShapeSet
 
     top, k = sizes
-    h, w = labels.shape
     spline = own.spline.transformed(own.matrix, own.offset)  # the image frame
-    obstacles = _obstacle_points(outline, label, clearance.border, (h, w))
-    candidates = plan_grasps(
-        model,
-        gripper=gripper,
-        metric=metric,
-        top=max(2 * top, 8),
-        targets=[own],
-        resolution=k,
-        rng=0,  # unused: no Monte Carlo check, a finite set
-        search=PlanSearch(mc_samples=0),
-    )
+    obstacles = _obstacle_points(outline, label, clearance.border, labels.shape)
     splines, weights = model.enumerate()
     in_image = ShapeSet([s.transformed(own.matrix, own.offset) for s in splines], weights)
-    theta = 2 * np.pi * np.arange(k) / k
-    scored = []
-    centers = np.array([plan.images[0].center_xy for plan in candidates.plans], dtype=float)
+    n = top + _SPARE
+    for _ in range(_MAX_ROUNDS):
+        candidates = plan_grasps(
+            model,
+            gripper=gripper,
+            metric=metric,
+            top=n,
+            targets=[own],
+            resolution=k,
+            rng=0,  # unused: no Monte Carlo check, a finite set
+            search=PlanSearch(mc_samples=0),
+        )
+        scored = _score(
+            [plan.images[0] for plan in candidates.plans],
+            label,
+            spline,
+            in_image,
+            obstacles,
+            (gripper, metric, clearance, calibration),
+            labels.shape,
+            k,
+        )
+        if sum(not p.blockers for p in scored) >= top or len(candidates.plans) < n:
+            break
+        n *= 2
+    clear_plans = sorted((p for p in scored if not p.blockers), key=lambda p: -p.probability)
+    kept = tuple(replace(p, rank=r) for r, p in enumerate(clear_plans[:top], start=1))
+    blocked = tuple(p for p in scored if p.blockers)
+    area = int(np.count_nonzero(labels == label))
+    return SceneObject(label, area, spline, kept, blocked, len(splines))
+
+
+def _score(
+    images: list,
+    label: int,
+    spline: Any,
+    in_image: Any,
+    obstacles: tuple[np.ndarray, np.ndarray],
+    settings: tuple[Gripper, Metric | None, Clearance, Calibration | None],
+    shape: tuple[int, int],
+    k: int,
+) -> list[ScenePlan]:
+    """Every candidate (`ImagePlan`) scored by P(closure and clear), all at once."""
+    from planargrasp.estimators.grid import grid_maps
+    from planargrasp.estimators.gridmap import periodic_interp
+    from planargrasp.grasp.contacts import contacts_from_rays
+
+    gripper, metric, clearance, calibration = settings
+    if not images:
+        return []
+    h = shape[0]
+    centers = np.array([im.center_xy for im in images], dtype=float)  # (M, 2)
+    t12 = np.array([[im.theta1, im.theta2] for im in images], dtype=float)  # (M, 2)
     maps = grid_maps(
         in_image,
         centers,
@@ -422,63 +466,33 @@ def _plan_object(
         resolution=k,
         error_estimate=False,
     )
-    for plan, center, gm in zip(candidates.plans, centers, maps, strict=True):
-        hits = contacts_from_rays(spline, center, theta)
-        start = _start_distance(gripper, hits.distance, clearance)
-        clear, _ = _clear(center, theta, hits.distance, start, clearance, obstacles)
-        joint = _joint(gm.raw, clear, gripper)
-        closure = _joint(gm.raw, np.ones(k, bool), gripper)
-        t1, t2 = float(plan.images[0].theta1), float(plan.images[0].theta2)
-        p_joint = float(_interp(joint, t1, t2))
-        p_closure = float(_interp(closure, t1, t2))
-        nominal = contacts_from_rays(spline, center, np.array([t1, t2]))
-        if not np.isfinite(nominal.point).all():
+    theta = 2 * np.pi * np.arange(k) / k
+    hits = contacts_from_rays(spline, centers[:, None, :], theta).distance  # (M, K)
+    clear = _clear_turns(
+        centers, theta, hits, _start_distance(gripper, hits, clearance), clearance, obstacles
+    )
+    nominal = contacts_from_rays(spline, centers[:, None, :], t12)  # (M, 2)
+    start = _start_distance(gripper, nominal.distance, clearance)  # (M, 2)
+    ones = np.ones(k, bool)
+    out = []
+    for i, gm in enumerate(maps):
+        xy = np.asarray(nominal.point[i], dtype=float)
+        if not np.isfinite(xy).all():
             continue  # a plan of the class whose finger misses this object's outline
-        start = _start_distance(gripper, nominal.distance, clearance)
-        ok, names = _clear(
-            center, np.array([t1, t2]), nominal.distance, start, clearance, obstacles
-        )
+        t1, t2 = float(t12[i, 0]), float(t12[i, 1])
+        ok, names = _clear(centers[i], t12[i], nominal.distance[i], start[i], clearance, obstacles)
         blockers = tuple(sorted({n for row in names for n in row}))
-        xy = np.asarray(nominal.point, dtype=float)
         rc = np.stack([(h - 1) - xy[:, 1], xy[:, 0]], axis=-1)
+        joint = float(periodic_interp(_joint(gm.raw, clear[i], gripper), t1, t2))
+        closure = float(periodic_interp(_joint(gm.raw, ones, gripper), t1, t2))
         pose = table_pose(calibration, rc) if calibration is not None and ok.all() else None
-        scored.append(
+        probability = joint if ok.all() else 0.0
+        out.append(
             ScenePlan(
-                label,
-                0,
-                center,
-                t1,
-                t2,
-                xy,
-                rc,
-                p_joint if ok.all() else 0.0,
-                p_closure,
-                blockers,
-                start,
-                pose,
+                label, 0, centers[i], t1, t2, xy, rc, probability, closure, blockers, start[i], pose
             )
         )
-    clear_plans = sorted((p for p in scored if not p.blockers), key=lambda p: -p.probability)
-    kept = tuple(
-        ScenePlan(
-            p.label,
-            r,
-            p.center_xy,
-            p.theta1,
-            p.theta2,
-            p.contact_xy,
-            p.contact_rc,
-            p.probability,
-            p.closure,
-            p.blockers,
-            p.start,
-            p.table,
-        )
-        for r, p in enumerate(clear_plans[:top], start=1)
-    )
-    blocked = tuple(p for p in scored if p.blockers)
-    area = int(np.count_nonzero(labels == label))
-    return SceneObject(label, area, spline, kept, blocked, len(splines))
+    return out
 
 
 def _aligned_shape(mask: np.ndarray, source: str) -> Any:
@@ -496,15 +510,15 @@ def _aligned_shape(mask: np.ndarray, source: str) -> Any:
 def _start_distance(gripper: Gripper, distance: np.ndarray, clearance: Clearance) -> np.ndarray:
     """Distance of each direction's finger start from the approach center (module docstring).
 
-    ``distance`` is ``(n,)`` contact distances of directions on a full turn (parallel jaw: the
-    opposite direction ``n / 2`` steps away) or ``(2,)`` the two fingers of one plan.
+    ``distance`` is ``(..., n)`` contact distances of directions on a full turn (parallel jaw:
+    the opposite direction ``n / 2`` steps away) or ``(..., 2)`` the two fingers of plans.
     """
     widest = float(gripper.opening[1])
     if np.isfinite(widest):
         return np.full(distance.shape, widest / 2)
     d = np.where(np.isfinite(distance), distance, 0.0)
     if gripper.is_parallel:
-        d = np.maximum(d, np.roll(d, -(d.size // 2)))
+        d = np.maximum(d, np.roll(d, -(d.shape[-1] // 2), axis=-1))
     return d + clearance.finger_width
 
 
@@ -555,22 +569,64 @@ def _clear(
     return np.isfinite(distance) & (distance <= start) & ~hit, out
 
 
+def _clear_turns(
+    centers: np.ndarray,
+    theta: np.ndarray,
+    distance: np.ndarray,
+    start: np.ndarray,
+    clearance: Clearance,
+    obstacles: tuple[np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """`_clear`'s indicator for ``(M, 2)`` centers on ``(K,)`` directions at once: ``(M, K)``.
+
+    Each obstacle point is tested only against the directions whose ray passes within half a
+    finger width of it: its angle seen from the center, widened by ``asin(w / 2 / r)``.
+    """
+    xy, _ = obstacles
+    reach = np.isfinite(distance) & (distance <= start)
+    if xy.shape[0] == 0:
+        return reach
+    k = theta.size
+    step = 2 * np.pi / k
+    half = clearance.finger_width / 2
+    hit = np.zeros(distance.shape, bool)
+    for m, center in enumerate(centers):
+        q = xy - center
+        r = np.hypot(q[:, 0], q[:, 1])
+        finite = distance[m][np.isfinite(distance[m])]
+        near = float(finite.min()) if finite.size else 0.0
+        far = float(np.max(start[m])) + clearance.depth
+        keep = (r >= near - half) & (r <= far + half)
+        if not keep.any():
+            continue
+        q, r = q[keep], r[keep]
+        phi = np.arctan2(q[:, 1], q[:, 0])
+        spread = np.arcsin(np.minimum(1.0, half / np.maximum(r, 1e-12)))
+        lo = np.floor((phi - spread) / step).astype(np.intp)
+        hi = np.ceil((phi + spread) / step).astype(np.intp)
+        width = int((hi - lo).max()) + 1
+        cols = (lo[:, None] + np.arange(width)[None, :]) % k  # (P, W) candidate directions
+        valid = np.arange(width)[None, :] <= (hi - lo)[:, None]
+        u = np.stack([np.cos(theta[cols]), np.sin(theta[cols])], axis=-1)  # (P, W, 2)
+        along = np.einsum("pwc,pc->pw", u, q)
+        across = u[..., 0] * q[:, None, 1] - u[..., 1] * q[:, None, 0]
+        d, s0 = distance[m][cols], start[m][cols]
+        inside = valid & (along >= np.where(np.isfinite(d), d, np.inf))
+        inside &= (along <= s0 + clearance.depth) & (np.abs(across) <= half)
+        hit[m, cols[inside]] = True
+    return reach & ~hit
+
+
 def _joint(raw: np.ndarray, clear: np.ndarray, gripper: Gripper) -> np.ndarray:
     """The noise-smoothed map of the closure indicator times the fingers' clearance."""
-    from planargrasp.estimators._smoothing import _smooth
+    from planargrasp.estimators._smoothing import smooth_cells
 
     c = clear.astype(float)
     if raw.ndim == 1:  # parallel jaw: theta2 = theta1 + pi
         cell = raw * c * np.roll(c, -(c.size // 2))
     else:
         cell = raw * c[:, None] * c[None, :]
-    return _smooth(cell, gripper.variance) if gripper.variance > 0 else np.clip(cell, 0, 1)
-
-
-def _interp(values: np.ndarray, t1: float, t2: float) -> float:
-    from planargrasp.estimators.gridmap import _periodic_interp
-
-    return float(_periodic_interp(values, t1, t2))
+    return smooth_cells(cell, gripper.variance) if gripper.variance > 0 else np.clip(cell, 0, 1)
 
 
 def _labels(image: ArrayLike, min_pixels: int, segment: dict[str, Any] | None) -> np.ndarray:
