@@ -676,18 +676,36 @@ def _plan_json(p: ScenePlan) -> dict[str, object]:
 SCENE_SCHEMA: dict[str, object] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "type": "object",
-    "required": ["schema_version", "units", "image_shape", "gripper", "clearance", "objects"],
+    "required": [
+        "schema_version",
+        "units",
+        "image_shape",
+        "gripper",
+        "clearance",
+        "shape_uncertainty",
+        "objects",
+    ],
     "properties": {
         "schema_version": {"const": SCENE_SCHEMA_VERSION},
         "units": {"type": "object", "required": ["image", "angles"]},
         "image_shape": {"type": "array", "items": {"type": "integer"}, "minItems": 2},
+        "shape_uncertainty": {
+            "type": "object",
+            "required": ["model", "n_shapes"],
+            "properties": {
+                "model": {"type": "string"},
+                "n_shapes": {"type": "array", "items": {"type": "integer", "minimum": 1}},
+            },
+        },
         "objects": {
             "type": "array",
             "items": {
                 "type": "object",
-                "required": ["label", "area_px", "plans", "blocked"],
+                "required": ["label", "area_px", "n_shapes", "plans", "blocked"],
                 "properties": {
                     "label": {"type": "integer", "minimum": 1},
+                    "n_shapes": {"type": "integer", "minimum": 1},
+                    "class": {"type": "string"},
                     "plans": {"type": "array", "items": {"$ref": "#/$defs/plan"}},
                     "blocked": {"type": "array", "items": {"$ref": "#/$defs/plan"}},
                 },
