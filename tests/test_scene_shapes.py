@@ -158,3 +158,17 @@ def test_cli_scene_bad_shape_options_exit_2(tmp_path, capsys):
     )
     err = capsys.readouterr().err
     assert err.startswith("planargrasp: error:") and "no image" in err and not out.exists()
+
+
+def test_a_class_keeps_the_grippers_lengths_in_the_scenes_pixels(mpeg7_dir):
+    from planargrasp.planning import scene as sc
+    from planargrasp.uncertainty.shapes import ShapeSet
+
+    hammers = load_class(None, "", files=sorted(mpeg7_dir.glob("hammer-*.png"))[:3])
+    labels = _scene(mpeg7_dir, [("hammer", 60, 0, (10, 10))], shape=(100, 100))
+    own = sc._aligned_shape(labels == 1, "object 1")
+    model, name = sc._object_shapes(hammers, own, None, np.random.default_rng(0))
+    assert name == "class" and len(model) == 3
+    # one scene pixel in class units for every shape, not one pixel of each class image
+    np.testing.assert_allclose(model.length_scale, ShapeSet([own]).length_scale[0])
+    assert not np.allclose(ShapeSet(hammers).length_scale, ShapeSet([own]).length_scale[0])

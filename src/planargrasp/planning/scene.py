@@ -40,6 +40,8 @@ own `AlignedShape` (an affine space or matching errors of its outline, as ``plan
 --shape-model`` does). A continuous distribution is represented, per object, by ``n_shapes``
 draws (default `DEFAULT_SCENE_SHAPES`), shared by its planning and its scoring, so ``P`` is
 the average over those draws (Monte Carlo error about ``sqrt(P (1 - P) / n_shapes)``). The
+gripper's lengths (fingertip radius, opening) stay in the scene image's pixels for every
+shape (one pixel is ``1 / sqrt(|det|)`` of the object's alignment in class units). The
 closure indicator averages over the shapes (mapped into the image by the object's alignment);
 the clearance indicator is that of the object's observed outline (the fingers start and stop
 where the image shows the object, and the neighbours are where the image shows them), so
@@ -371,12 +373,13 @@ def _object_shapes(
     }
     name = names.get(type(model).__name__, type(model).__name__)
     if model.is_finite and n_shapes is None:
-        return model, name
-    draws = model.sample(DEFAULT_SCENE_SHAPES if n_shapes is None else n_shapes, rng=rng)
-    scale = np.full(len(draws), ShapeSet([own]).length_scale[0])  # source units: its pixels
-    if model.is_finite:
-        scale = model.scales_of(draws) if hasattr(model, "scales_of") else None
-    return ShapeSet(draws, length_scale=scale), name
+        draws, weights = model.enumerate()
+    else:
+        draws = model.sample(DEFAULT_SCENE_SHAPES if n_shapes is None else n_shapes, rng=rng)
+        weights = None
+    # the gripper's lengths are in this image's pixels, whatever images a class came from
+    scale = np.full(len(draws), ShapeSet([own]).length_scale[0])
+    return ShapeSet(list(draws), weights, length_scale=scale), name
 
 
 def _plan_object(
