@@ -6,7 +6,8 @@ Work: the 5-object scene of ``tests/test_scene.py`` (apple, bottle, Bone, car, h
 px, the bottle close to the apple), `plan_scene` with the default parallel jaw and
 ``Clearance(finger_width=8)``: per object a fit, `plan_grasps` (``top + 2`` candidates, no
 Monte Carlo check), grid maps at its candidate centers and the clearance indicators, all
-candidates at once. Baselines in the same run: `plan_grasps` of one of them (the apple, the
+candidates at once, the objects planned at once on the process's CPUs (and, a row below, one
+at a time, as before). Baselines in the same run: `plan_grasps` of one of them (the apple, the
 cheapest of the five) with the default `PlanSearch` (as ``planargrasp plan`` runs it, with its
 Monte Carlo check), (a) fitted and aligned once outside the timing, as `load_class` does, and
 (b) with its fit inside the timing, as ``planargrasp plan IMAGE`` fits its image (the scene
@@ -28,6 +29,7 @@ from _common import default_data_dir, median_time
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from planargrasp.grasp.gripper import Gripper  # noqa: E402
+from planargrasp.planning import scene as scene_module  # noqa: E402
 from planargrasp.planning.planner import PlanSearch, plan_grasps  # noqa: E402
 from planargrasp.planning.scene import Clearance, _aligned_shape, plan_scene  # noqa: E402
 from test_scene import SCENES, _scene  # noqa: E402
@@ -46,6 +48,13 @@ def main() -> None:
     def scene() -> object:
         return plan_scene(labels, clearance=Clearance(finger_width=8.0), rng=0)
 
+    def scene_serial() -> object:  # one object at a time, each planner on its threads
+        scene_module._OBJECT_THREADS = 1
+        try:
+            return scene()
+        finally:
+            scene_module._OBJECT_THREADS = None
+
     def single() -> object:
         return plan_grasps([apple], gripper=jaw, rng=0)
 
@@ -60,11 +69,12 @@ def main() -> None:
     def every_alone() -> object:  # the five objects, each planned alone (fits outside)
         return [plan_grasps([shape], gripper=jaw, rng=0) for shape in each]
 
-    for fn in (scene, single, single_no_mc, single_fitted, every_alone):
+    fns = (single, scene, scene_serial, single_fitted, single_no_mc, every_alone)
+    for fn in fns:
         fn()  # warm
     times = {}
     for _ in range(args.repeat):  # interleaved, so that a change of load hits all alike
-        for fn in (single, scene, single_fitted, single_no_mc, every_alone):
+        for fn in fns:
             times.setdefault(fn.__name__, []).append(median_time(fn, 1))
     t = {name: sorted(v)[len(v) // 2] for name, v in times.items()}
     t_scene, t_single, t_fit, t_bare, t_all = (
@@ -79,6 +89,11 @@ def main() -> None:
     print(
         f"| plan_scene, 5 objects, clearance | {t_scene:.2f} s | {t_scene / t_single:.2f}x"
         f" (a), {t_scene / t_fit:.2f}x (b) |"
+    )
+    t_serial = t["scene_serial"]
+    print(
+        f"| plan_scene, one object at a time | {t_serial:.2f} s | {t_serial / t_single:.2f}x"
+        f" (a), {t_serial / t_fit:.2f}x (b) |"
     )
     print(f"| (a) plan_grasps, the apple (default, Monte Carlo check) | {t_single:.3f} s | 1 |")
     print(

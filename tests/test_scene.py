@@ -273,3 +273,17 @@ def test_clearance_of_every_direction_at_once_equals_the_direction_by_direction_
             np.testing.assert_array_equal(fast[m], slow)
         blocked.append(1 - fast.mean())
     assert max(blocked) > 0.05, blocked  # the neighbours block some directions
+
+
+def test_objects_planned_at_once_give_what_one_at_a_time_gives(mpeg7_dir, monkeypatch):
+    from planargrasp.planning import scene as sc
+
+    labels = _scene(mpeg7_dir, SCENES[0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        monkeypatch.setattr(sc, "_OBJECT_THREADS", 1)
+        one = plan_scene(labels, clearance=CLEAR, rng=0).as_json()
+        monkeypatch.setattr(sc, "_OBJECT_THREADS", 3)
+        assert sc._object_threads(3) == 3
+        three = plan_scene(labels, clearance=CLEAR, rng=0).as_json()
+    assert json.dumps(one) == json.dumps(three)

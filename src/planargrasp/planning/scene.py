@@ -47,6 +47,11 @@ the clearance indicator is that of the object's observed outline (the fingers st
 where the image shows the object, and the neighbours are where the image shows them), so
 ``P(closure and clear) = smooth(mean_shapes[closure] x clear)``.
 
+**Work.** The objects are fitted and their shapes drawn one after the other, then planned at
+once on as many threads as the process has CPUs (at most 8, each planner on one thread; the
+compiled kernels release the GIL), so that one object's Python steps overlap another's
+kernels. Each object's result depends on its own inputs only, not on the threads.
+
 Lengths are in pixels; with a `~planargrasp.planning.calibration.Calibration` each plan is
 also stated in the table frame (`~planargrasp.planning.calibration.table_pose`).
 """
@@ -78,6 +83,7 @@ SCENE_SCHEMA_VERSION = 2  # 2: shape_uncertainty, per object n_shapes
 DEFAULT_SCENE_SHAPES = 50  # draws of a continuous shape model per object
 _SPARE = 2  # candidates asked of the planner beyond ``top``, for the blocked ones
 _MAX_ROUNDS = 3  # times the planner is asked again (twice as many) when too few are clear
+_OBJECT_THREADS: int | None = None  # objects planned at once; None: the CPUs (`_object_threads`)
 
 
 @dataclass(frozen=True)
@@ -324,28 +330,39 @@ def plan_scene(
     seeds = np.random.SeedSequence(np.random.default_rng(rng).integers(2**63)).spawn(len(planned))
     outline = labels * (labels != ndimage.grey_erosion(labels, size=3, mode="nearest"))
     outline |= labels * (labels != ndimage.grey_dilation(labels, size=3, mode="nearest"))
-    objects, names = [], set()
+    work, names = [], set()
     for label, seed in zip(planned, seeds, strict=True):
         own = _aligned_shape(labels == label, f"object {label}")
         model, name = _object_shapes(shapes, own, n_shapes, np.random.default_rng(seed))
         names.add(name)
-        objects.append(
-            _plan_object(
-                labels,
-                outline,
-                own,
-                model,
-                label,
-                gripper,
-                metric,
-                clearance,
-                (top, resolution),
-                calibration,
-            )
-        )
+        work.append((own, model, label))
+    workers = _object_threads(len(work))
+    sizes = (top, resolution, 1 if workers > 1 else None)
+
+    def plan_one(item: tuple[Any, Any, int]) -> SceneObject:
+        own, model, label = item
+        settings = (gripper, metric, clearance, calibration)
+        return _plan_object(labels, outline, own, model, label, settings, sizes)
+
+    if workers > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            objects = list(pool.map(plan_one, work))
+    else:
+        objects = [plan_one(item) for item in work]
     labels.flags.writeable = False
     shape_model = names.pop() if len(names) == 1 else "+".join(sorted(names))
     return SceneResult(tuple(objects), labels, clearance, gripper, calibration, shape_model)
+
+
+def _object_threads(n_objects: int) -> int:
+    """Objects planned at once: the CPUs this process may use (`default_threads`), at most
+    ``n_objects``, or `_OBJECT_THREADS` when set; each planner then runs on one thread."""
+    from planargrasp.estimators.multicenter import default_threads
+
+    n = default_threads() if _OBJECT_THREADS is None else _OBJECT_THREADS
+    return max(1, min(n_objects, n))
 
 
 def _object_shapes(
@@ -388,11 +405,8 @@ def _plan_object(
     own: Any,
     model: Any,
     label: int,
-    gripper: Gripper,
-    metric: Metric | None,
-    clearance: Clearance,
-    sizes: tuple[int, int],
-    calibration: Calibration | None,
+    settings: tuple[Gripper, Metric | None, Clearance, Calibration | None],
+    sizes: tuple[int, int, int | None],
 ) -> SceneObject:
     """Plan one object (``own``, its `AlignedShape`) on ``model`` (a `ShapeSet`, class frame).
 
@@ -403,7 +417,8 @@ def _plan_object(
     from planargrasp.planning.planner import PlanSearch, plan_grasps
     from planargrasp.uncertainty.shapes import ShapeSet
 
-    top, k = sizes
+    gripper, metric, clearance, calibration = settings
+    top, k, threads = sizes
     spline = own.spline.transformed(own.matrix, own.offset)  # the image frame
     obstacles = _obstacle_points(outline, label, clearance.border, labels.shape)
     splines, weights = model.enumerate()
@@ -418,7 +433,7 @@ def _plan_object(
             targets=[own],
             resolution=k,
             rng=0,  # unused: no Monte Carlo check, a finite set
-            search=PlanSearch(mc_samples=0),
+            search=PlanSearch(mc_samples=0, threads=threads),
         )
         scored = _score(
             [plan.images[0] for plan in candidates.plans],
@@ -426,7 +441,7 @@ def _plan_object(
             spline,
             in_image,
             obstacles,
-            (gripper, metric, clearance, calibration),
+            settings,
             labels.shape,
             k,
         )
