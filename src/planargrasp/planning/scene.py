@@ -47,10 +47,11 @@ the clearance indicator is that of the object's observed outline (the fingers st
 where the image shows the object, and the neighbours are where the image shows them), so
 ``P(closure and clear) = smooth(mean_shapes[closure] x clear)``.
 
-**Work.** The objects are fitted and their shapes drawn one after the other, then planned at
-once on as many threads as the process has CPUs (at most 8, each planner on one thread; the
-compiled kernels release the GIL), so that one object's Python steps overlap another's
-kernels. Each object's result depends on its own inputs only, not on the threads.
+**Work.** The objects are fitted, their shapes drawn and planned at once on as many threads
+as the process has CPUs (at most 8, each planner on one thread; the compiled kernels release
+the GIL), the costliest first, so that one object's Python steps overlap another's kernels.
+Each object's result depends on its own inputs only (its draws on its own child seed), not on
+the threads.
 
 Lengths are in pixels; with a `~planargrasp.planning.calibration.Calibration` each plan is
 also stated in the table frame (`~planargrasp.planning.calibration.table_pose`).
@@ -330,27 +331,30 @@ def plan_scene(
     seeds = np.random.SeedSequence(np.random.default_rng(rng).integers(2**63)).spawn(len(planned))
     outline = labels * (labels != ndimage.grey_erosion(labels, size=3, mode="nearest"))
     outline |= labels * (labels != ndimage.grey_dilation(labels, size=3, mode="nearest"))
-    work, names = [], set()
-    for label, seed in zip(planned, seeds, strict=True):
+    workers = _object_threads(len(planned))
+    sizes = (top, resolution, 1 if workers > 1 else None)
+    settings = (gripper, metric, clearance, calibration)
+
+    def plan_one(item: tuple[int, np.random.SeedSequence]) -> tuple[SceneObject, str]:
+        label, seed = item
         own = _aligned_shape(labels == label, f"object {label}")
         model, name = _object_shapes(shapes, own, n_shapes, np.random.default_rng(seed))
-        names.add(name)
-        work.append((own, model, label))
-    workers = _object_threads(len(work))
-    sizes = (top, resolution, 1 if workers > 1 else None)
+        return _plan_object(labels, outline, own, model, label, settings, sizes), name
 
-    def plan_one(item: tuple[Any, Any, int]) -> SceneObject:
-        own, model, label = item
-        settings = (gripper, metric, clearance, calibration)
-        return _plan_object(labels, outline, own, model, label, settings, sizes)
-
+    work = list(zip(planned, seeds, strict=True))
     if workers > 1:
         from concurrent.futures import ThreadPoolExecutor
 
+        # the costliest first (spline segments ~ perimeter / sqrt(area)), for an even finish
+        perimeter = np.bincount(outline.ravel(), minlength=labels.max() + 1)
+        order = sorted(work, key=lambda item: -perimeter[item[0]] / np.sqrt(areas[item[0] - 1]))
         with ThreadPoolExecutor(max_workers=workers) as pool:
-            objects = list(pool.map(plan_one, work))
+            done = dict(zip((item[0] for item in order), pool.map(plan_one, order), strict=True))
+        results = [done[label] for label in planned]
     else:
-        objects = [plan_one(item) for item in work]
+        results = [plan_one(item) for item in work]
+    objects = [obj for obj, _ in results]
+    names = {name for _, name in results}
     labels.flags.writeable = False
     shape_model = names.pop() if len(names) == 1 else "+".join(sorted(names))
     return SceneResult(tuple(objects), labels, clearance, gripper, calibration, shape_model)
