@@ -145,6 +145,13 @@ def test_cli_scene_with_a_shape_model_and_a_class(mpeg7_dir, tmp_path, capsys):
     assert [o["class"] for o in record["objects"]] == ["a", "b"]
     assert [o["n_shapes"] for o in record["objects"]] == [3, 3]
     assert record["shape_uncertainty"]["classes"][1]["name"] == "b"
+    # a PCA model of a class given for the objects, drawn per object
+    args = ["scene", str(path), "--class", str(apples), "--shape-model", "pca", "--n-shapes", "4"]
+    assert main([*args, "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert record["shape_uncertainty"]["model"] == "pca"
+    assert [o["n_shapes"] for o in record["objects"]] == [4, 4]
+    assert [o["class"] for o in record["objects"]] == ["apples", "apples"]
 
 
 def test_cli_scene_bad_shape_options_exit_2(tmp_path, capsys):
