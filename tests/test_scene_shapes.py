@@ -146,7 +146,8 @@ def test_cli_scene_with_a_shape_model_and_a_class(mpeg7_dir, tmp_path, capsys):
     assert [o["n_shapes"] for o in record["objects"]] == [3, 3]
     assert record["shape_uncertainty"]["classes"][1]["name"] == "b"
     # a PCA model of a class given for the objects, drawn per object
-    args = ["scene", str(path), "--class", str(apples), "--shape-model", "pca", "--n-shapes", "4"]
+    args = ["scene", str(path), "--class", f"{apples}/*.png", "--shape-model", "pca"]
+    args += ["--n-shapes", "4"]
     assert main([*args, "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     assert record["shape_uncertainty"]["model"] == "pca"

@@ -133,7 +133,10 @@ def _class_files(spec: str) -> tuple[str, list[str]]:
             " image",
             source=f"--class {spec}",
         )
-    return name or os.path.basename(os.path.normpath(where)), files
+    if not name:  # the folder's name (a glob's folder)
+        folder = where if os.path.isdir(where) else os.path.dirname(where) or "."
+        name = os.path.basename(os.path.abspath(folder))
+    return name, files
 
 
 def _classes(args: argparse.Namespace) -> list[tuple[str, list]]:
