@@ -34,7 +34,7 @@ import numpy as np
 
 from planargrasp.grasp.contacts import contacts_from_rays
 from planargrasp.grasp.gripper import Gripper
-from planargrasp.planning._candidates import Candidate, close
+from planargrasp.planning._candidates import Candidate, angle_distance, close
 from planargrasp.planning.centers import typical_shape
 from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.shapes import ShapeSet
@@ -135,6 +135,30 @@ class DistinctPlans:
         pa, pb = self.contacts([a, b])
         return bool(contact_distance(pa, pb) < self.distance)  # NaN (a miss): False
 
+    def same_as_any(self, cand: Candidate, kept: list[Candidate]) -> bool:
+        """Whether ``cand`` counts once with any of ``kept``: ``any(same(cand, k))``, the rule
+        tested against all of them at once (the same decisions: a center distance within
+        1e-9 of the separation is decided by `close` itself)."""
+        if not kept:
+            return False
+        center = np.asarray(cand.center, float)
+        centers = np.array([k.center for k in kept], float)
+        thetas = np.array([k.theta for k in kept], float)
+        ok = angle_distance(np.asarray(cand.theta, float), thetas, self.parallel)
+        ok = ok < self.separation[1]
+        diff = center - centers
+        dist = np.sqrt(np.sum(diff * diff, axis=-1))
+        edge = np.abs(dist - self.separation[0]) <= 1e-9 * self.separation[0]
+        near = dist < self.separation[0]
+        for i in np.flatnonzero(edge & ok):  # np.linalg.norm's own rounding decides these
+            near[i] = close(cand, kept[i], self.separation, self.parallel)
+        if np.any(near & ok):
+            return True
+        if not self.uses_contacts:
+            return False
+        p = self.contacts([cand, *kept])
+        return bool(np.any(contact_distance(p[0][None], p[1:]) < self.distance))
+
     def suppress(self, candidates: list[Candidate], n: int) -> list[Candidate]:
         """Greedy non-maximum suppression: best first, dropping any candidate that counts once
         with one kept; at most ``n`` kept."""
@@ -145,7 +169,7 @@ class DistinctPlans:
         for cand in order:
             if len(kept) == n:
                 break
-            if not any(self.same(cand, k) for k in kept):
+            if not self.same_as_any(cand, kept):
                 kept.append(cand)
         return kept
 
@@ -175,15 +199,13 @@ class DistinctPlans:
             kept = self.suppress([c for c, _ in finals], top)
             if len(kept) == top:
                 break
-            rest = [c for c in source if not any(self.same(c, q) for q in kept)]
+            rest = [c for c in source if not self.same_as_any(c, kept)]
             batch = self.suppress(rest, top - len(kept))
             tried.update(map(id, batch))
             finals += fine(batch)
         kept = self.suppress([c for c, _ in finals], top)
         while len(kept) < top:  # merged again after the fine maps: the pool's next ones
-            rest = [
-                c for c in pool if id(c) not in tried and not any(self.same(c, q) for q in kept)
-            ]
+            rest = [c for c in pool if id(c) not in tried and not self.same_as_any(c, kept)]
             batch = self.suppress(rest, top - len(kept))
             if not batch:
                 break
