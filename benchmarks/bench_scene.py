@@ -4,7 +4,7 @@ Run:  .venv/bin/python benchmarks/bench_scene.py [--data DIR] [--repeat 3]
 
 Work: the 5-object scene of ``tests/test_scene.py`` (apple, bottle, Bone, car, hat; 300 x 420
 px, the bottle close to the apple), `plan_scene` with the default parallel jaw and
-``Clearance(finger_width=8)``: per object a fit, `plan_grasps` (``top + 2`` candidates, no
+``Clearance(finger_width=8)``: per object a fit, `plan_grasps` (``top + 1`` candidates, no
 Monte Carlo check), grid maps at its candidate centers and the clearance indicators, all
 candidates at once, the objects planned at once on the process's CPUs (and, a row below, one
 at a time, as before). Baselines in the same run: `plan_grasps` of one of them (the apple, the

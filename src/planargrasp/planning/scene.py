@@ -82,7 +82,7 @@ __all__ = [
 
 SCENE_SCHEMA_VERSION = 2  # 2: shape_uncertainty, per object n_shapes
 DEFAULT_SCENE_SHAPES = 50  # draws of a continuous shape model per object
-_SPARE = 2  # candidates asked of the planner beyond ``top``, for the blocked ones
+_SPARE = 1  # candidates asked of the planner beyond ``top``, for the blocked ones
 _MAX_ROUNDS = 3  # times the planner is asked again (twice as many) when too few are clear
 _OBJECT_THREADS: int | None = None  # objects planned at once; None: the CPUs (`_object_threads`)
 
