@@ -17,7 +17,7 @@ from planargrasp.planning.calibration import (
 )
 
 # A 640 x 480 camera with a noticeable barrel distortion and some tangential distortion:
-# about 9 px of displacement in the corners.
+# about 18 px of displacement in the corners.
 LENS = LensDistortion(
     fx=600.0, fy=610.0, cx=322.0, cy=236.0, k1=-0.12, k2=0.05, p1=1e-3, p2=-8e-4, k3=-0.01
 )
