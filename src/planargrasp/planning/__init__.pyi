@@ -2,12 +2,17 @@
 
 from .calibration import (
     Calibration,
+    LensCalibration,
+    LensDistortion,
     TablePose,
     calibration_from_dict,
     fit_homography,
+    fit_homography_with_lens,
     image_frame,
+    lens_from_dict,
     pose_noise_sigma,
     table_pose,
+    with_lens,
 )
 from .centers import ClassAxis, approach_centers, class_axis, plan_grid, shape_set, typical_shape
 from .frames import ImagePlan, plan_in_image
@@ -34,6 +39,8 @@ __all__ = [
     "GraspPlan",
     "ImagePlan",
     "Lattice",
+    "LensCalibration",
+    "LensDistortion",
     "PlanResult",
     "PlanSearch",
     "SceneObject",
@@ -48,11 +55,13 @@ __all__ = [
     "class_lattice",
     "closure_partners",
     "fit_homography",
+    "fit_homography_with_lens",
     "fixed_budget",
     "image_frame",
     "inside_fraction",
     "integrated_score",
     "kl_bounds",
+    "lens_from_dict",
     "load_maps",
     "plan_grasps",
     "plan_grid",
@@ -67,4 +76,5 @@ __all__ = [
     "shape_set",
     "table_pose",
     "typical_shape",
+    "with_lens",
 ]

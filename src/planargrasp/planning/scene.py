@@ -4,16 +4,18 @@
 boolean mask or a label image, and for every object of at least ``min_pixels`` pixels:
 
 1. fits its outline in the image frame (pixels, x = col, y = (H - 1) - row, y up: the frame of
-   `planargrasp.shape.contour`), aligns it as `load_class` does, and plans it alone
-   (`plan_grasps` on that one-image class, its lattice and plan separation in class units: the
-   uncertainty is the gripper's finger-direction noise), the plans stated in the image frame;
+   `planargrasp.shape.contour`), aligns it as `load_class` does, and plans it (`plan_grasps`
+   with the object as the target image, as ``planargrasp plan --target`` does, its lattice
+   and plan separation in class units) under its **shape uncertainty** (``shapes``, below) and
+   the gripper's finger-direction noise, the plans stated in the image frame;
 2. scores every candidate plan by **P(closure and clear)**: at the plan's approach center the
    grid estimator's closure indicator on ``K`` x ``K`` finger directions (``K`` for the
    parallel jaw) is multiplied by one *clearance indicator per finger direction* before the
    noise convolution, so the probability counts only executed approaches whose both fingers
    stay clear;
 3. ranks by it, keeps the ``top`` plans whose nominal approach is clear, and names, for every
-   candidate whose nominal approach is blocked, the neighbours that block it.
+   candidate whose nominal approach is blocked, the neighbours that block it (a candidate of a
+   class whose finger misses the object's own outline is dropped).
 
 **Clearance** (`Clearance`). Finger ``i`` moves along its ray, toward the approach center,
 from its start at the gripper's opening to its contact. Its footprint is a rectangle
@@ -29,13 +31,35 @@ past the farther of the two contacts of the parallel jaw (both fingers start at 
 distance), past the finger's own contact for independent fingers. The
 obstacles are the other objects and, with ``border=True``, the outside of the image.
 
+**Shape uncertainty** (``shapes``). By default an object is its own outline (a one-image
+class: only the finger noise). A *class* (a sequence of `AlignedShape` as `load_class` gives,
+a `ShapeSet`, or any shape distribution in the class's aligned frame) is applied to every
+object: each object is its target, the plans are those of ``plan_grasps(class,
+targets=[object])``. A *callable* ``model(own)`` builds a distribution around each object's
+own `AlignedShape` (an affine space or matching errors of its outline, as ``planargrasp scene
+--shape-model`` does). A continuous distribution is represented, per object, by ``n_shapes``
+draws (default `DEFAULT_SCENE_SHAPES`), shared by its planning and its scoring, so ``P`` is
+the average over those draws (Monte Carlo error about ``sqrt(P (1 - P) / n_shapes)``). The
+gripper's lengths (fingertip radius, opening) stay in the scene image's pixels for every
+shape (one pixel is ``1 / sqrt(|det|)`` of the object's alignment in class units). The
+closure indicator averages over the shapes (mapped into the image by the object's alignment);
+the clearance indicator is that of the object's observed outline (the fingers start and stop
+where the image shows the object, and the neighbours are where the image shows them), so
+``P(closure and clear) = smooth(mean_shapes[closure] x clear)``.
+
+**Work.** The objects are fitted, their shapes drawn and planned at once on as many threads
+as the process has CPUs (at most 8, each planner on one thread; the compiled kernels release
+the GIL), the costliest first, so that one object's Python steps overlap another's kernels.
+Each object's result depends on its own inputs only (its draws on its own child seed), not on
+the threads.
+
 Lengths are in pixels; with a `~planargrasp.planning.calibration.Calibration` each plan is
 also stated in the table frame (`~planargrasp.planning.calibration.table_pose`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -46,9 +70,21 @@ from planargrasp.grasp.gripper import Gripper
 from planargrasp.grasp.metric import Metric
 from planargrasp.planning.calibration import Calibration, TablePose, table_pose
 
-__all__ = ["SCENE_SCHEMA", "Clearance", "SceneObject", "ScenePlan", "SceneResult", "plan_scene"]
+__all__ = [
+    "DEFAULT_SCENE_SHAPES",
+    "SCENE_SCHEMA",
+    "Clearance",
+    "SceneObject",
+    "ScenePlan",
+    "SceneResult",
+    "plan_scene",
+]
 
-SCENE_SCHEMA_VERSION = 1
+SCENE_SCHEMA_VERSION = 2  # 2: shape_uncertainty, per object n_shapes
+DEFAULT_SCENE_SHAPES = 50  # draws of a continuous shape model per object
+_SPARE = 1  # candidates asked of the planner beyond ``top``, for the blocked ones
+_MAX_ROUNDS = 3  # times the planner is asked again (twice as many) when too few are clear
+_OBJECT_THREADS: int | None = None  # objects planned at once; None: the CPUs (`_object_threads`)
 
 
 @dataclass(frozen=True)
@@ -131,6 +167,7 @@ class SceneObject:
     spline : its `~planargrasp.shape.spline.ClosedBSpline` in the image frame (pixels, y up).
     plans : the clear plans, best first (``rank`` 1, 2, ...).
     blocked : the candidates whose nominal approach is blocked, each naming its ``blockers``.
+    n_shapes : the shapes its probabilities average over (1: its own outline).
     """
 
     label: int
@@ -138,6 +175,7 @@ class SceneObject:
     spline: Any
     plans: tuple[ScenePlan, ...]
     blocked: tuple[ScenePlan, ...]
+    n_shapes: int = 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +187,10 @@ class SceneResult:
     objects : one `SceneObject` per object, by label.
     labels : (H, W) int32 label image (0: table).
     clearance, gripper, calibration : the settings.
+    shape_model : where the shape uncertainty came from: ``"outline"`` (none: each object's
+        own outline), ``"class"`` (a finite class given for the objects), ``"affine"``,
+        ``"matching"``, ``"pca"`` (a continuous model, drawn ``n_shapes`` times per object), or
+        the distribution's type name.
     """
 
     objects: tuple[SceneObject, ...]
@@ -156,6 +198,7 @@ class SceneResult:
     clearance: Clearance
     gripper: Gripper
     calibration: Calibration | None
+    shape_model: str = "outline"
 
     def as_json(self) -> dict[str, object]:
         """The robot-ready record (strict JSON: every number finite; see `SCENE_SCHEMA`)."""
@@ -176,6 +219,12 @@ class SceneResult:
                 "border": self.clearance.border,
             },
             "calibration": cal.as_dict() if cal else None,
+            "shape_uncertainty": {
+                "model": self.shape_model,
+                "n_shapes": [obj.n_shapes for obj in self.objects],
+                "probability": "P(closure and clear): the mean over the shapes of closure, times"
+                " the clearance on the observed outline, smoothed by the finger noise",
+            },
             "objects": [],
         }
         for obj in self.objects:
@@ -183,6 +232,7 @@ class SceneResult:
                 {
                     "label": obj.label,
                     "area_px": obj.area,
+                    "n_shapes": obj.n_shapes,
                     "plans": [_plan_json(p) for p in obj.plans],
                     "blocked": [_plan_json(p) for p in obj.blocked],
                 }
@@ -202,6 +252,8 @@ def plan_scene(
     resolution: int = 180,
     rng: np.random.Generator | int | None = None,
     segment: dict[str, Any] | None = None,
+    shapes: Any = None,
+    n_shapes: int | None = None,
 ) -> SceneResult:
     """Plan every object of a top-down scene with its neighbours as obstacles.
 
@@ -227,9 +279,18 @@ def plan_scene(
     resolution
         Directions ``K`` per finger.
     rng
-        Seed of the planner's Monte Carlo check.
+        Seed of the draws of a continuous shape model (one `SeedSequence` child per object, so
+        an object's draws do not depend on the others).
     segment
         Keywords of `segment_photo` for a photo (``threshold``, ``polarity``, ...).
+    shapes
+        Each object's shape uncertainty (module docstring): None (its own outline), a class
+        or distribution in the class's aligned frame applied to every object (each object its
+        target), or a callable ``model(own: AlignedShape) -> distribution`` built around
+        each object's own outline.
+    n_shapes
+        Draws of a continuous distribution per object (default `DEFAULT_SCENE_SHAPES`); a
+        finite class is enumerated unless given.
 
     Returns
     -------
@@ -261,126 +322,199 @@ def plan_scene(
             f" {int(areas.max()) if areas.size else 0} px); expected one or more objects",
             source="image",
         )
-    rng = np.random.default_rng(rng)
+    if n_shapes is not None and (
+        isinstance(n_shapes, bool) or not isinstance(n_shapes, int) or n_shapes < 1
+    ):
+        raise InputError(
+            f"expected a positive whole number of shapes, got {n_shapes!r}", source="n_shapes"
+        )
+    seeds = np.random.SeedSequence(np.random.default_rng(rng).integers(2**63)).spawn(len(planned))
     outline = labels * (labels != ndimage.grey_erosion(labels, size=3, mode="nearest"))
     outline |= labels * (labels != ndimage.grey_dilation(labels, size=3, mode="nearest"))
-    objects = []
-    for label in planned:
-        objects.append(
-            _plan_object(
-                labels,
-                outline,
-                label,
-                gripper,
-                metric,
-                clearance,
-                top,
-                calibration,
-                resolution,
-                rng,
-            )
-        )
+    workers = _object_threads(len(planned))
+    sizes = (top, resolution, 1 if workers > 1 else None)
+    settings = (gripper, metric, clearance, calibration)
+
+    def plan_one(item: tuple[int, np.random.SeedSequence]) -> tuple[SceneObject, str]:
+        label, seed = item
+        own = _aligned_shape(labels == label, f"object {label}")
+        model, name = _object_shapes(shapes, own, n_shapes, np.random.default_rng(seed))
+        return _plan_object(labels, outline, own, model, label, settings, sizes), name
+
+    work = list(zip(planned, seeds, strict=True))
+    if workers > 1:
+        from concurrent.futures import ThreadPoolExecutor
+
+        # the costliest first (spline segments ~ perimeter / sqrt(area)), for an even finish
+        perimeter = np.bincount(outline.ravel(), minlength=labels.max() + 1)
+        order = sorted(work, key=lambda item: -perimeter[item[0]] / np.sqrt(areas[item[0] - 1]))
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            done = dict(zip((item[0] for item in order), pool.map(plan_one, order), strict=True))
+        results = [done[label] for label in planned]
+    else:
+        results = [plan_one(item) for item in work]
+    objects = [obj for obj, _ in results]
+    names = {name for _, name in results}
     labels.flags.writeable = False
-    return SceneResult(tuple(objects), labels, clearance, gripper, calibration)
+    shape_model = names.pop() if len(names) == 1 else "+".join(sorted(names))
+    return SceneResult(tuple(objects), labels, clearance, gripper, calibration, shape_model)
+
+
+def _object_threads(n_objects: int) -> int:
+    """Objects planned at once: the CPUs this process may use (`default_threads`), at most
+    ``n_objects``, or `_OBJECT_THREADS` when set; each planner then runs on one thread."""
+    from planargrasp.estimators.multicenter import default_threads
+
+    n = default_threads() if _OBJECT_THREADS is None else _OBJECT_THREADS
+    return max(1, min(n_objects, n))
+
+
+def _object_shapes(
+    shapes: Any, own: Any, n_shapes: int | None, rng: np.random.Generator
+) -> tuple[Any, str]:
+    """The finite shape set (class frame) an object is planned on, and the model's name."""
+    from planargrasp.uncertainty.shapes import ShapeSet
+
+    if shapes is None:
+        return ShapeSet([own]), "outline"
+    model = shapes(own) if callable(shapes) and not hasattr(shapes, "is_finite") else shapes
+    if isinstance(model, list | tuple):
+        model = ShapeSet(list(model))
+    if not hasattr(model, "is_finite") or not hasattr(model, "sample"):
+        raise InputError(
+            "expected a class (AlignedShape sequence, ShapeSet), a shape distribution or a"
+            f" callable returning one, got {type(model).__name__}",
+            source="shapes",
+        )
+    names = {
+        "ShapeSet": "class",
+        "AffineShapeSpace": "affine",
+        "MatchingErrorModel": "matching",
+        "PCAShapeModel": "pca",
+    }
+    name = names.get(type(model).__name__, type(model).__name__)
+    if model.is_finite and n_shapes is None:
+        draws, weights = model.enumerate()
+    else:
+        draws = model.sample(DEFAULT_SCENE_SHAPES if n_shapes is None else n_shapes, rng=rng)
+        weights = None
+    # the gripper's lengths are in this image's pixels, whatever images a class came from
+    scale = np.full(len(draws), ShapeSet([own]).length_scale[0])
+    return ShapeSet(list(draws), weights, length_scale=scale), name
 
 
 def _plan_object(
     labels: np.ndarray,
     outline: np.ndarray,
+    own: Any,
+    model: Any,
     label: int,
-    gripper: Gripper,
-    metric: Metric | None,
-    clearance: Clearance,
-    top: int,
-    calibration: Calibration | None,
-    resolution: int,
-    rng: np.random.Generator,
+    settings: tuple[Gripper, Metric | None, Clearance, Calibration | None],
+    sizes: tuple[int, int, int | None],
 ) -> SceneObject:
-    from planargrasp.estimators.grid import grid_maps
-    from planargrasp.grasp.contacts import contacts_from_rays
+    """Plan one object (``own``, its `AlignedShape`) on ``model`` (a `ShapeSet`, class frame).
+
+    The planner is asked for ``top + _SPARE`` candidates; when fewer than ``top`` of them are
+    clear and the planner had more to give, it is asked again for twice as many (at most
+    ``_MAX_ROUNDS`` times).
+    """
     from planargrasp.planning.planner import PlanSearch, plan_grasps
     from planargrasp.uncertainty.shapes import ShapeSet
 
-    h, w = labels.shape
-    mask = labels == label
-    shape = _aligned_shape(mask, f"object {label}")
-    spline = shape.spline.transformed(shape.matrix, shape.offset)  # the image frame
-    obstacles = _obstacle_points(outline, label, clearance.border, (h, w))
-    candidates = plan_grasps(
-        [shape],
-        gripper=gripper,
-        metric=metric,
-        top=max(2 * top, 8),
-        resolution=resolution,
-        rng=rng,
-        search=PlanSearch(mc_samples=0),
-    )
-    k = resolution
-    theta = 2 * np.pi * np.arange(k) / k
-    scored = []
-    centers = np.array([plan.images[0].center_xy for plan in candidates.plans], dtype=float)
+    gripper, metric, clearance, calibration = settings
+    top, k, threads = sizes
+    spline = own.spline.transformed(own.matrix, own.offset)  # the image frame
+    obstacles = _obstacle_points(outline, label, clearance.border, labels.shape)
+    splines, weights = model.enumerate()
+    in_image = ShapeSet([s.transformed(own.matrix, own.offset) for s in splines], weights)
+    n = top + _SPARE
+    for _ in range(_MAX_ROUNDS):
+        candidates = plan_grasps(
+            model,
+            gripper=gripper,
+            metric=metric,
+            top=n,
+            targets=[own],
+            resolution=k,
+            rng=0,  # unused: no Monte Carlo check, a finite set
+            search=PlanSearch(mc_samples=0, threads=threads),
+        )
+        scored = _score(
+            [plan.images[0] for plan in candidates.plans],
+            label,
+            spline,
+            in_image,
+            obstacles,
+            settings,
+            labels.shape,
+            k,
+        )
+        if sum(not p.blockers for p in scored) >= top or len(candidates.plans) < n:
+            break
+        n *= 2
+    clear_plans = sorted((p for p in scored if not p.blockers), key=lambda p: -p.probability)
+    kept = tuple(replace(p, rank=r) for r, p in enumerate(clear_plans[:top], start=1))
+    blocked = tuple(p for p in scored if p.blockers)
+    area = int(np.count_nonzero(labels == label))
+    return SceneObject(label, area, spline, kept, blocked, len(splines))
+
+
+def _score(
+    images: list,
+    label: int,
+    spline: Any,
+    in_image: Any,
+    obstacles: tuple[np.ndarray, np.ndarray],
+    settings: tuple[Gripper, Metric | None, Clearance, Calibration | None],
+    shape: tuple[int, int],
+    k: int,
+) -> list[ScenePlan]:
+    """Every candidate (`ImagePlan`) scored by P(closure and clear), all at once."""
+    from planargrasp.estimators.grid import grid_maps
+    from planargrasp.estimators.gridmap import periodic_interp
+    from planargrasp.grasp.contacts import contacts_from_rays
+
+    gripper, metric, clearance, calibration = settings
+    if not images:
+        return []
+    h = shape[0]
+    centers = np.array([im.center_xy for im in images], dtype=float)  # (M, 2)
+    t12 = np.array([[im.theta1, im.theta2] for im in images], dtype=float)  # (M, 2)
     maps = grid_maps(
-        ShapeSet([spline]),
+        in_image,
         centers,
         gripper=gripper,
         metric=metric,
         resolution=k,
         error_estimate=False,
     )
-    for plan, center, gm in zip(candidates.plans, centers, maps, strict=True):
-        hits = contacts_from_rays(spline, center, theta)
-        start = _start_distance(gripper, hits.distance, clearance)
-        clear, _ = _clear(center, theta, hits.distance, start, clearance, obstacles)
-        joint = _joint(gm.raw, clear, gripper)
-        closure = _joint(gm.raw, np.ones(k, bool), gripper)
-        t1, t2 = float(plan.images[0].theta1), float(plan.images[0].theta2)
-        p_joint = float(_interp(joint, t1, t2))
-        p_closure = float(_interp(closure, t1, t2))
-        nominal = contacts_from_rays(spline, center, np.array([t1, t2]))
-        start = _start_distance(gripper, nominal.distance, clearance)
-        ok, names = _clear(
-            center, np.array([t1, t2]), nominal.distance, start, clearance, obstacles
-        )
+    theta = 2 * np.pi * np.arange(k) / k
+    hits = contacts_from_rays(spline, centers[:, None, :], theta).distance  # (M, K)
+    clear = _clear_turns(
+        centers, theta, hits, _start_distance(gripper, hits, clearance), clearance, obstacles
+    )
+    nominal = contacts_from_rays(spline, centers[:, None, :], t12)  # (M, 2)
+    start = _start_distance(gripper, nominal.distance, clearance)  # (M, 2)
+    ones = np.ones(k, bool)
+    out = []
+    for i, gm in enumerate(maps):
+        xy = np.asarray(nominal.point[i], dtype=float)
+        if not np.isfinite(xy).all():
+            continue  # a plan of the class whose finger misses this object's outline
+        t1, t2 = float(t12[i, 0]), float(t12[i, 1])
+        ok, names = _clear(centers[i], t12[i], nominal.distance[i], start[i], clearance, obstacles)
         blockers = tuple(sorted({n for row in names for n in row}))
-        xy = np.asarray(nominal.point, dtype=float)
         rc = np.stack([(h - 1) - xy[:, 1], xy[:, 0]], axis=-1)
+        joint = float(periodic_interp(_joint(gm.raw, clear[i], gripper), t1, t2))
+        closure = float(periodic_interp(_joint(gm.raw, ones, gripper), t1, t2))
         pose = table_pose(calibration, rc) if calibration is not None and ok.all() else None
-        scored.append(
+        probability = joint if ok.all() else 0.0
+        out.append(
             ScenePlan(
-                label,
-                0,
-                center,
-                t1,
-                t2,
-                xy,
-                rc,
-                p_joint if ok.all() else 0.0,
-                p_closure,
-                blockers,
-                start,
-                pose,
+                label, 0, centers[i], t1, t2, xy, rc, probability, closure, blockers, start[i], pose
             )
         )
-    clear_plans = sorted((p for p in scored if not p.blockers), key=lambda p: -p.probability)
-    kept = tuple(
-        ScenePlan(
-            p.label,
-            r,
-            p.center_xy,
-            p.theta1,
-            p.theta2,
-            p.contact_xy,
-            p.contact_rc,
-            p.probability,
-            p.closure,
-            p.blockers,
-            p.start,
-            p.table,
-        )
-        for r, p in enumerate(clear_plans[:top], start=1)
-    )
-    blocked = tuple(p for p in scored if p.blockers)
-    return SceneObject(label, int(mask.sum()), spline, kept, blocked)
+    return out
 
 
 def _aligned_shape(mask: np.ndarray, source: str) -> Any:
@@ -398,15 +532,15 @@ def _aligned_shape(mask: np.ndarray, source: str) -> Any:
 def _start_distance(gripper: Gripper, distance: np.ndarray, clearance: Clearance) -> np.ndarray:
     """Distance of each direction's finger start from the approach center (module docstring).
 
-    ``distance`` is ``(n,)`` contact distances of directions on a full turn (parallel jaw: the
-    opposite direction ``n / 2`` steps away) or ``(2,)`` the two fingers of one plan.
+    ``distance`` is ``(..., n)`` contact distances of directions on a full turn (parallel jaw:
+    the opposite direction ``n / 2`` steps away) or ``(..., 2)`` the two fingers of plans.
     """
     widest = float(gripper.opening[1])
     if np.isfinite(widest):
         return np.full(distance.shape, widest / 2)
     d = np.where(np.isfinite(distance), distance, 0.0)
     if gripper.is_parallel:
-        d = np.maximum(d, np.roll(d, -(d.size // 2)))
+        d = np.maximum(d, np.roll(d, -(d.shape[-1] // 2), axis=-1))
     return d + clearance.finger_width
 
 
@@ -457,22 +591,64 @@ def _clear(
     return np.isfinite(distance) & (distance <= start) & ~hit, out
 
 
+def _clear_turns(
+    centers: np.ndarray,
+    theta: np.ndarray,
+    distance: np.ndarray,
+    start: np.ndarray,
+    clearance: Clearance,
+    obstacles: tuple[np.ndarray, np.ndarray],
+) -> np.ndarray:
+    """`_clear`'s indicator for ``(M, 2)`` centers on ``(K,)`` directions at once: ``(M, K)``.
+
+    Each obstacle point is tested only against the directions whose ray passes within half a
+    finger width of it: its angle seen from the center, widened by ``asin(w / 2 / r)``.
+    """
+    xy, _ = obstacles
+    reach = np.isfinite(distance) & (distance <= start)
+    if xy.shape[0] == 0:
+        return reach
+    k = theta.size
+    step = 2 * np.pi / k
+    half = clearance.finger_width / 2
+    hit = np.zeros(distance.shape, bool)
+    for m, center in enumerate(centers):
+        q = xy - center
+        r = np.hypot(q[:, 0], q[:, 1])
+        finite = distance[m][np.isfinite(distance[m])]
+        near = float(finite.min()) if finite.size else 0.0
+        far = float(np.max(start[m])) + clearance.depth
+        keep = (r >= near - half) & (r <= far + half)
+        if not keep.any():
+            continue
+        q, r = q[keep], r[keep]
+        phi = np.arctan2(q[:, 1], q[:, 0])
+        spread = np.arcsin(np.minimum(1.0, half / np.maximum(r, 1e-12)))
+        lo = np.floor((phi - spread) / step).astype(np.intp)
+        hi = np.ceil((phi + spread) / step).astype(np.intp)
+        width = int((hi - lo).max()) + 1
+        cols = (lo[:, None] + np.arange(width)[None, :]) % k  # (P, W) candidate directions
+        valid = np.arange(width)[None, :] <= (hi - lo)[:, None]
+        u = np.stack([np.cos(theta[cols]), np.sin(theta[cols])], axis=-1)  # (P, W, 2)
+        along = np.einsum("pwc,pc->pw", u, q)
+        across = u[..., 0] * q[:, None, 1] - u[..., 1] * q[:, None, 0]
+        d, s0 = distance[m][cols], start[m][cols]
+        inside = valid & (along >= np.where(np.isfinite(d), d, np.inf))
+        inside &= (along <= s0 + clearance.depth) & (np.abs(across) <= half)
+        hit[m, cols[inside]] = True
+    return reach & ~hit
+
+
 def _joint(raw: np.ndarray, clear: np.ndarray, gripper: Gripper) -> np.ndarray:
     """The noise-smoothed map of the closure indicator times the fingers' clearance."""
-    from planargrasp.estimators._smoothing import _smooth
+    from planargrasp.estimators._smoothing import smooth_cells
 
     c = clear.astype(float)
     if raw.ndim == 1:  # parallel jaw: theta2 = theta1 + pi
         cell = raw * c * np.roll(c, -(c.size // 2))
     else:
         cell = raw * c[:, None] * c[None, :]
-    return _smooth(cell, gripper.variance) if gripper.variance > 0 else np.clip(cell, 0, 1)
-
-
-def _interp(values: np.ndarray, t1: float, t2: float) -> float:
-    from planargrasp.estimators.gridmap import _periodic_interp
-
-    return float(_periodic_interp(values, t1, t2))
+    return smooth_cells(cell, gripper.variance) if gripper.variance > 0 else np.clip(cell, 0, 1)
 
 
 def _labels(image: ArrayLike, min_pixels: int, segment: dict[str, Any] | None) -> np.ndarray:
@@ -522,18 +698,36 @@ def _plan_json(p: ScenePlan) -> dict[str, object]:
 SCENE_SCHEMA: dict[str, object] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "type": "object",
-    "required": ["schema_version", "units", "image_shape", "gripper", "clearance", "objects"],
+    "required": [
+        "schema_version",
+        "units",
+        "image_shape",
+        "gripper",
+        "clearance",
+        "shape_uncertainty",
+        "objects",
+    ],
     "properties": {
         "schema_version": {"const": SCENE_SCHEMA_VERSION},
         "units": {"type": "object", "required": ["image", "angles"]},
         "image_shape": {"type": "array", "items": {"type": "integer"}, "minItems": 2},
+        "shape_uncertainty": {
+            "type": "object",
+            "required": ["model", "n_shapes"],
+            "properties": {
+                "model": {"type": "string"},
+                "n_shapes": {"type": "array", "items": {"type": "integer", "minimum": 1}},
+            },
+        },
         "objects": {
             "type": "array",
             "items": {
                 "type": "object",
-                "required": ["label", "area_px", "plans", "blocked"],
+                "required": ["label", "area_px", "n_shapes", "plans", "blocked"],
                 "properties": {
                     "label": {"type": "integer", "minimum": 1},
+                    "n_shapes": {"type": "integer", "minimum": 1},
+                    "class": {"type": "string"},
                     "plans": {"type": "array", "items": {"$ref": "#/$defs/plan"}},
                     "blocked": {"type": "array", "items": {"$ref": "#/$defs/plan"}},
                 },
