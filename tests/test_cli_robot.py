@@ -137,15 +137,20 @@ def test_a_pixel_size_calibration_is_a_similarity_of_the_image_frame(keys, tmp_p
 
 
 def test_the_calibration_file_is_the_one_scene_reads(calibration_file, tmp_path):
+    """`plan` and `scene` read calibration files with the one reader, lens included."""
+    from planargrasp.cli import scene
     from planargrasp.cli._cell import read_calibration
-    from planargrasp.cli.scene import _read_calibration
 
-    small = tmp_path / "size.json"
-    small.write_text(json.dumps({"pixel_size": 0.25, "origin": [5, 6], "yaw": 0.3}))
-    for path in (calibration_file, small):
-        ours, theirs = read_calibration(str(path)), _read_calibration(str(path))
-        np.testing.assert_allclose(ours.matrix, theirs.matrix, rtol=1e-12)
-        assert (ours.frame_id, ours.units) == (theirs.frame_id, theirs.units)
+    assert scene.read_calibration is read_calibration
+    lens = {"fx": 500.0, "fy": 500.0, "cx": 64.0, "cy": 64.0, "k1": -0.1}
+    cell = {"pixel_size": 0.25, "origin": [5, 6], "yaw": 0.3}
+    plain, curved = tmp_path / "plain.json", tmp_path / "lens.json"
+    plain.write_text(json.dumps(cell))
+    curved.write_text(json.dumps({**cell, "lens": lens}))
+    a, b = read_calibration(str(plain)), read_calibration(str(curved))
+    corner, middle = np.array([[0.0, 0.0]]), np.array([[64.0, 64.0]])
+    np.testing.assert_allclose(a.table_from_pixels(middle), b.table_from_pixels(middle))
+    assert np.abs(a.table_from_pixels(corner) - b.table_from_pixels(corner)).max() > 0.01
 
 
 def test_reprojection_error_sets_the_default_pose_noise(keys, tmp_path, capsys):

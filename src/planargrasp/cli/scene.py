@@ -25,7 +25,6 @@ the JSON. A continuous model is drawn ``--n-shapes`` times per object.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -33,6 +32,7 @@ import sys
 import numpy as np
 
 from planargrasp.cli._args import int_arg
+from planargrasp.cli._cell import read_calibration
 from planargrasp.cli._common import STOPPED
 from planargrasp.cli._options import (
     add_gripper_option,
@@ -70,47 +70,6 @@ def _read_image(path: str, args: argparse.Namespace) -> np.ndarray:
     if levels.size <= 2 and args.threshold is None:
         return mask_from_file(path, polarity=args.polarity)[0]
     return gray
-
-
-def _read_calibration(path: str):
-    from planargrasp.planning.calibration import (
-        Calibration,
-        fit_homography_with_lens,
-        lens_from_dict,
-        with_lens,
-    )
-
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except FileNotFoundError:
-        raise InputError("file not found (expected a calibration JSON file)", source=path) from None
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read calibration JSON ({exc})", source=path) from None
-    if not isinstance(data, dict):
-        raise InputError("expected a JSON object with pixels/table or pixel_size", source=path)
-    extra = {k: data[k] for k in ("frame_id", "units") if k in data}
-    try:
-        lens = lens_from_dict(data.get("lens"))
-        if "pixels" in data or "table" in data:
-            pixels, table = data.get("pixels", []), data.get("table", [])
-            return fit_homography_with_lens(pixels, table, lens=lens, **extra)
-        if "pixel_size" in data:
-            cal = Calibration.from_pixel_size(
-                float(data["pixel_size"]),
-                origin=data.get("origin", (0.0, 0.0)),
-                yaw=float(data.get("yaw", 0.0)),
-                **extra,
-            )
-            return with_lens(cal, lens)
-    except (TypeError, ValueError) as exc:
-        if isinstance(exc, InputError):
-            raise InputError(str(exc), source=path) from None
-        raise InputError(f"bad calibration values ({exc})", source=path) from None
-    raise InputError(
-        f'expected "pixels" and "table" point pairs or a "pixel_size", got keys {sorted(data)}',
-        source=path,
-    )
 
 
 def _class_files(spec: str) -> tuple[str, list[str]]:
@@ -189,7 +148,7 @@ def _cmd_scene(args: argparse.Namespace) -> int:
     if args.out is not None:
         outputs.check_output(args.out, inputs=[args.image], option="--out")
     image = _read_image(args.image, args)
-    calibration = None if args.calibration is None else _read_calibration(args.calibration)
+    calibration = None if args.calibration is None else read_calibration(args.calibration)
     clearance = Clearance(args.finger_width, args.finger_depth, args.border)
     classes, chosen = _classes(args), {}
     shapes = _shapes_option(args, classes, chosen)

@@ -261,8 +261,9 @@ def calibration_from_dict(data: object, *, source: str = "calibration") -> Calib
     data : dict
         Either ``{"pixels": [[u, v], ...], "table": [[x, y], ...]}`` (at least 4 pairs, fitted
         by `fit_homography`) or ``{"pixel_size": s, "origin": [x, y], "yaw": rad}``
-        (`Calibration.from_pixel_size`), both with optional ``"units"`` (default ``"mm"``)
-        and ``"frame_id"`` (default ``"table"``).
+        (`Calibration.from_pixel_size`), both with optional ``"units"`` (default ``"mm"``),
+        ``"frame_id"`` (default ``"table"``) and ``"lens"`` (`lens_from_dict`: the pixels are
+        undistorted before the homography, which is then fitted on undistorted pixels).
     source : str
         The file (or the cell file's table) named in the errors.
 
@@ -283,7 +284,7 @@ def calibration_from_dict(data: object, *, source: str = "calibration") -> Calib
             raise InputError(
                 f"key {key!r}: expected a non-empty string, got {value!r}", source=source
             )
-    known = {"pixels", "table", "pixel_size", "origin", "yaw", "frame_id", "units"}
+    known = {"pixels", "table", "pixel_size", "origin", "yaw", "frame_id", "units", "lens"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise InputError(
@@ -291,8 +292,10 @@ def calibration_from_dict(data: object, *, source: str = "calibration") -> Calib
             source=source,
         )
     try:
+        lens = lens_from_dict(data.get("lens"))
         if "pixels" in data or "table" in data:
-            return fit_homography(data.get("pixels", []), data.get("table", []), **extra)
+            pixels, table = data.get("pixels", []), data.get("table", [])
+            return fit_homography_with_lens(pixels, table, lens=lens, **extra)
         if "pixel_size" in data:
             yaw = data.get("yaw", 0.0)
             if isinstance(yaw, bool) or not isinstance(yaw, int | float):
@@ -302,12 +305,13 @@ def calibration_from_dict(data: object, *, source: str = "calibration") -> Calib
                 raise InputError(
                     f"key 'pixel_size': expected a number, got {size!r}", source=source
                 )
-            return Calibration.from_pixel_size(
+            cal = Calibration.from_pixel_size(
                 size,
                 origin=data.get("origin", (0.0, 0.0)),
                 yaw=float(yaw),
                 **extra,
             )
+            return with_lens(cal, lens)
     except (TypeError, ValueError) as exc:
         if isinstance(exc, InputError):
             message = str(exc).removeprefix(f"{exc.source}: ")
