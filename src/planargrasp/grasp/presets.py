@@ -283,8 +283,26 @@ def read_gripper_file(path: str | os.PathLike[str]) -> GripperFile:
 
 
 def gripper_file_from_table(table: dict[str, Any], *, source: str) -> GripperFile:
-    """`read_gripper_file` of a TOML table already read (a cell file's ``[gripper]``); the
-    errors name ``source`` and the key."""
+    """`read_gripper_file` of a TOML table already read (a cell file's ``[gripper]``).
+
+    Parameters
+    ----------
+    table : dict
+        The gripper file's keys (``preset``, ``kind``, ``finger_radius``, ``opening``,
+        ``units``, ``variance``, ``name``).
+    source : str
+        The file (and table) named in the errors.
+
+    Returns
+    -------
+    GripperFile
+        As `read_gripper_file` returns it.
+
+    Raises
+    ------
+    InputError
+        Naming ``source`` and the key: an unknown key, a bad value or unit.
+    """
     path = source
     unknown = sorted(set(table) - set(GRIPPER_FILE_KEYS))
     if unknown:

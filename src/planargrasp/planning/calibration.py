@@ -267,6 +267,11 @@ def calibration_from_dict(data: object, *, source: str = "calibration") -> Calib
     source : str
         The file (or the cell file's table) named in the errors.
 
+    Returns
+    -------
+    Calibration
+        A `LensCalibration` when the data has a ``"lens"``.
+
     Raises
     ------
     InputError
@@ -333,6 +338,19 @@ def image_frame(
     (``frame_id`` ``"image"``). With z toward the camera, the frame is right-handed and, for a
     top-down camera, its z is the table's normal, so `table_pose` states a plan in it as in
     the table frame.
+
+    Parameters
+    ----------
+    image_shape : (int, int)
+        The target image's rows and columns.
+    pixel_size : float
+        The length of one pixel (1: pixels).
+    units : str
+        The name of the lengths' unit.
+
+    Returns
+    -------
+    Calibration
     """
     h = int(image_shape[0])
     frame_id = "image" if pixel_size == 1.0 else "metric"
@@ -347,6 +365,18 @@ def pose_noise_sigma(calibration: Calibration, uv: ArrayLike, *, floor: float) -
     ``max(floor, rms_error / sqrt(2) / scale_at(uv))``: the fit's reprojection RMS (a 2-D
     distance, table units) split over the two axes and turned into pixels at ``uv`` (the
     target image's centre), never below ``floor`` (the default 1 px of the pose issue).
+
+    Parameters
+    ----------
+    calibration : Calibration
+    uv : (2,) array_like
+        Where the scale is taken, (u, v) pixels.
+    floor : float
+        The smallest value returned (pixels).
+
+    Returns
+    -------
+    float
     """
     scale = float(calibration.scale_at(np.asarray(uv, dtype=float)))
     return max(float(floor), float(calibration.rms_error) / math.sqrt(2.0) / scale)
