@@ -14,6 +14,15 @@ the sorted list is not 2 mod 3) and for the 20 held-out ones:
   that is found (warns and names it; the foreign class's image ``(a + b) mod 20``), and 10 + 10
   mixes of two classes that warn.
 
+Then the pair limit of two images (`cc.pair_limits`): the least-squares fit of the log radial
+profile distance of the same-class pairs of the 40 calibration classes on the pairs' mean log
+descriptors, and its 99th-percentile residual, give ``PAIR_LIMIT_SCALE`` and
+``PAIR_LIMIT_POWERS``; with the module's values, the two-image rule (both rules, as
+`cc.two_image_warnings`) is measured on same-class and different-class pairs, against the fixed
+`cc.PAIR_LIMIT`, and on the look-alikes of the 10 classes our data lacks
+(``tests/heldout_shapes.py``): key-i with spoon-j (60 spoons of length 4 to 7 bowl widths, 40
+stubby ones of 3 to 4), and each look-alike class of 20 (does it warn, how many of its pairs do).
+
 The figures are in ``docs/class-check.md``. Takes a few minutes (1200 x 1200 chamfer distances).
 """
 
@@ -21,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -31,6 +41,9 @@ from _common import default_data_dir
 from planargrasp.cli import _class_check as cc
 from planargrasp.errors import ShapeWarning
 from planargrasp.shape.classes import load_class
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import heldout_shapes  # noqa: E402  (the look-alikes of the classes our data lacks)
 
 
 def split(classes: list[str]) -> tuple[list[str], list[str]]:
@@ -80,6 +93,69 @@ def rates(
         "one foreign in 20 found": float(np.mean(found)),
         "10 + 10 mixes that warn": float(np.mean(mixed)),
     }
+
+
+def fit_pair_limits(
+    profile_d: np.ndarray, logs: np.ndarray, index: dict[str, np.ndarray], subset: list[str]
+) -> tuple[float, np.ndarray]:
+    """``PAIR_LIMIT_SCALE`` and ``PAIR_LIMIT_POWERS`` from the same-class pairs of ``subset``."""
+    x, y = [], []
+    for c in subset:
+        i, j = np.triu_indices(len(index[c]), 1)
+        a, b = index[c][i], index[c][j]
+        x.append(np.column_stack([np.ones(len(a)), 0.5 * (logs[a] + logs[b])]))
+        y.append(np.log(np.maximum(profile_d[a, b], 1e-3)))  # some images are copies
+    x, y = np.concatenate(x), np.concatenate(y)
+    beta = np.linalg.lstsq(x, y, rcond=None)[0]
+    return float(np.exp(beta[0] + np.percentile(y - x @ beta, 99))), beta[1:]
+
+
+def pair_rates(
+    warn: np.ndarray, fixed: np.ndarray, index: dict[str, np.ndarray], subset: list[str]
+) -> dict[str, float]:
+    """Rates of the two-image rule (``warn``) and of the fixed-limit one (``fixed``), (n, n)."""
+    same = [[index[c][t] for t in np.triu_indices(len(index[c]), 1)] for c in subset]
+    cross = [
+        (index[a][k], index[b][k])
+        for i, a in enumerate(subset)
+        for b in subset[i + 1 :]
+        for k in range(5)
+    ]
+    a, b = np.concatenate([s[0] for s in same]), np.concatenate([s[1] for s in same])
+    ca, cb = np.array(cross).T
+    return {
+        "same-class pairs that warn": float(np.mean(warn[a, b])),
+        "same-class pairs that warn, fixed 0.71": float(np.mean(fixed[a, b])),
+        "different-class pairs that warn": float(np.mean(warn[ca, cb])),
+        "different-class pairs that warn, fixed 0.71": float(np.mean(fixed[ca, cb])),
+    }
+
+
+STUBBY = {"ratio": (3.0, 4.0)}  # spoons 3 to 4 bowl widths long, nearer a key's proportions
+
+
+def look_alikes(keys: list) -> None:
+    """Print the two-image rule on key-i with look-alike spoons and on look-alike classes."""
+    folder = Path(tempfile.mkdtemp())
+    runs = (("spoons (4 to 7 bowl widths long)", 60, {}), ("stubby spoons (3 to 4)", 40, STUBBY))
+    for label, n, params in runs:
+        spoons = [s.spline for s in heldout_shapes.load(folder, "spoon", n, 25, **params)]
+        both = keys + spoons
+        warn = cc.two_image_warnings(both)[: len(keys), len(keys) :]
+        profile_d = cc.profile_distances(cc.radial_profiles(both))
+        outline = cc.class_dissimilarities(both) > cc.OUTLINE_PAIR_LIMIT
+        fixed = ((profile_d > cc.PAIR_LIMIT) | outline)[: len(keys), len(keys) :]
+        print(
+            f"key-i with {n} {label}: {100 * warn.mean():.1f} % warn "
+            f"(key-1: {100 * warn[0].mean():.1f} %; fixed 0.71: {100 * fixed.mean():.1f} %)"
+        )
+    print("| look-alike class of 20 | class warns | its pairs that warn |")
+    print("|---|---|---:|")
+    for k, name in enumerate(heldout_shapes.CLASSES):
+        shapes = heldout_shapes.load(folder, name, 20, 100 + k)
+        pairs = cc.two_image_warnings([s.spline for s in shapes])[np.triu_indices(20, 1)]
+        warns = "yes" if cc.class_warning(shapes) else "no"
+        print(f"| {name} | {warns} | {100 * pairs.mean():.1f} % |")
 
 
 def main() -> None:
@@ -145,6 +221,26 @@ def main() -> None:
             for k in table
         ]
         print(f"| {name} | " + " | ".join(cells) + " |")
+
+    profile_d = cc.profile_distances(cc.radial_profiles(splines))
+    scale, powers = fit_pair_limits(profile_d, logs, index, calibration)
+    print(
+        f"pair limit from the calibration classes: scale {scale:.3f}, powers "
+        f"{powers.round(3).tolist()} (module: {cc.PAIR_LIMIT_SCALE}, "
+        f"{cc.PAIR_LIMIT_POWERS.tolist()})"
+    )
+    outline = cc.shape_dissimilarities(chamfer, descriptors) > cc.OUTLINE_PAIR_LIMIT
+    warn = (profile_d > cc.pair_limits(descriptors)) | outline
+    fixed = (profile_d > cc.PAIR_LIMIT) | outline
+    table = {
+        "calibration (40)": pair_rates(warn, fixed, index, calibration),
+        "held out (20)": pair_rates(warn, fixed, index, held_out),
+    }
+    print("| two-image rule | " + " | ".join(table) + " |")
+    print("|---|" + "---:|" * len(table))
+    for name in next(iter(table.values())):
+        print(f"| {name} | " + " | ".join(f"{100 * t[name]:.1f} %" for t in table.values()) + " |")
+    look_alikes([splines[i] for i in index["key"]])
 
 
 if __name__ == "__main__":

@@ -98,7 +98,7 @@ def test_map_of_a_key_and_an_apple_warns(mpeg7_dir, capsys):
     assert main(["map", key, apple, "--resolution", "24", "--json"]) == 0
     captured = capsys.readouterr()
     assert "planargrasp: warning: the images may not be one class" in captured.err
-    assert "apple-3.png" in captured.err and "limit 0.71" in captured.err
+    assert "apple-3.png" in captured.err and "(limit 0.61 for two shapes of" in captured.err
     doc = json.loads(captured.out)
     assert any("may not be one class" in w for w in doc["warnings"])
     # docs/class-check.md shows this very line (with the folder left out)
@@ -149,14 +149,17 @@ def _outline(splines):
 
 
 def test_outline_rule_sees_long_thin_intruders(mpeg7_dir):
-    """Pairs the radial profiles miss (a key with a fork or a bone) warn by the outline rule."""
+    """Pairs the fixed radial-profile limit misses (a key with a fork or a bone) warn by the
+    outline rule (and a key with a bone also by the pair limit of two such shapes)."""
     key = _splines(mpeg7_dir, "key")[:1]
     for other in ("fork", "Bone", "spring"):
         foreign = [_load(mpeg7_dir, other)[2]]
         assert _outline(key + [foreign[0].spline]).warn, other
         shapes = _load(mpeg7_dir, "key")[:1] + foreign
         text = class_warning(shapes)
-        assert text is not None and "outline and descriptor" in text, other
+        assert text is not None, other
+        expected = "radial-profile" if other == "Bone" else "outline and descriptor"
+        assert expected in text, (other, text)
     assert not _outline(_splines(mpeg7_dir, "key")[:2]).warn
 
 

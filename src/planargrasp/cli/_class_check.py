@@ -7,7 +7,8 @@ split test (`check_one_class`) with their own limits.
 * **Radial profiles.** Each shape is its radial profile ``r(phi)`` (the distance from the
   centroid to the outermost contour point along 180 directions); two shapes are
   ``d = min RMS(r_a(phi) - r_b(phi + k))`` apart, the minimum over every rotation ``k`` and the
-  mirror image. Units: ``sqrt(lambda1)``. Limits `RATIO_LIMIT`, `PAIR_LIMIT`, `SPREAD_FLOOR`.
+  mirror image. Units: ``sqrt(lambda1)``. Limits `RATIO_LIMIT` and `SPREAD_FLOOR`; two images
+  are compared with `pair_limits`, which depends on what they look like (below).
 * **Outlines and descriptors.** Each shape is resampled to `N_POINTS` points at equal
   arc-length steps; two outlines are the symmetric mean nearest-point (chamfer) distance apart,
   the minimum over the 4 axis flips of one of them. Three scale-free descriptors (elongation
@@ -24,6 +25,15 @@ split test (`check_one_class`) with their own limits.
   floor). A ratio above the limit warns: one image (a group of one) or a group of them differs
   from the rest far more than the rest differ among themselves. Two images have no spread: they
   warn when they are more than the pair limit apart.
+* **The pair limit of two images.** Within an MPEG-7 class, thin, solid, simple shapes (keys,
+  bottles) differ less in radial profile than round, ragged or articulated ones (trees,
+  lizards), so one fixed limit is loose for the first kind: a key and a spoon, long, thin and
+  simple both, came out 0.68 apart, under the fixed 0.71. `pair_limits` scales the limit with
+  the two images' geometric-mean descriptors: ``PAIR_LIMIT_SCALE * elongation**0.185 *
+  solidity**-0.621 * compactness**0.187`` (`PAIR_LIMIT_POWERS`), the 99th percentile of a
+  least-squares fit of ``log d`` on the log descriptors over the same-class pairs of 40 MPEG-7
+  classes (``benchmarks/calibrate_class_check.py``): 0.53 for two keys, 0.41 for a key and a
+  spoon, 0.61 for a key and an apple. The fixed `PAIR_LIMIT` remains `check_one_class`'s default.
 
 A warning says "look", its absence proves nothing.
 """
@@ -47,11 +57,13 @@ __all__ = [
     "class_dissimilarities",
     "class_warning",
     "outline_distances",
+    "pair_limits",
     "profile_distances",
     "radial_profiles",
     "shape_descriptors",
     "shape_dissimilarities",
     "shape_outlines",
+    "two_image_warnings",
 ]
 
 N_POINTS = 64  # outline points at equal arc-length steps
@@ -65,7 +77,9 @@ OUTLINE_PAIR_LIMIT = 26.0
 N_DIRECTIONS = 180
 RATIO_LIMIT = 4.5  # a split this much farther apart than its groups' spread warns
 SPREAD_FLOOR = 0.1  # sqrt(lambda1): a class spread below this counts as this (near-copies)
-PAIR_LIMIT = 0.71  # sqrt(lambda1): two images farther apart warn
+PAIR_LIMIT = 0.71  # sqrt(lambda1): two images farther apart warn (fixed; see pair_limit)
+PAIR_LIMIT_SCALE = 0.561  # sqrt(lambda1): the pair limit of descriptors (1, 1, 1)
+PAIR_LIMIT_POWERS = np.array([0.185, -0.621, 0.187])  # of elongation, solidity, compactness
 MAX_SEEDS = 40  # candidate medoids of the split (farthest-point order) for large classes
 
 
@@ -173,6 +187,34 @@ def shape_dissimilarities(
     return np.asarray(chamfer) / CHAMFER_UNIT + steps @ DESCRIPTOR_WEIGHTS
 
 
+def pair_limits(descriptors: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The radial-profile distance above which two images warn, for every pair of images.
+
+    Parameters
+    ----------
+    descriptors : (n, 3) array
+        The images' `shape_descriptors` (elongation, solidity, compactness).
+
+    Returns
+    -------
+    (n, n) array
+        ``PAIR_LIMIT_SCALE * prod(g ** PAIR_LIMIT_POWERS)``, ``g`` the two descriptors'
+        geometric means, in ``sqrt(lambda1)``: the 99th percentile of the same-class pair
+        distance of MPEG-7 shapes like these two (module docstring).
+    """
+    logs = np.log(np.asarray(descriptors, dtype=float))
+    mean = 0.5 * (logs[:, None, :] + logs[None, :, :])
+    return PAIR_LIMIT_SCALE * np.exp(mean @ PAIR_LIMIT_POWERS)
+
+
+def two_image_warnings(splines: list) -> NDArray[np.bool_]:
+    """``(n, n)``: whether each pair of the aligned splines, given alone, warns (both rules)."""
+    profiles = profile_distances(radial_profiles(splines))
+    descriptors = shape_descriptors(splines)
+    outlines = shape_dissimilarities(outline_distances(shape_outlines(splines)), descriptors)
+    return (profiles > pair_limits(descriptors)) | (outlines > OUTLINE_PAIR_LIMIT)
+
+
 def _median_within(d: NDArray[np.float64], group: NDArray[np.intp]) -> float:
     if len(group) < 2:
         return np.nan
@@ -264,25 +306,29 @@ def _outline_check(splines: list) -> ClassCheck:
 def class_warning(shapes: list) -> str | None:
     """The warning for aligned shapes that look like more than one class, or None.
 
-    The radial-profile rule is tried first, then the outline rule (module docstring).
+    The radial-profile rule is tried first, then the outline rule (module docstring); two
+    images are held to the radial-profile limit of their `pair_limits`.
     """
     if len(shapes) < 2:
         return None
     splines = [s.spline for s in shapes]
-    check = check_one_class(profile_distances(radial_profiles(splines)))
-    limits = (PAIR_LIMIT, RATIO_LIMIT, "radial-profile distance after alignment, in sqrt(lambda1)")
+    two = len(splines) == 2
+    limit = float(pair_limits(shape_descriptors(splines))[0, 1]) if two else PAIR_LIMIT
+    check = check_one_class(profile_distances(radial_profiles(splines)), pair_limit=limit)
+    pair_text = f"{limit:.2f} for two shapes of this elongation, solidity and compactness"
+    limits = (pair_text, RATIO_LIMIT, "radial-profile distance after alignment, in sqrt(lambda1)")
     if not check.warn:
         check = _outline_check(splines)
         unit = "outline and descriptor dissimilarity after alignment, median 5 within a class"
-        limits = (OUTLINE_PAIR_LIMIT, OUTLINE_RATIO_LIMIT, unit)
+        limits = (f"{OUTLINE_PAIR_LIMIT:g}", OUTLINE_RATIO_LIMIT, unit)
     if not check.warn:
         return None
-    pair_limit, ratio_limit, unit = limits
-    if np.isnan(check.ratio):
+    pair_text, ratio_limit, unit = limits
+    if two:
         a, b = (str(s.source or f"shape {i}") for i, s in enumerate(shapes))
         return (
             f"the images may not be one class: {a} and {b} are {check.distance:.2f} apart in "
-            f"shape (limit {pair_limit:g}; {unit}); P mixes them as one class"
+            f"shape (limit {pair_text}; {unit}); P mixes them as one class"
         )
     names = [str(shapes[i].source or f"shape {i}") for i in check.odd]
     n_odd = len(names)
