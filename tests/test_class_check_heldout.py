@@ -26,7 +26,7 @@ from planargrasp.errors import ShapeWarning
 from planargrasp.shape.classes import load_class
 
 KEY_SPOON_RATE = 0.95  # measured 0.965 (1158 of 1200: the 20 keys x the 60 spoons below)
-SAME_CLASS_RATE = 0.025  # measured 0.0172 on the 40 calibration classes, 0.0139 held out
+SAME_CLASS_RATE = 0.025  # measured 0.0146 (0.017 calibration classes, 0.011 held out)
 
 
 def _load(folder, name):

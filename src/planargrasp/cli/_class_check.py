@@ -25,15 +25,16 @@ split test (`check_one_class`) with their own limits.
   floor). A ratio above the limit warns: one image (a group of one) or a group of them differs
   from the rest far more than the rest differ among themselves. Two images have no spread: they
   warn when they are more than the pair limit apart.
-* **The pair limit of two images.** Within an MPEG-7 class, thin, solid, simple shapes (keys,
+* **The pair limit of two images.** Within an MPEG-7 class, long, solid, simple shapes (keys,
   bottles) differ less in radial profile than round, ragged or articulated ones (trees,
-  lizards), so one fixed limit is loose for the first kind: a key and a spoon, long, thin and
-  simple both, came out 0.68 apart, under the fixed 0.71. `pair_limits` scales the limit with
-  the two images' geometric-mean descriptors: ``PAIR_LIMIT_SCALE * elongation**0.185 *
-  solidity**-0.621 * compactness**0.187`` (`PAIR_LIMIT_POWERS`), the 99th percentile of a
-  least-squares fit of ``log d`` on the log descriptors over the same-class pairs of 40 MPEG-7
-  classes (``benchmarks/calibrate_class_check.py``): 0.53 for two keys, 0.41 for a key and a
-  spoon, 0.61 for a key and an apple. The fixed `PAIR_LIMIT` remains `check_one_class`'s default.
+  lizards), so one fixed limit (`PAIR_LIMIT`, 0.71) is loose for the first kind: a key and a
+  spoon, both long and simple, came out about 0.68 apart. `pair_limits` scales the limit with
+  the two images' geometric-mean descriptors, ``PAIR_LIMIT_SCALE * elongation**0.185 *
+  solidity**-0.621 * compactness**0.187`` (`PAIR_LIMIT_POWERS`): a least-squares fit of
+  ``log d`` on the log descriptors over the same-class pairs of 40 MPEG-7 classes, moved up to
+  its 99th-percentile residual (``benchmarks/calibrate_class_check.py``). It is 0.54 for two
+  keys, about 0.46 for a key and a spoon, 0.61 for a key and an apple. The fixed `PAIR_LIMIT`
+  remains `check_one_class`'s default.
 
 A warning says "look", its absence proves nothing.
 """
@@ -208,7 +209,20 @@ def pair_limits(descriptors: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def two_image_warnings(splines: list) -> NDArray[np.bool_]:
-    """``(n, n)``: whether each pair of the aligned splines, given alone, warns (both rules)."""
+    """Whether each pair of the images, given alone as two images, would warn.
+
+    Parameters
+    ----------
+    splines : list of n ClosedBSpline
+        The aligned shapes.
+
+    Returns
+    -------
+    (n, n) bool array
+        True where the two images are farther apart than their `pair_limits` in radial profile
+        or than `OUTLINE_PAIR_LIMIT` in outline dissimilarity: what `class_warning` says of
+        those two (all pairs at once, for the calibration and the tests).
+    """
     profiles = profile_distances(radial_profiles(splines))
     descriptors = shape_descriptors(splines)
     outlines = shape_dissimilarities(outline_distances(shape_outlines(splines)), descriptors)
