@@ -21,7 +21,9 @@ descriptors, and its 99th-percentile residual, give ``PAIR_LIMIT_SCALE`` and
 `cc.two_image_warnings`) is measured on same-class and different-class pairs, against the fixed
 `cc.PAIR_LIMIT`, and on the look-alikes of the 10 classes our data lacks
 (``tests/heldout_shapes.py``): key-i with spoon-j (60 spoons of length 4 to 7 bowl widths, 40
-stubby ones of 3 to 4), and each look-alike class of 20 (does it warn, how many of its pairs do).
+stubby ones of 3 to 4, 60 of each of 5 other seeds, 60 with ragged edges), and each look-alike
+class of 20 (does it warn, how many of its pairs do, its median radial-profile distance and
+split ratio, to compare with MPEG-7's).
 
 The figures are in ``docs/class-check.md``. Takes a few minutes (1200 x 1200 chamfer distances).
 """
@@ -137,9 +139,12 @@ STUBBY = {"ratio": (3.0, 4.0)}  # spoons 3 to 4 bowl widths long, nearer a key's
 def look_alikes(keys: list) -> None:
     """Print the two-image rule on key-i with look-alike spoons and on look-alike classes."""
     folder = Path(tempfile.mkdtemp())
-    runs = (("spoons (4 to 7 bowl widths long)", 60, {}), ("stubby spoons (3 to 4)", 40, STUBBY))
-    for label, n, params in runs:
-        spoons = [s.spline for s in heldout_shapes.load(folder, "spoon", n, 25, **params)]
+    runs = [("spoons (4 to 7 bowl widths long)", 60, 25, {})]
+    runs += [("stubby spoons (3 to 4)", 40, 25, STUBBY)]
+    runs += [(f"spoons, other seed {seed}", 60, seed, {}) for seed in range(1, 6)]
+    runs += [(f"spoons, ragged edges {r}", 60, 25, {"roughness": r}) for r in (0.4, 0.8)]
+    for label, n, seed, options in runs:
+        spoons = [s.spline for s in heldout_shapes.load(folder, "spoon", n, seed, **options)]
         both = keys + spoons
         warn = cc.two_image_warnings(both)[: len(keys), len(keys) :]
         profile_d = cc.profile_distances(cc.radial_profiles(both))
@@ -149,13 +154,18 @@ def look_alikes(keys: list) -> None:
             f"key-i with {n} {label}: {100 * warn.mean():.1f} % warn "
             f"(key-1: {100 * warn[0].mean():.1f} %; fixed 0.71: {100 * fixed.mean():.1f} %)"
         )
-    print("| look-alike class of 20 | class warns | its pairs that warn |")
-    print("|---|---|---:|")
+    print("| look-alike class of 20 | class warns | its pairs that warn | median d | ratio |")
+    print("|---|---|---:|---:|---:|")
     for k, name in enumerate(heldout_shapes.CLASSES):
         shapes = heldout_shapes.load(folder, name, 20, 100 + k)
-        pairs = cc.two_image_warnings([s.spline for s in shapes])[np.triu_indices(20, 1)]
+        splines = [s.spline for s in shapes]
+        pairs = cc.two_image_warnings(splines)[np.triu_indices(20, 1)]
+        d = cc.profile_distances(cc.radial_profiles(splines))
         warns = "yes" if cc.class_warning(shapes) else "no"
-        print(f"| {name} | {warns} | {100 * pairs.mean():.1f} % |")
+        print(
+            f"| {name} | {warns} | {100 * pairs.mean():.1f} % | "
+            f"{np.median(_pairs(d)):.2f} | {cc.check_one_class(d).ratio:.2f} |"
+        )
 
 
 def main() -> None:
@@ -240,6 +250,11 @@ def main() -> None:
     print("|---|" + "---:|" * len(table))
     for name in next(iter(table.values())):
         print(f"| {name} | " + " | ".join(f"{100 * t[name]:.1f} %" for t in table.values()) + " |")
+    medians = [np.median(_pairs(profile_d[np.ix_(index[c], index[c])])) for c in classes]
+    print(
+        f"median radial-profile distance within an MPEG-7 class: {min(medians):.2f} to "
+        f"{max(medians):.2f} (median {np.median(medians):.2f})"
+    )
     look_alikes([splines[i] for i in index["key"]])
 
 

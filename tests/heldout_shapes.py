@@ -238,30 +238,48 @@ def render(parts: Parts, rng: np.random.Generator) -> np.ndarray:
     return ndimage.binary_fill_holes(mask)
 
 
-def masks(name: str, n: int, rng: int | np.random.Generator | None, **params) -> list[np.ndarray]:
-    """``n`` masks of the look-alike class ``name`` (a key of `CLASSES`, given ``params``)."""
+def roughen(mask: np.ndarray, rng: np.random.Generator, roughness: float) -> np.ndarray:
+    """The mask with a ragged edge: smooth noise of ``roughness`` (0 to 1) moves it by pixels."""
+    noise = ndimage.gaussian_filter(rng.normal(size=mask.shape), 2.0)
+    soft = ndimage.gaussian_filter(mask.astype(float), 1.5) + 0.25 * roughness * noise / noise.std()
+    labels, _ = ndimage.label(soft > 0.5)
+    largest = labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1  # no specks around it
+    return ndimage.binary_fill_holes(largest)
+
+
+def masks(
+    name: str, n: int, rng: int | np.random.Generator | None, *, roughness: float = 0.0, **params
+) -> list[np.ndarray]:
+    """``n`` masks of the look-alike class ``name`` (a key of `CLASSES`, given ``params``).
+
+    ``roughness`` > 0 gives them ragged edges (`roughen`), as a scanned silhouette may have.
+    """
     rng = np.random.default_rng(rng)
-    return [render(CLASSES[name](rng, **params), rng) for _ in range(n)]
+    out = [render(CLASSES[name](rng, **params), rng) for _ in range(n)]
+    return [roughen(m, rng, roughness) for m in out] if roughness > 0 else out
 
 
 def write_masks(
-    folder: Path, name: str, n: int, rng: int | np.random.Generator | None, **params
+    folder: Path, name: str, n: int, rng: int | np.random.Generator | None, **options
 ) -> list[Path]:
-    """Write ``n`` masks of class ``name`` as ``folder/name-<k>.png`` (object 255), their paths."""
+    """Write ``n`` `masks` of class ``name`` as ``folder/name-<k>.png`` (object 255), their paths.
+
+    ``options``: those of `masks` (``roughness`` and the class's own).
+    """
     paths = []
-    for k, mask in enumerate(masks(name, n, rng, **params), start=1):
+    for k, mask in enumerate(masks(name, n, rng, **options), start=1):
         path = Path(folder) / f"{name}-{k}.png"
         Image.fromarray(np.where(mask, 255, 0).astype(np.uint8)).save(path)
         paths.append(path)
     return paths
 
 
-def load(folder: Path, name: str, n: int, rng: int | np.random.Generator | None, **params) -> list:
+def load(folder: Path, name: str, n: int, rng: int | np.random.Generator | None, **options) -> list:
     """`write_masks` into ``folder``, then load and align them: ``n`` `AlignedShape` values."""
     from planargrasp.errors import ShapeWarning
     from planargrasp.shape.classes import load_class
 
-    paths = write_masks(folder, name, n, rng, **params)
+    paths = write_masks(folder, name, n, rng, **options)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ShapeWarning)
         return load_class(None, name, files=paths)

@@ -26,6 +26,7 @@ from planargrasp.errors import ShapeWarning
 from planargrasp.shape.classes import load_class
 
 KEY_SPOON_RATE = 0.95  # measured 0.965 (1158 of 1200: the 20 keys x the 60 spoons below)
+RAGGED_RATE = 0.9  # measured 0.968 (581 of 600: 20 keys x 30 ragged spoons)
 SAME_CLASS_RATE = 0.025  # measured 0.0146 (0.017 calibration classes, 0.011 held out)
 
 
@@ -67,6 +68,14 @@ def test_a_key_with_a_spoon_warns(mpeg7_dir, spoons):
     key_1 = _load(mpeg7_dir, "key")[0]
     for j in range(0, 60, 6):
         assert (class_warning([key_1, spoons[j]]) is not None) == warn[0, j], j
+
+
+def test_a_key_with_a_ragged_spoon_warns(mpeg7_dir, tmp_path):
+    """Ragged edges, as a scanned silhouette has, do not hide a spoon from the rule."""
+    ragged = load(tmp_path, "spoon", 30, 7, roughness=0.8)
+    keys = [s.spline for s in _load(mpeg7_dir, "key")]
+    warn = two_image_warnings(keys + [s.spline for s in ragged])[:20, 20:]
+    assert warn.mean() >= RAGGED_RATE, warn.mean()
 
 
 def test_map_of_key_1_and_a_spoon_warns(mpeg7_dir, spoons, capsys):
