@@ -99,3 +99,18 @@ def test_scene_with_no_object_or_a_bad_mask_exit_2(tmp_path, capsys):
     np.save(bad, np.zeros((50, 60)))
     assert main(["scene", str(bad)]) == 2
     assert "dtype float64" in capsys.readouterr().err
+
+
+def test_plan_scene_is_the_scene_command(scene_png, capsys):
+    """``plan --scene IMAGE`` (the issue's spelling) runs ``scene IMAGE`` with the same options."""
+    argv = ["--top", "1", "--seed", "3", "--json"]
+    assert main(["scene", str(scene_png), *argv]) == 0
+    direct = json.loads(capsys.readouterr().out)
+    assert main(["plan", "--top", "1", f"--scene={scene_png}", "--seed", "3", "--json"]) == 0
+    alias = json.loads(capsys.readouterr().out)
+    assert main(["plan", "--scene", str(scene_png), *argv]) == 0
+    spaced = json.loads(capsys.readouterr().out)
+    for doc in (alias, spaced):
+        assert [o["plans"] for o in doc["objects"]] == [o["plans"] for o in direct["objects"]]
+    assert main(["plan", "--scene", str(scene_png), "extra.png"]) == 2  # images: not both
+    assert "unrecognized arguments: extra.png" in capsys.readouterr().err

@@ -117,10 +117,26 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+def _scene_alias(argv: list[str]) -> list[str]:
+    """``plan --scene IMAGE [options]`` -> ``scene IMAGE [options]`` (the issue's spelling of
+    the scene planner; its options are those of ``planargrasp scene``)."""
+    if not argv or argv[0] != "plan":
+        return argv
+    rest = argv[1:]
+    for i, arg in enumerate(rest):
+        if arg == "--":
+            break
+        if arg.startswith("--scene="):
+            return ["scene", arg.split("=", 1)[1], *rest[:i], *rest[i + 1 :]]
+        if arg == "--scene" and i + 1 < len(rest):
+            return ["scene", rest[i + 1], *rest[:i], *rest[i + 2 :]]
+    return argv
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 success, 1 partial, 2 bad input, 128 + signal)."""
     parser = build_parser()
-    argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    argv = _scene_alias(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error (status 2)
