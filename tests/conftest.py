@@ -9,6 +9,13 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 
+# The image passes run the compiled kernels in every test (and in the commands tests start),
+# whatever the state of the Numba cache: a cold cache would otherwise switch them to SciPy's
+# (`planargrasp.shape._image_ops`), and the kernels' tests would test SciPy against itself.
+# tests/test_cold_start.py sets the other modes; PLANARGRASP_IMAGE_KERNELS=scipy runs the suite
+# on the fallback.
+os.environ.setdefault("PLANARGRASP_IMAGE_KERNELS", "numba")
+
 
 @pytest.fixture(scope="session")
 def mpeg7_dir() -> Path:

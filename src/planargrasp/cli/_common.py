@@ -291,13 +291,26 @@ _KERNEL_MODULES = {  # seconds of the first run's compilation (2 cores, split ov
 }
 
 
-def compile_notice(modules: tuple[str, ...] = tuple(_KERNEL_MODULES)) -> bool:
+_IMAGE_MODULES = ("planargrasp.shape._mask_kernels", "planargrasp.shape._marching")
+
+
+def compile_notice(modules: tuple[str, ...] | None = None) -> bool:
     """Print a one-line notice on stderr if the Numba kernels of ``modules`` are not cached.
 
     A module counts as cold when none of its (non-inlined) kernels has a usable cache entry,
-    as after a fresh install or an edit of its source. Returns whether the notice was printed.
+    as after a fresh install or an edit of its source. By default the modules are those of a
+    map, without the image kernels unless ``PLANARGRASP_IMAGE_KERNELS=numba``: on a cold cache
+    the images are read with SciPy instead (`planargrasp.shape._image_ops`) and the image
+    kernels compile in the background, costing the command nothing. Returns whether the
+    notice was printed.
     """
     import importlib
+
+    if modules is None:
+        from planargrasp.shape._image_ops import image_kernel_mode
+
+        image = image_kernel_mode() == "numba"
+        modules = tuple(m for m in _KERNEL_MODULES if image or m not in _IMAGE_MODULES)
 
     try:
         from numba.core.registry import CPUDispatcher

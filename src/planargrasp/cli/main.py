@@ -182,10 +182,15 @@ def run() -> None:
     When the command is over (its outputs written, fsynced and closed; a warm-up child waited
     for), the interpreter's teardown (clearing every module, Numba's and LLVM's state) takes
     0.2-0.3 s and does nothing for the user: once stdout and stderr are flushed the process
-    ends with ``os._exit``. It ends the normal way when a flush fails (a closed pipe: Python
-    reports it as usual) or a child process of ``multiprocessing`` is still alive.
+    ends with ``os._exit`` (after starting the image kernels' compile where the command read its
+    images without them: `planargrasp.shape._image_ops.start_pending_compile`). It ends the
+    normal way when a flush fails (a closed pipe: Python reports it as usual) or a child process
+    of ``multiprocessing`` is still alive.
     """
     status = main()
+    images = sys.modules.get("planargrasp.shape._image_ops")
+    if images is not None:  # read with SciPy on a cold cache: compile for the next run, detached
+        images.start_pending_compile()
     try:
         sys.stdout.flush()
         sys.stderr.flush()

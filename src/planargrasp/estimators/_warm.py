@@ -4,16 +4,18 @@ A fresh install (or an edited kernel source) has no Numba cache, and compiling t
 one ``map`` takes about 17 s of one core: reading, cleaning and tracing the images (about
 4.5 s), the fit (2 s), the contacts (ray tracing, span bins, the subdivision plan and the node
 fill, about 5.5 s) and the accumulation (edge flags and the cell-area kernel, about 5 s).
-`compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
-GRIPPER``, `child_kernels`) that compiles the fit kernels (first: the parent needs them after
-reading, cleaning, blurring and tracing its first image), the turning profile, the span bins
-and the accumulation kernels, on inputs of the real types, while this process reads and fits
-the images and traces the contacts, compiling the other kernels on first use; it then waits for
-the child. Both write the on-disk cache, which the rest of the computation loads: two halves of
-about 9 s each when they run side by side, so the first run's compilation takes about half
-as long on two cores. If the
-child fails, or is late, nothing is lost: what it has not cached is compiled here on first use,
-as without the split.
+The image kernels are off the first run's path: on a cold cache the images are read with
+SciPy and scikit-image, bit for bit the same (`planargrasp.shape._image_ops`), so the command
+reaches the fit at once. `compiling_in_parallel` starts a child process (``python -m
+planargrasp.estimators._warm GRIPPER``, `child_kernels`) that compiles the turning profile,
+the tangent directions, the subdivision plan and node fill, the span bins and the
+accumulation kernels, on inputs of the real types, while this process reads and fits the
+images and traces the contacts, compiling the fit and the ray kernels on first use (about 8 s
+of one core each); it then waits for the child. Both write the on-disk cache, which the rest of the
+computation loads. The image kernels are compiled after the command, in a detached process
+(`planargrasp.shape._image_ops.start_pending_compile`), for the next run. If the child fails,
+or is late, nothing is lost: what it has not cached is compiled here on first use, as without
+the split.
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ def _circle():
 
 
 def child_kernels(gripper: str) -> None:
-    """The child's half: the fit, the turning profile, the span bins and the accumulation.
+    """The child's half: the span bins, the turning profile, the node kernels (`node_kernels`)
+    and the accumulation.
 
     Parameters
     ----------
@@ -60,14 +63,73 @@ def child_kernels(gripper: str) -> None:
     """
     from planargrasp.estimators._grid_nodes import shape_profile
     from planargrasp.shape._kernels import span_bins
-    from planargrasp.shape.analytic import ellipse_points
-    from planargrasp.shape.fit import fit_closed_spline
 
-    fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
     spline = _circle()
-    shape_profile(spline)
-    span_bins(spline.coef, 0.0, 0.0, 256)
+    span_bins(spline.coef, 0.0, 0.0, 256)  # in the order the parent's trace needs them
+    node_kernels(spline, shape_profile(spline))
     accumulation_kernels(gripper)
+
+
+def node_kernels(spline, profile: np.ndarray) -> None:
+    """Compile (or load) the tangent directions, the subdivision plan and the node fill.
+
+    Called as `planargrasp.estimators._grid_nodes.grid_contacts` calls them, on contacts of
+    the real types made up without tracing (the ray kernels are the parent's).
+
+    Parameters
+    ----------
+    spline : ClosedBSpline
+    profile : (n, TURNING_SAMPLES) float ndarray
+        The spline's `planargrasp.estimators._grid_nodes.shape_profile`.
+
+    Returns
+    -------
+    None
+    """
+    from planargrasp.estimators._node_kernels import (
+        JUMP_SPLIT,
+        MAX_SPLIT,
+        TANGENT_BRACKETS,
+        TURN,
+        TURNING_SAMPLES,
+        fill_nodes,
+        plan_nodes,
+    )
+    from planargrasp.estimators._profiles import tangency_angles
+
+    center = np.zeros(2)
+    k = _K
+    theta = 2 * np.pi * np.arange(k) / k
+    point = np.stack([np.cos(theta), 0.7 * np.sin(theta)], axis=-1)
+    normal = point / np.linalg.norm(point, axis=-1, keepdims=True)
+    s = spline.period * np.arange(k) / k
+    tangents = tangency_angles(spline.polys, center[0], center[1], TANGENT_BRACKETS)
+    for parallel in (False, True):
+        nsub, jump, start, n_nodes = plan_nodes(
+            k,
+            s,
+            tangents,
+            profile,
+            TURNING_SAMPLES,
+            spline.knot_spacing,
+            parallel,
+            TURN,
+            MAX_SPLIT,
+            JUMP_SPLIT,
+        )
+        fill_nodes(
+            spline.polys,
+            spline.period,
+            center[0],
+            center[1],
+            point,
+            normal,
+            s,
+            nsub,
+            jump,
+            start,
+            n_nodes,
+        )
 
 
 def accumulation_kernels(gripper: str) -> None:
@@ -169,14 +231,18 @@ def compile_split(gripper: str, *, timeout: float = 300.0) -> bool:
 
 
 def parent_kernels() -> None:
-    """The parent's half: the contact kernels (ray tracing, subdivision plan, node fill).
+    """The parent's half: the fit (compiled already when images were read and fitted) and the
+    contact kernels (ray tracing, subdivision plan, node fill).
 
     Returns
     -------
     None
     """
     from planargrasp.estimators._grid_nodes import grid_contacts, shape_profile
+    from planargrasp.shape.analytic import ellipse_points
+    from planargrasp.shape.fit import fit_closed_spline
 
+    fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
     spline = _circle()
     for parallel in (False, True):
         grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))

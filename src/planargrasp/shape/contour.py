@@ -300,13 +300,12 @@ def _level_chains(image: np.ndarray, level: float) -> list[np.ndarray]:
         (row, col) points of each chain, in scikit-image's order; a closed chain repeats its
         first point at the end.
     """
-    from planargrasp.shape._marching import chain_points
+    from planargrasp.shape._image_ops import level_chains
 
     arr = np.ascontiguousarray(image, dtype=np.float64)
     if arr.shape[0] < 2 or arr.shape[1] < 2:
         return []
-    points, bounds = chain_points(arr, float(level))
-    return [points[bounds[k] : bounds[k + 1]] for k in range(len(bounds) - 1)]
+    return level_chains(arr, level)  # compiled, or scikit-image's on a cold cache
 
 
 def _signed_area(p: np.ndarray) -> float:

@@ -494,7 +494,7 @@ def _coded_gray(img: Image.Image) -> tuple[np.ndarray, np.ndarray, np.ndarray] |
         levels = np.arange(256.0)
     else:
         return None
-    from planargrasp.shape._mask_kernels import code_counts
+    from planargrasp.shape._image_ops import code_counts
 
     codes = np.asarray(img)
     return codes, levels, code_counts(codes)
@@ -526,7 +526,7 @@ def _mask_from_split(
     source: str | None,
 ) -> tuple[np.ndarray, MaskInfo]:
     """`_mask_from_above` of a coded image, the comparison done once per level."""
-    from planargrasp.shape._mask_kernels import lookup
+    from planargrasp.shape._image_ops import lookup
 
     above = lookup(levels > threshold, codes)
     return _mask_from_above(above, threshold, method, gray_range, polarity, source, 4)

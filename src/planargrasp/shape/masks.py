@@ -97,7 +97,7 @@ def clean_mask(
         object too small (fewer than ``MIN_PIXELS`` pixels or a bounding box under
         ``MIN_EXTENT`` pixels).
     """
-    from planargrasp.shape._mask_kernels import clean_box
+    from planargrasp.shape._image_ops import clean_box
 
     mask = _check_mask(mask, source)
     # Components and holes of the box around every object pixel (nothing outside it is a
@@ -269,7 +269,7 @@ def blur_mask(
     moves inward by about ``sigma**2 * curvature / 2`` (``sigma**2 = order / 4`` px**2), so the
     half-level outline encloses about ``pixel count - pi * order / 4`` px**2.
     """
-    from planargrasp.shape._mask_kernels import blur_box
+    from planargrasp.shape._image_ops import blur_box
 
     mask = _check_mask(mask, source)
     if order is None:
