@@ -3,11 +3,17 @@
 Each command runs as a fresh process (what a user waits for); the baselines ``python -c pass``
 and ``python -c "import numpy"`` are measured in the same run, so the figures can be compared
 across machines and loads as ratios. ``--busy`` keeps one other core busy (a spinning process)
-during the warm ``map``; ``--cold N`` also times N first runs, each with an empty Numba cache
-(``NUMBA_CACHE_DIR`` set to a fresh folder: what a fresh install sees), and reports their
-median and slowest.
+during the warm ``map``; ``--cold N`` also times N first runs of ``map`` and of ``plan``, each
+with an empty Numba cache (``NUMBA_CACHE_DIR`` set to a fresh folder: what a fresh install
+sees), and reports their median and slowest wall time and the median CPU time of the command
+and the children it waits for. After each first run it waits for the image kernels' background
+compile (`planargrasp.shape._image_ops`, started as the command ends) to finish, so that it
+does not run beside the next one. ``--against SRC`` times the first runs of another source tree
+too (``PYTHONPATH=SRC``, e.g. main's, unpacked with ``git archive``), alternating with this one
+in each round; ``--cold-only`` skips the warm rows.
 
-Run: ``python benchmarks/bench_cli.py [--data DIR] [--repeat 5] [--busy] [--cold 3]``
+Run: ``python benchmarks/bench_cli.py [--data DIR] [--repeat 5] [--busy] [--cold 3]
+[--against SRC] [--cold-only]``
 """
 
 from __future__ import annotations
@@ -21,13 +27,69 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import default_data_dir, median_time
+from _common import REPO, default_data_dir, median_time
+
+LOCK_NAME = "planargrasp-image-kernels.lock"  # planargrasp.shape._image_ops.LOCK_NAME
 
 SPIN = "import time\nt = time.time()\nwhile time.time() - t < 600: pass\n"
 
 
 def _run(argv: list[str], env: dict[str, str] | None = None) -> None:
     subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+
+
+def _wait_for_background(cache: str, timeout: float = 600.0) -> None:
+    """Wait until no process holds the image kernels' compile lock in ``cache``."""
+    import fcntl
+
+    for lock in Path(cache).rglob(LOCK_NAME):
+        with open(lock) as f:
+            deadline = time.monotonic() + timeout
+            while True:
+                try:
+                    fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except OSError:
+                    if time.monotonic() > deadline:
+                        break
+                    time.sleep(0.1)
+
+
+def _first_run(argv: list[str], src: Path) -> tuple[float, float]:
+    """Wall and CPU time (this command and the children it waits for) of ``argv`` on an empty
+    Numba cache, with the package from ``src``."""
+    import resource
+
+    with tempfile.TemporaryDirectory(prefix="bench-cli-") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "PYTHONPATH": str(src)}
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        _run(argv, env=env)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        _wait_for_background(cache)
+    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+    return wall, cpu
+
+
+def _cold_rows(args, commands: dict[str, list[str]]) -> dict[str, float]:
+    """``--cold``: the first runs of each command, of this tree and of ``--against``, the trees
+    alternating within each round."""
+    trees = {"": REPO / "src"}
+    if args.against:
+        trees[" [--against]"] = args.against.resolve()
+    runs: dict[tuple[str, str], list[tuple[float, float]]] = {}
+    for _ in range(args.cold):
+        for name, argv in commands.items():
+            for label, src in trees.items():
+                runs.setdefault((name, label), []).append(_first_run(argv, src))
+    rows = {}
+    for (name, label), times in runs.items():
+        walls = [w for w, _ in times]
+        rows[f"{name} first run{label}, median of {args.cold}"] = statistics.median(walls)
+        rows[f"{name} first run{label}, slowest"] = max(walls)
+        rows[f"{name} first run{label}, CPU s"] = statistics.median(c for _, c in times)
+    return rows
 
 
 def main() -> None:
@@ -44,6 +106,8 @@ def main() -> None:
         metavar="N",
         help="also time N first runs (1 if N is omitted)",
     )
+    parser.add_argument("--against", type=Path, help="another source tree for --cold")
+    parser.add_argument("--cold-only", action="store_true", help="only the --cold rows")
     args = parser.parse_args()
     py = sys.executable
     cli = [py, "-m", "planargrasp"]
@@ -52,13 +116,19 @@ def main() -> None:
         sys.exit(f"expected 20 bottle-*.png in {args.data}, got {len(bottles)}")
     mapping = [*cli, "map", *bottles]
     planning = [*cli, "plan", *bottles, "--top", "5"]
-    _run(mapping)  # warm the Numba cache and the OS file cache
-    _run(planning)
     rows = {
         "python -c pass": median_time(lambda: _run([py, "-c", "pass"]), args.repeat),
         "python -c 'import numpy'": median_time(
             lambda: _run([py, "-c", "import numpy"]), args.repeat
         ),
+    }
+    if args.cold_only:
+        rows |= _cold_rows(args, {"map": mapping, "plan": planning})
+        _print(rows, args)
+        return
+    _run(mapping)  # warm the Numba cache and the OS file cache
+    _run(planning)
+    rows |= {
         "planargrasp --help": median_time(lambda: _run([*cli, "--help"]), args.repeat),
         "planargrasp map (20 bottles, warm)": median_time(lambda: _run(mapping), args.repeat),
         "planargrasp plan (20 bottles, --top 5, warm)": median_time(
@@ -75,19 +145,19 @@ def main() -> None:
         finally:
             spinner.kill()
     if args.cold:
-        firsts = []
-        for _ in range(args.cold):
-            with tempfile.TemporaryDirectory(prefix="bench-cli-") as cache:
-                env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-                firsts.append(median_time(lambda env=env: _run(mapping, env=env), 1))
-        rows["planargrasp map (first run, empty cache)"] = statistics.median(firsts)
-        rows[f"planargrasp map (slowest of {args.cold} first runs)"] = max(firsts)
+        rows |= _cold_rows(args, {"map": mapping, "plan": planning})
+    _print(rows, args)
+
+
+def _print(rows: dict[str, float], args) -> None:
     base = rows["python -c 'import numpy'"]
-    print(f"{'command':42s} {'median s':>9s} {'/ import numpy':>15s}")
+    print(f"{'command':46s} {'median s':>9s} {'/ import numpy':>15s}")
     for name, seconds in rows.items():
-        print(f"{name:42s} {seconds:9.3f} {seconds / base:15.1f}")
+        print(f"{name:46s} {seconds:9.3f} {seconds / base:15.1f}")
     flags = " --busy" * args.busy + f" --cold {args.cold}" * (args.cold > 0)
+    flags += f" --against {args.against}" * bool(args.against) + " --cold-only" * args.cold_only
     print(f"command: python benchmarks/bench_cli.py --repeat {args.repeat}{flags}")
+    print(f"load average at the end: {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

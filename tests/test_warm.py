@@ -72,6 +72,47 @@ def test_the_split_compiles_every_kernel_a_grid_map_needs(tmp_path):
         assert any(h.endswith(kernel) for h in stats["hits"]), kernel
 
 
+# A plan of each gripper on a small fitted class, then the cache misses of the planner's module.
+_PLAN = f"""
+import importlib, json, warnings
+import numpy as np
+from numba.core.registry import CPUDispatcher
+from planargrasp.planning.planner import PlanSearch, plan_grasps
+from planargrasp.shape.analytic import ellipse_points
+from planargrasp.shape.fit import fit_closed_spline
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.uncertainty.shapes import ShapeSet
+
+shapes = ShapeSet([fit_closed_spline(ellipse_points(2.0, b).points, n_ctrl=40)[0]
+                   for b in (0.7, 1.0)])
+warnings.simplefilter("ignore")
+for gripper in ("independent", "parallel"):
+    plan_grasps(shapes, gripper=Gripper.from_name(gripper), resolution=48, top=2, rng=1,
+                search=PlanSearch(n_centers=7, mc_samples=8))
+misses = {{}}
+for name in {_MODULES + ("planargrasp.estimators._multi_kernels",)!r}:
+    for key, obj in vars(importlib.import_module(name)).items():
+        if isinstance(obj, CPUDispatcher) and obj.stats.cache_misses:
+            misses[name + "." + key] = sum(obj.stats.cache_misses.values())
+print(json.dumps(misses))
+"""
+
+
+def test_the_plan_split_compiles_every_kernel_a_plan_needs(tmp_path):
+    """After `compile_split` with the planner (and the other gripper's accumulation and
+    planner kernels, as a plan of each gripper needs), plans of both grippers compile nothing."""
+    cache = str(tmp_path / "numba-cache")
+    _run(
+        "from planargrasp.estimators._warm import compile_split, child_kernels\n"
+        "from planargrasp.estimators._warm import accumulation_kernels, planner_kernels\n"
+        "assert compile_split('independent', planner=True)\n"
+        "accumulation_kernels('parallel')\n"
+        "planner_kernels('parallel')\n",
+        cache,
+    )
+    assert json.loads(_run(_PLAN, cache).strip().splitlines()[-1]) == {}
+
+
 def test_a_failing_child_is_not_an_error(monkeypatch):
     """The child's half is compiled on first use instead: the split just reports False."""
     from planargrasp.estimators import _warm

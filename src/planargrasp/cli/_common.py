@@ -289,20 +289,21 @@ _KERNEL_MODULES = {  # seconds of the first run's compilation (2 cores, split ov
     "planargrasp.estimators._grid_kernels": 3,
     "planargrasp.estimators._profiles": 1,
 }
+_PLANNER_MODULES = {"planargrasp.estimators._multi_kernels": 8}  # a plan's, besides a map's
 
 
 _IMAGE_MODULES = ("planargrasp.shape._mask_kernels", "planargrasp.shape._marching")
 
 
-def compile_notice(modules: tuple[str, ...] | None = None) -> bool:
+def compile_notice(modules: tuple[str, ...] | None = None, *, planner: bool = False) -> bool:
     """Print a one-line notice on stderr if the Numba kernels of ``modules`` are not cached.
 
     A module counts as cold when none of its (non-inlined) kernels has a usable cache entry,
     as after a fresh install or an edit of its source. By default the modules are those of a
     map, without the image kernels unless ``PLANARGRASP_IMAGE_KERNELS=numba``: on a cold cache
     the images are read with SciPy instead (`planargrasp.shape._image_ops`) and the image
-    kernels compile in the background, costing the command nothing. Returns whether the
-    notice was printed.
+    kernels compile after the command, costing it nothing; ``planner`` adds the planner's
+    (`planargrasp.cli.plan`). Returns whether the notice was printed.
     """
     import importlib
 
@@ -311,6 +312,7 @@ def compile_notice(modules: tuple[str, ...] | None = None) -> bool:
 
         image = image_kernel_mode() == "numba"
         modules = tuple(m for m in _KERNEL_MODULES if image or m not in _IMAGE_MODULES)
+        modules += tuple(_PLANNER_MODULES) * planner
 
     try:
         from numba.core.registry import CPUDispatcher
@@ -329,7 +331,7 @@ def compile_notice(modules: tuple[str, ...] | None = None) -> bool:
         except Exception:  # numba internals changed: say nothing rather than guess
             cached = True
         if kernels and not cached:
-            seconds += _KERNEL_MODULES.get(name, 5)
+            seconds += {**_KERNEL_MODULES, **_PLANNER_MODULES}.get(name, 5)
     if seconds:
         print(
             f"planargrasp: compiling kernels (first run only, ~{seconds} s)...",

@@ -241,12 +241,35 @@ def _pac_json(args: argparse.Namespace, result) -> dict:
     }
 
 
+def _first_run_class(args: argparse.Namespace, metric) -> tuple[list, list[str]]:
+    """`_class_from_args`; on a cold kernel cache (the notice printed) the plain planner's
+    kernels compile meanwhile in a child process and here (`planargrasp.estimators._warm`)."""
+    from planargrasp.cli._common import compile_notice
+
+    gripper = gripper_request(args).gripper
+    plain = (
+        args.shape_model == "class"
+        and metric.kind == "closure"
+        and metric.friction is None
+        and gripper.is_point
+    )
+    kind = gripper.kind
+    if not (compile_notice(planner=True) and plain):
+        return _class_from_args(args)
+    from planargrasp.estimators._warm import compiling_in_parallel, parent_kernels
+
+    with compiling_in_parallel(kind, planner=True):
+        found = _class_from_args(args)
+        parent_kernels(kind)
+    return found
+
+
 def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
     """The work of ``plan``: the class, the target, the plans, written into ``outputs``."""
     from planargrasp.planning.planner import PlanSearch, plan_grasps
     from planargrasp.planning.where import save_where
 
-    shapes, cleaned = _class_from_args(args)
+    shapes, cleaned = _first_run_class(args, metric)
     request = gripper_request(args, shapes=shapes)  # lengths in the class's source units
     cell = args.cell_record
     if cell is not None and "[gripper]" in cell.applied:  # say where the gripper came from

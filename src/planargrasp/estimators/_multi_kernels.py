@@ -39,7 +39,9 @@ __all__ = [
 @njit(cache=True, nogil=True, error_model="numpy")
 def grid_directions(k):
     """The grid directions ``2 pi i / K`` and their cosines and sines, (K,) each."""
-    theta = (2.0 * np.pi / k) * np.arange(k)
+    theta = np.empty(k, np.float64)
+    for i in range(k):
+        theta[i] = (2.0 * np.pi / k) * np.float64(i)
     return theta, np.cos(theta), np.sin(theta)
 
 
@@ -48,9 +50,12 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bin
     """Outermost hits of the rays from ``(cx, cy)`` at ``theta`` (directions ``cos_t, sin_t``):
     s, point, normal (``(-t_y, t_x)``)."""
     r = theta.shape[0]
-    s_out = np.full(r, np.nan)
-    pt_out = np.full((r, 2), np.nan)
-    tan_out = np.full((r, 2), np.nan)
+    s_out = np.empty(r, np.float64)
+    s_out[:] = np.nan
+    pt_out = np.empty((r, 2), np.float64)
+    pt_out[:] = np.nan
+    tan_out = np.empty((r, 2), np.float64)
+    tan_out[:] = np.nan
     for j in range(r):
         best, i, t = center_ray_dir(
             polys, ctrl, counts, spans, reach, cx, cy, theta[j], cos_t[j], sin_t[j], n_bins
@@ -58,9 +63,10 @@ def _trace(polys, ctrl, counts, spans, reach, cx, cy, theta, cos_t, sin_t, n_bin
         if best > 0.0:
             s_out[j] = (i + t) * knot_spacing
             write_contact(polys, i, t, j, pt_out, tan_out)
-    normal = np.empty((r, 2))
-    normal[:, 0] = -tan_out[:, 1]
-    normal[:, 1] = tan_out[:, 0]
+    normal = np.empty((r, 2), np.float64)
+    for j in range(r):
+        normal[j, 0] = -tan_out[j, 1]
+        normal[j, 1] = tan_out[j, 0]
     return s_out, pt_out, normal
 
 
@@ -108,8 +114,8 @@ def shape_center_contacts(
         if pending[r]:
             n_pending += 1
     if n_pending:
-        rows = np.empty(n_pending, dtype=np.int64)
-        angles = np.empty(n_pending)
+        rows = np.empty(n_pending, np.int64)
+        angles = np.empty(n_pending, np.float64)
         q = 0
         h = 2.0 * np.pi / k
         for i in range(k):
@@ -154,7 +160,8 @@ def accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
         for i in range(nsub.shape[1]):
             if nsub[m, i] > 1:
                 n_refined += 1
-    eidx = np.full(nsub.shape, n_refined, dtype=np.int64)
+    eidx = np.empty(nsub.shape, np.int64)
+    eidx[:] = n_refined
     q = 0
     for m in range(nsub.shape[0]):
         for i in range(nsub.shape[1]):
@@ -234,10 +241,10 @@ def center_map(
     """
     n = weight.shape[0]
     directions = grid_directions(k)  # once for all shapes
-    pt = np.empty((n, k, 2))
-    nr = np.empty((n, k, 2))
-    nsub = np.empty((n, k), dtype=np.int64)
-    start = np.empty((n, k), dtype=np.int64)
+    pt = np.empty((n, k, 2), np.float64)
+    nr = np.empty((n, k, 2), np.float64)
+    nsub = np.empty((n, k), np.int64)
+    start = np.empty((n, k), np.int64)
     node_points = []
     node_normals = []
     total = 0
@@ -259,22 +266,24 @@ def center_map(
             False,
             directions,
         )
-        pt[m] = p
-        nr[m] = q
-        nsub[m] = ns
-        for i in range(k):
+        for i in range(k):  # element by element: no slice assignment from an array, whose
+            # shape-mismatch error message costs seconds of compilation (string formatting)
+            pt[m, i, 0], pt[m, i, 1] = p[i, 0], p[i, 1]
+            nr[m, i, 0], nr[m, i, 1] = q[i, 0], q[i, 1]
+            nsub[m, i] = ns[i]
             start[m, i] = st[i] + total if st[i] >= 0 else -1
         node_points.append(a)
         node_normals.append(b)
         total += a.shape[0]
-    qp = np.empty((total, 2))
-    qn = np.empty((total, 2))
+    qp = np.empty((total, 2), np.float64)
+    qn = np.empty((total, 2), np.float64)
     row = 0
     for m in range(n):
-        size = node_points[m].shape[0]
-        qp[row : row + size] = node_points[m]
-        qn[row : row + size] = node_normals[m]
-        row += size
+        a, b = node_points[m], node_normals[m]
+        for t in range(a.shape[0]):
+            qp[row + t, 0], qp[row + t, 1] = a[t, 0], a[t, 1]
+            qn[row + t, 0], qn[row + t, 1] = b[t, 0], b[t, 1]
+        row += a.shape[0]
     accumulate_center(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell, block)
 
 
@@ -299,7 +308,7 @@ def center_jaw_map(
 ):
     """`center_map` for the parallel jaw: ``raw``, ``cell`` of shape (K,)."""
     directions = grid_directions(k)  # once for all shapes
-    one = np.empty(1)
+    one = np.empty(1, np.float64)
     for m in range(weight.shape[0]):
         one[0] = weight[m]
         pt, nr, nsub, start, qp, qn = _shape_at(
@@ -359,8 +368,10 @@ def local_maxima(p, upper, n):
     is the same grasp). Ties go to the lower flat index. A cell no higher than the ``n``-th
     maximum found so far is not examined (it could not enter), so most cells cost one compare.
     """
-    values = np.full(n, -np.inf)
-    cells = np.zeros(n, dtype=np.int64)
+    values = np.empty(n, np.float64)
+    values[:] = -np.inf
+    cells = np.empty(n, np.int64)
+    cells[:] = 0
     count = 0
     if p.ndim == 1:
         k = p.shape[0]

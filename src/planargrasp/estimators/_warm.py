@@ -36,6 +36,7 @@ __all__ = [
     "compile_split",
     "compiling_in_parallel",
     "parent_kernels",
+    "planner_kernels",
 ]
 
 _K = 16  # directions of the warm-up calls (the kernels' types do not depend on K)
@@ -49,13 +50,15 @@ def _circle():
     return ClosedBSpline(np.stack([np.cos(t), 0.7 * np.sin(t)], axis=-1), period=1.0)
 
 
-def child_kernels(gripper: str) -> None:
+def child_kernels(gripper: str, *, planner: bool = False) -> None:
     """The child's half: the span bins, the turning profile, the node kernels (`node_kernels`)
-    and the accumulation.
+    and the accumulation; for a plan (``planner``), the planner's kernels (`planner_kernels`)
+    instead of the accumulation, which the parent compiles then.
 
     Parameters
     ----------
     gripper : {"independent", "parallel"}
+    planner : bool
 
     Returns
     -------
@@ -67,7 +70,51 @@ def child_kernels(gripper: str) -> None:
     spline = _circle()
     span_bins(spline.coef, 0.0, 0.0, 256)  # in the order the parent's trace needs them
     node_kernels(spline, shape_profile(spline))
-    accumulation_kernels(gripper)
+    if planner:
+        planner_kernels(gripper)
+    else:
+        accumulation_kernels(gripper)
+
+
+def planner_kernels(gripper: str) -> None:
+    """Compile (or load) what `planargrasp.planning.planner.plan_grasps` adds to a map's kernels.
+
+    A small plan (two ellipses, 36 directions, 5 centers, refinement and 4 Monte Carlo draws)
+    of ``gripper``: the multi-center maps and contacts, their local maxima and the Monte Carlo
+    rays, with the argument types of a real plan.
+
+    Parameters
+    ----------
+    gripper : {"independent", "parallel"}
+
+    Returns
+    -------
+    None
+    """
+    import warnings
+
+    from planargrasp.grasp.gripper import Gripper
+    from planargrasp.planning.planner import PlanSearch, plan_grasps
+    from planargrasp.shape.spline import ClosedBSpline
+    from planargrasp.uncertainty.shapes import ShapeSet
+
+    t = 2 * np.pi * np.arange(24) / 24
+    shapes = ShapeSet(
+        [
+            ClosedBSpline(np.stack([np.cos(t), b * np.sin(t)], axis=-1), period=1.0)
+            for b in (0.6, 0.7)
+        ]
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plan_grasps(
+            shapes,
+            gripper=Gripper.from_name(gripper),
+            resolution=36,
+            top=1,
+            rng=0,
+            search=PlanSearch(n_centers=5, mc_samples=4),
+        )
 
 
 def node_kernels(spline, profile: np.ndarray) -> None:
@@ -173,7 +220,9 @@ class Split:
 
 
 @contextlib.contextmanager
-def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[Split]:
+def compiling_in_parallel(
+    gripper: str, *, planner: bool = False, timeout: float = 300.0
+) -> Iterator[Split]:
     """Compile a grid map's kernels on two cores around the caller's first map.
 
     The child process (`child_kernels`) starts when the block starts; the block runs (reading
@@ -185,6 +234,9 @@ def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[S
     ----------
     gripper : {"independent", "parallel"}
         The accumulation kernels the child compiles.
+    planner : bool
+        For a plan: the child compiles the planner's kernels (`planner_kernels`), and the
+        caller the accumulation (`parent_kernels` with ``gripper``).
     timeout : float
         Seconds to wait for the child after the block.
 
@@ -195,7 +247,7 @@ def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[S
     """
     split = Split()
     child = subprocess.Popen(
-        [sys.executable, "-m", "planargrasp.estimators._warm", gripper],
+        [sys.executable, "-m", "planargrasp.estimators._warm", gripper, *["plan"] * planner],
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -212,12 +264,15 @@ def compiling_in_parallel(gripper: str, *, timeout: float = 300.0) -> Iterator[S
             child.wait()
 
 
-def compile_split(gripper: str, *, timeout: float = 300.0) -> bool:
-    """Compile every kernel of a grid map of ``gripper``, on two cores (nothing else runs).
+def compile_split(gripper: str, *, planner: bool = False, timeout: float = 300.0) -> bool:
+    """Compile every kernel of a grid map (or a plan) of ``gripper``, on two cores (nothing else
+    runs).
 
     Parameters
     ----------
     gripper : {"independent", "parallel"}
+    planner : bool
+        Also the planner's kernels (`planner_kernels`).
     timeout : float
 
     Returns
@@ -225,14 +280,19 @@ def compile_split(gripper: str, *, timeout: float = 300.0) -> bool:
     bool
         Whether the child compiled its half.
     """
-    with compiling_in_parallel(gripper, timeout=timeout) as split:
-        parent_kernels()
+    with compiling_in_parallel(gripper, planner=planner, timeout=timeout) as split:
+        parent_kernels(gripper if planner else None)
     return split.child_ok
 
 
-def parent_kernels() -> None:
+def parent_kernels(gripper: str | None = None) -> None:
     """The parent's half: the fit (compiled already when images were read and fitted) and the
-    contact kernels (ray tracing, subdivision plan, node fill).
+    contact kernels (ray tracing, subdivision plan, node fill); with ``gripper`` (a plan's
+    split) also its accumulation.
+
+    Parameters
+    ----------
+    gripper : {"independent", "parallel"}, optional
 
     Returns
     -------
@@ -246,7 +306,11 @@ def parent_kernels() -> None:
     spline = _circle()
     for parallel in (False, True):
         grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
+    if gripper is not None:
+        accumulation_kernels(gripper)
 
 
 if __name__ == "__main__":
-    child_kernels(sys.argv[1] if len(sys.argv) > 1 else "independent")
+    child_kernels(
+        sys.argv[1] if len(sys.argv) > 1 else "independent", planner="plan" in sys.argv[2:]
+    )
