@@ -1,21 +1,25 @@
 """The first run's kernel compilation, split over two processes.
 
-A fresh install (or an edited kernel source) has no Numba cache, and compiling the kernels of
-one ``map`` takes about 17 s of one core: reading, cleaning and tracing the images (about
-4.5 s), the fit (2 s), the contacts (ray tracing, span bins, the subdivision plan and the node
-fill, about 5.5 s) and the accumulation (edge flags and the cell-area kernel, about 5 s).
-The image kernels are off the first run's path: on a cold cache the images are read with
-SciPy and scikit-image, bit for bit the same (`planargrasp.shape._image_ops`), so the command
-reaches the fit at once. `compiling_in_parallel` starts a child process (``python -m
-planargrasp.estimators._warm GRIPPER``, `child_kernels`) that compiles the turning profile,
-the tangent directions, the subdivision plan and node fill, the span bins and the
-accumulation kernels, on inputs of the real types, while this process reads and fits the
-images and traces the contacts, compiling the fit and the ray kernels on first use (about 8 s
-of one core each); it then waits for the child. Both write the on-disk cache, which the rest of the
-computation loads. The image kernels are compiled after the command, in a detached process
-(`planargrasp.shape._image_ops.start_pending_compile`), for the next run. If the child fails,
-or is late, nothing is lost: what it has not cached is compiled here on first use, as without
-the split.
+A fresh install (or an edited kernel source) has no Numba cache. Compiling the kernels of one
+``map`` took about 17 s of one core: reading, cleaning and tracing the images (about 4.5 s),
+the fit (2 s), the contacts (ray tracing, span bins, the subdivision plan and the node fill,
+about 5.5 s) and the accumulation (edge flags and the cell-area kernel, about 5 s); a ``plan``
+adds the multi-center planner's kernels (``_multi_kernels``, the Monte Carlo rays: about as
+much again). The image kernels are off the first run's path: on a cold cache the images are
+read with SciPy and scikit-image, bit for bit the same (`planargrasp.shape._image_ops`), and
+the image kernels are compiled after the command, in a detached process, for the next run.
+
+`compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
+GRIPPER [plan]``, `child_kernels`) that compiles the turning profile, the tangent
+directions, the subdivision plan and node fill, then the accumulation kernels (a map) or the
+planner's kernels (a plan: `planner_kernels`), on inputs of the real types, while this process
+reads and fits the images, compiling the fit on first use, then the span bins and the ray
+kernels (and, for a plan, the accumulation and the Monte Carlo rays: `parent_kernels`); it
+then waits for the child. Both write the
+on-disk cache, which the rest of the computation loads (Numba looks a kernel up in the cache
+when it is first called, so whichever process is second loads what the other compiled). If
+the child fails, or is late, nothing is lost: what it has not cached is compiled here on first
+use, as without the split.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ __all__ = [
     "compile_split",
     "compiling_in_parallel",
     "parent_kernels",
+    "monte_carlo_kernels",
     "planner_kernels",
 ]
 
@@ -51,8 +56,8 @@ def _circle():
 
 
 def child_kernels(gripper: str, *, planner: bool = False) -> None:
-    """The child's half: the span bins, the turning profile, the node kernels (`node_kernels`)
-    and the accumulation; for a plan (``planner``), the planner's kernels (`planner_kernels`)
+    """The child's half: the turning profile, the node kernels (`node_kernels`) and the
+    accumulation; for a plan (``planner``), the planner's kernels (`planner_kernels`)
     instead of the accumulation, which the parent compiles then.
 
     Parameters
@@ -65,10 +70,8 @@ def child_kernels(gripper: str, *, planner: bool = False) -> None:
     None
     """
     from planargrasp.estimators._grid_nodes import shape_profile
-    from planargrasp.shape._kernels import span_bins
 
-    spline = _circle()
-    span_bins(spline.coef, 0.0, 0.0, 256)  # in the order the parent's trace needs them
+    spline = _circle()  # the span bins are the parent's (it traces first, then needs these)
     node_kernels(spline, shape_profile(spline))
     if planner:
         planner_kernels(gripper)
@@ -287,8 +290,9 @@ def compile_split(gripper: str, *, planner: bool = False, timeout: float = 300.0
 
 def parent_kernels(gripper: str | None = None) -> None:
     """The parent's half: the fit (compiled already when images were read and fitted) and the
-    contact kernels (ray tracing, subdivision plan, node fill); with ``gripper`` (a plan's
-    split) also its accumulation.
+    contact kernels (span bins, ray tracing; the subdivision plan and node fill are the
+    child's); with ``gripper`` (a plan's split) also its accumulation and the Monte Carlo rays
+    (`monte_carlo_kernels`).
 
     Parameters
     ----------
@@ -308,6 +312,21 @@ def parent_kernels(gripper: str | None = None) -> None:
         grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
     if gripper is not None:
         accumulation_kernels(gripper)
+        monte_carlo_kernels()
+
+
+def monte_carlo_kernels() -> None:
+    """Compile (or load) the rays of per-ray origins (`planargrasp.shape._kernels.general_hits`,
+    the planner's Monte Carlo check), on a few rays of a circle.
+
+    Returns
+    -------
+    None
+    """
+    from planargrasp.grasp.contacts import outermost_hit
+
+    theta = 2 * np.pi * np.arange(_K) / _K
+    outermost_hit(_circle(), 0.1 * np.stack([np.cos(theta), np.sin(theta)], axis=-1), theta)
 
 
 if __name__ == "__main__":
