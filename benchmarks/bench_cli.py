@@ -92,6 +92,13 @@ def _cold_rows(args, commands: dict[str, list[str]]) -> dict[str, float]:
     return rows
 
 
+def _chosen(args, commands: dict[str, list[str]]) -> dict[str, list[str]]:
+    names = [n.strip() for n in args.cold_commands.split(",")]
+    if not names or any(n not in commands for n in names):
+        sys.exit(f"expected --cold-commands among {','.join(commands)}, got {args.cold_commands}")
+    return {n: commands[n] for n in names}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=default_data_dir())
@@ -108,6 +115,9 @@ def main() -> None:
     )
     parser.add_argument("--against", type=Path, help="another source tree for --cold")
     parser.add_argument("--cold-only", action="store_true", help="only the --cold rows")
+    parser.add_argument(
+        "--cold-commands", default="map,plan", help="the commands --cold times (map,plan)"
+    )
     args = parser.parse_args()
     py = sys.executable
     cli = [py, "-m", "planargrasp"]
@@ -123,7 +133,7 @@ def main() -> None:
         ),
     }
     if args.cold_only:
-        rows |= _cold_rows(args, {"map": mapping, "plan": planning})
+        rows |= _cold_rows(args, _chosen(args, {"map": mapping, "plan": planning}))
         _print(rows, args)
         return
     _run(mapping)  # warm the Numba cache and the OS file cache
@@ -145,7 +155,7 @@ def main() -> None:
         finally:
             spinner.kill()
     if args.cold:
-        rows |= _cold_rows(args, {"map": mapping, "plan": planning})
+        rows |= _cold_rows(args, _chosen(args, {"map": mapping, "plan": planning}))
     _print(rows, args)
 
 
@@ -156,6 +166,7 @@ def _print(rows: dict[str, float], args) -> None:
         print(f"{name:46s} {seconds:9.3f} {seconds / base:15.1f}")
     flags = " --busy" * args.busy + f" --cold {args.cold}" * (args.cold > 0)
     flags += f" --against {args.against}" * bool(args.against) + " --cold-only" * args.cold_only
+    flags += f" --cold-commands {args.cold_commands}" * (args.cold_commands != "map,plan")
     print(f"command: python benchmarks/bench_cli.py --repeat {args.repeat}{flags}")
     print(f"load average at the end: {os.getloadavg()[0]:.1f}")
 

@@ -4,7 +4,7 @@ The image kernels (`planargrasp.shape._mask_kernels`, `planargrasp.shape._marchi
 bitwise reimplementations of NumPy, ``scipy.ndimage`` (``label``, ``binary_fill_holes``,
 ``correlate1d``) and ``skimage.measure.find_contours``, written in Numba only for speed (about
 2.5 ms an MPEG-7 image against 5 ms). On a cold Numba cache (a fresh install, an edited kernel)
-compiling them costs about 4 s of one core, far more than reading a whole class with SciPy
+compiling them costs about 7 s of one core (issue 24), far more than reading a class with SciPy
 and scikit-image. So each pass here dispatches: the compiled kernel when every image kernel has
 a complete cache entry (`image_kernels_cached`), else the library call it reimplements, with
 the same output bit for bit (``tests/test_cold_start.py``). The choice is made once per process,
