@@ -291,10 +291,8 @@ def compile_split(gripper: str, *, planner: bool = False, timeout: float = 300.0
 def parent_kernels(gripper: str | None = None) -> None:
     """The parent's half: the fit (compiled already when images were read and fitted) and the
     contact kernels (span bins, ray tracing; the subdivision plan and node fill are the
-    child's); with ``gripper`` (a plan's split) first its accumulation and the Monte Carlo rays
-    (`monte_carlo_kernels`): the child's planner needs the accumulation (its multi-center
-    kernel calls the same row kernel) after its contacts, and the rays share their kernels
-    with the planner's contacts, which the child compiles first.
+    child's); with ``gripper`` (a plan's split) also its accumulation and the Monte Carlo rays
+    (`monte_carlo_kernels`).
 
     Parameters
     ----------
@@ -309,12 +307,12 @@ def parent_kernels(gripper: str | None = None) -> None:
     from planargrasp.shape.fit import fit_closed_spline
 
     fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
-    if gripper is not None:  # first: the child's planner needs them after its contacts
-        accumulation_kernels(gripper)
-        monte_carlo_kernels()
     spline = _circle()
     for parallel in (False, True):
         grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
+    if gripper is not None:
+        accumulation_kernels(gripper)
+        monte_carlo_kernels()
 
 
 def monte_carlo_kernels() -> None:
