@@ -9,6 +9,10 @@ the centers run on ``threads`` threads at once; the per-center Python work is on
 peak search. No discretization-error map is
 computed here: the planner asks `grid_map` for it at the plans it returns.
 
+`center_maps_pair` computes the maps of both point grippers (independent fingers and the
+parallel jaw) from one set of contacts per center (`planargrasp.estimators._both_kernels`),
+equal bit for bit to two `center_maps` calls.
+
 What is kept per center is small: the best probability (the "where to grasp" value), its
 directions, and the ``peaks`` largest local maxima of the map (candidates for the planner's
 suppression and refinement); the whole maps only on request (``keep_maps``).
@@ -25,6 +29,7 @@ from numpy.typing import NDArray
 
 from planargrasp.errors import InputError
 from planargrasp.estimators import _multi_metrics
+from planargrasp.estimators._both_kernels import center_both_map
 from planargrasp.estimators._grid_maps import (
     _BLOCK,
     _SHAPE_CHUNK,
@@ -285,6 +290,19 @@ def _finish_map(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
     return p if metric is None else _multi_metrics.finish(p, mu, metric)
 
 
+def _shape_list(splines, weights) -> list[tuple[ClosedBSpline, float, np.ndarray, int]]:
+    """``(spline, weight, turning profile, angle bins)`` of the shapes of weight > 0.
+
+    Angle bins of the span lists: fewer than `contacts_from_rays` uses (the bins are rebuilt
+    at every center, for a few hundred rays only); the contacts are the same.
+    """
+    return [
+        (s, float(w), shape_profile(s), int(np.clip(4 * s.n_ctrl, 256, 1024)))
+        for s, w in zip(splines, weights, strict=True)
+        if w > 0
+    ]
+
+
 def center_maps(
     splines: list[ClosedBSpline],
     weights: np.ndarray,
@@ -344,13 +362,7 @@ def center_maps(
     """
     k = int(resolution)
     parallel = gripper.is_parallel
-    # Angle bins of the span lists: fewer than `contacts_from_rays` uses (the bins are rebuilt
-    # at every center, for a few hundred rays only); the contacts are the same.
-    shapes = [
-        (s, float(w), shape_profile(s), int(np.clip(4 * s.n_ctrl, 256, 1024)))
-        for s, w in zip(splines, weights, strict=True)
-        if w > 0
-    ]
+    shapes = _shape_list(splines, weights)
     scales = np.ones(len(weights)) if length_scale is None else np.asarray(length_scale, float)
     scales = scales[np.asarray(weights) > 0]
     tips = None if gripper.is_point else (gripper, scales)
@@ -360,7 +372,6 @@ def center_maps(
             source="metric",
         )
     c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
-    h = 2 * np.pi / k
 
     packed = _pack(shapes)
     singles = [_pack([(s, 1.0, pr, b)]) for s, _, pr, b in shapes] if per_shape else []
@@ -387,6 +398,11 @@ def center_maps(
             results = list(pool.map(work, c))
     else:
         results = [work(x0) for x0 in c]
+    return _summary(results, c, k, gripper.kind, peaks, keep_maps or per_shape)
+
+
+def _summary(results: list, c: np.ndarray, k: int, kind: str, peaks: int, maps: bool) -> CenterMaps:
+    """The `CenterMaps` of the per-center ``(map or None, best, peak values, peak cells)``."""
     best = np.array([r[1] for r in results])
     peak_value = np.stack([r[2] for r in results]) if results else np.zeros((0, peaks))
     cells = np.stack([r[3] for r in results]) if results else np.zeros((0, peaks, 2), int)
@@ -394,8 +410,91 @@ def center_maps(
         centers=c,
         best=best,
         peak_value=peak_value,
-        peak_theta=h * cells,
+        peak_theta=(2 * np.pi / k) * cells,
         resolution=k,
-        gripper=gripper.kind,
-        maps=np.stack([r[0] for r in results]) if (keep_maps or per_shape) and results else None,
+        gripper=kind,
+        maps=np.stack([r[0] for r in results]) if maps and results else None,
     )
+
+
+def center_maps_pair(
+    splines: list[ClosedBSpline],
+    weights: np.ndarray,
+    centers: np.ndarray,
+    *,
+    resolution: int,
+    mu: float,
+    grippers: tuple[Gripper, Gripper],
+    peaks: int = 4,
+    keep_maps: bool = False,
+    threads: int | None = None,
+) -> tuple[CenterMaps, CenterMaps]:
+    """`center_maps` of the independent fingers and the parallel jaw from one set of contacts.
+
+    At every center the ``K`` grid rays, the span bins and the tangent rays of each shape are
+    traced once, and the nodes of the intervals where both grippers' subdivision plans agree
+    are computed once (`planargrasp.estimators._both_kernels.center_both_map`); each map is
+    then smoothed with its own gripper's noise. The maps are those of two `center_maps` calls
+    bit for bit.
+
+    Parameters
+    ----------
+    splines, weights, centers, resolution, mu, peaks, keep_maps, threads
+        As in `center_maps`; ``resolution`` even.
+    grippers : (Gripper, Gripper)
+        One independent-finger and one parallel-jaw gripper, both with point fingers and an
+        unlimited opening (checked by the caller), in either order.
+
+    Returns
+    -------
+    (CenterMaps, CenterMaps)
+        In the order of ``grippers``.
+    """
+    k = int(resolution)
+    jaw_first = grippers[0].is_parallel
+    free, jaw = (grippers[1], grippers[0]) if jaw_first else grippers
+    packed = _pack(_shape_list(splines, weights))
+    c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+
+    def work(x0: np.ndarray):
+        raw, cell = np.zeros((k, k)), np.zeros((k, k))
+        jaw_raw, jaw_cell = np.zeros(k), np.zeros(k)
+        center_both_map(
+            packed.polys,
+            packed.poff,
+            packed.ctrl,
+            packed.coff,
+            packed.knot_spacing,
+            packed.period,
+            packed.profile,
+            packed.proff,
+            packed.n_bins,
+            packed.weight,
+            float(x0[0]),
+            float(x0[1]),
+            k,
+            mu,
+            raw,
+            cell,
+            jaw_raw,
+            jaw_cell,
+            _BLOCK,
+        )
+        out = []
+        for parallel, r, ce, g in ((False, raw, cell, free), (True, jaw_raw, jaw_cell, jaw)):
+            p = _finish_map(r, ce, parallel, g.variance, mu, None)
+            values, cells = _peaks(p, peaks)
+            out.append((p if keep_maps else None, float(np.max(p)), values, cells))
+        return out
+
+    n_threads = threads or default_threads()
+    if n_threads > 1 and len(c) > 1:
+        with ThreadPoolExecutor(max_workers=n_threads) as pool:
+            results = list(pool.map(work, c))
+    else:
+        results = [work(x0) for x0 in c]
+    pair = tuple(
+        _summary([r[i] for r in results], c, k, g.kind, peaks, keep_maps)
+        for i, g in enumerate((free, jaw))
+    )
+    return (pair[1], pair[0]) if jaw_first else pair
