@@ -13,7 +13,7 @@ from .grasp.metric import Metric
 from .planning.calibration import Calibration, fit_homography
 from .planning.centers import approach_centers
 from .planning.maps import best_plans, integrated_score, load_maps, probability_maps, save_maps
-from .planning.planner import PlanSearch, plan_grasps
+from .planning.planner import PlanSearch, plan_grasps, plan_grasps_both
 from .planning.result import GraspPlan, PlanResult
 from .planning.scene import Clearance, SceneResult, plan_scene
 from .report.reproduce import reproduce
@@ -84,6 +84,7 @@ __all__ = [
     "load_class",
     "load_maps",
     "plan_grasps",
+    "plan_grasps_both",
     "plan_scene",
     "planning",
     "probability_maps",

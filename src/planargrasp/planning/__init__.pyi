@@ -26,7 +26,7 @@ from .maps import (
 )
 from .pac import ArmSearch, fixed_budget, kl_bounds, search_arms
 from .partners import closure_partners, shape_scores
-from .planner import PlanSearch, plan_grasps
+from .planner import PlanSearch, plan_grasps, plan_grasps_both
 from .result import GraspPlan, PlanResult
 from .scene import Clearance, SceneObject, ScenePlan, SceneResult, plan_scene
 from .where import WhereValues, save_where
@@ -64,6 +64,7 @@ __all__ = [
     "lens_from_dict",
     "load_maps",
     "plan_grasps",
+    "plan_grasps_both",
     "plan_grid",
     "plan_in_image",
     "plan_scene",

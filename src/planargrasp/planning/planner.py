@@ -42,7 +42,7 @@ from planargrasp.defaults import DEFAULT_TOP
 from planargrasp.errors import InputError
 from planargrasp.estimators._grid_args import DEFAULT_RESOLUTION, _confidence, _resolution
 from planargrasp.estimators._grid_args import _gripper as _grid_gripper
-from planargrasp.estimators.multicenter import center_maps
+from planargrasp.estimators.multicenter import CenterMaps, center_maps, center_maps_pair
 from planargrasp.grasp.gripper import Gripper, nonnegative, positive_count
 from planargrasp.grasp.metric import Metric, as_metric
 from planargrasp.planning._candidates import (
@@ -64,7 +64,7 @@ from planargrasp.shape.spline import ClosedBSpline
 from planargrasp.uncertainty.pose import PoseNoise, as_pose, pose_length_scale
 from planargrasp.uncertainty.shapes import ShapeDistribution, ShapeSet, length_scales
 
-__all__ = ["DEFAULT_SEPARATION", "PlanSearch", "plan_grasps"]
+__all__ = ["DEFAULT_SEPARATION", "PlanSearch", "plan_grasps", "plan_grasps_both"]
 
 DEFAULT_SEPARATION = (0.25, 0.35)  # class units, radians
 
@@ -261,6 +261,38 @@ def plan_grasps(
     >>> len(res.plans), res.gripper
     (2, 'parallel')
     """
+    return _plan_grasps(
+        shapes,
+        gripper=gripper,
+        metric=metric,
+        top=top,
+        centers=centers,
+        targets=targets,
+        resolution=resolution,
+        confidence=confidence,
+        rng=rng,
+        search=search,
+        pose=pose,
+        maps=center_maps,
+    )
+
+
+def _plan_grasps(
+    shapes,
+    *,
+    gripper,
+    metric,
+    top,
+    centers,
+    targets,
+    resolution,
+    confidence,
+    rng,
+    search,
+    pose,
+    maps,
+) -> PlanResult:
+    """`plan_grasps`, its lattice's maps from ``maps`` (`center_maps`, or `_PairMaps`)."""
     aligned, model = _shapes(shapes)
     pose = as_pose(pose)
     if not pose.is_zero and not model.is_finite:
@@ -340,7 +372,7 @@ def plan_grasps(
         cm = screened[0]
         attrs["optimality"] = search.optimality
     else:
-        cm = center_maps(
+        cm = maps(
             splines,
             weights,
             cand_centers,
@@ -474,6 +506,136 @@ def plan_grasps(
         method="grid",
         metric=pm.attrs,
         contact_distance=distinct.contact_distance,
+    )
+
+
+def plan_grasps_both(
+    shapes: Any,
+    *,
+    grippers: Sequence[Gripper] | None = None,
+    metric: Metric | None = None,
+    top: int = DEFAULT_TOP,
+    centers: ArrayLike | None = None,
+    targets: Sequence[AlignedShape] | None = None,
+    resolution: int = DEFAULT_RESOLUTION,
+    confidence: float = 0.95,
+    rng: np.random.Generator | int | None = None,
+    search: PlanSearch | None = None,
+    pose: PoseNoise | None = None,
+) -> tuple[PlanResult, ...]:
+    """`plan_grasps` for several grippers at once, sharing the lattice's contacts (issue 24).
+
+    The parallel-jaw map of a center is the anti-diagonal ``theta2 = theta1 + pi`` of the
+    same closure tables as the independent-finger map: both trace the same rays from the same
+    center. For an independent-finger and a parallel-jaw gripper with point fingers and an
+    unlimited opening, under closure at a fixed ``mu``, the lattice's maps of both are
+    computed in one pass (`planargrasp.estimators.multicenter.center_maps_pair`: the contacts
+    once per center and shape, then both maps); the rest of each plan (refinement, fine maps,
+    Monte Carlo check) is its gripper's own. Other grippers and metrics, and the screen of
+    ``PlanSearch(optimality=...)``, are planned by separate passes.
+
+    Each result is the one ``plan_grasps(shapes, gripper=g, ...)`` returns with the same
+    arguments: the same maps bit for bit and the same plans (``rng`` an int or None seeds
+    each gripper's plans alike; a Generator is drawn from gripper by gripper, in order, as by
+    consecutive calls).
+
+    Parameters
+    ----------
+    shapes, metric, top, centers, targets, resolution, confidence, rng, search, pose
+        As in `plan_grasps`.
+    grippers : sequence of Gripper, optional
+        One or more grippers (default ``(Gripper.independent(), Gripper.parallel())``);
+        ``resolution`` must suit every one (even with a parallel jaw).
+
+    Returns
+    -------
+    tuple of PlanResult
+        One per gripper, in the order of ``grippers``.
+
+    Raises
+    ------
+    InputError
+        As `plan_grasps`; an empty ``grippers`` or a ``resolution`` that does not suit one of
+        them before any work.
+
+    Examples
+    --------
+    >>> import planargrasp as pg
+    >>> keys = pg.synthetic_class("key", n=3, rng=0, size=96)
+    >>> both = pg.plan_grasps_both(keys, top=1, rng=0,
+    ...                            search=pg.PlanSearch(n_centers=30, mc_samples=20))
+    >>> [r.gripper for r in both]
+    ['independent', 'parallel']
+    """
+    if grippers is None:
+        grippers = (Gripper.independent(), Gripper.parallel())
+    if isinstance(grippers, Gripper) or not isinstance(grippers, Sequence) or not grippers:
+        raise InputError(
+            f"expected a non-empty sequence of Grippers, got {grippers!r}", source="grippers"
+        )
+    values = [_grid_gripper(g) for g in grippers]
+    for g in values:  # every gripper's settings are checked before any work
+        _resolution(resolution, g.kind)
+    maps = _PairMaps.of(values) if as_search(search).optimality is None else None
+    return tuple(
+        _plan_grasps(
+            shapes,
+            gripper=g,
+            metric=metric,
+            top=top,
+            centers=centers,
+            targets=targets,
+            resolution=resolution,
+            confidence=confidence,
+            rng=rng,
+            search=search,
+            pose=pose,
+            maps=center_maps if maps is None else maps,
+        )
+        for g in values
+    )
+
+
+class _PairMaps:
+    """`center_maps` for `plan_grasps_both`: the first call for either gripper of the pair
+    computes both (`center_maps_pair`) and keeps the other's for its own call; any other call
+    (another gripper, another metric, other inputs) is `center_maps` itself."""
+
+    def __init__(self, pair: tuple[Gripper, Gripper]) -> None:
+        self.pair = pair
+        self.kept: tuple[tuple, dict[str, CenterMaps]] | None = None
+
+    @classmethod
+    def of(cls, grippers: list[Gripper]) -> _PairMaps | None:
+        """The pair of the first independent and the first parallel point gripper, if any."""
+        free = next((g for g in grippers if g.is_point and not g.is_parallel), None)
+        jaw = next((g for g in grippers if g.is_point and g.is_parallel), None)
+        return None if free is None or jaw is None else cls((free, jaw))
+
+    def __call__(self, splines, weights, centers, *, gripper, metric, **options) -> CenterMaps:
+        if metric is not None or gripper not in self.pair:
+            return center_maps(splines, weights, centers, gripper=gripper, metric=metric, **options)
+        key = (splines, weights, centers, options)
+        if self.kept is not None and _same(self.kept[0], key) and gripper.kind in self.kept[1]:
+            return self.kept[1].pop(gripper.kind)  # each kept map is handed out once
+        options = {k: v for k, v in options.items() if k != "length_scale"}  # point fingers
+        free, jaw = center_maps_pair(splines, weights, centers, grippers=self.pair, **options)
+        self.kept = (key, {"independent": free, "parallel": jaw})
+        return self.kept[1].pop(gripper.kind)
+
+
+def _same(a: tuple, b: tuple) -> bool:
+    """Whether two `_PairMaps` calls have the same inputs (the same shapes, by identity)."""
+    (s1, w1, c1, o1), (s2, w2, c2, o2) = a, b
+    same_options = o1.keys() == o2.keys() and all(
+        np.array_equal(o1[k], o2[k]) if k == "length_scale" else o1[k] == o2[k] for k in o1
+    )
+    return (
+        len(s1) == len(s2)
+        and all(x is y for x, y in zip(s1, s2, strict=True))
+        and np.array_equal(w1, w2)
+        and np.array_equal(c1, c2)
+        and same_options
     )
 
 
