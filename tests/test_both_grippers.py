@@ -69,19 +69,15 @@ def test_pair_maps_equal_two_center_maps_bit_for_bit(keys, k):
 
 
 def _same_result(a, b):
-    assert (a.gripper, a.variance, a.resolution, a.mu) == (
-        b.gripper,
-        b.variance,
-        b.resolution,
-        b.mu,
-    )
+    """The same result: every number of it (its JSON, exact) and the arrays bit for bit."""
+    assert a.to_json() == b.to_json()
     np.testing.assert_array_equal(a.where_values.best, b.where_values.best)
     np.testing.assert_array_equal(a.centers, b.centers)
-    assert len(a.plans) == len(b.plans)
+    assert len(a.plans) == len(b.plans) > 0
     for p, q in zip(a.plans, b.plans, strict=True):
         for f in dataclasses.fields(p):
             x, y = getattr(p, f.name), getattr(q, f.name)
-            if isinstance(x, np.ndarray | float):
+            if isinstance(x, np.ndarray | float | int):
                 np.testing.assert_array_equal(x, y)
 
 
@@ -114,6 +110,16 @@ def test_a_generator_is_drawn_from_gripper_by_gripper(keys):
     )
     for a, b in zip(both, separate, strict=True):
         _same_result(a, b)
+
+
+def test_pose_noise_and_user_centers_give_the_separate_results(keys):
+    grippers = (Gripper.independent(), Gripper.parallel())
+    centers = np.array([[0.0, 0.0], [0.3, -0.1], [-0.6, 0.05], [0.1, 0.02]])
+    pose = pg.PoseNoise(translation=2.0, rotation=0.05)
+    kw = dict(top=2, rng=1, search=SEARCH, centers=centers, pose=pose)
+    both = plan_grasps_both(keys, grippers=grippers, **kw)
+    for g, got in zip(grippers, both, strict=True):
+        _same_result(got, plan_grasps(keys, gripper=g, **kw))
 
 
 def test_fingertips_and_screens_plan_by_separate_passes(keys, monkeypatch):
