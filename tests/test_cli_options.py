@@ -88,7 +88,7 @@ def test_shared_flags_mean_the_same_everywhere():
 # Flags declared once (planargrasp.cli._options, _metric_options): the same type, choices,
 # default, range and help wherever they appear, and where they must appear.
 DECLARED_ONCE = {
-    "--gripper": {"map", "best", "plan", "scene"},
+    "--gripper": {"map", "best", "scene"},  # plan's also takes a list: the test below
     "--finger-radius": {"map", "best", "plan", "batch", "scene"},
     "--opening": {"map", "best", "plan", "batch", "scene"},
     "--gripper-file": {"map", "best", "plan", "batch", "scene"},
@@ -106,6 +106,7 @@ DECLARED_ONCE = {
     "--epsilon-norm": {"map", "best", "plan", "batch"},
     "--progress": {"map", "best", "reproduce", "batch"},
 }
+DECLARED_OWN = {("plan", "--gripper")}  # a shared flag a subcommand widens (tested on its own)
 
 
 def _signature(action: argparse.Action) -> tuple:
@@ -121,10 +122,23 @@ def test_shared_flags_are_declared_once(flag):
         name: _signature(action)
         for name, parser in SUBCOMMANDS.items()
         for action in _options(parser)
-        if flag in action.option_strings
+        if flag in action.option_strings and (name, flag) not in DECLARED_OWN
     }
     assert set(found) == DECLARED_ONCE[flag], f"{flag} is in {sorted(found)}"
     assert len(set(found.values())) == 1, f"{flag} differs: {found}"
+
+
+def test_plans_gripper_is_the_shared_one_and_lists_of_kinds():
+    """``plan --gripper`` (`add_gripper_option(several=True)`) takes every name the shared one
+    takes, with its default, and also ``independent,parallel`` (issue 24)."""
+    (shared,) = [a for a in _options(SUBCOMMANDS["map"]) if "--gripper" in a.option_strings]
+    (own,) = [a for a in _options(SUBCOMMANDS["plan"]) if "--gripper" in a.option_strings]
+    assert (type(own), own.dest, own.default) == (type(shared), shared.dest, shared.default)
+    assert [own.type(name) for name in shared.choices] == list(shared.choices)
+    assert own.type(" parallel, independent,parallel") == "parallel,independent"
+    for bad in ("parallel,robotiq-2f-85", "jaw", "independent,,parallel"):
+        with pytest.raises(argparse.ArgumentTypeError, match="invalid choice"):
+            own.type(bad)
 
 
 def test_the_bounds_are_what_the_parsers_enforce():

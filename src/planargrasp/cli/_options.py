@@ -44,6 +44,8 @@ __all__ = [
     "add_seed_option",
     "add_top_option",
     "add_variance_option",
+    "gripper_kinds",
+    "gripper_list_arg",
     "opening_arg",
     "was_given",
 ]
@@ -89,18 +91,48 @@ def opening_arg(text: str) -> tuple[float, float]:
     return lo, hi
 
 
-def add_gripper_option(p: argparse.ArgumentParser) -> None:
-    """``--gripper KIND|PRESET`` and the lengths (`add_gripper_length_options`)."""
+def add_gripper_option(p: argparse.ArgumentParser, *, several: bool = False) -> None:
+    """``--gripper KIND|PRESET`` and the lengths (`add_gripper_length_options`); ``several``
+    (``plan``): also a comma-separated list of kinds (`gripper_list_arg`)."""
+    what = (
+        "; or a comma-separated list of kinds, e.g. independent,parallel: plans for each, "
+        "their lattice maps computed in one pass (docs/schemas.md)"
+        if several
+        else ""
+    )
     p.add_argument(
         "--gripper",
-        choices=GRIPPER_KINDS + PRESET_NAMES,
+        choices=None if several else GRIPPER_KINDS + PRESET_NAMES,
+        type=gripper_list_arg if several else None,
+        metavar="{" + ",".join(GRIPPER_KINDS + PRESET_NAMES) + "}" if several else None,
         default="independent",
         action=StoreGiven,
         help="independent fingers (Eq. 15), a parallel jaw, the second finger opposite "
         "(Eq. 16), or a real jaw gripper by name, its fingertip radius and opening in mm "
-        "(needs --pixel-size; docs/grippers.md) (default independent)",
+        f"(needs --pixel-size; docs/grippers.md){what} (default independent)",
     )
     add_gripper_length_options(p)
+
+
+def gripper_list_arg(text: str) -> str:
+    """argparse type of ``plan --gripper``: a kind, a preset, or a comma-separated list of
+    kinds (``independent,parallel``; a preset names one gripper, so it stands alone);
+    returned with the spaces and repeats dropped (`gripper_kinds` splits it)."""
+    names = list(dict.fromkeys(g.strip() for g in text.split(",")))
+    if len(names) == 1 and names[0] in GRIPPER_KINDS + PRESET_NAMES:
+        return names[0]
+    if len(names) < 2 or any(g not in GRIPPER_KINDS for g in names):
+        raise argparse.ArgumentTypeError(  # argparse's words for a name it does not know
+            f"invalid choice: {text!r} (choose from {', '.join(GRIPPER_KINDS + PRESET_NAMES)}, "
+            f"or a comma-separated list of {' and '.join(GRIPPER_KINDS)}: a preset stands alone)"
+        )
+    return ",".join(names)
+
+
+def gripper_kinds(value: str) -> list[str]:
+    """The grippers of a `gripper_list_arg` value: ``["independent", "parallel"]``, or the
+    one kind or preset."""
+    return value.split(",")
 
 
 def add_gripper_length_options(p: argparse.ArgumentParser) -> None:

@@ -45,6 +45,18 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                 "contacts": [[x, y], [x, y]]}, ...],
      "warnings": ["<image>: what the loading changed", ...]}   (`planargrasp.cli._cleaning`)
 
+Several grippers (``--gripper independent,parallel``, a comma-separated list of kinds; a
+preset or ``--gripper-file`` names one gripper): the plans of each, planned by
+`planargrasp.planning.planner.plan_grasps_both` (the lattice's maps of the two point
+grippers from one pass over the contacts; fingertips, an opening range, another metric or a
+sampled model by separate passes), each exactly what ``plan --gripper KIND`` with the same
+options gives; the JSON is then ``{"schema_version": 2, "grippers": [<document>, ...]}``, one
+document as above per gripper, in the option's order (``settings.gripper_from`` is the whole
+option), the text one block per gripper, separated by a blank line, and ``--csv`` each
+gripper's rows in turn behind a first column ``gripper``. ``--out``, ``--plot`` and ``--html``
+hold one gripper's map, figure or view: with several grippers they are refused (exit status 2,
+before any work).
+
 ``settings.contact_separation`` is the fraction of the typical shape's diameter below which two
 plans' contacts count as one grasp, ``settings.contact_distance`` that distance in class units
 (`planargrasp.planning.planner.PlanSearch`). Each plan's fingertip circles are its
@@ -114,6 +126,7 @@ from planargrasp.cli._options import (
     add_seed_option,
     add_top_option,
     add_variance_option,
+    gripper_kinds,
 )
 from planargrasp.cli._pose_options import add_pose_options, pose_from_args, pose_json
 from planargrasp.cli._shape_options import add_model_options, stored_from_args
@@ -241,18 +254,56 @@ def _pac_json(args: argparse.Namespace, result) -> dict:
     }
 
 
+def _requests(args: argparse.Namespace, shapes: object = None) -> list:
+    """The `GripperRequest` of each gripper of ``--gripper`` (one, or a list of kinds: each
+    with the same lengths, noise and file options, its ``gripper_from`` the whole option)."""
+    from dataclasses import replace
+
+    kinds = gripper_kinds(args.gripper)
+    if len(kinds) == 1:
+        return [gripper_request(args, shapes=shapes)]
+    out = []
+    for kind in kinds:
+        one = gripper_request(argparse.Namespace(**{**vars(args), "gripper": kind}), shapes=shapes)
+        whole = one.origin.replace(f"--gripper {kind}", f"--gripper {args.gripper}", 1)
+        out.append(replace(one, origin=whole))
+    return out
+
+
+def _one_gripper_outputs(args: argparse.Namespace) -> None:
+    """With several grippers, refuse the outputs that hold one gripper's plans (before work)."""
+    if len(gripper_kinds(args.gripper)) == 1:
+        return
+    for option, value, what in (
+        ("--out", args.out, "'where to grasp' map"),
+        ("--plot", args.plot, "figure"),
+        ("--html", args.html, "view"),
+    ):
+        if value:
+            raise InputError(
+                f"expected one gripper with {option} (it writes one gripper's {what}), got "
+                f"--gripper {args.gripper}; run plan once per gripper for it",
+                source=option,
+            )
+
+
 def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
-    """The work of ``plan``: the class, the target, the plans, written into ``outputs``."""
-    from planargrasp.planning.planner import PlanSearch, plan_grasps
+    """The work of ``plan``: the class, the target, the plans, written into ``outputs``.
+
+    Returns the results and the requests (one per gripper of ``--gripper``, in its order:
+    several by `plan_grasps_both`, each result that of its own ``plan_grasps``), the class, the
+    target and the cleaning messages.
+    """
+    from planargrasp.planning.planner import PlanSearch, plan_grasps, plan_grasps_both
     from planargrasp.planning.where import save_where
 
     shapes, cleaned = _class_from_args(args)
-    request = gripper_request(args, shapes=shapes)  # lengths in the class's source units
+    requests = _requests(args, shapes)  # lengths in the class's source units
     cell = args.cell_record
     if cell is not None and "[gripper]" in cell.applied:  # say where the gripper came from
         from dataclasses import replace
 
-        request = replace(request, origin=f"{request.origin} (from --cell {cell.path})")
+        requests = [replace(r, origin=f"{r.origin} (from --cell {cell.path})") for r in requests]
     target, _ = target_shape(args, shapes, cleaned) if args.target else (shapes[0], False)
     model = shapes  # the class, exact; a sampled model runs the PAC search
     if args.shape_model != "class":
@@ -261,9 +312,7 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
         model = shape_distribution(args, shapes)
     args.pose_noise_from = _pose_noise_from(args, target)
     args.pose = pose_from_args(args, target, sampled_model=args.shape_model != "class")
-    result = plan_grasps(
-        model,
-        gripper=request.gripper,
+    options = dict(
         metric=metric,
         resolution=args.resolution,
         top=args.top,
@@ -278,6 +327,17 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
         ),
         pose=args.pose,
     )
+    if len(requests) > 1:  # the other outputs are refused (`_one_gripper_outputs`)
+        grippers = [r.gripper for r in requests]
+        return (
+            list(plan_grasps_both(model, grippers=grippers, **options)),
+            shapes,
+            target,
+            cleaned,
+            requests,
+        )
+    request = requests[0]
+    result = plan_grasps(model, gripper=request.gripper, **options)
     if args.plot:  # drawn first: a figure that fails costs no disk writes
         from planargrasp.report.plan_figure import figure_plans
 
@@ -300,7 +360,7 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
             import matplotlib.pyplot as plt
 
             plt.close(fig)  # a long-lived caller of `main` keeps no figures
-    return result, shapes, target, cleaned, request
+    return [result], shapes, target, cleaned, requests
 
 
 def _with_gripper_attrs(result, request, args: argparse.Namespace | None = None):
@@ -403,7 +463,9 @@ def _frame_record(cal, frame: str) -> dict:
     return {"frame_id": cal.frame_id, "units": cal.units, "axes": FRAMES[frame]}
 
 
-def _write_csv(outputs: OutputGroup, plans: list[dict]) -> None:
+def _write_csv(outputs: OutputGroup, plan_sets: list[list[dict]], kinds: list[str]) -> None:
+    """``--csv``: the plans' rows; with several grippers each gripper's rows in turn, behind a
+    first column ``gripper``."""
     import csv
     import io
 
@@ -411,8 +473,10 @@ def _write_csv(outputs: OutputGroup, plans: list[dict]) -> None:
 
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
-    writer.writerow(CSV_COLUMNS)
-    writer.writerows(plan_csv_rows(plans))
+    several = len(plan_sets) > 1
+    writer.writerow(("gripper", *CSV_COLUMNS) if several else CSV_COLUMNS)
+    for kind, plans in zip(kinds, plan_sets, strict=True):
+        writer.writerows([kind, *row] if several else row for row in plan_csv_rows(plans))
     with outputs.write("--csv") as f:
         f.write(text.getvalue().encode("utf-8"))
 
@@ -431,7 +495,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             source="--frame",
         )
     metric = metric_from_args(args)  # a bad combination fails before anything is read or written
-    gripper_request(args)  # so does a bad gripper option or file (the mm check waits for --shapes)
+    _requests(args)  # so does a bad gripper option or file (the mm check waits for --shapes)
+    _one_gripper_outputs(args)
     if args.resolution > MAX_PLAN_RESOLUTION:
         raise InputError(
             f"expected at most {MAX_PLAN_RESOLUTION} directions for plan (each plan's fine map "
@@ -444,18 +509,50 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         outputs.add(args.plot, option="--plot", suffixes=PLOT_SUFFIXES)
         outputs.add(args.html, option="--html", suffixes=HTML_SUFFIXES)
         outputs.add(args.csv, option="--csv", suffixes=(".csv",))
-        result, shapes, target, cleaned, request = _plan(args, metric, outputs)
+        results, shapes, target, cleaned, requests = _plan(args, metric, outputs)
         frame = _frame_name(args)
-        plans = [
-            plan_to_dict(
-                p, confidence=result.confidence, calibration=args.calibration_map, frame=frame
-            )
-            for p in result.plans
+        plan_sets = [
+            [
+                plan_to_dict(
+                    p, confidence=r.confidence, calibration=args.calibration_map, frame=frame
+                )
+                for p in r.plans
+            ]
+            for r in results
         ]
         if args.csv:
-            _write_csv(outputs, plans)
+            _write_csv(outputs, plan_sets, [r.gripper for r in results])
     size = target.pixel_size  # --pixel-size, or the saved class's (--shapes)
     unit = length_unit(size)
+    told: list[str] = []
+    coverage = []
+    for result, request in zip(results, requests, strict=True):
+        covers, notes = _coverage(args, result, request, shapes, unit)
+        coverage.append((covers, notes))
+        told += [n for n in notes if n not in told]
+    for note in told:
+        print(f"planargrasp: warning: {note}", file=sys.stderr)
+    cal = args.calibration_map
+    out_frame = _frame_record(_output_map(target, cal, frame), frame)
+    blocks = zip(results, requests, plan_sets, coverage, strict=True)
+    if args.json:
+        docs = [
+            _document(args, r, q, plans, shapes, target, cleaned, covers, notes, out_frame)
+            for r, q, plans, (covers, notes) in blocks
+        ]
+        # One gripper: its document, as ever; several: one document per gripper, in order.
+        several = {"schema_version": SCHEMA_VERSION, "grippers": docs}
+        print(dumps_strict(docs[0] if len(docs) == 1 else several))
+        return 0
+    for i, (r, q, plans, (covers, _)) in enumerate(blocks):
+        if i:
+            print()  # one block per gripper
+        _print_plans(args, r, q, plans, shapes, target, covers, out_frame)
+    return 0
+
+
+def _coverage(args: argparse.Namespace, result, request, shapes: list, unit: str):
+    """What a result's P covers, and the notes on what it does not (`covered_uncertainty`)."""
     covers, notes = covered_uncertainty(
         argparse.Namespace(**{**vars(args), "variance": request.gripper.variance}),
         len(shapes),
@@ -469,55 +566,61 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             n.replace("finger-direction noise only", "finger-direction and pose noise")
             for n in notes
         ]
-    for note in notes:
-        print(f"planargrasp: warning: {note}", file=sys.stderr)
+    return covers, notes
+
+
+def _document(
+    args, result, request, plans, shapes, target, cleaned, covers, notes, out_frame
+) -> dict:
+    """One gripper's ``--json`` document (schema 2; the module's layout)."""
+    size = target.pixel_size
     cal = args.calibration_map
-    out_frame = _frame_record(_output_map(target, cal, frame), frame)
-    if args.json:
-        doc = {
-            "schema_version": SCHEMA_VERSION,
-            "settings": {
-                **request.settings(),
-                "gripper": result.gripper,
-                "mu": result.mu,
-                "variance": result.variance,
-                "resolution": result.resolution,
-                "top": args.top,
-                "confidence": result.confidence,
-                "n_centers": len(result.centers),
-                "spacing": _num(result.spacing),
-                "contact_separation": args.contact_separation,
-                "contact_distance": result.contact_distance,
-                "images": [str(p) for p in args.images] or [a.source for a in shapes],
-                "shapes_file": args.shapes,
-                "target": target.source,
-                "pixel_size": size,
-                "shape_model": args.shape_model,
-                "method": result.method,
-                "covers": covers,
-                **pose_json(args.pose, unit, args.pose_point),
-                "pose_noise_from": args.pose_noise_from,
-                "calibration": None if cal is None else cal.as_dict(),
-                "frame": frame,
-                "cell": None if args.cell_record is None else args.cell_record.record(),
-                **(_pac_json(args, result) if result.method == "pac" else {}),
-                **_metric_json(result.metric),
-            },
-            "frames": FRAMES,
-            "output_frame": out_frame,
-            "units": {
-                "class": "sqrt(lambda1) of the shape",
-                "image": "pixel",
-                "metric": unit,
-                "output": out_frame["units"],
-                "angle": "rad",
-                "probability": "1",
-            },
-            "plans": plans,
-            "warnings": cleaned + notes,
-        }
-        print(dumps_strict(doc))
-        return 0
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "settings": {
+            **request.settings(),
+            "gripper": result.gripper,
+            "mu": result.mu,
+            "variance": result.variance,
+            "resolution": result.resolution,
+            "top": args.top,
+            "confidence": result.confidence,
+            "n_centers": len(result.centers),
+            "spacing": _num(result.spacing),
+            "contact_separation": args.contact_separation,
+            "contact_distance": result.contact_distance,
+            "images": [str(p) for p in args.images] or [a.source for a in shapes],
+            "shapes_file": args.shapes,
+            "target": target.source,
+            "pixel_size": size,
+            "shape_model": args.shape_model,
+            "method": result.method,
+            "covers": covers,
+            **pose_json(args.pose, length_unit(size), args.pose_point),
+            "pose_noise_from": args.pose_noise_from,
+            "calibration": None if cal is None else cal.as_dict(),
+            "frame": _frame_name(args),
+            "cell": None if args.cell_record is None else args.cell_record.record(),
+            **(_pac_json(args, result) if result.method == "pac" else {}),
+            **_metric_json(result.metric),
+        },
+        "frames": FRAMES,
+        "output_frame": out_frame,
+        "units": {
+            "class": "sqrt(lambda1) of the shape",
+            "image": "pixel",
+            "metric": length_unit(size),
+            "output": out_frame["units"],
+            "angle": "rad",
+            "probability": "1",
+        },
+        "plans": plans,
+        "warnings": cleaned + notes,
+    }
+
+
+def _print_plans(args, result, request, plans, shapes, target, covers, out_frame) -> None:
+    """One gripper's plans as text: the settings' lines, then one line per plan."""
     level = int(round(100 * result.confidence))
     law = result.metric.get("friction", f"mu={result.mu:g}")
     pac = result.method == "pac"
@@ -566,7 +669,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             + ("" if p.ladder is None else f"  mu_needed={_needed(p.mu_needed)}")
             + (_outside_note(p, pac, result.confidence) if checked else "")
         )
-    return 0
 
 
 def _frame_line(frame: dict) -> str:
@@ -617,7 +719,7 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         help="image to state the plans in (default: "
         "the first input; another image must be of the class)",
     )
-    add_gripper_option(p)
+    add_gripper_option(p, several=True)
     add_mu_option(p)
     add_variance_option(p)
     add_resolution_option(p)
