@@ -71,6 +71,21 @@ def test_serve_answers_what_plan_json_prints(server, bottles, capsys):
     assert status == 200 and json.loads(text) == {"status": "ok", "classes": ["bottle"]}
 
 
+def test_serve_plans_both_grippers_as_plan_does(server, bottles, capsys):
+    """``"gripper": "independent,parallel"``: the several-gripper document of ``plan``."""
+    proc, port = server
+    body = {"class": "bottle", **QUICK, "gripper": "independent,parallel"}
+    status, _, text = _request(port, "POST", "/plan", body)
+    assert status == 200, text
+    flags = [f"--{k.replace('_', '-')}={v}" for k, v in body.items() if k != "class"]
+    assert main(["plan", *bottles, "--json", *flags]) == 0
+    assert text.strip() == capsys.readouterr().out.strip()
+    assert [d["settings"]["gripper"] for d in json.loads(text)["grippers"]] == [
+        "independent",
+        "parallel",
+    ]
+
+
 def test_serve_concurrent_answers_equal_single_ones(server):
     proc, port = server
     bodies = [
