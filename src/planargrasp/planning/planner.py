@@ -531,13 +531,14 @@ def plan_grasps_both(
     unlimited opening, under closure at a fixed ``mu``, the lattice's maps of both are
     computed in one pass (`planargrasp.estimators.multicenter.center_maps_pair`: the contacts
     once per center and shape, then both maps); the rest of each plan (refinement, fine maps,
-    Monte Carlo check) is its gripper's own. Other grippers and metrics, and the screen of
-    ``PlanSearch(optimality=...)``, are planned by separate passes.
+    Monte Carlo check, pose ranking) is its gripper's own. Other grippers (fingertips, an
+    opening range) and metrics, the screen of ``PlanSearch(optimality=...)`` and a continuous
+    shape model (the PAC search) are planned by separate passes, with the same results.
 
     Each result is the one ``plan_grasps(shapes, gripper=g, ...)`` returns with the same
-    arguments: the same maps bit for bit and the same plans (``rng`` an int or None seeds
-    each gripper's plans alike; a Generator is drawn from gripper by gripper, in order, as by
-    consecutive calls).
+    arguments: the same maps bit for bit and the same plans (an int ``rng`` seeds each
+    gripper's plans alike, as separate calls with it; None seeds each afresh; a Generator is
+    drawn from gripper by gripper, in order, as by consecutive calls).
 
     Parameters
     ----------
