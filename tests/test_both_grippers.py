@@ -134,6 +134,15 @@ def test_fingertips_and_screens_plan_by_separate_passes(keys, monkeypatch):
     assert not called
 
 
+def test_a_friction_law_plans_by_separate_passes(keys, monkeypatch):
+    monkeypatch.setattr(planner, "center_maps_pair", lambda *a, **k: pytest.fail("paired"))
+    law = pg.Metric.closure(friction="uniform:0.4,0.9")
+    grippers = (Gripper.independent(), Gripper.parallel())
+    both = plan_grasps_both(keys, grippers=grippers, metric=law, top=1, rng=0, search=SEARCH)
+    for g, got in zip(grippers, both, strict=True):
+        _same_result(got, plan_grasps(keys, gripper=g, metric=law, top=1, rng=0, search=SEARCH))
+
+
 def test_bad_grippers_fail_before_any_work(keys, monkeypatch):
     monkeypatch.setattr(planner, "_plan_grasps", lambda *a, **k: pytest.fail("planned"))
     with pytest.raises(InputError, match="expected a non-empty sequence of Grippers"):
