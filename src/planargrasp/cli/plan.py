@@ -719,6 +719,12 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         help="image to state the plans in (default: "
         "the first input; another image must be of the class)",
     )
+    p.add_argument(
+        "--scene",
+        metavar="IMAGE",
+        help="plan every object of one scene image instead: the same as 'planargrasp scene "
+        "IMAGE' with its options (docs/scenes.md)",
+    )
     add_gripper_option(p, several=True)
     add_mu_option(p)
     add_variance_option(p)
