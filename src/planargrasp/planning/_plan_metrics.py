@@ -79,6 +79,15 @@ class PlanMetric:
     pose: Any = None
 
     @property
+    def upper(self) -> float:
+        """The largest value a plan can have: 1 for a probability, ``Quality.bound(mu)`` for
+        the expected epsilon (the pose-robust search stops within a tolerance of it,
+        `planargrasp.planning._pose_ranking`)."""
+        if self.quality is not None and self.quality.is_mean:
+            return float(self.quality.bound(self.mu))
+        return 1.0
+
+    @property
     def label(self) -> str:
         """What a plan's value is, e.g. ``"P(force closure)"`` or ``"expected epsilon"``."""
         return str(self.attrs["metric_value"])

@@ -13,9 +13,22 @@ far coarser than the default ``sigma`` (1 px), so interpolating the lattice's ma
 measure the lattice, not the noise; only the node at the candidate itself is a lattice center.
 The lattice is fine enough once its spacing is below the nodes' spacing (``sigma``), which
 the planner's default lattice never is for the default noise.
+
+The search stops where it cannot gain: a candidate whose robust value is within
+``SEARCH_TOLERANCE`` of the metric's largest value (1 for a probability) is neither refined
+nor moved by the compass search (`robust_refine`), since no move can raise it by more. Its
+value is then within ``SEARCH_TOLERANCE`` of the full search's (exactly: the full search
+only accepts moves that raise it, to at most the largest value), and its center within the
+full search's reach (two plain refinement steps and ``_MOVES`` compass steps, well inside
+the planner's distinct-plan distance); the other candidates are searched as before, bit for
+bit. For the default 1 px noise on the MPEG-7 bottles this skips the whole search (all chosen
+plans have ``P_pose > 0.999``), half the node maps of the pose path
+(``benchmarks/bench_plan_warm.py``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -24,11 +37,19 @@ from planargrasp.estimators.multicenter import _peaks, center_maps
 from planargrasp.planning._candidates import Candidate, _nearest_peak
 from planargrasp.uncertainty.pose import PoseNoise
 
-__all__ = ["PLAN_ORDERS", "NodeMaps", "robust_candidates", "robust_search"]
+__all__ = [
+    "PLAN_ORDERS",
+    "SEARCH_TOLERANCE",
+    "NodeMaps",
+    "robust_candidates",
+    "robust_refine",
+    "robust_search",
+]
 
 PLAN_ORDERS = (3, 3)  # Gauss-Hermite nodes per translation axis and of the rotation
 _PEAKS = 8
 _MOVES = 3  # steps of the robust compass search
+SEARCH_TOLERANCE = 1e-3  # a candidate this close to the largest value is not searched
 
 
 def _key(c: np.ndarray) -> tuple[float, float]:
@@ -110,6 +131,44 @@ def robust_candidates(
     return [_robust(cache, pose, c.center, c.theta, parallel, k, radius) for c in candidates]
 
 
+def _open(c: Candidate, upper: float, tolerance: float) -> bool:
+    """Whether a move could still raise the candidate's value by more than ``tolerance``."""
+    return c.value < upper - tolerance
+
+
+def robust_refine(
+    candidates: list[Candidate],
+    pose: PoseNoise,
+    cache: NodeMaps,
+    *,
+    propose: Callable[[list[Candidate]], list[Candidate]],
+    parallel: bool,
+    radius: float,
+    upper: float = 1.0,
+    tolerance: float | None = None,
+) -> list[Candidate]:
+    """The pose-robust refinement of the chosen candidates (robust values, same order).
+
+    ``propose`` (the plain refinement, `planargrasp.planning._candidates.refine`) moves each
+    open candidate on the plain maps; a move is kept when its robust value is higher (a move
+    toward a cliff raises the plain value, not the robust one); then `robust_search`.
+    Candidates within ``tolerance`` (default `SEARCH_TOLERANCE`) of ``upper``, the metric's
+    largest value, are kept as they are (module docstring).
+    """
+    tol = SEARCH_TOLERANCE if tolerance is None else tolerance
+    current = list(candidates)
+    todo = [q for q, c in enumerate(current) if _open(c, upper, tol)]
+    if todo:
+        moved = propose([current[q] for q in todo])
+        again = robust_candidates(moved, pose, cache, parallel=parallel, radius=radius)
+        for q, m in zip(todo, again, strict=True):
+            if m.value > current[q].value:
+                current[q] = m
+    return robust_search(
+        current, pose, cache, parallel=parallel, radius=radius, upper=upper, tolerance=tol
+    )
+
+
 def robust_search(
     candidates: list[Candidate],
     pose: PoseNoise,
@@ -118,15 +177,19 @@ def robust_search(
     parallel: bool,
     radius: float,
     moves: int = _MOVES,
+    upper: float = 1.0,
+    tolerance: float | None = None,
 ) -> list[Candidate]:
     """A compass search of each candidate's center on the pose-robust value.
 
     The steps are the translation rule's node spacing along the covariance's axes
     (``sqrt(3) sigma_a`` for the 3-point rule), so a probe's nodes are mostly its neighbour's
     (``cache``): each move costs about 3 new maps per probe. Up to ``moves`` moves per
-    candidate, each to the best of the probes when it is higher. The candidates carry their
-    robust values (`robust_candidates`).
+    candidate, each to the best of the probes when it is higher; a candidate within
+    ``tolerance`` (default `SEARCH_TOLERANCE`) of ``upper`` stops (module docstring). The
+    candidates carry their robust values (`robust_candidates`).
     """
+    tol = SEARCH_TOLERANCE if tolerance is None else tolerance
     lam, vec = np.linalg.eigh(pose.covariance)
     steps = [vec[:, a] * np.sqrt(3 * lam[a]) for a in range(2) if lam[a] > 0]
     if not steps or moves < 1:
@@ -134,7 +197,7 @@ def robust_search(
     probes = np.concatenate([np.stack(steps), -np.stack(steps)])
     k = cache.resolution
     current = list(candidates)
-    active = list(range(len(current)))
+    active = [q for q, c in enumerate(current) if _open(c, upper, tol)]
     for _ in range(moves):
         if not active:
             break
@@ -148,4 +211,5 @@ def robust_search(
         active = [q for q in active if best[q] is not current[q]]
         for q in active:
             current[q] = best[q]
+        active = [q for q in active if _open(current[q], upper, tol)]
     return current

@@ -54,7 +54,7 @@ from planargrasp.planning._candidates import (
 from planargrasp.planning._distinct import DEFAULT_CONTACT_SEPARATION, DistinctPlans
 from planargrasp.planning._finishing import finish_plans, user_centers
 from planargrasp.planning._plan_metrics import plan_metric
-from planargrasp.planning._pose_ranking import NodeMaps, robust_candidates, robust_search
+from planargrasp.planning._pose_ranking import NodeMaps, robust_candidates, robust_refine
 from planargrasp.planning._screen import screened_maps
 from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.result import PlanResult
@@ -383,10 +383,10 @@ def plan_grasps(
     chosen = distinct.suppress(pool, top + 2 if refine_plans else top)
     step = spacing if np.isfinite(spacing) else _user_step(cand_centers)
     if refine_plans and np.isfinite(step):
-        moved = refine(
-            chosen,
-            splines,
-            weights,
+        propose = functools.partial(
+            refine,
+            splines=splines,
+            weights=weights,
             step=step,
             levels=2,
             resolution=k,
@@ -397,15 +397,18 @@ def plan_grasps(
             metric=pm,
             length_scale=scales,
         )
-        # With pose noise the compass search on the plain maps proposes and P_pose decides (a
-        # move toward a cliff raises the plain value, not the robust one).
+        # With pose noise the compass search on the plain maps proposes and P_pose decides.
         if pose.is_zero:
-            chosen = moved
+            chosen = propose(chosen)
         else:
-            again = robust(moved)
-            chosen = [m if m.value > c.value else c for c, m in zip(chosen, again, strict=True)]
-            chosen = robust_search(
-                chosen, pose, cache, parallel=parallel, radius=separation[1] or np.pi
+            chosen = robust_refine(
+                chosen,
+                pose,
+                cache,
+                propose=propose,
+                parallel=parallel,
+                radius=separation[1] or np.pi,
+                upper=pm.upper,
             )
     factor = (4 if parallel else 2) if refine_plans else 1
 

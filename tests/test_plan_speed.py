@@ -1,0 +1,87 @@
+"""The planner's shortcuts keep its results within their stated tolerances (issue 24)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import planargrasp as pg
+import planargrasp.planning._pose_ranking as pose_ranking
+from planargrasp.grasp.gripper import Gripper
+from planargrasp.planning._candidates import Candidate, angle_distance
+from planargrasp.planning._plan_metrics import plan_metric
+from planargrasp.planning._pose_ranking import SEARCH_TOLERANCE, NodeMaps, robust_search
+from planargrasp.shape.classes import load_class
+from planargrasp.uncertainty.pose import PoseNoise
+
+
+def _cache(splines) -> NodeMaps:
+    return NodeMaps(
+        splines,
+        np.full(len(splines), 1 / len(splines)),
+        resolution=24,
+        mu=1.0,
+        gripper=Gripper.independent(),
+        threads=1,
+        metric=None,
+    )
+
+
+def test_a_candidate_at_the_bound_is_not_searched():
+    splines = [a.spline for a in pg.synthetic_class("bottle", n=2, rng=0, size=96)]
+    pose = PoseNoise(0.05)  # class units
+    start = Candidate(1.0 - SEARCH_TOLERANCE / 2, np.zeros(2), np.array([np.pi / 2, -np.pi / 2]))
+    cache = _cache(splines)
+    out = robust_search([start], pose, cache, parallel=False, radius=0.35)
+    assert out[0] is start and len(cache) == 0  # no move can gain more than the tolerance
+    full = _cache(splines)
+    robust_search([start], pose, full, parallel=False, radius=0.35, tolerance=0.0)
+    assert len(full) > 0  # the full search probes (and computes node maps)
+
+
+def test_the_metric_bound_is_its_largest_value():
+    shapes = pg.ShapeSet([a.spline for a in pg.synthetic_class("bottle", n=2, rng=0, size=96)])
+    rng = np.random.default_rng(0)
+    assert plan_metric(shapes, pg.Metric.closure(1.0), rng=rng).upper == 1.0
+    assert plan_metric(shapes, pg.Metric.closure(friction="normal:0.5,0.1"), rng=rng).upper == 1.0
+    pm = plan_metric(shapes, pg.Metric.epsilon(1.0), rng=rng)
+    assert pm.upper == pytest.approx(pm.quality.bound(1.0)) and pm.upper != 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gripper", ["independent", "parallel"])
+def test_the_search_tolerance_keeps_the_top_plan(mpeg7_dir, monkeypatch, gripper):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        bottles = load_class(mpeg7_dir, "bottle")
+    computed: list[int] = []
+    center_maps = pose_ranking.center_maps
+
+    def counted(splines, weights, centers, **kw):
+        computed.append(len(centers))
+        return center_maps(splines, weights, centers, **kw)
+
+    monkeypatch.setattr(pose_ranking, "center_maps", counted)
+    search = pg.PlanSearch(n_centers=60, mc_samples=0)
+    kw = dict(gripper=Gripper.from_name(gripper), top=3, rng=0, search=search, resolution=90)
+    fast = pg.plan_grasps(bottles, pose=PoseNoise(1.0), **kw)
+    n_fast = sum(computed)
+    computed.clear()
+    monkeypatch.setattr(pose_ranking, "SEARCH_TOLERANCE", 0.0)
+    full = pg.plan_grasps(bottles, pose=PoseNoise(1.0), **kw)
+    n_full = sum(computed)
+    a, b = fast.plans[0], full.plans[0]
+    # The stated guarantee: the top plan's P_pose within the tolerance of the full search's
+    # (never above it: the full search only accepts moves that raise a value) ...
+    assert b.probability - SEARCH_TOLERANCE <= a.probability <= b.probability + 1e-12
+    # ... and, on these shapes (not a guarantee: a skipped candidate may rank first), the same
+    # plan up to the distinct-plan distance (center and directions).
+    separation = search.min_separation
+    assert np.linalg.norm(a.center - b.center) < separation[0]
+    theta_a, theta_b = np.array([a.theta1, a.theta2]), np.array([b.theta1, b.theta2])
+    assert angle_distance(theta_a, theta_b, gripper == "parallel") < separation[1]
+    assert n_fast <= n_full
+    if gripper == "independent":  # the bottles' top plans at 1 px: P_pose > 1 - tolerance
+        assert a.probability >= 1 - SEARCH_TOLERANCE and n_fast < n_full
