@@ -10,9 +10,15 @@ import pytest
 import planargrasp as pg
 import planargrasp.planning._pose_ranking as pose_ranking
 from planargrasp.grasp.gripper import Gripper
-from planargrasp.planning._candidates import Candidate, angle_distance
+from planargrasp.planning._candidates import Candidate, angle_distance, suppress
 from planargrasp.planning._plan_metrics import plan_metric
-from planargrasp.planning._pose_ranking import SEARCH_TOLERANCE, NodeMaps, robust_search
+from planargrasp.planning._pose_ranking import (
+    SEARCH_TOLERANCE,
+    NodeMaps,
+    robust_candidates,
+    robust_ranking,
+    robust_search,
+)
 from planargrasp.shape.classes import load_class
 from planargrasp.uncertainty.pose import PoseNoise
 
@@ -39,6 +45,32 @@ def test_a_candidate_at_the_bound_is_not_searched():
     full = _cache(splines)
     robust_search([start], pose, full, parallel=False, radius=0.35, tolerance=0.0)
     assert len(full) > 0  # the full search probes (and computes node maps)
+
+
+def _lattice_candidates(splines, n: int) -> list[Candidate]:
+    centers = np.array([[x, y] for x in (-0.1, 0.0, 0.1) for y in (-0.2, 0.0, 0.2)])[:n]
+    return [Candidate(0.5, c, np.array([np.pi / 2, -np.pi / 2])) for c in centers]
+
+
+def test_the_ranking_stops_once_the_kept_plans_are_at_the_bound():
+    splines = [a.spline for a in pg.synthetic_class("bottle", n=2, rng=0, size=96)]
+    pose, cands = PoseNoise(0.05), _lattice_candidates(splines, 6)
+
+    def distinct(cs, n):
+        return suppress(cs, (0.05, 0.35), False, n)
+
+    kw = dict(pose=pose, keep=2, suppress=distinct, parallel=False, radius=0.35)
+    cache = _cache(splines)
+    full = robust_candidates(cands, pose, cache, parallel=False, radius=0.35)
+    # Tolerance 0: every candidate, bit for bit as robust_candidates.
+    again = robust_ranking(cands, cache=_cache(splines), tolerance=0.0, **kw)
+    assert [c.value for c in again] == [c.value for c in full]
+    assert all(np.array_equal(a.center, b.center) for a, b in zip(again, full, strict=True))
+    # Everything "at the bound" (tolerance 1): only the `keep` first are evaluated.
+    short = _cache(splines)
+    first = robust_ranking(cands, cache=short, tolerance=1.0, **kw)
+    assert [c.value for c in first] == [c.value for c in full[:2]]
+    assert len(short) < len(cache)
 
 
 def test_the_metric_bound_is_its_largest_value():
@@ -83,5 +115,9 @@ def test_the_search_tolerance_keeps_the_top_plan(mpeg7_dir, monkeypatch, gripper
     theta_a, theta_b = np.array([a.theta1, a.theta2]), np.array([b.theta1, b.theta2])
     assert angle_distance(theta_a, theta_b, gripper == "parallel") < separation[1]
     assert n_fast <= n_full
-    if gripper == "independent":  # the bottles' top plans at 1 px: P_pose > 1 - tolerance
-        assert a.probability >= 1 - SEARCH_TOLERANCE and n_fast < n_full
+    # The where values are not touched by the cut.
+    assert np.array_equal(fast.where_values.best, full.where_values.best)
+    if gripper == "independent":  # the bottles' plans at 1 px: P_pose > 1 - tolerance, so
+        # the ranking and the search were cut, and every returned plan is at the bound
+        assert all(p.probability >= 1 - SEARCH_TOLERANCE for p in fast.plans)
+        assert n_fast < n_full

@@ -14,16 +14,26 @@ measure the lattice, not the noise; only the node at the candidate itself is a l
 The lattice is fine enough once its spacing is below the nodes' spacing (``sigma``), which
 the planner's default lattice never is for the default noise.
 
-The search stops where it cannot gain: a candidate whose robust value is within
-``SEARCH_TOLERANCE`` of the metric's largest value (1 for a probability) is neither refined
-nor moved by the compass search (`robust_refine`), since no move can raise it by more. Its
-value is then within ``SEARCH_TOLERANCE`` of the full search's (exactly: the full search
-only accepts moves that raise it, to at most the largest value), and its center within the
-full search's reach (two plain refinement steps and ``_MOVES`` compass steps, well inside
-the planner's distinct-plan distance); the other candidates are searched as before, bit for
-bit. For the default 1 px noise on the MPEG-7 bottles this skips the whole search (all chosen
-plans have ``P_pose > 0.999``), half the node maps of the pose path
-(``benchmarks/bench_plan_warm.py``).
+The search stops where it cannot gain (``SEARCH_TOLERANCE``, 1e-3, of the metric's largest
+value ``upper``: 1 for a probability, `PlanMetric.upper`):
+
+* **ranking** (`robust_ranking`): the lattice's candidates are evaluated best plain value
+  first; once the ``top + 2`` the planner keeps are distinct and each within the tolerance of
+  ``upper``, the others (up to ``max(3 top, 12)`` in all) are not evaluated, since none can
+  beat them by more;
+* **refinement** (`robust_refine`, `robust_search`): a candidate within the tolerance of
+  ``upper`` is neither refined nor moved by the compass search, since no move can raise it
+  by more.
+
+The guarantee, for the returned top plan against the full search's (tolerance 0): its value
+is at most the full search's (the full search evaluates a superset and only accepts moves
+that raise a value) and at least the full search's minus ``SEARCH_TOLERANCE``; where a
+stage was cut, every returned plan is within the tolerance of ``upper``. Candidates that are
+not cut are evaluated and searched as before, bit for bit, and the "where to grasp" values
+are untouched. For the default 1 px noise on the MPEG-7 bottles (independent fingers) the
+chosen plans all have ``P_pose > 0.999``: the ranking evaluates 7 candidates instead of 15
+and the search none (``tests/test_plan_speed.py``; the node maps saved in
+``benchmarks/bench_plan_warm.py``).
 """
 
 from __future__ import annotations
@@ -42,6 +52,7 @@ __all__ = [
     "SEARCH_TOLERANCE",
     "NodeMaps",
     "robust_candidates",
+    "robust_ranking",
     "robust_refine",
     "robust_search",
 ]
@@ -129,6 +140,50 @@ def robust_candidates(
         cache.fill(np.concatenate(rules))
     k = cache.resolution
     return [_robust(cache, pose, c.center, c.theta, parallel, k, radius) for c in candidates]
+
+
+def robust_ranking(
+    candidates: list[Candidate],
+    pose: PoseNoise,
+    cache: NodeMaps,
+    *,
+    keep: int,
+    suppress: Callable[[list[Candidate], int], list[Candidate]],
+    parallel: bool,
+    radius: float,
+    upper: float = 1.0,
+    tolerance: float | None = None,
+) -> list[Candidate]:
+    """The pose-robust values of the planner's ranked candidates, best plain value first.
+
+    ``candidates`` are the lattice's distinct candidates, best first; the planner then keeps
+    the ``keep`` best by robust value (``suppress(pool, keep)``, its suppression). The first
+    ``keep`` are evaluated, then as many more as the suppression merged away, until
+    ``suppress`` keeps ``keep`` of them, each within ``tolerance`` (default
+    `SEARCH_TOLERANCE`) of ``upper``: the others are then not evaluated, since none can
+    exceed ``upper``, so the kept plans are within ``tolerance`` of any the others could give,
+    and the robust search leaves them as they are (module docstring). Once a kept one is
+    farther from ``upper``, all are evaluated (`robust_candidates`, bit for bit).
+
+    Returns
+    -------
+    list of Candidate
+        The evaluated candidates with their robust values, in the order of ``candidates``.
+    """
+    tol = SEARCH_TOLERANCE if tolerance is None else tolerance
+    kw = dict(parallel=parallel, radius=radius)
+    n = min(keep, len(candidates))
+    done = robust_candidates(candidates[:n], pose, cache, **kw)
+    while n < len(candidates):
+        kept = suppress(done, keep)
+        if any(_open(c, upper, tol) for c in kept):
+            break  # one of them could be beaten by more than the tolerance: rank them all
+        if len(kept) == keep:
+            return done
+        more = candidates[n : n + keep - len(kept)]  # as many as merged away
+        done += robust_candidates(more, pose, cache, **kw)
+        n += len(more)
+    return done + robust_candidates(candidates[n:], pose, cache, **kw)
 
 
 def _open(c: Candidate, upper: float, tolerance: float) -> bool:

@@ -54,7 +54,7 @@ from planargrasp.planning._candidates import (
 from planargrasp.planning._distinct import DEFAULT_CONTACT_SEPARATION, DistinctPlans
 from planargrasp.planning._finishing import finish_plans, user_centers
 from planargrasp.planning._plan_metrics import plan_metric
-from planargrasp.planning._pose_ranking import NodeMaps, robust_candidates, robust_refine
+from planargrasp.planning._pose_ranking import NodeMaps, robust_ranking, robust_refine
 from planargrasp.planning._screen import screened_maps
 from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.result import PlanResult
@@ -375,12 +375,19 @@ def plan_grasps(
         metric=pm.grid,
         length_scale=scales,
     )
-    robust = functools.partial(
-        robust_candidates, pose=pose, cache=cache, parallel=parallel, radius=separation[1] or np.pi
-    )
+    n_chosen = top + 2 if refine_plans else top
     if not pose.is_zero:  # rank a wider set of the lattice's candidates by P_pose
-        pool = robust(distinct.suppress(pool, max(3 * top, 12)))
-    chosen = distinct.suppress(pool, top + 2 if refine_plans else top)
+        pool = robust_ranking(
+            distinct.suppress(pool, max(3 * top, 12)),
+            pose,
+            cache,
+            keep=n_chosen,
+            suppress=distinct.suppress,
+            parallel=parallel,
+            radius=separation[1] or np.pi,
+            upper=pm.upper,
+        )
+    chosen = distinct.suppress(pool, n_chosen)
     step = spacing if np.isfinite(spacing) else _user_step(cand_centers)
     if refine_plans and np.isfinite(step):
         propose = functools.partial(
