@@ -13,6 +13,7 @@ from planargrasp.cli._class_check import (
     OUTLINE_SPREAD_FLOOR,
     PAIR_LIMIT,
     RATIO_LIMIT,
+    SPREAD_FLOOR,
     check_one_class,
     class_dissimilarities,
     class_warning,
@@ -60,6 +61,38 @@ def test_rule_on_made_up_distances():
     assert check_one_class(np.array([[0, PAIR_LIMIT + 0.01], [PAIR_LIMIT + 0.01, 0]])).warn
     assert not check_one_class(np.array([[0, PAIR_LIMIT - 0.01], [PAIR_LIMIT - 0.01, 0]])).warn
     assert not check_one_class(np.zeros((1, 1))).warn
+
+
+def _every_split(d):
+    """`check_one_class`'s search over every medoid pair, each split scored again (no reuse)."""
+    best = None
+    n = len(d)
+    for a in range(n):
+        for b in range(a + 1, n):
+            near_a = d[:, a] <= d[:, b]
+            ga, gb = np.flatnonzero(near_a), np.flatnonzero(~near_a)
+            if len(gb) == 0:
+                continue
+            within = [
+                np.median(d[np.ix_(g, g)][np.triu_indices(len(g), 1)]) if len(g) > 1 else np.nan
+                for g in (ga, gb)
+            ]
+            spread = max(SPREAD_FLOOR, np.nanmax(within))
+            ratio = float(np.median(d[np.ix_(ga, gb)])) / spread
+            if best is None or ratio > best[0]:
+                best = (ratio, tuple(int(i) for i in (ga if len(ga) < len(gb) else gb)))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_split_search_scores_each_split_once_with_the_same_result(seed):
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([rng.normal(0, 1, (9, 2)), rng.normal(seed, 1, (3, 2))])
+    d = np.round(np.linalg.norm(x[:, None] - x[None], axis=-1), 1)  # ties: repeated splits
+    ratio, small = _every_split(d)
+    check = check_one_class(d)
+    assert check.ratio == ratio
+    assert check.odd == (small if check.warn else ())
 
 
 @pytest.mark.slow

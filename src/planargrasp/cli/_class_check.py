@@ -41,6 +41,7 @@ A warning says "look", its absence proves nothing.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -229,11 +230,16 @@ def two_image_warnings(splines: list) -> NDArray[np.bool_]:
     return (profiles > pair_limits(descriptors)) | (outlines > OUTLINE_PAIR_LIMIT)
 
 
+@functools.cache
+def _upper(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    return np.triu_indices(n, 1)
+
+
 def _median_within(d: NDArray[np.float64], group: NDArray[np.intp]) -> float:
     if len(group) < 2:
         return np.nan
     block = d[np.ix_(group, group)]
-    return float(np.median(block[np.triu_indices(len(group), 1)]))
+    return float(np.median(block[_upper(len(group))]))
 
 
 def _spread_out(d: NDArray[np.float64], m: int) -> list[int]:
@@ -282,9 +288,14 @@ def check_one_class(
         return ClassCheck(far, (1,) if far else (), float(d[0, 1]), np.nan, np.nan)
     best = None
     seeds = _spread_out(d, MAX_SEEDS)
+    seen: set[bytes] = set()  # a split met again has the same ratio: it cannot be better
     for i, a in enumerate(seeds):
         for b in seeds[i + 1 :]:
             near_a = d[:, a] <= d[:, b]
+            split = near_a.tobytes()
+            if split in seen:
+                continue
+            seen.add(split)
             ga, gb = np.flatnonzero(near_a), np.flatnonzero(~near_a)
             if len(gb) == 0:
                 continue
