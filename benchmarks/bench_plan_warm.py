@@ -157,13 +157,14 @@ def _child_inproc(files: list[str], extra: list[str], repeat: int) -> dict:
         )
 
     res = call()
-    times = []
+    times, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = call()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     top = res.plans[0]
-    return {"times": times, "top": [float(top.probability), *map(float, top.center)]}
+    return {"times": times, "cpu": cpu, "top": [float(top.probability), *map(float, top.center)]}
 
 
 def _run_child(src: str, what: str, files: list[str], extra: list[str], repeat: int) -> dict:
@@ -228,16 +229,20 @@ def main() -> None:
         for case in cases:
             name, extra = CASES[case]
             got: dict[str, list[float]] = {t: [] for t, _ in trees}
+            cpu: dict[str, list[float]] = {t: [] for t, _ in trees}
             tops = {}
             for _ in range(2):  # alternating, two fresh processes per tree
                 for label, src in trees:
                     r = _run_child(src, "inproc", _files(args.data, name), extra, args.repeat)
                     got[label] += r["times"]
+                    cpu[label] += r["cpu"]
                     tops[label] = r["top"]
-            med = {t: statistics.median(v) for t, v in got.items()}
-            line = ", ".join(f"{t} {m:.3f} s (top P {tops[t][0]:.4f})" for t, m in med.items())
-            ratio = f"; ratio {med['against'] / med['this tree']:.2f}x" if args.against else ""
-            print(f"\nplan_grasps warm, {case}: median of {2 * args.repeat}: {line}{ratio}")
+            for what, runs in (("wall", got), ("CPU (all threads)", cpu)):
+                med = {t: statistics.median(v) for t, v in runs.items()}
+                line = ", ".join(f"{t} {m:.3f} s (top P {tops[t][0]:.4f})" for t, m in med.items())
+                ratio = f"; ratio {med['against'] / med['this tree']:.2f}x" if args.against else ""
+                n = 2 * args.repeat
+                print(f"\nplan_grasps warm, {case}, {what}, median of {n}: {line}{ratio}")
     if "cli" in parts:
         for case in cases:
             name, extra = CASES[case]
