@@ -31,7 +31,7 @@ that raise a value) and at least the full search's minus ``SEARCH_TOLERANCE``; w
 stage was cut, every returned plan is within the tolerance of ``upper``. Candidates that are
 not cut are evaluated and searched as before, bit for bit, and the "where to grasp" values
 are untouched. For the default 1 px noise on the MPEG-7 bottles (independent fingers) the
-chosen plans all have ``P_pose > 0.999``: the ranking evaluates 7 candidates instead of 15
+chosen plans all have ``P_pose > 0.999``: the ranking evaluates 8 candidates instead of 15
 and the search none (``tests/test_plan_speed.py``; the node maps saved in
 ``benchmarks/bench_plan_warm.py``).
 """
