@@ -27,8 +27,9 @@ value ``upper``: 1 for a probability, `PlanMetric.upper`):
 
 The guarantee, for the returned top plan against the full search's (tolerance 0): its value
 is at most the full search's (the full search evaluates a superset and only accepts moves
-that raise a value) and at least the full search's minus ``SEARCH_TOLERANCE``; where a
-stage was cut, every returned plan is within the tolerance of ``upper``. Candidates that are
+that raise a value) and at least the full search's minus ``SEARCH_TOLERANCE``; a plan left
+unsearched is within the tolerance of ``upper`` (every returned plan, where the ranking
+stopped early). Candidates that are
 not cut are evaluated and searched as before, bit for bit, and the "where to grasp" values
 are untouched. For the default 1 px noise on the MPEG-7 bottles (independent fingers) the
 chosen plans all have ``P_pose > 0.999``: the ranking evaluates 8 candidates instead of 15
