@@ -1,7 +1,7 @@
 """Benchmark: the epsilon-optimal planner against the exhaustive one, in the same run (issue 24).
 
 Run:  .venv/bin/python benchmarks/bench_epsilon_planner.py [--data DIR] [--classes N]
-      [--resolution 360] [--epsilon 0.002] [--threads 2] [--repeat 2]
+      [--start S] [--resolution 360] [--epsilon 0.002] [--threads 2] [--repeat 2]
 
 * Guarantee: for each MPEG-7 class (all its shapes, the default lattice of >= 200 centers) and
   both grippers, `plan_grasps` without refinement or Monte Carlo check, exhaustive
@@ -41,6 +41,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", default=str(default_data_dir()))
     ap.add_argument("--classes", type=int, default=0, help="first N classes (0: all)")
+    ap.add_argument("--start", type=int, default=0, help="skip the first S classes (name order)")
     ap.add_argument("--resolution", type=int, default=360)
     ap.add_argument("--epsilon", type=float, default=0.002)
     ap.add_argument("--threads", type=int, default=2)
@@ -52,6 +53,7 @@ def main() -> int:
 
     folder = Path(args.data)
     names = _classes(folder)
+    names = names[args.start :]
     names = names[: args.classes] if args.classes else names
     k, eps = args.resolution, args.epsilon
     grippers = {"independent": Gripper.independent(), "parallel": Gripper.parallel()}

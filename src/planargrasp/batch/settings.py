@@ -10,6 +10,7 @@ import math
 import os
 import re
 from collections.abc import Sequence
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +68,7 @@ def batch_settings(
     grippers: Sequence[Gripper] = (Gripper.independent(), Gripper.parallel()),
     metric: Metric | None = None,
     plan: bool = False,
+    epsilon: float = 0.0,
     top: int = DEFAULT_TOP,
     shape_model: str = "class",
     resolution: int = DEFAULT_RESOLUTION,
@@ -93,6 +95,12 @@ def batch_settings(
         `planargrasp.batch._metric.metric_settings` keys.
     plan : bool
         Also run the planner (`planargrasp.planning.planner.plan_grasps`) per class and gripper.
+    epsilon : float
+        With ``plan``: the planner's epsilon-optimal search (`PlanSearch.optimality
+        <planargrasp.planning.planner.PlanSearch>`, ``batch --epsilon``): each class's top plan
+        is within ``epsilon`` of the exhaustive search's best center; 0 (the default):
+        exhaustive. Recorded as ``epsilon`` in runs with ``plan`` only (a maps run has no
+        planner, and its settings stay those of stores written before the option).
     top : int
         Plans kept per class and gripper.
     shape_model : {"class"}
@@ -125,6 +133,7 @@ def batch_settings(
             f"got {grippers!r}",
             source="grippers",
         )
+    epsilon = _epsilon(epsilon, plan)
     found = discover_classes(data)
     if classes is None:
         classes = found
@@ -146,6 +155,7 @@ def batch_settings(
         "center": [float(c) for c in center],
         "gripper": list(dict.fromkeys(g.kind for g in grippers)),
         "plan": bool(plan),
+        **({"epsilon": epsilon} if plan else {}),
         "top": int(top),
         "shape_model": shape_model,
         "estimator": "grid",
@@ -158,6 +168,19 @@ def batch_settings(
         **metric_keys,
         "fit": {**fit_defaults, **(fit or {})},
     }
+
+
+def _epsilon(value: Any, plan: bool) -> float:
+    """The planner's ``epsilon`` in [0, 1) (0: exhaustive), as `PlanSearch.optimality`."""
+    ok = isinstance(value, Real) and not isinstance(value, bool) and 0 <= value < 1
+    if not ok:
+        raise InputError(f"expected a number in [0, 1), got {value!r}", source="epsilon")
+    if value and not plan:
+        raise InputError(
+            f"expected epsilon with plan (--plan: it is the planner's), got {value!r} without",
+            source="epsilon",
+        )
+    return float(value)
 
 
 def gripper_settings(gripper: Gripper) -> dict[str, Any]:

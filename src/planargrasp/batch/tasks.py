@@ -34,6 +34,7 @@ from planargrasp.errors import InputError, ShapeWarning, collect_shape_warnings
 from planargrasp.grasp.gripper import Gripper
 
 __all__ = [
+    "GUARANTEE_KEYS",
     "KINDS",
     "PIECES",
     "FitResult",
@@ -41,6 +42,7 @@ __all__ = [
     "compute_piece",
     "error_message",
     "fit_class",
+    "plan_guarantee",
     "planner_available",
     "task_list",
     "task_seed",
@@ -283,6 +285,41 @@ def plans_dataset(result: Any) -> xr.Dataset:
     return xr.Dataset(data, coords={"rank": np.arange(1, len(plans) + 1)})
 
 
+GUARANTEE_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")
+
+
+def plan_guarantee(result: Any, epsilon: float) -> dict[str, Any]:
+    """A plan piece's guarantee, as its attributes.
+
+    Parameters
+    ----------
+    result : PlanResult
+        The planner's result (`planargrasp.planning.planner.plan_grasps`).
+    epsilon : float
+        The run's ``epsilon`` (``batch --epsilon``; 0: exhaustive).
+
+    Returns
+    -------
+    dict
+        ``epsilon`` (asked), ``screened`` (1 where the epsilon-optimal screen ran: the top
+        plan's center is within ``epsilon`` of the exhaustive search's best; 0 where the
+        search was exhaustive: asked so, or a metric or gripper noise the screen does not
+        cover), ``n_centers`` (the candidates) and, where screened, ``screen_resolution``
+        (``K/2``), ``screen_bound``, ``centers_at_k`` and ``centers_pruned``
+        (`planargrasp.planning._screen.Screen.attrs`).
+    """
+    attrs = result.where_values.attrs
+    screened = "centers_at_k" in attrs
+    out: dict[str, Any] = {
+        "epsilon": float(epsilon),
+        "screened": int(screened),
+        "n_centers": len(result.centers),
+    }
+    if screened:
+        out |= {k: attrs[k] for k in GUARANTEE_KEYS}
+    return out
+
+
 def plan_piece(
     fitted: FitResult, task: Task, settings: dict[str, Any], seed: np.random.SeedSequence
 ) -> xr.Dataset:
@@ -294,6 +331,7 @@ def plan_piece(
     from planargrasp.batch._metric import metric_from_settings
     from planargrasp.planning.planner import PlanSearch
 
+    epsilon = float(settings.get("epsilon", 0.0))  # stores before the option: exhaustive
     result = plan_grasps(
         fitted.shapes,
         gripper=gripper_from_settings(task.gripper, settings),
@@ -301,10 +339,12 @@ def plan_piece(
         resolution=settings["resolution"],
         top=settings["top"],
         rng=np.random.default_rng(seed),
-        search=PlanSearch(threads=1),  # the workers are one per core: one center at a time
+        # the workers are one per core: one center at a time
+        search=PlanSearch(threads=1, optimality=epsilon or None),
     )
     out = plans_dataset(result).assign(_typical_vars(fitted))
     out.attrs.update(getattr(result, "metric", {}))
+    out.attrs.update(plan_guarantee(result, epsilon))
     out.attrs.update(
         {
             "gripper": task.gripper,

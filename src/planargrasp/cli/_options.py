@@ -39,6 +39,7 @@ __all__ = [
     "add_gripper_length_options",
     "add_gripper_option",
     "add_mu_option",
+    "add_optimality_option",
     "add_resolution_option",
     "add_samples_option",
     "add_seed_option",
@@ -55,6 +56,7 @@ MAX_VARIANCE = 100.0  # rad^2: the wrapped noise is uniform to ~1e-21 long befor
 MAX_TOP = 1000
 MAX_SAMPLES = 1_000_000  # Monte Carlo estimator draws per shape and plan
 MAX_CHECK_SAMPLES = 100_000  # Monte Carlo check draws per shape and plan
+MAX_OPTIMALITY = 0.5  # the epsilon-optimal screen's slack: beyond it the top plan means little
 DEFAULT_SAMPLES = 100
 DEFAULT_CHECK_SAMPLES = 200
 
@@ -209,6 +211,25 @@ def add_check_samples_option(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_CHECK_SAMPLES,
         help="Monte Carlo check of each plan with fresh draws: noise draws per shape and plan, "
         f"0 to {MAX_CHECK_SAMPLES} (default {DEFAULT_CHECK_SAMPLES}; 0: no check)",
+    )
+
+
+def add_optimality_option(p: argparse.ArgumentParser, flag: str = "--optimality") -> None:
+    """The epsilon-optimal screen of the planner's centers (`PlanSearch.optimality`, issue 24).
+
+    ``plan`` spells it ``--optimality`` (its ``--epsilon`` is the PAC search's), ``batch``
+    ``--epsilon`` (a batch has no PAC search); both store ``args.optimality``.
+    """
+    p.add_argument(
+        flag,
+        dest="optimality",
+        type=float_arg(flag, minimum=0.0, maximum=MAX_OPTIMALITY),
+        default=0.0,
+        metavar="EPS",
+        help="epsilon-optimal search over the candidate centers (finite classes, closure "
+        "metrics): the top plan's center is within EPS of the exhaustive search's best, every "
+        f"center screened at K/2 and only those that can beat the best by EPS computed at K; 0 "
+        f"to {MAX_OPTIMALITY:g}, for example 0.002 (default 0: exhaustive, every center at K)",
     )
 
 

@@ -42,6 +42,7 @@ from planargrasp.cli._metric_options import (
 from planargrasp.cli._options import (
     add_gripper_length_options,
     add_mu_option,
+    add_optimality_option,
     add_resolution_option,
     add_seed_option,
     add_top_option,
@@ -193,6 +194,12 @@ def _cmd_batch(args: argparse.Namespace) -> int:
             "a lower --resolution or fewer centers",
             source="--resolution",
         )
+    if args.optimality and not args.plan:
+        raise InputError(
+            f"expected --plan with --epsilon (the planner's), got --epsilon {args.optimality:g} "
+            "without it",
+            source="--epsilon",
+        )
     classes = None if args.classes == "all" else [c for c in args.classes.split(",") if c]
     settings = batch_settings(
         args.data,
@@ -201,6 +208,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         grippers=grippers,
         metric=metric_from_args(args),
         plan=args.plan,
+        epsilon=args.optimality,
         top=args.top,
         shape_model=args.shape_model,
         resolution=args.resolution,
@@ -273,6 +281,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     add_gripper_length_options(p)
     p.add_argument("--plan", action="store_true", help="also run the planner per class/gripper")
+    add_optimality_option(p, "--epsilon")  # plan's --optimality: batch has no PAC --epsilon
     add_top_option(p)
     p.add_argument(
         "--shape-model",

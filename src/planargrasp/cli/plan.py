@@ -13,6 +13,9 @@ JSON output (``--json``, strict: every number finite, a missing contact is ``nul
                   "mu_ladder",                       (the metric keys its metric has)
                   "shape_model", "method": "grid" | "pac",
                   "epsilon", "delta", "shape_samples", "uniform_samples", "stopped",  (pac)
+                  "optimality" (--optimality, null: exhaustive),
+                  "screen": {"screen_resolution", "screen_bound", "centers_at_k",
+                             "centers_pruned"} | null,    (the epsilon-optimal screen)
                   "pose_noise", "pose_noise_from", "frame": "image" | "metric" | "table",
                   "calibration": {"frame_id", "units", "homography", "rms_error",
                                   "max_error", "n_points", ...} | null,
@@ -51,6 +54,14 @@ plans' contacts count as one grasp, ``settings.contact_distance`` that distance 
 ``fingertips`` (disc centers at contact, the contacts themselves for point fingers) with radius
 ``finger_radius``; ``opening`` is the distance between the two fingertip centers and ``width``
 the distance between the two contacts (equal for point fingers).
+
+``--optimality EPS`` (``settings.optimality``; default 0, exhaustive) runs the epsilon-optimal
+screen of the candidate centers (`planargrasp.planning._screen`; ``docs/conventions.md``,
+"Epsilon-optimal search"): the first plan's center is within EPS of the exhaustive search's
+best center at ``K``; plans 2 and on carry no such guarantee. ``settings.screen`` says what the
+screen did: the screening grid ``K/2``, the coarse-to-fine bound, the centers computed at ``K``
+and those pruned at ``K/2``. It is spelled ``--optimality`` because ``--epsilon`` is the PAC
+search's (``batch``, which has no PAC search, spells it ``--epsilon``).
 
 ``probability`` is the ranking key (the exact-grid value over the class's shapes of the metric
 ``settings.metric_value``: P(force closure) at ``--mu`` or under ``--friction``, the expected
@@ -110,6 +121,7 @@ from planargrasp.cli._options import (
     add_frame_option,
     add_gripper_option,
     add_mu_option,
+    add_optimality_option,
     add_resolution_option,
     add_seed_option,
     add_top_option,
@@ -241,6 +253,37 @@ def _pac_json(args: argparse.Namespace, result) -> dict:
     }
 
 
+SCREEN_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")
+
+
+def _screen_json(args: argparse.Namespace, result) -> dict:
+    """``optimality`` (``--optimality``, null: exhaustive) and ``screen``, what the epsilon-
+    optimal screen did (`planargrasp.planning._screen.Screen.attrs`); ``screen`` is null where
+    no screen ran: exhaustive, the PAC search, a metric or gripper noise it does not cover."""
+    attrs = getattr(getattr(result, "where_values", None), "attrs", None) or {}
+    screen = {k: attrs[k] for k in SCREEN_KEYS} if "centers_at_k" in attrs else None
+    return {"optimality": args.optimality or None, "screen": screen}
+
+
+def _screen_line(args: argparse.Namespace, result) -> str | None:
+    """The printed line on the search, where ``--optimality`` asked for the screen."""
+    if not args.optimality:
+        return None
+    screen = _screen_json(args, result)["screen"]
+    if screen is None:
+        return (
+            f"search: exhaustive (--optimality {args.optimality:g} needs a finite class, a "
+            "closure metric and direction noise)"
+        )
+    n = screen["centers_at_k"] + screen["centers_pruned"]
+    return (
+        f"search: epsilon-optimal, the first plan's center within {args.optimality:g} of the "
+        f"exhaustive search's best; {screen['centers_at_k']} of {n} centers at "
+        f"K = {result.resolution}, {screen['centers_pruned']} pruned at "
+        f"K/2 = {screen['screen_resolution']} (bound {screen['screen_bound']:.4f})"
+    )
+
+
 def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
     """The work of ``plan``: the class, the target, the plans, written into ``outputs``."""
     from planargrasp.planning.planner import PlanSearch, plan_grasps
@@ -275,6 +318,7 @@ def _plan(args: argparse.Namespace, metric, outputs: OutputGroup):
             epsilon=args.epsilon,
             delta=args.delta,
             contact_separation=args.contact_separation,
+            optimality=args.optimality,
         ),
         pose=args.pose,
     )
@@ -500,6 +544,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "calibration": None if cal is None else cal.as_dict(),
                 "frame": frame,
                 "cell": None if args.cell_record is None else args.cell_record.record(),
+                **_screen_json(args, result),
                 **(_pac_json(args, result) if result.method == "pac" else {}),
                 **_metric_json(result.metric),
             },
@@ -552,6 +597,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"probability >= {1 - args.delta:g}; loose where the search drew few shapes (it "
             "stops drawing at centers it has ruled out)"
         )
+    searched = _screen_line(args, result)
+    if searched is not None:
+        print(searched)
     print(_frame_line(out_frame))
     for p, d in zip(result.plans, plans, strict=True):
         im = p.images[0]
@@ -640,6 +688,7 @@ def add_parser(sub: argparse._SubParsersAction, name: str = "plan") -> None:
         ),
     )
     add_check_samples_option(p)
+    add_optimality_option(p)
     add_seed_option(p)
     add_metric_options(p)
     add_model_options(p)

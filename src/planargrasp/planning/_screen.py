@@ -78,6 +78,19 @@ class Screen:
     refined: np.ndarray
     best: float
 
+    def attrs(self) -> dict[str, float | int]:
+        """The guarantee as attributes of the result (the "where to grasp" map, a batch plan
+        piece): ``optimality`` (epsilon), ``screen_resolution`` (``K/2``), ``screen_bound``
+        (``B``), ``centers_at_k`` (refined) and ``centers_pruned`` (left at ``K/2``)."""
+        n = int(np.count_nonzero(self.refined))
+        return {
+            "optimality": float(self.epsilon),
+            "screen_resolution": int(self.coarse_resolution),
+            "screen_bound": float(self.bound),
+            "centers_at_k": n,
+            "centers_pruned": int(self.refined.size - n),
+        }
+
 
 def coarse_resolution(k: int, gripper: Gripper) -> int | None:
     """The screening grid ``K/2`` (even for the parallel jaw), None if below the least one."""

@@ -337,8 +337,8 @@ def plan_grasps(
             length_scale=scales,
         )
     if screened is not None:
-        cm = screened[0]
-        attrs["optimality"] = search.optimality
+        cm, screen = screened
+        attrs |= screen.attrs()
     else:
         cm = center_maps(
             splines,

@@ -70,6 +70,20 @@ def _best_from_plans(ds: Any) -> dict[str, float]:
     }
 
 
+def _guarantee(ds: Any) -> dict[str, Any]:
+    """A plan piece's search guarantee (`planargrasp.batch.tasks.plan_guarantee`); a piece of a
+    store written before ``--epsilon`` was exhaustive."""
+    a = ds.attrs
+    out = {
+        "epsilon": float(a.get("epsilon", 0.0)),
+        "screened": bool(a.get("screened", 0)),
+        "n_centers": int(a["n_centers"]) if "n_centers" in a else None,
+    }
+    for key in ("centers_at_k", "centers_pruned"):
+        out[key] = int(a[key]) if out["screened"] and key in a else None
+    return out
+
+
 def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
     """One row per class of the store's settings, in the run's order.
 
@@ -82,8 +96,10 @@ def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
     list of dict
         ``class``, ``status`` ("ok" or the error), ``n_shapes``, ``centers`` (offsets),
         ``mean`` (gripper -> list per center), ``best`` (gripper -> dict with ``c``, ``x``,
-        ``y``, ``theta1``, ``theta2``, ``probability``, ``source``) and ``typical`` (coef,
-        period) for drawing; ``typical`` is None where no maps are stored.
+        ``y``, ``theta1``, ``theta2``, ``probability``, ``source``), ``guarantee`` (gripper ->
+        the plan search's guarantee where the store has plans: ``epsilon``, ``screened``,
+        ``n_centers``, ``centers_at_k``, ``centers_pruned``; ``batch --epsilon``) and
+        ``typical`` (coef, period) for drawing; ``typical`` is None where no maps are stored.
 
     Raises
     ------
@@ -103,6 +119,7 @@ def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
             "n_shapes": 0,
             "mean": {},
             "best": {},
+            "guarantee": {},
             "typical": None,
             "centers": settings["center"],
         }
@@ -121,15 +138,28 @@ def atlas_rows(store: BatchStore) -> list[dict[str, Any]]:
             if store.is_done(plans):
                 found = store.checked_piece(plans, expected=sums.get(plans))
                 row["best"][gripper] = _best_from_plans(found)
+                row["guarantee"][gripper] = _guarantee(found)
         if errors or len(row["mean"]) < len(settings["gripper"]):
             row["status"] = errors[0] if errors else "missing (run the batch command again)"
         rows.append(row)
     return rows
 
 
-def _csv_text(rows: list[dict[str, Any]], label: str | None = None) -> str:
+_GUARANTEE_COLUMNS = ("epsilon", "screened", "n_centers", "centers_at_k", "centers_pruned")
+
+
+def _guarantee_cells(g: dict[str, Any] | None) -> list[str]:
+    if g is None:
+        return [""] * len(_GUARANTEE_COLUMNS)
+    cells = [f"{g['epsilon']:g}", "yes" if g["screened"] else "no"]
+    return cells + ["" if g[k] is None else str(g[k]) for k in _GUARANTEE_COLUMNS[2:]]
+
+
+def _csv_text(rows: list[dict[str, Any]], label: str | None = None, *, plans: bool = False) -> str:
     """The atlas as CSV; ``label`` (a store of another metric than closure at a fixed ``mu``)
-    adds a last column ``metric`` saying what the means and best values are."""
+    adds a last column ``metric`` saying what the means and best values are; ``plans`` (a
+    store with plans) adds, per gripper, the plan search's guarantee ``plan_<gripper>_epsilon``,
+    ``_screened`` (yes, no), ``_n_centers``, ``_centers_at_k``, ``_centers_pruned``."""
     centers = rows[0]["centers"] if rows else []
     header = ["class", "status", "n_shapes"]
     for g in _GRIPPERS:
@@ -139,6 +169,8 @@ def _csv_text(rows: list[dict[str, Any]], label: str | None = None) -> str:
             f"best_{g}_{k}"
             for k in ("c", "x", "y", "theta1_rad", "theta2_rad", "probability", "source")
         ]
+    if plans:
+        header += [f"plan_{g}_{k}" for g in _GRIPPERS for k in _GUARANTEE_COLUMNS]
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header + (["metric"] if label else []))
@@ -154,6 +186,9 @@ def _csv_text(rows: list[dict[str, Any]], label: str | None = None) -> str:
                 if b
                 else [""] * 7
             )
+        if plans:
+            for g in _GRIPPERS:
+                line += _guarantee_cells(r.get("guarantee", {}).get(g))
         writer.writerow(line + ([label] if label else []))
     return buf.getvalue()
 
@@ -166,6 +201,32 @@ def _plan_text(b: dict[str, Any] | None, parallel: bool) -> str:
     if not parallel:
         angles += f", {np.degrees(b['theta2']):.0f}°"
     return f"**{b['probability']:.3f}** at {where}, {angles}"
+
+
+def _search_note(rows: list[dict[str, Any]], settings: dict[str, Any]) -> str:
+    """The plans' search and guarantee, one paragraph: exhaustive, or epsilon-optimal with the
+    classes and grippers the screen ran for and the centers it pruned."""
+    eps = float(settings.get("epsilon", 0.0))
+    found = [(r["class"], g, v) for r in rows for g, v in r.get("guarantee", {}).items()]
+    if not eps:
+        return (
+            "Best plans: the planner's rank-1 plan, exhaustive search (every candidate center "
+            "at K; `batch --epsilon` 0)."
+        )
+    screened = [v for _, _, v in found if v["screened"]]
+    pruned = sum(v["centers_pruned"] or 0 for v in screened)
+    total = sum(v["n_centers"] or 0 for v in screened)
+    exhaustive = [f"{c} ({g})" for c, g, v in found if not v["screened"]]
+    note = (
+        f"Best plans: the planner's rank-1 plan, epsilon-optimal search (`batch --epsilon "
+        f"{eps:g}`): each screened class's top plan is within {eps:g} of the exhaustive "
+        f"search's best center at K. Screened: {len(screened)} of {len(found)} class and "
+        f"gripper plans, {pruned} of {total} candidate centers pruned at K/2 (per class: "
+        "`atlas.csv`, `plan_<gripper>_*`)."
+    )
+    if exhaustive:
+        note += " Searched exhaustively (the screen does not cover them): " + ", ".join(exhaustive)
+    return note + ("." if exhaustive else "")
 
 
 def markdown_table(rows: list[dict[str, Any]], settings: dict[str, Any]) -> str:
@@ -198,6 +259,8 @@ def markdown_table(rows: list[dict[str, Any]], settings: dict[str, Any]) -> str:
         "aligned class frame). Full numbers: `atlas.csv` (radians).",
         "",
     ]
+    if settings.get("plan"):
+        lines += [_search_note(rows, settings), ""]
     head = ["class", "shapes"] + [f"c={c:+.1f}" for c in centers]
     head += ["best parallel jaw", "best independent"]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -356,9 +419,9 @@ def write_atlas(
     paths = {"csv": out / "atlas.csv", "markdown": out / "atlas.md", "gallery": out / "gallery.png"}
     settings = store.settings
     default = is_default_metric(settings)
-    paths["csv"].write_text(
-        _csv_text(rows, None if default else metric_label(settings)), encoding="utf-8"
-    )
+    label = None if default else metric_label(settings)
+    text = _csv_text(rows, label, plans=settings.get("plan", False))
+    paths["csv"].write_text(text, encoding="utf-8")
     paths["markdown"].write_text(markdown_table(rows, store.settings), encoding="utf-8")
     fig = figure_gallery(rows)
     try:
