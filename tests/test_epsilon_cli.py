@@ -136,3 +136,26 @@ def test_batch_settings_refuse_a_bad_epsilon(mpeg7_dir):
         batch_settings(mpeg7_dir, classes=["crown"], epsilon=0.01)
     assert "epsilon" not in batch_settings(mpeg7_dir, classes=["crown"])  # maps: as before
     assert batch_settings(mpeg7_dir, classes=["crown"], plan=True)["epsilon"] == 0.0
+
+
+def test_plan_optimality_and_batch_epsilon_are_one_option():
+    from planargrasp.cli.main import build_parser
+
+    parser = build_parser()
+    (sub,) = [a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction"]
+    found = {}
+    for name, flag in (("plan", "--optimality"), ("batch", "--epsilon")):
+        (action,) = [a for a in sub.choices[name]._actions if flag in a.option_strings]
+        found[name] = (action.dest, action.default, action.type.bounds, action.help)
+    assert (
+        found["plan"]
+        == found["batch"]
+        == (
+            "optimality",
+            0.0,
+            (0.0, 0.5, False),
+            found["plan"][3],
+        )
+    )
+    (pac,) = [a for a in sub.choices["plan"]._actions if "--epsilon" in a.option_strings]
+    assert pac.dest == "epsilon"  # plan's --epsilon stays the PAC search's

@@ -226,10 +226,11 @@ def add_optimality_option(p: argparse.ArgumentParser, flag: str = "--optimality"
         type=float_arg(flag, minimum=0.0, maximum=MAX_OPTIMALITY),
         default=0.0,
         metavar="EPS",
-        help="epsilon-optimal search over the candidate centers (finite classes, closure "
-        "metrics): the top plan's center is within EPS of the exhaustive search's best, every "
-        f"center screened at K/2 and only those that can beat the best by EPS computed at K; 0 "
-        f"to {MAX_OPTIMALITY:g}, for example 0.002 (default 0: exhaustive, every center at K)",
+        help="the planner's epsilon-optimal search over the candidate centers (finite classes, "
+        "closure at a fixed mu; docs/conventions.md): the top plan's center is within EPS of "
+        "the exhaustive search's best, every center screened at K/2 and only those that can "
+        f"beat the best by EPS computed at K; 0 to {MAX_OPTIMALITY:g}, for example 0.002 "
+        "(default 0: exhaustive, every center at K)",
     )
 
 

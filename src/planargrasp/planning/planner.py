@@ -105,7 +105,11 @@ class PlanSearch:
         `planargrasp.planning._screen` (every center at ``K/2``, at ``K`` only those that can
         beat the best found by ``optimality``); None or 0: every center at ``K`` (exhaustive,
         the default). With the screen, the where values of the centers not computed at ``K``
-        are their ``K/2`` ones. Closure metrics only; other metrics search exhaustively.
+        are their ``K/2`` ones, and the result's ``where_values.attrs`` record the screen
+        (`planargrasp.planning._screen.Screen.attrs`: ``optimality``, ``screen_resolution``,
+        ``screen_bound``, ``centers_at_k``, ``centers_pruned``; none of them when the search
+        was exhaustive). Closure at a fixed ``mu`` with direction noise only; other metrics
+        search exhaustively (``docs/conventions.md``, "Epsilon-optimal search").
     epsilon, delta : float
         PAC search only: the plan is within ``epsilon`` of the best candidate with
         probability at least ``1 - delta``; both in (0, 1).
