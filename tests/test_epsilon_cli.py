@@ -159,3 +159,13 @@ def test_plan_optimality_and_batch_epsilon_are_one_option():
     )
     (pac,) = [a for a in sub.choices["plan"]._actions if "--epsilon" in a.option_strings]
     assert pac.dest == "epsilon"  # plan's --epsilon stays the PAC search's
+
+
+def test_the_html_view_lists_the_optimality_where_asked():
+    import argparse
+
+    from planargrasp.cli.view import view_settings
+
+    label = "epsilon-optimal search (optimality)"
+    assert view_settings(argparse.Namespace(optimality=0.002))[label] == 0.002
+    assert label not in view_settings(argparse.Namespace(optimality=0.0))

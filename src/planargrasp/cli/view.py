@@ -51,6 +51,7 @@ _SETTINGS = (
     ("top", "plans"),
     ("n_centers", "least lattice centers"),
     ("check_samples", "Monte Carlo check samples"),
+    ("optimality", "epsilon-optimal search (optimality)"),
     ("epsilon", "PAC epsilon"),
     ("delta", "PAC delta"),
     ("pixel_size", "pixel size"),
@@ -82,6 +83,8 @@ def view_settings(args: argparse.Namespace, **more: Any) -> dict[str, Any]:
         skip |= {"epsilon", "delta", "n_shapes"}
     if getattr(args, "estimator", "grid") == "grid":
         skip.add("n_samples")
+    if not getattr(args, "optimality", None):  # 0: the exhaustive search
+        skip.add("optimality")
     for name, label in _SETTINGS:
         value = getattr(args, name, None)
         if value is None or value is False or name in skip:
