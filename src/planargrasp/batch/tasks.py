@@ -34,7 +34,6 @@ from planargrasp.errors import InputError, ShapeWarning, collect_shape_warnings
 from planargrasp.grasp.gripper import Gripper
 
 __all__ = [
-    "GUARANTEE_KEYS",
     "KINDS",
     "PIECES",
     "FitResult",
@@ -285,9 +284,6 @@ def plans_dataset(result: Any) -> xr.Dataset:
     return xr.Dataset(data, coords={"rank": np.arange(1, len(plans) + 1)})
 
 
-GUARANTEE_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")
-
-
 def plan_guarantee(result: Any, epsilon: float) -> dict[str, Any]:
     """A plan piece's guarantee, as its attributes.
 
@@ -308,6 +304,8 @@ def plan_guarantee(result: Any, epsilon: float) -> dict[str, Any]:
         (``K/2``), ``screen_bound``, ``centers_at_k`` and ``centers_pruned``
         (`planargrasp.planning._screen.Screen.attrs`).
     """
+    from planargrasp.planning._screen import SCREEN_KEYS
+
     attrs = result.where_values.attrs
     screened = "centers_at_k" in attrs
     out: dict[str, Any] = {
@@ -316,7 +314,7 @@ def plan_guarantee(result: Any, epsilon: float) -> dict[str, Any]:
         "n_centers": len(result.centers),
     }
     if screened:
-        out |= {k: attrs[k] for k in GUARANTEE_KEYS}
+        out |= {k: attrs[k] for k in SCREEN_KEYS}
     return out
 
 

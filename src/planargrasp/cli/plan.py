@@ -253,13 +253,12 @@ def _pac_json(args: argparse.Namespace, result) -> dict:
     }
 
 
-SCREEN_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")
-
-
 def _screen_json(args: argparse.Namespace, result) -> dict:
     """``optimality`` (``--optimality``, null: exhaustive) and ``screen``, what the epsilon-
     optimal screen did (`planargrasp.planning._screen.Screen.attrs`); ``screen`` is null where
     no screen ran: exhaustive, the PAC search, a metric or gripper noise it does not cover."""
+    from planargrasp.planning._screen import SCREEN_KEYS
+
     attrs = getattr(getattr(result, "where_values", None), "attrs", None) or {}
     screen = {k: attrs[k] for k in SCREEN_KEYS} if "centers_at_k" in attrs else None
     return {"optimality": args.optimality or None, "screen": screen}

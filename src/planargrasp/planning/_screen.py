@@ -49,9 +49,17 @@ from planargrasp.estimators.multicenter import CenterMaps, center_maps, default_
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
 
-__all__ = ["SAFETY", "Screen", "coarse_resolution", "screened_maps", "smoothness_bound"]
+__all__ = [
+    "SAFETY",
+    "SCREEN_KEYS",
+    "Screen",
+    "coarse_resolution",
+    "screened_maps",
+    "smoothness_bound",
+]
 
 SAFETY = 2.0  # factor on the coarse-to-fine bound
+SCREEN_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")  # attrs
 _CURVATURE = 2 * math.exp(-0.5) / math.sqrt(2 * math.pi)  # 2 phi(1) = 0.484
 
 
