@@ -134,8 +134,9 @@ def test_batch_settings_refuse_a_bad_epsilon(mpeg7_dir):
             batch_settings(mpeg7_dir, classes=["crown"], plan=True, epsilon=bad)
     with pytest.raises(InputError, match="epsilon: expected epsilon with plan"):
         batch_settings(mpeg7_dir, classes=["crown"], epsilon=0.01)
-    assert "epsilon" not in batch_settings(mpeg7_dir, classes=["crown"])  # maps: as before
-    assert batch_settings(mpeg7_dir, classes=["crown"], plan=True)["epsilon"] == 0.0
+    for plan in (False, True):  # exhaustive: the settings of before (stores resume)
+        assert "epsilon" not in batch_settings(mpeg7_dir, classes=["crown"], plan=plan)
+    assert batch_settings(mpeg7_dir, classes=["crown"], plan=True, epsilon=0.01)["epsilon"] == 0.01
 
 
 def test_plan_optimality_and_batch_epsilon_are_one_option():

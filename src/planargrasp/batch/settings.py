@@ -99,8 +99,9 @@ def batch_settings(
         With ``plan``: the planner's epsilon-optimal search (`PlanSearch.optimality
         <planargrasp.planning.planner.PlanSearch>`, ``batch --epsilon``): each class's top plan
         is within ``epsilon`` of the exhaustive search's best center; 0 (the default):
-        exhaustive. Recorded as ``epsilon`` in runs with ``plan`` only (a maps run has no
-        planner, and its settings stay those of stores written before the option).
+        exhaustive. Recorded as ``epsilon`` where it is > 0 (needs ``plan``); without it the
+        run is exhaustive and its settings are those of stores written before the option, so
+        they resume as before.
     top : int
         Plans kept per class and gripper.
     shape_model : {"class"}
@@ -155,7 +156,7 @@ def batch_settings(
         "center": [float(c) for c in center],
         "gripper": list(dict.fromkeys(g.kind for g in grippers)),
         "plan": bool(plan),
-        **({"epsilon": epsilon} if plan else {}),
+        **({"epsilon": epsilon} if epsilon else {}),
         "top": int(top),
         "shape_model": shape_model,
         "estimator": "grid",
