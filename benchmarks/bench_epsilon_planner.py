@@ -2,24 +2,27 @@
 
 Run:  .venv/bin/python benchmarks/bench_epsilon_planner.py [--data DIR] [--classes N]
       [--start S] [--resolution 360] [--epsilon 0.002] [--threads 2] [--repeat 2]
+      [--timing-classes bottle,key] [--skip-bottles] [--no-guarantee]
 
 * Guarantee: for each MPEG-7 class (all its shapes, the default lattice of >= 200 centers) and
   both grippers, `plan_grasps` without refinement or Monte Carlo check, exhaustive
   (``PlanSearch(optimality=None)``) and screened (``optimality=epsilon``): the screened top
   plan's P (at K) must be >= the exhaustive top plan's P - epsilon. Prints each case, the
   count that hold, the centers computed at K and the time ratio.
-* In-process planner for the 20 bottles with the default search (refinement, 200 Monte Carlo
-  draws), both ways, the median of ``--repeat`` warm calls.
+* In-process planner for each of ``--timing-classes`` (default the 20 bottles) with the default
+  search (refinement, 200 Monte Carlo draws, top 5), both ways, the median of ``--repeat`` warm
+  calls taken in turns, and the top 5 P of each (``--no-guarantee``: this part only).
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import sys
 import time
 import warnings
 
-from _common import default_data_dir, median_time
+from _common import default_data_dir
 from planargrasp._process import tune_allocator_once
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.planning.planner import PlanSearch, plan_grasps
@@ -46,7 +49,9 @@ def main() -> int:
     ap.add_argument("--epsilon", type=float, default=0.002)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=2)
-    ap.add_argument("--skip-bottles", action="store_true")
+    ap.add_argument("--skip-bottles", action="store_true", help="no in-process timing")
+    ap.add_argument("--timing-classes", default="bottle", help="classes of the timing part")
+    ap.add_argument("--no-guarantee", action="store_true", help="the timing part only")
     args = ap.parse_args()
     tune_allocator_once()
     from pathlib import Path
@@ -67,24 +72,34 @@ def main() -> int:
     for g in grippers.values():  # compile K and K/2 outside the timings
         for opt in (None, eps):
             plan_grasps(warm, gripper=g, resolution=k, rng=0, search=search(opt, n_centers=8))
-    if not args.skip_bottles:
-        bottles = _load(folder, "bottle")
+    for name in [] if args.skip_bottles else args.timing_classes.split(","):
+        shapes = _load(folder, name)
         for kind, g in grippers.items():
-            t = {}
+            t: dict = {None: [], eps: []}
+            res = {}
+
+            def run(opt, g=g, shapes=shapes):
+                return plan_grasps(
+                    shapes, gripper=g, top=5, resolution=k, rng=0, search=search(opt)
+                )
+
             for opt in (None, eps):
-
-                def run(opt=opt, g=g):
-                    return plan_grasps(
-                        bottles, gripper=g, top=5, resolution=k, rng=0, search=search(opt)
-                    )
-
-                run()
-                t[opt] = median_time(run, args.repeat)
+                res[opt] = run(opt)  # warm
+            for _ in range(args.repeat):  # alternating, so a drift of the load weighs alike
+                for opt in (None, eps):
+                    t0 = time.perf_counter()
+                    run(opt)
+                    t[opt].append(time.perf_counter() - t0)
+            med = {o: statistics.median(v) for o, v in t.items()}
+            top = {o: [round(p.probability, 4) for p in r.plans] for o, r in res.items()}
             print(
-                f"20 bottles, {kind}, default search (refinement, MC check): exhaustive "
-                f"{t[None]:.2f} s, epsilon {t[eps]:.2f} s, ratio {t[None] / t[eps]:.2f}x",
+                f"{name}, {kind}, default search (refinement, MC check), top 5: exhaustive "
+                f"{med[None]:.2f} s, epsilon {med[eps]:.2f} s, ratio {med[None] / med[eps]:.2f}x; "
+                f"top P exhaustive {top[None]}, epsilon {top[eps]}",
                 flush=True,
             )
+    if args.no_guarantee:
+        return 0
     held, cases, t_exh, t_eps, gaps = 0, 0, 0.0, 0.0, []
     for name in names:
         shapes = _load(folder, name)
