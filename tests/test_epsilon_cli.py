@@ -170,3 +170,13 @@ def test_the_html_view_lists_the_optimality_where_asked():
     label = "epsilon-optimal search (optimality)"
     assert view_settings(argparse.Namespace(optimality=0.002))[label] == 0.002
     assert label not in view_settings(argparse.Namespace(optimality=0.0))
+
+
+def test_plan_both_grippers_record_each_screen(bottles, capsys):
+    argv = [*bottles, "--gripper", "independent,parallel", "--optimality", "0.002"]
+    assert main(["plan", *argv, *FAST, "--json"]) == 0
+    docs = json.loads(capsys.readouterr().out)["grippers"]
+    assert [d["settings"]["gripper"] for d in docs] == ["independent", "parallel"]
+    for d in docs:  # the screen runs by separate passes, one per gripper
+        assert d["settings"]["optimality"] == 0.002
+        assert d["settings"]["screen"]["screen_resolution"] == 18
