@@ -39,6 +39,7 @@ __all__ = [
     "add_gripper_length_options",
     "add_gripper_option",
     "add_mu_option",
+    "add_optimality_option",
     "add_resolution_option",
     "add_samples_option",
     "add_seed_option",
@@ -57,6 +58,7 @@ MAX_VARIANCE = 100.0  # rad^2: the wrapped noise is uniform to ~1e-21 long befor
 MAX_TOP = 1000
 MAX_SAMPLES = 1_000_000  # Monte Carlo estimator draws per shape and plan
 MAX_CHECK_SAMPLES = 100_000  # Monte Carlo check draws per shape and plan
+MAX_OPTIMALITY = 0.5  # the epsilon-optimal screen's slack: beyond it the top plan means little
 DEFAULT_SAMPLES = 100
 DEFAULT_CHECK_SAMPLES = 200
 
@@ -241,6 +243,26 @@ def add_check_samples_option(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_CHECK_SAMPLES,
         help="Monte Carlo check of each plan with fresh draws: noise draws per shape and plan, "
         f"0 to {MAX_CHECK_SAMPLES} (default {DEFAULT_CHECK_SAMPLES}; 0: no check)",
+    )
+
+
+def add_optimality_option(p: argparse.ArgumentParser, flag: str = "--optimality") -> None:
+    """The epsilon-optimal screen of the planner's centers (`PlanSearch.optimality`, issue 24).
+
+    ``plan`` spells it ``--optimality`` (its ``--epsilon`` is the PAC search's), ``batch``
+    ``--epsilon`` (a batch has no PAC search); both store ``args.optimality``.
+    """
+    p.add_argument(
+        flag,
+        dest="optimality",
+        type=float_arg(flag, minimum=0.0, maximum=MAX_OPTIMALITY),
+        default=0.0,
+        metavar="EPS",
+        help="the planner's epsilon-optimal search over the candidate centers (finite classes, "
+        "closure at a fixed mu; docs/conventions.md): the top plan's center is within EPS of "
+        "the exhaustive search's best, every center screened at K/2 and only those that can "
+        f"beat the best by EPS computed at K; 0 to {MAX_OPTIMALITY:g}, for example 0.002 "
+        "(default 0: exhaustive, every center at K)",
     )
 
 

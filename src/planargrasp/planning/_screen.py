@@ -49,9 +49,17 @@ from planargrasp.estimators.multicenter import CenterMaps, center_maps, default_
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
 
-__all__ = ["SAFETY", "Screen", "coarse_resolution", "screened_maps", "smoothness_bound"]
+__all__ = [
+    "SAFETY",
+    "SCREEN_KEYS",
+    "Screen",
+    "coarse_resolution",
+    "screened_maps",
+    "smoothness_bound",
+]
 
 SAFETY = 2.0  # factor on the coarse-to-fine bound
+SCREEN_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")  # attrs
 _CURVATURE = 2 * math.exp(-0.5) / math.sqrt(2 * math.pi)  # 2 phi(1) = 0.484
 
 
@@ -77,6 +85,19 @@ class Screen:
     observed: float
     refined: np.ndarray
     best: float
+
+    def attrs(self) -> dict[str, float | int]:
+        """The guarantee as attributes of the result (the "where to grasp" map, a batch plan
+        piece): ``optimality`` (epsilon), ``screen_resolution`` (``K/2``), ``screen_bound``
+        (``B``), ``centers_at_k`` (refined) and ``centers_pruned`` (left at ``K/2``)."""
+        n = int(np.count_nonzero(self.refined))
+        return {
+            "optimality": float(self.epsilon),
+            "screen_resolution": int(self.coarse_resolution),
+            "screen_bound": float(self.bound),
+            "centers_at_k": n,
+            "centers_pruned": int(self.refined.size - n),
+        }
 
 
 def coarse_resolution(k: int, gripper: Gripper) -> int | None:
