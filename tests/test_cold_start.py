@@ -242,7 +242,7 @@ def _report(image: Path, cache: Path, **env: str) -> dict:
 
 def _compile(cache: Path) -> None:
     """The background process's work, run in the foreground."""
-    _python("from planargrasp.shape._image_ops import _main; _main()", cache=cache)
+    _python("from planargrasp.shape._image_compile import _main; _main()", cache=cache)
 
 
 @pytest.fixture(scope="module")
@@ -311,7 +311,7 @@ def test_a_killed_compile_leaves_a_usable_cache(tmp_path):
     reference = _report(image, tmp_path / "other", **{ops.MODE_ENV: "scipy"})["points"]
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "planargrasp.shape._image_ops"],
+        [sys.executable, "-m", "planargrasp.shape._image_compile"],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,

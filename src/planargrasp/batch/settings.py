@@ -70,7 +70,6 @@ def batch_settings(
     plan: bool = False,
     epsilon: float = 0.0,
     top: int = DEFAULT_TOP,
-    shape_model: str = "class",
     resolution: int = DEFAULT_RESOLUTION,
     error_estimate: bool = False,
     seed: int = 0,
@@ -104,8 +103,6 @@ def batch_settings(
         they resume as before.
     top : int
         Plans kept per class and gripper.
-    shape_model : {"class"}
-        The class's own shapes, equal weights.
     resolution, seed
         Finger directions per axis, run seed.
     error_estimate : bool
@@ -120,7 +117,8 @@ def batch_settings(
     Returns
     -------
     dict
-        JSON-ready settings.
+        JSON-ready settings. Its ``shape_model`` is ``"class"``, the one shape distribution
+        of a batch: the class's own shapes, equal weights (``batch --shape-model class``).
     """
     from planargrasp.batch._metric import metric_settings
     from planargrasp.shape.classes import class_files
@@ -158,7 +156,7 @@ def batch_settings(
         "plan": bool(plan),
         **({"epsilon": epsilon} if epsilon else {}),
         "top": int(top),
-        "shape_model": shape_model,
+        "shape_model": "class",
         "estimator": "grid",
         "mu": float(metric.mu),
         "variance": float(grippers[0].variance),

@@ -210,7 +210,6 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         plan=args.plan,
         epsilon=args.optimality,
         top=args.top,
-        shape_model=args.shape_model,
         resolution=args.resolution,
         error_estimate=args.error_estimate,
         seed=args.seed,

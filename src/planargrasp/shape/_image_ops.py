@@ -12,9 +12,9 @@ at its first image.
 
 The kernels are then compiled after the command, not during it: a process that fell back
 starts, when it ends (`start_pending_compile`, called by the command line's exit and by
-``atexit``), one detached process (``python -m planargrasp.shape._image_ops``, its output
-discarded, nobody waits for it) that compiles them into the cache, so that the next run uses
-them. Only one such compile runs per cache folder: it holds an exclusive ``flock`` on
+``atexit``), one detached process (``python -m planargrasp.shape._image_compile``, its
+output discarded, nobody waits for it) that compiles them into the cache, so that the next
+run uses them. Only one such compile runs per cache folder: it holds an exclusive ``flock`` on
 ``planargrasp-image-kernels.lock`` in the kernels' cache folder, taken by the starting process
 before it starts it (`compile_lock`). Numba writes each cache file under a temporary name and
 renames it, and `image_kernels_cached` counts a kernel only when its index and every data file
@@ -53,7 +53,6 @@ __all__ = [
     "blur_box",
     "clean_box",
     "code_counts",
-    "compile_image_kernels",
     "compile_in_background",
     "compile_lock",
     "image_kernel_mode",
@@ -272,7 +271,7 @@ def compile_lock(*, wait: float = 0.0) -> Iterator[int | None]:
 
 
 def compile_in_background() -> bool:
-    """Start ``python -m planargrasp.shape._image_ops`` detached, holding the compile lock.
+    """Start ``python -m planargrasp.shape._image_compile`` detached, holding the compile lock.
 
     The lock is taken here and the process inherits it (a ``flock`` belongs to the open file,
     which the detached process keeps until it ends), so that a compile already running, or
@@ -293,7 +292,7 @@ def compile_in_background() -> bool:
             return False
         try:
             subprocess.run(
-                ["/bin/sh", "-c", '"$0" -m planargrasp.shape._image_ops &', sys.executable],
+                ["/bin/sh", "-c", '"$0" -m planargrasp.shape._image_compile &', sys.executable],
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
@@ -306,44 +305,6 @@ def compile_in_background() -> bool:
         except (OSError, subprocess.SubprocessError):
             return False
     return True
-
-
-def compile_image_kernels() -> None:
-    """Compile (or load) the image kernels on a small silhouette read as a real one is.
-
-    A palette PNG with a hole and a speck goes through reading, cleaning, the blur and the
-    trace with the kernels on, so each kernel compiles for the argument types of real images.
-    The kernels are compiled in an order that caches the cheap ones first.
-
-    Returns
-    -------
-    None
-    """
-    import tempfile
-    import warnings
-
-    from PIL import Image
-
-    from planargrasp.errors import ShapeWarning
-    from planargrasp.shape.contour import contour_from_file
-
-    saved = dict(_state)
-    _state.update(mode="numba", compiled=True)
-    try:
-        yy, xx = np.mgrid[:48, :48]
-        disk = (yy - 24) ** 2 + (xx - 24) ** 2 < 18**2
-        disk[22:26, 22:26] = False  # a hole
-        disk[2, 2] = True  # a speck
-        img = Image.fromarray(np.where(disk, 255, 0).astype(np.uint8)).convert("P")
-        with tempfile.TemporaryDirectory(prefix="planargrasp-warm-") as tmp:
-            path = os.path.join(tmp, "disk.png")
-            img.save(path)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ShapeWarning)
-                for blur in (3, 4):  # odd and even kernels: one signature, both branches run
-                    contour_from_file(path, blur_order=blur)
-    finally:
-        _state.update(mode=saved["mode"], compiled=saved["compiled"])
 
 
 def code_counts(codes: np.ndarray) -> np.ndarray:
@@ -477,16 +438,3 @@ def level_chains(image: np.ndarray, level: float) -> list[np.ndarray]:
     from skimage.measure import find_contours
 
     return list(find_contours(image, float(level)))
-
-
-def _main() -> None:
-    """The detached compile: the lock is the starting process's (inherited); compile unless
-    another compile filled the cache meanwhile."""
-    if not image_kernels_cached():
-        compile_image_kernels()
-
-
-if __name__ == "__main__":  # the package's module, not this copy: one state
-    from planargrasp.shape._image_ops import _main
-
-    _main()
