@@ -45,6 +45,7 @@ def server(bottles):
     if proc.poll() is None:
         proc.kill()
         proc.wait(10)
+    proc.stderr.close()  # the pipe's file, or a ResourceWarning when it is collected
 
 
 def _request(port, method, path, body=None, headers=None):
