@@ -133,6 +133,23 @@ class _Packed:
     weight: np.ndarray
     shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]  # (spline, weight, profile, bins)
 
+    @property
+    def point_args(self) -> tuple[np.ndarray, ...]:
+        """The point-finger kernels' shape arguments (`center_map`, `center_jaw_map`,
+        `center_both_map`), in their order."""
+        return (
+            self.polys,
+            self.poff,
+            self.ctrl,
+            self.coff,
+            self.knot_spacing,
+            self.period,
+            self.profile,
+            self.proff,
+            self.n_bins,
+            self.weight,
+        )
+
 
 def _pack(shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]) -> _Packed:
     def offsets(sizes: list[int]) -> np.ndarray:
@@ -256,24 +273,7 @@ def _one_center(
     if metric is not None:
         _metric_maps(packed.shapes, center, k, parallel, mu, metric, raw, cell)
         return _finish_map(raw, cell, parallel, variance, mu, metric)
-    args = (
-        packed.polys,
-        packed.poff,
-        packed.ctrl,
-        packed.coff,
-        packed.knot_spacing,
-        packed.period,
-        packed.profile,
-        packed.proff,
-        packed.n_bins,
-        packed.weight,
-        float(center[0]),
-        float(center[1]),
-        k,
-        mu,
-        raw,
-        cell,
-    )
+    args = (*packed.point_args, float(center[0]), float(center[1]), k, mu, raw, cell)
     if parallel:
         center_jaw_map(*args)
     else:
@@ -393,12 +393,16 @@ def center_maps(
         return kept, float(np.max(p)), values, cells
 
     n_threads = _multi_metrics.threads_for_centers(metric, threads or default_threads())
+    results = _over_centers(work, c, n_threads)
+    return _summary(results, c, k, gripper.kind, peaks, keep_maps or per_shape)
+
+
+def _over_centers(work, c: np.ndarray, n_threads: int) -> list:
+    """``work`` of each center of ``c`` (n, 2), in order, on ``n_threads`` threads."""
     if n_threads > 1 and len(c) > 1:
         with ThreadPoolExecutor(max_workers=n_threads) as pool:
-            results = list(pool.map(work, c))
-    else:
-        results = [work(x0) for x0 in c]
-    return _summary(results, c, k, gripper.kind, peaks, keep_maps or per_shape)
+            return list(pool.map(work, c))
+    return [work(x0) for x0 in c]
 
 
 def _summary(results: list, c: np.ndarray, k: int, kind: str, peaks: int, maps: bool) -> CenterMaps:
@@ -460,16 +464,7 @@ def center_maps_pair(
         raw, cell = np.zeros((k, k)), np.zeros((k, k))
         jaw_raw, jaw_cell = np.zeros(k), np.zeros(k)
         center_both_map(
-            packed.polys,
-            packed.poff,
-            packed.ctrl,
-            packed.coff,
-            packed.knot_spacing,
-            packed.period,
-            packed.profile,
-            packed.proff,
-            packed.n_bins,
-            packed.weight,
+            *packed.point_args,
             float(x0[0]),
             float(x0[1]),
             k,
@@ -487,12 +482,7 @@ def center_maps_pair(
             out.append((p if keep_maps else None, float(np.max(p)), values, cells))
         return out
 
-    n_threads = threads or default_threads()
-    if n_threads > 1 and len(c) > 1:
-        with ThreadPoolExecutor(max_workers=n_threads) as pool:
-            results = list(pool.map(work, c))
-    else:
-        results = [work(x0) for x0 in c]
+    results = _over_centers(work, c, threads or default_threads())
     pair = tuple(
         _summary([r[i] for r in results], c, k, g.kind, peaks, keep_maps)
         for i, g in enumerate((free, jaw))
