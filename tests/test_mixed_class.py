@@ -17,6 +17,7 @@ from planargrasp.cli._class_check import (
     check_one_class,
     class_dissimilarities,
     class_warning,
+    hull_area,
     outline_distances,
     profile_distances,
     radial_profiles,
@@ -45,6 +46,28 @@ def test_distance_ignores_rotation_and_mirror_and_sees_shape():
     np.testing.assert_allclose(d[0, :3], 0.0, atol=1e-9)
     assert d[0, 3] > 0.3
     np.testing.assert_allclose(d, d.T)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_hull_area_is_qhulls(seed):
+    """The solidity's hull: known areas (a square with inner points, a regular polygon, a
+    degenerate line), and SciPy's Qhull on random clouds and a sampled star."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(seed)
+    inner = rng.uniform(-0.9, 0.9, (50, 2))
+    square = np.vstack([[[-1, -1], [1, -1], [1, 1], [-1, 1]], inner])
+    assert hull_area(rng.permutation(square)) == pytest.approx(4.0, rel=1e-14)
+    t = 2 * np.pi * np.arange(7) / 7
+    heptagon = np.stack([np.cos(t), np.sin(t)], -1)
+    assert hull_area(heptagon) == pytest.approx(3.5 * np.sin(2 * np.pi / 7), rel=1e-14)
+    assert hull_area(np.stack([np.arange(5.0), 2 * np.arange(5.0)], -1)) == 0.0
+    cloud = rng.normal(size=(300, 2)) * [3.0, 0.5]
+    assert hull_area(cloud) == pytest.approx(ConvexHull(cloud).volume, rel=1e-12)
+    s = 2 * np.pi * np.arange(1024) / 1024
+    r = 1 + 0.4 * np.cos(5 * s + seed)
+    star = np.stack([r * np.cos(s), r * np.sin(s)], -1) @ rng.normal(size=(2, 2))
+    assert hull_area(star) == pytest.approx(ConvexHull(star).volume, rel=1e-12)
 
 
 def test_rule_on_made_up_distances():

@@ -58,6 +58,7 @@ __all__ = [
     "check_one_class",
     "class_dissimilarities",
     "class_warning",
+    "hull_area",
     "outline_distances",
     "pair_limits",
     "profile_distances",
@@ -144,15 +145,50 @@ def shape_outlines(splines: list, *, n_points: int = N_POINTS) -> NDArray[np.flo
     return out
 
 
+def _half_hull(points: list[list[float]]) -> list[list[float]]:
+    """One chain of Andrew's monotone chain: the points (sorted) that turn left, in order."""
+    chain: list[list[float]] = []
+    for x, y in points:
+        while len(chain) >= 2:
+            (ax, ay), (bx, by) = chain[-2], chain[-1]
+            if (bx - ax) * (y - ay) - (by - ay) * (x - ax) > 0.0:
+                break
+            chain.pop()
+        chain.append([x, y])
+    return chain
+
+
+def hull_area(points: NDArray[np.float64]) -> float:
+    """The area of the convex hull of ``(n, 2)`` points (Andrew's monotone chain, shoelace).
+
+    Equal to ``scipy.spatial.ConvexHull(points).volume`` to rounding; written here because
+    importing `scipy.spatial` costs about 0.12 s at every command's start, ten times the
+    hulls of a 20-image class.
+
+    Parameters
+    ----------
+    points : (n, 2) array, n >= 3
+
+    Returns
+    -------
+    float
+        0 for collinear points.
+    """
+    p = np.asarray(points, dtype=float)
+    ordered = p[np.lexsort((p[:, 1], p[:, 0]))].tolist()
+    lower, upper = _half_hull(ordered), _half_hull(ordered[::-1])
+    ring = np.array(lower[:-1] + upper[:-1]).reshape(-1, 2)
+    x, y = ring[:, 0], ring[:, 1]
+    return float(0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
 def shape_descriptors(splines: list) -> NDArray[np.float64]:
     """``(n, 3)`` elongation ``lambda2 / lambda1``, solidity and ``perimeter^2 / (4 pi area)``."""
-    from scipy.spatial import ConvexHull
-
     out = np.empty((len(splines), 3))
     for k, spline in enumerate(splines):
         evals = np.linalg.eigvalsh(spline.second_moment)
         area = abs(spline.area)
-        hull = ConvexHull(spline.sample(1024)).volume  # the area, in 2-D
+        hull = hull_area(spline.sample(1024))
         out[k] = (evals[0] / evals[1], min(1.0, area / hull), spline.length**2 / (4 * np.pi * area))
     return out
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import copy
+import importlib
 import os
 import shlex
 import signal
@@ -26,11 +27,10 @@ import sys
 from collections.abc import Sequence
 
 import planargrasp
-from planargrasp.cli import atlas, batch, doctor, fit, maps, plan, reproduce, scene, serve, view
 from planargrasp.cli._common import EXIT_STATUS
 from planargrasp.errors import InputError
 
-__all__ = ["build_parser", "main", "run"]
+__all__ = ["COMMANDS", "build_parser", "main", "run"]
 
 
 class _HelpFormatter(argparse.HelpFormatter):
@@ -77,8 +77,37 @@ class _Version(argparse.Action):
         parser.exit(message=f"planargrasp {planargrasp.__version__}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``planargrasp`` command."""
+# command -> (module of planargrasp.cli, its function that adds the command's parser), in the
+# order of the help
+COMMANDS = {
+    "fit": ("fit", "add_parser"),
+    "map": ("maps", "add_map_parser"),
+    "best": ("maps", "add_best_parser"),
+    "plan": ("plan", "add_parser"),
+    "scene": ("scene", "add_parser"),
+    "reproduce": ("reproduce", "add_parser"),
+    "batch": ("batch", "add_parser"),
+    "atlas": ("atlas", "add_parser"),
+    "doctor": ("doctor", "add_parser"),
+    "view": ("view", "add_parser"),
+    "serve": ("serve", "add_parser"),
+}
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of the ``planargrasp`` command.
+
+    Parameters
+    ----------
+    command : str, optional
+        Only this command's parser (one of `COMMANDS`; `main` passes the command it was given):
+        its module alone is imported, not the ten others (about 0.05 s at every start). None:
+        every command (``planargrasp --help``, an unknown command).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     parser = _Parser(
         prog="planargrasp",
         description="Probability of force closure for two-finger grasps of planar objects "
@@ -87,17 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    fit.add_parser(sub)
-    maps.add_map_parser(sub)
-    maps.add_best_parser(sub)
-    plan.add_parser(sub)
-    scene.add_parser(sub)
-    reproduce.add_parser(sub)
-    batch.add_parser(sub)
-    atlas.add_parser(sub)
-    doctor.add_parser(sub)
-    view.add_parser(sub)
-    serve.add_parser(sub)
+    for name, (module, adder) in COMMANDS.items():
+        if command is None or name == command:
+            getattr(importlib.import_module(f"planargrasp.cli.{module}"), adder)(sub)
     return parser
 
 
@@ -135,8 +156,8 @@ def _scene_alias(argv: list[str]) -> list[str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 success, 1 partial, 2 bad input, 128 + signal)."""
-    parser = build_parser()
     argv = _scene_alias(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage error (status 2)
