@@ -1,5 +1,8 @@
 """End-to-end command-line timings: ``--help``, warm ``map`` and ``plan`` (20 bottles), a first run.
 
+The floor rows are a process that loads one cached Numba kernel, and the same with the SciPy
+modules and PIL the maps import: no warm command can be faster (issue 24's 0.7 s and 1 s).
+
 Each command runs as a fresh process (what a user waits for); the baselines ``python -c pass``
 and ``python -c "import numpy"`` are measured in the same run, so the figures can be compared
 across machines and loads as ratios. ``--busy`` keeps one other core busy (a spinning process)
@@ -32,6 +35,20 @@ from _common import REPO, default_data_dir, median_time
 LOCK_NAME = "planargrasp-image-kernels.lock"  # planargrasp.shape._image_ops.LOCK_NAME
 
 SPIN = "import time\nt = time.time()\nwhile time.time() - t < 600: pass\n"
+
+# The floor of any command that runs a Numba kernel: the interpreter, NumPy, Numba and one
+# cached kernel's load (Numba's first call sets up its compiler's registries, which imports
+# scipy.linalg), then the SciPy modules the maps need (scipy.special, scipy.fft). The warm
+# commands cannot be faster than this.
+FLOOR_KERNEL = (
+    "import numpy as np\n"
+    "from numba import njit\n"
+    "@njit(cache=True)\n"
+    "def f(x):\n"
+    "    return np.sum(x) + 1.0\n"
+    "f(np.ones(3))\n"
+)
+FLOOR_LIBRARIES = "import scipy.special, scipy.fft, PIL.Image\n"
 
 
 def _run(argv: list[str], env: dict[str, str] | None = None) -> None:
@@ -138,13 +155,31 @@ def main() -> None:
         return
     _run(mapping)  # warm the Numba cache and the OS file cache
     _run(planning)
+    floor = tempfile.TemporaryDirectory(prefix="bench-cli-floor-")
+    kernel = Path(floor.name) / "floor_kernel.py"
+    kernel.write_text(FLOOR_KERNEL)
+    with_libraries = Path(floor.name) / "floor_libraries.py"
+    with_libraries.write_text(FLOOR_KERNEL + FLOOR_LIBRARIES)
+    _run([py, str(kernel)])  # its cache
+    _run([py, str(with_libraries)])
+    out = Path(floor.name) / "maps.nc"
+    jaw = [*planning, "--gripper", "parallel"]
     rows |= {
+        "floor: one cached Numba kernel": median_time(lambda: _run([py, str(kernel)]), args.repeat),
+        "floor: ... and scipy.special, scipy.fft, PIL": median_time(
+            lambda: _run([py, str(with_libraries)]), args.repeat
+        ),
         "planargrasp --help": median_time(lambda: _run([*cli, "--help"]), args.repeat),
         "planargrasp map (20 bottles, warm)": median_time(lambda: _run(mapping), args.repeat),
+        "planargrasp map --out maps.nc (warm)": median_time(
+            lambda: _run([*mapping, "--out", str(out)]), args.repeat
+        ),
         "planargrasp plan (20 bottles, --top 5, warm)": median_time(
             lambda: _run(planning), args.repeat
         ),
+        "planargrasp plan --gripper parallel (warm)": median_time(lambda: _run(jaw), args.repeat),
     }
+    floor.cleanup()
     if args.busy:
         spinner = subprocess.Popen([py, "-c", SPIN])
         try:
