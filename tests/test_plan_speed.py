@@ -121,3 +121,47 @@ def test_the_search_tolerance_keeps_the_top_plan(mpeg7_dir, monkeypatch, gripper
         # the ranking and the search were cut, and every returned plan is at the bound
         assert all(p.probability >= 1 - SEARCH_TOLERANCE for p in fast.plans)
         assert n_fast < n_full
+
+
+def test_known_maps_are_taken_only_at_the_same_centers():
+    from planargrasp.estimators.multicenter import center_maps
+
+    splines = [a.spline for a in pg.synthetic_class("key", n=2, rng=0, size=96)]
+    jaw = Gripper.parallel()
+    kw = dict(resolution=24, mu=1.0, gripper=jaw, threads=1, metric=None)
+    weights = np.full(2, 0.5)
+    lattice = np.array([[0.0, 0.0], [0.1, -0.05]])
+    known = center_maps(splines, weights, lattice, peaks=4, keep_maps=True, **kw)
+    nodes = pose_ranking.pose_nodes(PoseNoise(0.05), lattice[1], orders=(3, 3))[0]
+    asked = np.concatenate([nodes, lattice[:1] + 1e-13])  # the last: not the same floats
+    seeded = NodeMaps(splines, weights, **kw)
+    seeded.known(known.centers, known.maps + 0.0)
+    fresh = NodeMaps(splines, weights, **kw)
+    assert np.array_equal(seeded.get(asked), fresh.get(asked))  # the same maps, bit for bit
+    assert seeded.reused == 1  # the middle node only (lattice[1] itself)
+    assert fresh.reused == 0 and len(seeded) == len(fresh) == len(asked)
+
+
+@pytest.mark.parametrize("name", ["bottle", "key"])
+def test_the_jaw_reuses_its_lattice_maps_with_the_same_plans(monkeypatch, name):
+    shapes = pg.synthetic_class(name, n=3, rng=1, size=96)
+    computed: list[int] = []
+    center_maps = pose_ranking.center_maps
+
+    def counted(splines, weights, centers, **kw):
+        computed.append(len(centers))
+        return center_maps(splines, weights, centers, **kw)
+
+    monkeypatch.setattr(pose_ranking, "center_maps", counted)
+    kw = dict(gripper=Gripper.parallel(), top=3, rng=0, resolution=60, pose=PoseNoise(1.0))
+    kw["search"] = pg.PlanSearch(n_centers=40, mc_samples=0)
+    seeded = pg.plan_grasps(shapes, **kw)
+    n_seeded, computed[:] = sum(computed), []
+    monkeypatch.setattr(NodeMaps, "known", lambda self, centers, maps: None)
+    plain = pg.plan_grasps(shapes, **kw)
+    assert n_seeded < sum(computed)  # the ranked candidates' middle nodes were not recomputed
+    assert len(seeded.plans) == len(plain.plans)
+    for a, b in zip(seeded.plans, plain.plans, strict=True):
+        assert a.probability == b.probability and a.theta1 == b.theta1
+        assert np.array_equal(a.center, b.center)
+    assert np.array_equal(seeded.where_values.best, plain.where_values.best)

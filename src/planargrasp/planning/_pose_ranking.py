@@ -87,6 +87,8 @@ class NodeMaps:
             length_scale=length_scale,
         )
         self._maps: dict[tuple[float, float], np.ndarray] = {}
+        self._known: dict[tuple[float, float], np.ndarray] = {}
+        self.reused = 0  # nodes whose map came from `known`
 
     @property
     def resolution(self) -> int:
@@ -96,12 +98,32 @@ class NodeMaps:
     def __len__(self) -> int:
         return len(self._maps)
 
+    def known(self, centers: np.ndarray, maps: np.ndarray) -> None:
+        """Maps already computed with the same settings (the lattice's): ``centers`` (C, 2),
+        ``maps`` (C, K) or (C, K, K).
+
+        A node first seen at exactly one of these centers (the same floats: a ranked
+        candidate's own center is its middle node) takes its map instead of computing it
+        again; it is the same map bit for bit (a center's map depends on that center only,
+        not on the other centers of a call, nor on the peaks asked for). Nodes elsewhere are
+        computed as before, so the values are those without `known`.
+        """
+        for c, m in zip(np.asarray(centers, float), maps, strict=True):
+            self._known.setdefault((float(c[0]), float(c[1])), m)
+
     def fill(self, centers: np.ndarray) -> None:
         """Compute the maps at the centers not seen yet (one multi-center call)."""
         wanted = {}
         for c in centers:
-            if _key(c) not in self._maps:
-                wanted.setdefault(_key(c), c)
+            key = _key(c)
+            if key in self._maps or key in wanted:
+                continue
+            m = self._known.get((float(c[0]), float(c[1])))
+            if m is None:
+                wanted[key] = c
+            else:
+                self._maps[key] = m
+                self.reused += 1
         if wanted:
             maps = center_maps(*self._args, np.array(list(wanted.values())), **self._kw).maps
             self._maps.update(zip(wanted, maps, strict=True))

@@ -387,6 +387,7 @@ def _plan_grasps(
             threads=threads,
             metric=pm.grid,
             length_scale=scales,
+            keep_maps=parallel and not pose.is_zero,  # small: the pose ranking reuses them
         )
     pool = [
         Candidate(float(v), cm.centers[c], cm.peak_theta[c, p])
@@ -411,6 +412,8 @@ def _plan_grasps(
         metric=pm.grid,
         length_scale=scales,
     )
+    if cm.maps is not None:  # the jaw's lattice maps: its candidates' middle nodes
+        cache.known(cm.centers, cm.maps)
     n_chosen = top + 2 if refine_plans else top
     if not pose.is_zero:  # rank a wider set of the lattice's candidates by P_pose
         pool = robust_ranking(
@@ -630,6 +633,7 @@ class _PairMaps:
     def __call__(self, splines, weights, centers, *, gripper, metric, **options) -> CenterMaps:
         if metric is not None or gripper not in self.pair:
             return center_maps(splines, weights, centers, gripper=gripper, metric=metric, **options)
+        options.pop("keep_maps", None)  # no maps kept: the jaw's pose ranking computes its own
         key = (splines, weights, centers, options)
         if self.kept is not None and _same(self.kept[0], key) and gripper.kind in self.kept[1]:
             return self.kept[1].pop(gripper.kind)  # each kept map is handed out once
