@@ -9,9 +9,7 @@ folder and the store at the same paths, e.g. a shared file system, and should be
 once, so the Numba kernels are compiled (or loaded from their cache) once per worker and not
 inside the first tasks. Each class is fitted once (a Dask task whose result feeds that class's
 pieces); workers write the pieces themselves, atomically; the client keeps the manifest and the
-log. Results do not depend on scheduling: every task has its own seed (`task_seed`). A class's
-two plan tasks, when both are missing and `planargrasp.batch.tasks.pairs_plans` holds, are one
-submission (`planargrasp.batch.tasks.compute_plan_pair`): the same pieces, one record each.
+log. Results do not depend on scheduling: every task has its own seed (`task_seed`).
 
 Before anything else a run takes the store's lock (`planargrasp.batch.lock.StoreLock`), and
 only then decides whether the store is new: a second run into the same store is refused. It then
@@ -50,15 +48,7 @@ from typing import Any
 from planargrasp._process import THREAD_VARIABLES
 from planargrasp.batch.lock import LOCK_NAME, StoreLock
 from planargrasp.batch.store import BatchStore, file_sha256
-from planargrasp.batch.tasks import (
-    Task,
-    compute_piece,
-    compute_plan_pair,
-    fit_class,
-    pairs_plans,
-    task_list,
-    warm_up,
-)
+from planargrasp.batch.tasks import Task, compute_piece, fit_class, task_list, warm_up
 from planargrasp.errors import InputError
 
 __all__ = [
@@ -617,26 +607,6 @@ def _remove_new_store(path: Path, before: set[Path]) -> None:
             shutil.rmtree(entry) if entry.is_dir() else entry.unlink(missing_ok=True)
 
 
-def _groups(todo: list[Task], pair: bool) -> list[list[Task]]:
-    """The missing tasks as the run submits them, in order: one task each, but with ``pair``
-    (`planargrasp.batch.tasks.pairs_plans`) a class's two plan tasks, when both are missing,
-    are one group at the first one's place (`compute_plan_pair`). A class whose other plan
-    piece is stored already (a resumed run) computes the missing one alone: the same piece."""
-    plans: dict[str, list[Task]] = {}
-    for t in todo:
-        if t.kind == "plan":
-            plans.setdefault(t.class_name, []).append(t)
-    out: list[list[Task]] = []
-    for t in todo:
-        mine = plans.get(t.class_name, [])
-        if pair and t.kind == "plan" and len(mine) == 2:
-            if t is mine[0]:
-                out.append(mine)
-        else:
-            out.append([t])
-    return out
-
-
 def _compute(
     run: _Run,
     todo: list[Task],
@@ -665,8 +635,7 @@ def _compute(
         # pieces are finished (and kept by a killed run) as early as possible.
         fits: dict[str, Any] = {}
         futures = {}
-        for group in _groups(todo, pairs_plans(settings)):
-            t = group[0]
+        for t in todo:
             if t.class_name not in fits:
                 fits[t.class_name] = client.submit(
                     fit_class,
@@ -675,45 +644,30 @@ def _compute(
                     settings["fit"],
                     key=f"fit-{t.class_name}-{run.run_id}",
                 )
-            if len(group) == 1:
-                piece = client.submit(
-                    compute_piece,
-                    fits[t.class_name],
-                    t,
-                    settings,
-                    str(store.path),
-                    key=f"{t.key}-{run.run_id}",
-                )
-            else:  # both grippers' plans in one pass: a list of records
-                piece = client.submit(
-                    compute_plan_pair,
-                    fits[t.class_name],
-                    group,
-                    settings,
-                    str(store.path),
-                    key=f"{'+'.join(g.key for g in group)}-{run.run_id}",
-                )
-            futures[piece] = group
+            piece = client.submit(
+                compute_piece,
+                fits[t.class_name],
+                t,
+                settings,
+                str(store.path),
+                key=f"{t.key}-{run.run_id}",
+            )
+            futures[piece] = t
         del fits  # each fit is released once its class's pieces are done
         for future in as_completed(futures):
-            group = futures[future]
+            task = futures[future]
             try:
-                got = future.result()
-                recs = got if isinstance(got, list) else [got]
+                rec = future.result()
             except Exception as exc:  # a worker died, or the cluster went away
-                recs = [
-                    {
-                        "task": task.key,
-                        "index": task.index,
-                        "class_name": task.class_name,
-                        "ok": False,
-                        "error": f"{type(exc).__name__}: {exc}",
-                        "seconds": 0.0,
-                    }
-                    for task in group
-                ]
-            for rec in recs:
-                run.record(rec)
+                rec = {
+                    "task": task.key,
+                    "index": task.index,
+                    "class_name": task.class_name,
+                    "ok": False,
+                    "error": f"{type(exc).__name__}: {exc}",
+                    "seconds": 0.0,
+                }
+            run.record(rec)
             future.release()
     except BaseException:  # interrupted, or the cluster failed: no Dask noise on the way out
         _close(client, cluster, quiet=True)

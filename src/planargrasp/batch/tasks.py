@@ -8,11 +8,7 @@ scheduling; task ``i`` gets the seed ``SeedSequence(seed, spawn_key=(i,))``, whi
 writes the piece into the store atomically and returns a small record. Every function a worker
 runs first makes the worker's process-wide settings (`planargrasp._process.set_up_worker`: one
 thread, a C heap that reuses freed memory). `fit_class` and `compute_piece` return their
-errors, not raise them: a bad class must not stop the others. Where a run plans both point
-grippers exhaustively under closure (`pairs_plans`), a class's two plan tasks are one pass on one
-worker (`compute_plan_pair`, `planargrasp.planning.planner.plan_grasps_both`: the lattice's
-contacts traced once for both grippers), each task still its own piece, seed and record, the
-pieces those of two `compute_piece` calls.
+errors, not raise them: a bad class must not stop the others.
 
 A new kind of piece is one function ``piece(shapes, task, settings, seed) -> xarray.Dataset``
 added to `PIECES` (and its name to `KINDS`).
@@ -43,11 +39,8 @@ __all__ = [
     "FitResult",
     "Task",
     "compute_piece",
-    "compute_plan_pair",
     "error_message",
     "fit_class",
-    "pairs_plans",
-    "plan_pair_pieces",
     "plan_guarantee",
     "planner_available",
     "task_list",
@@ -325,110 +318,28 @@ def plan_guarantee(result: Any, epsilon: float) -> dict[str, Any]:
     return out
 
 
-def _planner() -> Any:
-    """`planargrasp.planning.planner`, or an `InputError` naming ``--plan``."""
-    try:
-        import planargrasp.planning.planner as planner
-    except ImportError as exc:
-        raise InputError(f"the planner is not available ({exc})", source="--plan") from None
-    return planner
-
-
-def _plan_options(settings: dict[str, Any]) -> dict[str, Any]:
-    """The planner's arguments of a run, but the gripper and the seed."""
-    from planargrasp.batch._metric import metric_from_settings
-
-    epsilon = float(settings.get("epsilon", 0.0))  # stores before the option: exhaustive
-    return {
-        "metric": metric_from_settings(settings),
-        "resolution": settings["resolution"],
-        "top": settings["top"],
-        # the workers are one per core: one center at a time
-        "search": _planner().PlanSearch(threads=1, optimality=epsilon or None),
-    }
-
-
 def plan_piece(
     fitted: FitResult, task: Task, settings: dict[str, Any], seed: np.random.SeedSequence
 ) -> xr.Dataset:
     """The planner's top plans for one class and one gripper."""
-    planner = _planner()
-    result = planner.plan_grasps(
+    try:
+        from planargrasp.planning.planner import plan_grasps
+    except ImportError as exc:
+        raise InputError(f"the planner is not available ({exc})", source="--plan") from None
+    from planargrasp.batch._metric import metric_from_settings
+    from planargrasp.planning.planner import PlanSearch
+
+    epsilon = float(settings.get("epsilon", 0.0))  # stores before the option: exhaustive
+    result = plan_grasps(
         fitted.shapes,
         gripper=gripper_from_settings(task.gripper, settings),
+        metric=metric_from_settings(settings),
+        resolution=settings["resolution"],
+        top=settings["top"],
         rng=np.random.default_rng(seed),
-        **_plan_options(settings),
+        # the workers are one per core: one center at a time
+        search=PlanSearch(threads=1, optimality=epsilon or None),
     )
-    return _plan_dataset(result, fitted, task, settings)
-
-
-def pairs_plans(settings: dict[str, Any]) -> bool:
-    """Whether a run plans each class's two grippers in one task (`compute_plan_pair`).
-
-    So when it plans (``plan``) both the independent fingers and the parallel jaw, with point
-    fingers and an unlimited opening, closure at a fixed ``mu``, and the exhaustive search
-    (``epsilon`` 0): then `planargrasp.planning.planner.plan_grasps_both` computes both
-    lattices from one set of contacts per center (the screen of ``epsilon > 0`` shares
-    nothing, so those pieces stay one task each).
-
-    Parameters
-    ----------
-    settings : dict
-        The run's settings (`planargrasp.batch.settings.batch_settings`).
-
-    Returns
-    -------
-    bool
-    """
-    from planargrasp.batch._metric import is_default_metric
-
-    kinds = settings.get("gripper", [])
-    return (
-        bool(settings.get("plan"))
-        and sorted(kinds) == ["independent", "parallel"]
-        and not float(settings.get("epsilon", 0.0))
-        and all(gripper_from_settings(k, settings).is_point for k in kinds)
-        and is_default_metric(settings)
-    )
-
-
-def plan_pair_pieces(
-    fitted: FitResult, tasks: Sequence[Task], settings: dict[str, Any]
-) -> list[xr.Dataset]:
-    """The plan pieces of one class for both grippers in one pass (`pairs_plans`).
-
-    Each piece is `plan_piece`'s for its task, with its task's seed: `plan_grasps_both` gives
-    each gripper the result of its own `plan_grasps` call, the same maps bit for bit and the
-    same plans.
-
-    Parameters
-    ----------
-    fitted : FitResult
-    tasks : sequence of Task
-        The class's two plan tasks (one per gripper).
-    settings : dict
-        The run's settings.
-
-    Returns
-    -------
-    list of xarray.Dataset
-        One piece per task, in the order of ``tasks``.
-    """
-    planner = _planner()
-    results = planner.plan_grasps_both(
-        fitted.shapes,
-        grippers=[gripper_from_settings(t.gripper, settings) for t in tasks],
-        rng=[np.random.default_rng(task_seed(settings["seed"], t.index)) for t in tasks],
-        **_plan_options(settings),
-    )
-    return [_plan_dataset(r, fitted, t, settings) for r, t in zip(results, tasks, strict=True)]
-
-
-def _plan_dataset(
-    result: Any, fitted: FitResult, task: Task, settings: dict[str, Any]
-) -> xr.Dataset:
-    """A plan piece from the planner's result for one class and one gripper."""
-    epsilon = float(settings.get("epsilon", 0.0))
     out = plans_dataset(result).assign(_typical_vars(fitted))
     out.attrs.update(getattr(result, "metric", {}))
     out.attrs.update(plan_guarantee(result, epsilon))
@@ -492,64 +403,6 @@ def compute_piece(
             error = error_message(exc)
     seconds = time.perf_counter() - start
     return {**record, "ok": error is None, "error": error, "seconds": seconds, "sha256": sha}
-
-
-def compute_plan_pair(
-    fitted: FitResult, tasks: Sequence[Task], settings: dict[str, Any], store: str
-) -> list[dict[str, Any]]:
-    """A class's two plan pieces in one pass (on a worker), each written as `compute_piece`
-    writes it.
-
-    The pieces are those of two `compute_piece` calls (`plan_pair_pieces`), written one after
-    the other; each record's ``seconds`` is half the pass plus its own write. Should the pass
-    fail (the fit's error, or the planner's), each task is computed alone by `compute_piece`,
-    so each records its own error as without the pair.
-
-    Parameters
-    ----------
-    fitted : FitResult
-    tasks : sequence of Task
-        The class's two plan tasks (`pairs_plans`).
-    settings : dict
-    store : str
-
-    Returns
-    -------
-    list of dict
-        One `compute_piece` record per task, in the order of ``tasks``.
-    """
-    from planargrasp.batch.store import atomic_write_dataset, file_sha256
-
-    set_up_worker()
-    if fitted.error is not None:
-        return [compute_piece(fitted, t, settings, store) for t in tasks]
-    start = time.perf_counter()
-    try:
-        pieces = plan_pair_pieces(fitted, tasks, settings)
-    except Exception:  # each alone: its own error, or its piece
-        return [compute_piece(fitted, t, settings, store) for t in tasks]
-    share = (time.perf_counter() - start) / len(tasks)
-    out = []
-    for t, ds in zip(tasks, pieces, strict=True):
-        begin = time.perf_counter()
-        error, sha = None, None
-        try:
-            sha = file_sha256(atomic_write_dataset(ds, Path(store) / t.piece))
-        except Exception as exc:  # recorded with the task; the run goes on
-            error = error_message(exc)
-        out.append(
-            {
-                "task": t.key,
-                "index": t.index,
-                "class_name": t.class_name,
-                "fit_seconds": fitted.seconds,
-                "ok": error is None,
-                "error": error,
-                "seconds": share + time.perf_counter() - begin,
-                "sha256": sha,
-            }
-        )
-    return out
 
 
 def warm_up() -> float:

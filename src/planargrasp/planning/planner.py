@@ -536,7 +536,7 @@ def plan_grasps_both(
     targets: Sequence[AlignedShape] | None = None,
     resolution: int = DEFAULT_RESOLUTION,
     confidence: float = 0.95,
-    rng: np.random.Generator | int | None | Sequence[np.random.Generator | int | None] = None,
+    rng: np.random.Generator | int | None = None,
     search: PlanSearch | None = None,
     pose: PoseNoise | None = None,
 ) -> tuple[PlanResult, ...]:
@@ -555,15 +555,12 @@ def plan_grasps_both(
     Each result is the one ``plan_grasps(shapes, gripper=g, ...)`` returns with the same
     arguments: the same maps bit for bit and the same plans (an int ``rng`` seeds each
     gripper's plans alike, as separate calls with it; None seeds each afresh; a Generator is
-    drawn from gripper by gripper, in order, as by consecutive calls; a sequence gives each
-    gripper its own, as separate calls with them).
+    drawn from gripper by gripper, in order, as by consecutive calls).
 
     Parameters
     ----------
-    shapes, metric, top, centers, targets, resolution, confidence, search, pose
+    shapes, metric, top, centers, targets, resolution, confidence, rng, search, pose
         As in `plan_grasps`.
-    rng : Generator, int, None, or a sequence of them
-        As in `plan_grasps`, for every gripper; a list or tuple: one per gripper, in order.
     grippers : sequence of Gripper, optional
         One or more grippers (default ``(Gripper.independent(), Gripper.parallel())``);
         ``resolution`` must suit every one (even with a parallel jaw).
@@ -597,11 +594,6 @@ def plan_grasps_both(
     values = [_grid_gripper(g) for g in grippers]
     for g in values:  # every gripper's settings are checked before any work
         _resolution(resolution, g.kind)
-    rngs = list(rng) if isinstance(rng, list | tuple) else [rng] * len(values)
-    if len(rngs) != len(values):
-        raise InputError(
-            f"expected one rng per gripper ({len(values)}), got {len(rngs)}", source="rng"
-        )
     maps = _PairMaps.of(values) if as_search(search).optimality is None else None
     return tuple(
         _plan_grasps(
@@ -613,12 +605,12 @@ def plan_grasps_both(
             targets=targets,
             resolution=resolution,
             confidence=confidence,
-            rng=r,
+            rng=rng,
             search=search,
             pose=pose,
             maps=center_maps if maps is None else maps,
         )
-        for g, r in zip(values, rngs, strict=True)
+        for g in values
     )
 
 
