@@ -133,13 +133,18 @@ def test_known_maps_are_taken_only_at_the_same_centers():
     lattice = np.array([[0.0, 0.0], [0.1, -0.05]])
     known = center_maps(splines, weights, lattice, peaks=4, keep_maps=True, **kw)
     nodes = pose_ranking.pose_nodes(PoseNoise(0.05), lattice[1], orders=(3, 3))[0]
-    asked = np.concatenate([nodes, lattice[:1] + 1e-13])  # the last: not the same floats
+    near = [lattice[:1] + 1e-13, -lattice[:1]]  # near lattice[0], or -0.0: not the same bits
+    for other in near:
+        asked = np.concatenate([nodes, other])
+        seeded = NodeMaps(splines, weights, **kw)
+        seeded.known(known.centers, known.maps + 0.0)
+        fresh = NodeMaps(splines, weights, **kw)
+        assert np.array_equal(seeded.get(asked), fresh.get(asked))  # the same maps, bit for bit
+        assert seeded.reused == 1  # the middle node only (lattice[1] itself)
+        assert fresh.reused == 0 and len(seeded) == len(fresh) == len(asked)
     seeded = NodeMaps(splines, weights, **kw)
-    seeded.known(known.centers, known.maps + 0.0)
-    fresh = NodeMaps(splines, weights, **kw)
-    assert np.array_equal(seeded.get(asked), fresh.get(asked))  # the same maps, bit for bit
-    assert seeded.reused == 1  # the middle node only (lattice[1] itself)
-    assert fresh.reused == 0 and len(seeded) == len(fresh) == len(asked)
+    seeded.known(known.centers, known.maps)
+    assert np.array_equal(seeded.get(lattice), known.maps) and seeded.reused == 2
 
 
 @pytest.mark.parametrize("name", ["bottle", "key"])

@@ -87,7 +87,7 @@ class NodeMaps:
             length_scale=length_scale,
         )
         self._maps: dict[tuple[float, float], np.ndarray] = {}
-        self._known: dict[tuple[float, float], np.ndarray] = {}
+        self._known: dict[bytes, np.ndarray] = {}  # by the centers' bits (-0.0 is not 0.0)
         self.reused = 0  # nodes whose map came from `known`
 
     @property
@@ -102,14 +102,14 @@ class NodeMaps:
         """Maps already computed with the same settings (the lattice's): ``centers`` (C, 2),
         ``maps`` (C, K) or (C, K, K).
 
-        A node first seen at exactly one of these centers (the same floats: a ranked
+        A node first seen at exactly one of these centers (the same bits: a ranked
         candidate's own center is its middle node) takes its map instead of computing it
         again; it is the same map bit for bit (a center's map depends on that center only,
         not on the other centers of a call, nor on the peaks asked for). Nodes elsewhere are
         computed as before, so the values are those without `known`.
         """
-        for c, m in zip(np.asarray(centers, float), maps, strict=True):
-            self._known.setdefault((float(c[0]), float(c[1])), m)
+        for c, m in zip(np.asarray(centers, np.float64), maps, strict=True):
+            self._known.setdefault(c.tobytes(), m)
 
     def fill(self, centers: np.ndarray) -> None:
         """Compute the maps at the centers not seen yet (one multi-center call)."""
@@ -118,7 +118,7 @@ class NodeMaps:
             key = _key(c)
             if key in self._maps or key in wanted:
                 continue
-            m = self._known.get((float(c[0]), float(c[1])))
+            m = self._known.get(np.asarray(c, np.float64).tobytes()) if self._known else None
             if m is None:
                 wanted[key] = c
             else:
