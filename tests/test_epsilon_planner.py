@@ -10,9 +10,10 @@ import pytest
 
 from planargrasp.defaults import DEFAULT_MU
 from planargrasp.errors import InputError
+from planargrasp.estimators._smoothing import smooth_cells, smooth_upsampled
 from planargrasp.estimators.multicenter import center_maps
 from planargrasp.grasp.gripper import Gripper
-from planargrasp.planning._screen import screened_maps, smoothness_bound
+from planargrasp.planning._screen import cell_term, coarse_resolution, screened_maps
 from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
@@ -46,7 +47,8 @@ def _class(folder, name):
 
 @pytest.fixture(scope="module")
 def cases(mpeg7_dir):
-    """Per (class, gripper): the screened plan's top P, the exhaustive optimum, the screen."""
+    """Per (class, gripper): the screened plan, the exhaustive optimum, the screen, the
+    exhaustive maps and the screened ones."""
     out = {}
     for name in CLASSES:
         shapes = _class(mpeg7_dir, name)
@@ -64,10 +66,10 @@ def cases(mpeg7_dir):
                 mu=DEFAULT_MU,
                 gripper=gripper,
                 length_scale=scales,
-            ).best
+            )
             search = PlanSearch(n_centers=N_CENTERS, refine=False, mc_samples=0, optimality=EPS)
             res = plan_grasps(shapes, gripper=gripper, top=3, resolution=K, rng=0, search=search)
-            _, screen = screened_maps(
+            maps, screen = screened_maps(
                 splines,
                 weights,
                 lattice.centers,
@@ -79,7 +81,7 @@ def cases(mpeg7_dir):
                 threads=None,
                 length_scale=scales,
             )
-            out[name, kind] = (res, float(exact.max()), screen)
+            out[name, kind] = (res, float(exact.best.max()), screen, exact, maps)
     return out
 
 
@@ -88,7 +90,7 @@ def test_top_plan_within_epsilon_of_the_exhaustive_optimum(cases):
     assert len(cases) == 2 * len(CLASSES) >= 20
     misses = {
         key: (res.plans[0].probability, best)
-        for key, (res, best, _) in cases.items()
+        for key, (res, best, *_) in cases.items()
         if not res.plans[0].probability >= best - EPS
     }
     assert not misses, misses
@@ -97,22 +99,34 @@ def test_top_plan_within_epsilon_of_the_exhaustive_optimum(cases):
 @pytest.mark.slow
 def test_top_plan_is_never_above_the_exhaustive_optimum(cases):
     # Without refinement the top plan is a lattice center's value at K: the optimum bounds it.
-    for res, best, _ in cases.values():
+    for res, best, *_ in cases.values():
         assert res.plans[0].probability <= best + 1e-12
 
 
 @pytest.mark.slow
 def test_the_screen_prunes_and_stays_within_its_bound(cases):
-    refined = [screen.refined.mean() for _, _, screen in cases.values()]
+    refined = [screen.refined.mean() for _, _, screen, *_ in cases.values()]
     assert np.mean(refined) < 0.5, refined  # it saves work: most centers stay at K/2
-    for _, best, screen in cases.values():
+    for _, best, screen, *_ in cases.values():
         assert screen.best >= best - EPS
-        assert screen.bound >= 2 * screen.smoothness > 0
+        assert screen.bound >= 2 * screen.cells > 0
+
+
+@pytest.mark.slow
+def test_refined_centers_are_the_fine_maps_bit_for_bit(cases):
+    # The centers computed at K carry the exhaustive search's values, peaks and directions.
+    for _, _, screen, exact, maps in cases.values():
+        r = screen.refined
+        assert r.any() and np.array_equal(maps.best[r], exact.best[r])
+        assert np.array_equal(maps.peak_value[r], exact.peak_value[r])
+        assert np.array_equal(maps.peak_theta[r], exact.peak_theta[r])
+        # The others: their K/2 cells on the K grid, peaks capped below the best found.
+        assert np.all(maps.peak_value[~r] < screen.best)
 
 
 @pytest.mark.slow
 def test_where_values_are_the_fine_ones_where_refined(cases, mpeg7_dir):
-    res, _, screen = cases["bottle", "independent"]
+    res, _, screen, *_ = cases["bottle", "independent"]
     assert res.where_values.attrs["optimality"] == EPS
     assert np.isclose(np.max(res.where_values.best[screen.refined]), screen.best)
 
@@ -132,11 +146,38 @@ def test_optimality_zero_or_none_is_the_exhaustive_planner(mpeg7_dir):
     assert "optimality" not in runs[0].where_values.attrs
 
 
-def test_smoothness_bound_at_the_issue_settings():
-    # K = 360 screened at 180, 12.8 degrees of noise: 0.242 * 2 * (1 degree)**2 / sigma**2.
-    s = smoothness_bound(180, Gripper.independent())
-    assert 0.0025 < s < 0.0035
-    assert smoothness_bound(180, Gripper.parallel()) == pytest.approx(s / 2)
+def test_cell_term_at_the_issue_settings():
+    # (h / 2)**2 * lambda / sigma**2, h = 2 pi / K, 12.8 degrees of noise; lambda = 2 / e in 2-D.
+    s = cell_term(360, Gripper.independent())
+    assert 0.0010 < s < 0.0012
+    assert cell_term(180, Gripper.independent()) == pytest.approx(4 * s)
+    assert cell_term(360, Gripper.parallel()) == pytest.approx(s * 0.4839 / 0.7358, rel=1e-3)
+    assert coarse_resolution(180, Gripper.parallel()) == 90
+    assert coarse_resolution(100, Gripper.independent()) == 50
+    assert coarse_resolution(36, Gripper.parallel()) == 18
+    assert coarse_resolution(34, Gripper.parallel()) is None  # K/2 odd: no jaw screen
+    assert coarse_resolution(33, Gripper.independent()) is None
+
+
+@pytest.mark.parametrize("k2", [9, 18, 90])
+def test_upsampled_map_is_the_coarse_cells_on_the_fine_grid(k2):
+    rng = np.random.default_rng(k2)
+    variance = Gripper.independent().variance
+    cell = rng.random((k2, k2))
+    cell = 0.5 * (cell + cell.T)
+    up = smooth_upsampled(cell, variance)
+    assert up.shape == (2 * k2, 2 * k2)
+    # The K/2 cells repeated on the K grid, smoothed at K; at the even points the K/2 map.
+    repeated = smooth_cells(np.repeat(np.repeat(cell, 2, axis=0), 2, axis=1), variance)
+    assert np.max(np.abs(up - repeated)) < 1e-12
+    assert np.max(np.abs(up[::2, ::2] - smooth_cells(cell, variance))) < 1e-12
+    assert np.max(np.abs(up - up.T)) < 1e-12
+    line = rng.random(k2)
+    up1 = smooth_upsampled(line, variance)
+    assert np.max(np.abs(up1 - smooth_cells(np.repeat(line, 2), variance))) < 1e-12
+    assert np.max(np.abs(up1[::2] - smooth_cells(line, variance))) < 1e-12
+    # A shifted convention would not match: the odd points see the half-shifted kernel.
+    assert np.max(np.abs(up1[1::2] - smooth_cells(line, variance))) > 1e-6
 
 
 @pytest.mark.parametrize("bad", [-0.1, 1, 1.5, "0.01", True, float("nan")])

@@ -45,7 +45,11 @@ from planargrasp.estimators._multi_kernels import (
     local_maxima,
     shape_center_contacts,
 )
-from planargrasp.estimators._smoothing import _mirror, smooth_cells
+from planargrasp.estimators._smoothing import (
+    _mirror,
+    smooth_cells,
+    smooth_upsampled,
+)
 from planargrasp.estimators._tip_kernels import tip_center_jaw_map
 from planargrasp.estimators._tip_nodes import tip_center_contacts
 from planargrasp.grasp.gripper import Gripper
@@ -261,24 +265,26 @@ def _tip_maps(packed, scales, center, k, parallel, mu, gripper, raw, cell) -> No
 
 
 def _one_center(
-    packed: _Packed, center, k, parallel, mu, variance, metric=None, tips=None
+    packed: _Packed, center, k, parallel, mu, variance, metric=None, tips=None, finish=None
 ) -> np.ndarray:
     """The probability map at one center (as `grid_map` at ``error_estimate=False``);
-    ``tips``: ``(gripper, length scales)`` for fingertips or an opening range."""
+    ``tips``: ``(gripper, length scales)`` for fingertips or an opening range; ``finish``:
+    what turns the cell sums into the map (default `_finish_map`)."""
+    finish = _finish_map if finish is None else finish
     shape = (k,) if parallel else (k, k)
     raw, cell = np.zeros(shape), np.zeros(shape)
     if tips is not None:
         _tip_maps(packed, tips[1], center, k, parallel, mu, tips[0], raw, cell)
-        return _finish_map(raw, cell, parallel, variance, mu, metric)
+        return finish(raw, cell, parallel, variance, mu, metric)
     if metric is not None:
         _metric_maps(packed.shapes, center, k, parallel, mu, metric, raw, cell)
-        return _finish_map(raw, cell, parallel, variance, mu, metric)
+        return finish(raw, cell, parallel, variance, mu, metric)
     args = (*packed.point_args, float(center[0]), float(center[1]), k, mu, raw, cell)
     if parallel:
         center_jaw_map(*args)
     else:
         center_map(*args, _BLOCK)
-    return _finish_map(raw, cell, parallel, variance, mu, metric)
+    return finish(raw, cell, parallel, variance, mu, metric)
 
 
 def _finish_map(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
@@ -395,6 +401,61 @@ def center_maps(
     n_threads = _multi_metrics.threads_for_centers(metric, threads or default_threads())
     results = _over_centers(work, c, n_threads)
     return _summary(results, c, k, gripper.kind, peaks, keep_maps or per_shape)
+
+
+def upsampled_maps(
+    splines: list[ClosedBSpline],
+    weights: np.ndarray,
+    centers: np.ndarray,
+    *,
+    resolution: int,
+    mu: float,
+    gripper: Gripper,
+    peaks: int = 4,
+    threads: int | None = None,
+    length_scale: np.ndarray | None = None,
+) -> CenterMaps:
+    """`center_maps` from the cell averages at ``K/2``, evaluated on the ``K`` grid (the
+    epsilon-optimal screen, `planargrasp.planning._screen`).
+
+    Each center's contacts and cell averages are those of `center_maps` at ``K/2``; the map is
+    `planargrasp.estimators._smoothing.smooth_upsampled` (the ``K/2`` map at the ``K`` grid
+    points: a quarter of the contacts of a ``K`` map for independent fingers, one ``K``
+    convolution); its maxima are found on the ``K`` grid.
+
+    Parameters
+    ----------
+    splines, weights, centers, mu, gripper, peaks, threads, length_scale
+        As `center_maps` (closure at ``mu``; ``gripper.variance > 0``).
+    resolution : int
+        ``K``, even (and ``K/2`` even for the parallel jaw; checked by the caller).
+
+    Returns
+    -------
+    CenterMaps
+        At ``K`` (``resolution``): the maps' best values, peaks and directions on the ``K``
+        grid (at the even ``K`` points the values are the ``K/2`` map's).
+    """
+    k = int(resolution)
+    k2 = k // 2
+    parallel = gripper.is_parallel
+    shapes = _shape_list(splines, weights)
+    scales = np.ones(len(weights)) if length_scale is None else np.asarray(length_scale, float)
+    scales = scales[np.asarray(weights) > 0]
+    tips = None if gripper.is_point else (gripper, scales)
+    c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+    packed = _pack(shapes)
+
+    def finish(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
+        return smooth_upsampled(cell if parallel else _mirror(cell), variance)
+
+    def work(x0: np.ndarray):
+        p = _one_center(packed, x0, k2, parallel, mu, gripper.variance, None, tips, finish)
+        values, cells = _peaks(p, peaks)
+        return None, float(np.max(p)), values, cells
+
+    results = _over_centers(work, c, threads or default_threads())
+    return _summary(results, c, k, gripper.kind, peaks, False)
 
 
 def _over_centers(work, c: np.ndarray, n_threads: int) -> list:

@@ -1,40 +1,65 @@
 """The epsilon-optimal screen of the planner's candidate centers (issue 24).
 
 The exhaustive planner computes every candidate center's map at ``K`` directions and takes
-the best value ``P*(c)`` of each. The screen computes every center's map at ``K/2`` (a quarter
-of the cells for independent fingers) and only some at ``K``, such that the best value found,
-``L = max P*(c)`` over the centers computed at ``K``, satisfies ``L >= max_c P*(c) - epsilon``.
+the best value ``P*(c)`` of each (the largest of the map at the ``K`` grid points). The screen
+computes every center's cell averages at ``K/2`` (a quarter of the cells for independent
+fingers) and only some centers at ``K``, such that the best value found, ``L = max P*(c)``
+over the centers computed at ``K``, satisfies ``L >= max_c P*(c) - epsilon``.
+
+The screening value
+-------------------
+``Q'(c)`` is the largest value of the ``K/2`` map evaluated at the ``K`` grid points
+(`planargrasp.estimators._smoothing.smooth_upsampled`: the ``K/2`` cell averages convolved
+with the noise at the even and the half-shifted odd ``K`` points; at the even points it is the
+``K/2`` map itself). ``P*(c)`` and ``Q'(c)`` are maxima over the same points, so the grid
+offset (the ``K/2`` grid missing the peak, which a maximum over the ``K/2`` points alone pays)
+is gone; what is left is that the ``K/2`` cells average over twice the width.
 
 The rule
 --------
-With ``Q(c)`` a center's best value at ``K/2`` and ``B`` a bound on ``P*(c) - Q(c)``:
+With ``B`` a bound on ``P*(c) - Q'(c)``:
 
-1. order the centers by ``Q`` (descending);
-2. compute at ``K`` the next batch of centers with ``Q(c) + B >= L + epsilon``, update ``L``
+1. order the centers by ``Q'`` (descending);
+2. compute at ``K`` the next batch of centers with ``Q'(c) + B >= L + epsilon``, update ``L``
    (and ``B``, below); repeat until no such center is left;
-3. every center left has ``P*(c) <= Q(c) + B < L + epsilon``, so no center beats ``L`` by
+3. every center left has ``P*(c) <= Q'(c) + B < L + epsilon``, so no center beats ``L`` by
    ``epsilon`` or more. Centers that tie with ``L`` within ``epsilon`` are not computed.
 
 The bound ``B`` is ``safety * max(s, d)``, ``safety = 2``:
 
-* ``s``, the noise kernel's smoothness: the map is the closure indicator (in [0, 1]) convolved
-  with the normal direction noise of standard deviation ``sigma``, so its second derivative
-  along any unit direction is at most ``2 phi(1) / sigma**2 = 0.484 / sigma**2`` (``phi`` the
-  standard normal density: the mass of the kernel's negative second-derivative lobe). At the
-  map's maximum the gradient is zero, and the nearest ``K/2`` grid point is within
-  ``sqrt(n) h / 2`` (``h = 4 pi / K``, ``n`` = 2 directions for independent fingers, 1 for the
-  jaw), so the ``K/2`` maximum is at most ``s = 0.242 n (h / 2)**2 / sigma**2`` below the
-  smooth map's maximum (``s = 0.0030`` at K = 360, 12.8 degrees, independent fingers);
-* ``d``, calibrated on the data, as the planner goes: the largest ``P*(c) - Q(c)`` seen at the
-  centers computed at ``K`` (it carries the grids' own discretization error, which the
-  smoothness term does not).
+* ``s``, the cells' term (`cell_term`). A map of cell averages on cells of width ``H``,
+  evaluated at a grid point, is the smooth map ``P`` (the indicator convolved with the noise)
+  plus ``H**2 / 12`` times its Laplacian, to second order (for a cell of width ``H`` the
+  averaged indicator moves the mass at offset ``u`` from the cell's center by ``-u``, whose
+  second moment ``H**2 / 12`` meets the kernel's second derivative). The ``K`` map has
+  ``h**2 / 12`` (``h = 2 pi / K``), the ``K/2`` one ``(2 h)**2 / 12``, so ``P*(c) - Q'(c)``
+  is about ``-(h**2 / 4) Lap P`` at the maximum, where the Laplacian is negative. The
+  indicator is in [0, 1], so ``-Lap P`` is at most the mass of the kernel Laplacian's
+  negative lobe: ``2 / e / sigma**2`` for the 2-D normal (independent fingers; the lobe ``r <
+  sqrt(2) sigma``), ``2 phi(1) / sigma**2`` in 1-D (the parallel jaw; ``phi`` the standard
+  normal density). So ``s = (h**2 / 4) lambda / sigma**2``: 0.0045 at K = 180, 0.0011 at
+  K = 360 for independent fingers of 12.8 degrees of noise (0.0030 and 0.0007 for the jaw).
+  The term is an average over where the indicator's edges fall in their cells: one edge
+  at offset ``t`` contributes between 0 and twice it, so ``s`` also bounds that spread while
+  the edges near the maximum are few (two per axis). The old screen's term for the grid
+  offset (``0.242 n (h / 2)**2 / sigma**2`` at ``K/2``, ``n`` axes) was twice ``s`` for the
+  jaw and 2.6 times for independent fingers;
+* ``d``, calibrated on the data, as the planner goes: the largest ``P*(c) - Q'(c)`` seen at
+  the centers computed at ``K`` (it carries the two grids' own quadrature differences, which
+  the cells' term does not: they reach a few 1e-3 at centers far below the top, 1e-3 near it).
 
 ``B`` only grows, and every center pruned is checked against the final ``B`` (the loop ends
-only when no center is left with ``Q(c) + B >= L + epsilon`` at the last ``B``). The guarantee
-holds exactly when ``B`` bounds ``P*(c) - Q(c)``; the benchmark ``bench_epsilon_planner.py``
-checks it against the exhaustive search on the MPEG-7 classes. The screen needs closure maps
-in [0, 1] and direction noise (``variance > 0``); otherwise, or when ``K/2`` is below the
-grid's least resolution, the planner computes every center at ``K``.
+only when no center is left with ``Q'(c) + B >= L + epsilon`` at the last ``B``). The guarantee
+holds exactly when ``B`` bounds ``P*(c) - Q'(c)``; the benchmark ``bench_epsilon_planner.py``
+checks it against the exhaustive search on the MPEG-7 classes (``benchmarks/README.md``,
+"Upsampled screen"). A rigorous bound from the cell averages alone (the ``K`` cells of one
+``K/2`` cell differ from its average by at most ``n D (1 - D)`` in all, ``n`` = 4 or 2) was
+measured too (bottle, K = 180): 5 to 7 times the differences seen at the maxima, and the two
+grids' quadrature differences exceeded it by up to 0.004 at some grid points, so it replaces
+neither term. The screen needs closure maps in
+[0, 1] and direction noise (``variance > 0``); otherwise, or when ``K`` is odd (or ``K/2``
+odd for the jaw) or ``K/2`` below the grid's least resolution, the planner computes every
+center at ``K``.
 """
 
 from __future__ import annotations
@@ -45,7 +70,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from planargrasp.estimators._grid_args import MIN_RESOLUTION
-from planargrasp.estimators.multicenter import CenterMaps, center_maps, default_threads
+from planargrasp.estimators.multicenter import (
+    CenterMaps,
+    center_maps,
+    default_threads,
+    upsampled_maps,
+)
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
 
@@ -53,14 +83,15 @@ __all__ = [
     "SAFETY",
     "SCREEN_KEYS",
     "Screen",
+    "cell_term",
     "coarse_resolution",
     "screened_maps",
-    "smoothness_bound",
 ]
 
 SAFETY = 2.0  # factor on the coarse-to-fine bound
 SCREEN_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")  # attrs
-_CURVATURE = 2 * math.exp(-0.5) / math.sqrt(2 * math.pi)  # 2 phi(1) = 0.484
+_LOBE_1D = 2 * math.exp(-0.5) / math.sqrt(2 * math.pi)  # 2 phi(1) = 0.484
+_LOBE_2D = 2 * math.exp(-1.0)  # 2 / e = 0.736
 
 
 @dataclass(frozen=True)
@@ -72,8 +103,8 @@ class Screen:
     epsilon : the guarantee's slack.
     coarse_resolution : ``K/2``, the screening grid.
     bound : the final coarse-to-fine bound ``B``.
-    smoothness : its kernel term ``s`` (before the safety factor).
-    observed : the largest ``P*(c) - Q(c)`` seen (``d``).
+    cells : its cells' term ``s`` (before the safety factor; `cell_term`).
+    observed : the largest ``P*(c) - Q'(c)`` seen (``d``).
     refined : (C,) bool, the centers computed at ``K``.
     best : the best value ``L`` at ``K``.
     """
@@ -81,7 +112,7 @@ class Screen:
     epsilon: float
     coarse_resolution: int
     bound: float
-    smoothness: float
+    cells: float
     observed: float
     refined: np.ndarray
     best: float
@@ -101,17 +132,26 @@ class Screen:
 
 
 def coarse_resolution(k: int, gripper: Gripper) -> int | None:
-    """The screening grid ``K/2`` (even for the parallel jaw), None if below the least one."""
+    """The screening grid ``K/2`` (``K`` even; ``K/2`` even for the parallel jaw), None where
+    there is none or it is below the least one."""
     k2 = k // 2
-    if gripper.is_parallel:
-        k2 -= k2 % 2
-    if k2 < MIN_RESOLUTION or k % k2:
+    if k % 2 or (gripper.is_parallel and k2 % 2) or k2 < MIN_RESOLUTION:
         return None
     return k2
 
 
-def smoothness_bound(k2: int, gripper: Gripper) -> float:
-    """The kernel term ``s`` of the bound: ``0.242 n (h / 2)**2 / sigma**2``, ``h = 2 pi / k2``.
+def cell_term(k: int, gripper: Gripper) -> float:
+    """The cells' term ``s`` of the bound: ``(h**2 / 4) lambda / sigma**2``, ``h = 2 pi / k``.
+
+    ``lambda = 2 / e`` for independent fingers (the 2-D normal's Laplacian), ``2 phi(1)`` for
+    the parallel jaw (the module's docstring).
+
+    Parameters
+    ----------
+    k : int
+        The fine grid ``K`` (the screen's cells are at ``K/2``).
+    gripper : Gripper
+        Its direction noise.
 
     Returns
     -------
@@ -120,9 +160,9 @@ def smoothness_bound(k2: int, gripper: Gripper) -> float:
     """
     if gripper.variance <= 0:
         return math.inf
-    n = 1 if gripper.is_parallel else 2
-    half = 0.5 * (2 * math.pi / k2)
-    return 0.5 * _CURVATURE * n * half**2 / gripper.variance
+    lobe = _LOBE_1D if gripper.is_parallel else _LOBE_2D
+    h = 2 * math.pi / k
+    return 0.25 * h**2 * lobe / gripper.variance
 
 
 def screened_maps(
@@ -150,26 +190,27 @@ def screened_maps(
     Returns
     -------
     (CenterMaps, Screen) or None
-        The maps' summaries: the centers computed at ``K`` with their ``K`` values and peaks,
-        the others with their ``K/2`` ones, every peak value of those capped strictly below
-        ``L`` (the top candidate is a ``K`` one); None where the screen does not apply
-        (the caller then computes every center at ``K``).
+        The maps' summaries: the centers computed at ``K`` with their ``K`` values and peaks
+        (those of `center_maps` bit for bit), the others with those of their ``K/2`` cells on
+        the ``K`` grid (`upsampled_maps`), every peak value of those capped strictly below
+        ``L`` (the top candidate is a ``K`` one); None where the screen does not apply (the
+        caller then computes every center at ``K``).
     """
     k = int(resolution)
     k2 = coarse_resolution(k, gripper)
-    smooth = smoothness_bound(k2, gripper) if k2 is not None else math.inf
+    cells = cell_term(k, gripper) if k2 is not None else math.inf
     c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
-    if not math.isfinite(smooth) or len(c) < 2:
+    if not math.isfinite(cells) or len(c) < 2:
         return None
     kw = dict(mu=mu, gripper=gripper, peaks=peaks, threads=threads, length_scale=length_scale)
-    coarse = center_maps(splines, weights, c, resolution=k2, **kw)
+    coarse = upsampled_maps(splines, weights, c, resolution=k, **kw)
     best = coarse.best.copy()
     peak_value, peak_theta = coarse.peak_value.copy(), coarse.peak_theta.copy()
     refined = np.zeros(len(c), dtype=bool)
     order = np.argsort(-coarse.best, kind="stable")
     batch = 2 * (threads or default_threads())
     top, observed = -math.inf, 0.0
-    bound = SAFETY * smooth
+    bound = SAFETY * cells
     while True:
         todo = [i for i in order if not refined[i] and coarse.best[i] + bound >= top + epsilon]
         if not todo:
@@ -180,7 +221,7 @@ def screened_maps(
         refined[idx] = True
         top = max(top, float(fine.best.max()))
         observed = max(observed, float(np.max(fine.best - coarse.best[idx])))
-        bound = SAFETY * max(smooth, observed)
+        bound = SAFETY * max(cells, observed)
     below = np.nextafter(top, -math.inf)
     peak_value[~refined] = np.minimum(peak_value[~refined], below)
     maps = CenterMaps(
@@ -192,4 +233,4 @@ def screened_maps(
         gripper=gripper.kind,
         maps=None,
     )
-    return maps, Screen(epsilon, k2, bound, smooth, observed, refined, top)
+    return maps, Screen(epsilon, k2, bound, cells, observed, refined, top)
