@@ -7,8 +7,9 @@ Run:  .venv/bin/python benchmarks/bench_epsilon_planner.py [--data DIR] [--class
 * Guarantee: for each MPEG-7 class (all its shapes, the default lattice of >= 200 centers) and
   both grippers, `plan_grasps` without refinement or Monte Carlo check, exhaustive
   (``PlanSearch(optimality=None)``) and screened (``optimality=epsilon``): the screened top
-  plan's P (at K) must be >= the exhaustive top plan's P - epsilon. Prints each case, the
-  count that hold, the centers computed at K and the time ratio.
+  plan's P (at K) must be >= the exhaustive top plan's P - epsilon. Prints each case (with
+  the centers computed at K), the count that hold, the centers computed at K and the time
+  ratio.
 * In-process planner for each of ``--timing-classes`` (default the 20 bottles) with the default
   search (refinement, 200 Monte Carlo draws, top 5), both ways, the median of ``--repeat`` warm
   calls taken in turns, and the top 5 P of each (``--no-guarantee``: this part only).
@@ -100,7 +101,7 @@ def main() -> int:
             )
     if args.no_guarantee:
         return 0
-    held, cases, t_exh, t_eps, gaps = 0, 0, 0.0, 0.0, []
+    held, cases, t_exh, t_eps, gaps, at_k, all_c = 0, 0, 0.0, 0.0, [], 0, 0
     for name in names:
         shapes = _load(folder, name)
         for kind, g in grippers.items():
@@ -122,15 +123,19 @@ def main() -> int:
             t_exh, t_eps = t_exh + times[None], t_eps + times[eps]
             gaps.append(best - got)
             n_c = len(res[None].centers)
+            n_k = res[eps].where_values.attrs.get("centers_at_k", n_c)
+            at_k, all_c = at_k + n_k, all_c + n_c
             print(
                 f"{name:15s} {kind:11s} exhaustive P {best:.6f}  epsilon P {got:.6f}  "
                 f"gap {best - got:+.2e}  {'ok' if ok else 'MISS'}  "
-                f"{n_c} centers  {times[None]:6.2f} s vs {times[eps]:6.2f} s  [{held}/{cases} ok]",
+                f"{n_c} centers, {n_k} at K  {times[None]:6.2f} s vs {times[eps]:6.2f} s  "
+                f"[{held}/{cases} ok]",
                 flush=True,
             )
     print(
         f"guarantee: {held} of {cases} cases within epsilon = {eps}; largest gap "
-        f"{max(gaps):.2e}; planner time (maps, no refinement): exhaustive {t_exh:.1f} s, "
+        f"{max(gaps):.2e}; centers computed at K {at_k} of {all_c} ({all_c - at_k} pruned); "
+        f"planner time (maps, no refinement): exhaustive {t_exh:.1f} s, "
         f"epsilon {t_eps:.1f} s, ratio {t_exh / t_eps:.2f}x"
     )
     return 0 if held == cases else 1
