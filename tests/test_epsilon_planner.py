@@ -11,7 +11,7 @@ import pytest
 from planargrasp.defaults import DEFAULT_MU
 from planargrasp.errors import InputError
 from planargrasp.estimators._smoothing import smooth_cells, smooth_upsampled
-from planargrasp.estimators.multicenter import center_maps
+from planargrasp.estimators.multicenter import center_maps, default_threads
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.planning._screen import cell_term, coarse_resolution, screened_maps
 from planargrasp.planning.lattice import class_lattice
@@ -110,6 +110,9 @@ def test_the_screen_prunes_and_stays_within_its_bound(cases):
     for _, best, screen, *_ in cases.values():
         assert screen.best >= best - EPS
         assert screen.bound >= 2 * screen.cells > 0
+        if screen.best > 1 - EPS:  # no probability beats it by EPS: the first batch only
+            assert np.count_nonzero(screen.refined) <= 2 * default_threads()
+    assert any(screen.best > 1 - EPS for _, _, screen, *_ in cases.values())
 
 
 @pytest.mark.slow

@@ -20,9 +20,10 @@ The rule
 With ``B`` a bound on ``P*(c) - Q'(c)``:
 
 1. order the centers by ``Q'`` (descending);
-2. compute at ``K`` the next batch of centers with ``Q'(c) + B >= L + epsilon``, update ``L``
-   (and ``B``, below); repeat until no such center is left;
-3. every center left has ``P*(c) <= Q'(c) + B < L + epsilon``, so no center beats ``L`` by
+2. compute at ``K`` the next batch of centers with ``min(Q'(c) + B, 1) >= L + epsilon``,
+   update ``L`` (and ``B``, below); repeat until no such center is left;
+3. every center left has ``P*(c) <= min(Q'(c) + B, 1) < L + epsilon`` (a probability is at
+   most 1, so once ``L > 1 - epsilon`` no center is left), so no center beats ``L`` by
    ``epsilon`` or more. Centers that tie with ``L`` within ``epsilon`` are not computed.
 
 The bound ``B`` is ``safety * max(s, d)``, ``safety = 2``:
@@ -49,17 +50,16 @@ The bound ``B`` is ``safety * max(s, d)``, ``safety = 2``:
   the cells' term does not: they reach a few 1e-3 at centers far below the top, 1e-3 near it).
 
 ``B`` only grows, and every center pruned is checked against the final ``B`` (the loop ends
-only when no center is left with ``Q'(c) + B >= L + epsilon`` at the last ``B``). The guarantee
-holds exactly when ``B`` bounds ``P*(c) - Q'(c)``; the benchmark ``bench_epsilon_planner.py``
-checks it against the exhaustive search on the MPEG-7 classes (``benchmarks/README.md``,
-"Upsampled screen"). A rigorous bound from the cell averages alone (the ``K`` cells of one
-``K/2`` cell differ from its average by at most ``n D (1 - D)`` in all, ``n`` = 4 or 2) was
-measured too (bottle, K = 180): 5 to 7 times the differences seen at the maxima, and the two
-grids' quadrature differences exceeded it by up to 0.004 at some grid points, so it replaces
-neither term. The screen needs closure maps in
-[0, 1] and direction noise (``variance > 0``); otherwise, or when ``K`` is odd (or ``K/2``
-odd for the jaw) or ``K/2`` below the grid's least resolution, the planner computes every
-center at ``K``.
+only when no center is left with ``min(Q'(c) + B, 1) >= L + epsilon`` at the last ``B``). The
+guarantee holds exactly when ``B`` bounds ``P*(c) - Q'(c)``; the benchmark
+``bench_epsilon_planner.py`` checks it against the exhaustive search on the MPEG-7 classes
+(``benchmarks/README.md``, "Upsampled screen"). A rigorous bound from the cell averages alone
+(the ``K`` cells of one ``K/2`` cell differ from its average by at most ``n D (1 - D)`` in
+all, ``n`` = 4 or 2) was measured too (bottle, K = 180): 5 to 7 times the differences seen at
+the maxima, and the two grids' quadrature differences exceeded it by up to 0.004 at some grid
+points, so it replaces neither term. The screen needs closure maps in [0, 1] and direction
+noise (``variance > 0``); otherwise, or when ``K`` is odd (or ``K/2`` odd for the jaw) or
+``K/2`` below the grid's least resolution, the planner computes every center at ``K``.
 """
 
 from __future__ import annotations
@@ -212,7 +212,9 @@ def screened_maps(
     top, observed = -math.inf, 0.0
     bound = SAFETY * cells
     while True:
-        todo = [i for i in order if not refined[i] and coarse.best[i] + bound >= top + epsilon]
+        todo = [
+            i for i in order if not refined[i] and min(coarse.best[i] + bound, 1.0) >= top + epsilon
+        ]
         if not todo:
             break
         idx = np.array(todo[:batch])
