@@ -13,6 +13,9 @@ computed here: the planner asks `grid_map` for it at the plans it returns.
 parallel jaw) from one set of contacts per center (`planargrasp.estimators._both_kernels`),
 equal bit for bit to two `center_maps` calls.
 
+`upsampled_maps` computes the cell averages at ``K/2`` and evaluates their map on the ``K``
+grid, for the planner's epsilon-optimal screen (`planargrasp.planning._screen`).
+
 What is kept per center is small: the best probability (the "where to grasp" value), its
 directions, and the ``peaks`` largest local maxima of the map (candidates for the planner's
 suppression and refinement); the whole maps only on request (``keep_maps``).
@@ -420,8 +423,8 @@ def upsampled_maps(
 
     Each center's contacts and cell averages are those of `center_maps` at ``K/2``; the map is
     `planargrasp.estimators._smoothing.smooth_upsampled` (the ``K/2`` map at the ``K`` grid
-    points: a quarter of the contacts of a ``K`` map for independent fingers, one ``K``
-    convolution); its maxima are found on the ``K`` grid.
+    points: a quarter of the cells of a ``K`` map for independent fingers, 4 convolutions at
+    ``K/2``); its maxima are found on the ``K`` grid.
 
     Parameters
     ----------
