@@ -105,7 +105,8 @@ class PlanSearch:
         `planargrasp.planning._screen` (every center at ``K/2``, at ``K`` only those that can
         beat the best found by ``optimality``); None or 0: every center at ``K`` (exhaustive,
         the default). With the screen, the where values of the centers not computed at ``K``
-        are those of their ``K/2`` cells on the ``K`` grid, and the result's ``where_values.attrs`` record the screen
+        are those of their ``K/2`` cells on the ``K`` grid, and the result's
+        ``where_values.attrs`` record the screen
         (`planargrasp.planning._screen.Screen.attrs`: ``optimality``, ``screen_resolution``,
         ``screen_bound``, ``centers_at_k``, ``centers_pruned``; none of them when the search
         was exhaustive). Closure at a fixed ``mu`` with direction noise only; other metrics
