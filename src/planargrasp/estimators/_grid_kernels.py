@@ -57,26 +57,30 @@ def _most_splits(nsub):
 
 
 @njit(cache=True)
-def interval_nodes(i, m, pt, nr, nsub, start, qp, qn, out, side):
-    """Contacts at ``theta_i + a h / S_i``, ``a = 0 .. S_i``, of shape ``m`` into ``out[side]``."""
+def interval_nodes(i, m, pt, nr, nsub, start, qp, qn, out):
+    """Contacts at ``theta_i + a h / S_i``, ``a = 0 .. S_i``, of shape ``m`` into ``out``.
+
+    ``out`` is one side ``nodes[side]`` of the callers' (2, S + 1, 4) node array: a view, not
+    the side as an argument, whose constant 0 or 1 made Numba compile one specialisation each.
+    """
     s = start[m, i]
     n = nsub[m, i]
     if s < 0:
         i1 = i + 1 if i + 1 < pt.shape[1] else 0
-        out[side, 0, 0] = pt[m, i, 0]
-        out[side, 0, 1] = pt[m, i, 1]
-        out[side, 0, 2] = nr[m, i, 0]
-        out[side, 0, 3] = nr[m, i, 1]
-        out[side, 1, 0] = pt[m, i1, 0]
-        out[side, 1, 1] = pt[m, i1, 1]
-        out[side, 1, 2] = nr[m, i1, 0]
-        out[side, 1, 3] = nr[m, i1, 1]
+        out[0, 0] = pt[m, i, 0]
+        out[0, 1] = pt[m, i, 1]
+        out[0, 2] = nr[m, i, 0]
+        out[0, 3] = nr[m, i, 1]
+        out[1, 0] = pt[m, i1, 0]
+        out[1, 1] = pt[m, i1, 1]
+        out[1, 2] = nr[m, i1, 0]
+        out[1, 3] = nr[m, i1, 1]
     else:
         for a in range(n + 1):
-            out[side, a, 0] = qp[s + a, 0]
-            out[side, a, 1] = qp[s + a, 1]
-            out[side, a, 2] = qn[s + a, 0]
-            out[side, a, 3] = qn[s + a, 1]
+            out[a, 0] = qp[s + a, 0]
+            out[a, 1] = qp[s + a, 1]
+            out[a, 2] = qn[s + a, 0]
+            out[a, 3] = qn[s + a, 1]
 
 
 @njit(cache=True)
@@ -92,7 +96,7 @@ def _cell(i, j, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner):
     """
     si = nsub[m, i]
     sj = nsub[m, j]
-    interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+    interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes[1])
     stride = sj + 1
     for a in range(si + 1):
         ax, ay, anx, any_ = nodes[0, a, 0], nodes[0, a, 1], nodes[0, a, 2], nodes[0, a, 3]
@@ -302,7 +306,7 @@ def accumulate_rows(pt, nr, nsub, start, qp, qn, eidx, e_any, e_all, mu, weight,
                         area = _corners(px, py, nx, ny, i, jj, mu, corner)
                     else:
                         if not row_nodes:
-                            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
+                            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes[0])
                             row_nodes = True
                         area = _cell(
                             i, jj, m, pt, nr, nsub, start, qp, qn, mu, codes, nodes, corner
@@ -347,8 +351,8 @@ def accumulate_parallel(pt, nr, nsub, start, qp, qn, mu, weight, raw, cell) -> N
         for i in range(k):
             j = (i + half) % k
             s = nsub[m, i]
-            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
-            interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes[0])
+            interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes[1])
             a0 = nodes[0, 0]
             b0 = nodes[1, 0]
             raw[i] += w * closes(a0[0], a0[1], a0[2], a0[3], b0[0], b0[1], b0[2], b0[3], mu)

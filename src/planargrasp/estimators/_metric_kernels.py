@@ -377,8 +377,8 @@ def accumulate_metric_parallel(kind, params, table, pt, nr, nsub, start, qp, qn,
         for i in range(k):
             j = (i + half) % k
             s = nsub[m, i]
-            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes, 0)
-            interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes, 1)
+            interval_nodes(i, m, pt, nr, nsub, start, qp, qn, nodes[0])
+            interval_nodes(j, m, pt, nr, nsub, start, qp, qn, nodes[1])
             for a in range(s + 1):
                 p = nodes[0, a]
                 q = nodes[1, a]

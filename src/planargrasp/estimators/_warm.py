@@ -10,12 +10,12 @@ read with SciPy and scikit-image, bit for bit the same (`planargrasp.shape._imag
 the image kernels are compiled after the command, in a detached process, for the next run.
 
 `compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
-GRIPPER [plan]``, `child_kernels`) that compiles the turning profile, the tangent
-directions, the subdivision plan and node fill, then the accumulation kernels (a map) or the
-planner's kernels (a plan: `planner_kernels`), on inputs of the real types, while this process
-reads and fits the images, compiling the fit on first use, then the span bins and the ray
-kernels (and, for a plan, the accumulation and the Monte Carlo rays: `parent_kernels`); it
-then waits for the child. Both write the
+GRIPPER [plan]``, `child_kernels`) that compiles the turning profile, then for a map the
+tangent directions, the subdivision plan, the node fill and the accumulation kernels, for a
+plan the planner's kernels (`planner_kernels`, the accumulation within them), on inputs of the
+real types, while this process reads and fits the images, compiling the fit on first use, then
+the span bins and the ray kernels (and, for a plan, the Monte Carlo rays and the maps' local
+maxima: `parent_kernels`); it then waits for the child. Both write the
 on-disk cache, which the rest of the computation loads (Numba looks a kernel up in the cache
 when it is first called, so whichever process is second loads what the other compiled). If
 the child fails, or is late, nothing is lost: what it has not cached is compiled here on first
@@ -40,6 +40,7 @@ __all__ = [
     "compile_split",
     "compiling_in_parallel",
     "parent_kernels",
+    "peak_kernels",
     "monte_carlo_kernels",
     "planner_kernels",
 ]
@@ -57,8 +58,8 @@ def _circle():
 
 def child_kernels(gripper: str, *, planner: bool = False) -> None:
     """The child's half: the turning profile, the node kernels (`node_kernels`) and the
-    accumulation; for a plan (``planner``), the planner's kernels (`planner_kernels`)
-    instead of the accumulation, which the parent compiles then.
+    accumulation; for a plan (``planner``), the turning profile and the planner's kernels
+    (`planner_kernels`, which compile the accumulation within the multi-center maps).
 
     Parameters
     ----------
@@ -72,10 +73,11 @@ def child_kernels(gripper: str, *, planner: bool = False) -> None:
     from planargrasp.estimators._grid_nodes import shape_profile
 
     spline = _circle()  # the span bins are the parent's (it traces first, then needs these)
-    node_kernels(spline, shape_profile(spline))
-    if planner:
+    profile = shape_profile(spline)
+    if planner:  # a plan calls no grid-path node kernel: the planner has its own specialisations
         planner_kernels(gripper)
     else:
+        node_kernels(spline, profile)
         accumulation_kernels(gripper)
 
 
@@ -291,8 +293,11 @@ def compile_split(gripper: str, *, planner: bool = False, timeout: float = 300.0
 def parent_kernels(gripper: str | None = None) -> None:
     """The parent's half: the fit (compiled already when images were read and fitted) and the
     contact kernels (span bins, ray tracing; the subdivision plan and node fill are the
-    child's); with ``gripper`` (a plan's split) also its accumulation and the Monte Carlo rays
-    (`monte_carlo_kernels`).
+    child's); with ``gripper`` (a plan's split) the fit, the rays from one center (as the pose
+    ranking traces them), the Monte Carlo rays (`monte_carlo_kernels`) and the maps' local
+    maxima (`peak_kernels`): not the accumulation, which the child's planner compiles within
+    its maps (compiled here too, it raced the child's and was compiled twice), nor the
+    grid path's node kernels, which a plan does not call.
 
     Parameters
     ----------
@@ -303,16 +308,39 @@ def parent_kernels(gripper: str | None = None) -> None:
     None
     """
     from planargrasp.estimators._grid_nodes import grid_contacts, shape_profile
+    from planargrasp.grasp.contacts import contacts_from_rays
     from planargrasp.shape.analytic import ellipse_points
     from planargrasp.shape.fit import fit_closed_spline
 
     fit_closed_spline(ellipse_points(1.0, 0.7).points, n_ctrl=24)
     spline = _circle()
-    for parallel in (False, True):
-        grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
-    if gripper is not None:
-        accumulation_kernels(gripper)
-        monte_carlo_kernels()
+    if gripper is None:
+        for parallel in (False, True):
+            grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
+        return
+    contacts_from_rays(spline, np.zeros(2), 2 * np.pi * np.arange(_K) / _K)  # the pose ranking's
+    monte_carlo_kernels()
+    peak_kernels(gripper)
+
+
+def peak_kernels(gripper: str) -> None:
+    """Compile (or load) the local maxima of a plan's maps
+    (`planargrasp.estimators._multi_kernels.local_maxima`), which the planner calls after its
+    first maps: the parent compiles them, the child loads them.
+
+    Parameters
+    ----------
+    gripper : {"independent", "parallel"}
+        A (K, K) map (independent fingers) or a (K,) one (the parallel jaw).
+
+    Returns
+    -------
+    None
+    """
+    from planargrasp.estimators._multi_kernels import local_maxima
+
+    shape = (_K,) if gripper == "parallel" else (_K, _K)
+    local_maxima(np.zeros(shape), True, 2)
 
 
 def monte_carlo_kernels() -> None:

@@ -117,7 +117,8 @@ def general_hits(polys, ctrl, circles, p, u):
         if best > 0.0:
             lam_out[j] = best
             s_out[j] = i + t
-            write_contact(polys, i, t, j, pt_out, tan_out)
+            # prange's index is unsigned: as int64, the one specialisation of the other callers
+            write_contact(polys, i, t, np.int64(j), pt_out, tan_out)
     return lam_out, s_out, pt_out, tan_out
 
 
