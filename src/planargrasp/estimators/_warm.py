@@ -10,12 +10,13 @@ read with SciPy and scikit-image, bit for bit the same (`planargrasp.shape._imag
 the image kernels are compiled after the command, in a detached process, for the next run.
 
 `compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
-GRIPPER [plan]``, `child_kernels`) that compiles the turning profile, then for a map the
-tangent directions, the subdivision plan, the node fill and the accumulation kernels, for a
-plan the planner's kernels (`planner_kernels`, the accumulation within them), on inputs of the
-real types, while this process reads and fits the images, compiling the fit on first use, then
-the span bins and the ray kernels (and, for a plan, the Monte Carlo rays and the maps' local
-maxima: `parent_kernels`); it then waits for the child. Both write the
+GRIPPER [plan]``, `child_kernels`) that compiles, for a map, the tangent directions, the
+subdivision plan, the node fill and the accumulation kernels, for a plan the planner's kernels
+(`planner_kernels`: the turning profile and the contacts of its maps), on inputs of the real
+types, while this process reads and fits the images, compiling the fit on first use, then the
+span bins and the ray kernels (for a map also the turning profile; for a plan the Monte Carlo
+rays and the maps' local maxima: `parent_kernels`, and before the images the accumulation,
+which the child's planner reaches last and then loads); it then waits for the child. Both write the
 on-disk cache, which the rest of the computation loads (Numba looks a kernel up in the cache
 when it is first called, so whichever process is second loads what the other compiled). If
 the child fails, or is late, nothing is lost: what it has not cached is compiled here on first
@@ -57,9 +58,10 @@ def _circle():
 
 
 def child_kernels(gripper: str, *, planner: bool = False) -> None:
-    """The child's half: the turning profile, the node kernels (`node_kernels`) and the
-    accumulation; for a plan (``planner``), the turning profile and the planner's kernels
-    (`planner_kernels`, which compile the accumulation within the multi-center maps).
+    """The child's half: the node kernels (`node_kernels`) and the accumulation (the turning
+    profile is the parent's); for a plan (``planner``), the planner's kernels
+    (`planner_kernels`: the turning profile, the multi-center maps' contacts, and their
+    accumulation, which the parent compiles first: loaded here when it is cached in time).
 
     Parameters
     ----------
@@ -70,15 +72,18 @@ def child_kernels(gripper: str, *, planner: bool = False) -> None:
     -------
     None
     """
-    from planargrasp.estimators._grid_nodes import shape_profile
+    from planargrasp.estimators._node_kernels import TURNING_SAMPLES
 
     spline = _circle()  # the span bins are the parent's (it traces first, then needs these)
-    profile = shape_profile(spline)
     if planner:  # a plan calls no grid-path node kernel: the planner has its own specialisations
         planner_kernels(gripper)
-    else:
-        node_kernels(spline, profile)
-        accumulation_kernels(gripper)
+        return
+    # A stand-in for the turning profile (`_grid_nodes.shape_profile`: read-only, one value per
+    # sample and one more), whose kernel the parent compiles: the types are what counts here.
+    profile = np.zeros(spline.polys.shape[0] * TURNING_SAMPLES + 1)
+    profile.flags.writeable = False
+    node_kernels(spline, profile)
+    accumulation_kernels(gripper)
 
 
 def planner_kernels(gripper: str) -> None:
@@ -240,8 +245,10 @@ def compiling_in_parallel(
     gripper : {"independent", "parallel"}
         The accumulation kernels the child compiles.
     planner : bool
-        For a plan: the child compiles the planner's kernels (`planner_kernels`), and the
-        caller the accumulation (`parent_kernels` with ``gripper``).
+        For a plan: the child compiles the planner's kernels (`planner_kernels`); this process
+        compiles the accumulation (`accumulation_kernels`) before the block, so that the
+        child's planner, which reaches it last in its maps, finds it cached, and the caller the
+        rest (`parent_kernels` with ``gripper``).
     timeout : float
         Seconds to wait for the child after the block.
 
@@ -259,6 +266,8 @@ def compiling_in_parallel(
         env={**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"},
     )
     try:
+        if planner:  # first: the child's planner reaches them late and then loads them
+            accumulation_kernels(gripper)
         yield split
         split.child_ok = child.wait(timeout=timeout) == 0
     except subprocess.TimeoutExpired:
@@ -291,13 +300,13 @@ def compile_split(gripper: str, *, planner: bool = False, timeout: float = 300.0
 
 
 def parent_kernels(gripper: str | None = None) -> None:
-    """The parent's half: the fit (compiled already when images were read and fitted) and the
-    contact kernels (span bins, ray tracing; the subdivision plan and node fill are the
-    child's); with ``gripper`` (a plan's split) the fit, the rays from one center (as the pose
-    ranking traces them), the Monte Carlo rays (`monte_carlo_kernels`) and the maps' local
-    maxima (`peak_kernels`): not the accumulation, which the child's planner compiles within
-    its maps (compiled here too, it raced the child's and was compiled twice), nor the
-    grid path's node kernels, which a plan does not call.
+    """The parent's half: the fit (compiled already when images were read and fitted), the
+    turning profile and the contact kernels (span bins, ray tracing; the subdivision plan and
+    node fill are the child's); with ``gripper`` (a plan's split) the fit, the rays from one
+    center (as the pose ranking traces them), the Monte Carlo rays (`monte_carlo_kernels`) and
+    the maps' local maxima (`peak_kernels`) (the accumulation is compiled before, as
+    `compiling_in_parallel` starts), not the grid path's node kernels, which a plan does not
+    call.
 
     Parameters
     ----------
