@@ -67,10 +67,14 @@ def netcdf_bytes(
             kwargs: dict[str, Any] = {}
             if name in data and complevel and np.ndim(array):
                 kwargs = {"compression": "gzip", "compression_opts": complevel}
-            var = f.create_variable(
-                name, dimensions=dims, dtype=np.float64, fillvalue=np.nan, **kwargs
+            var = f.create_variable(  # the data at creation: one write, no per-write lookups
+                name,
+                dimensions=dims,
+                dtype=np.float64,
+                data=np.asarray(array, dtype=np.float64),
+                fillvalue=np.nan,
+                **kwargs,
             )
-            var[...] = np.asarray(array, dtype=np.float64)
             for key, value in var_attrs.items():
                 var.attrs[key] = value
             spanned = sorted(
