@@ -312,6 +312,17 @@ def _shape_list(splines, weights) -> list[tuple[ClosedBSpline, float, np.ndarray
     ]
 
 
+def _inputs(splines, weights, centers, gripper: Gripper, length_scale):
+    """What `center_maps` and `upsampled_maps` start from: the shapes of weight > 0
+    (`_shape_list`), their (M,) length scales, the ``tips`` argument of `_one_center` (None
+    for point fingers with an unlimited opening) and the centers as a (C, 2) array."""
+    shapes = _shape_list(splines, weights)
+    scales = np.ones(len(weights)) if length_scale is None else np.asarray(length_scale, float)
+    scales = scales[np.asarray(weights) > 0]
+    tips = None if gripper.is_point else (gripper, scales)
+    return shapes, scales, tips, np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+
+
 def center_maps(
     splines: list[ClosedBSpline],
     weights: np.ndarray,
@@ -371,17 +382,12 @@ def center_maps(
     """
     k = int(resolution)
     parallel = gripper.is_parallel
-    shapes = _shape_list(splines, weights)
-    scales = np.ones(len(weights)) if length_scale is None else np.asarray(length_scale, float)
-    scales = scales[np.asarray(weights) > 0]
-    tips = None if gripper.is_point else (gripper, scales)
+    shapes, scales, tips, c = _inputs(splines, weights, centers, gripper, length_scale)
     if tips is not None and metric is not None:
         raise InputError(
             "expected closure maps with fingertips or an opening range, got another metric",
             source="metric",
         )
-    c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
-
     packed = _pack(shapes)
     singles = [_pack([(s, 1.0, pr, b)]) for s, _, pr, b in shapes] if per_shape else []
     single_tips = [None] * len(singles) if tips is None else [(gripper, sc[None]) for sc in scales]
@@ -442,11 +448,7 @@ def upsampled_maps(
     k = int(resolution)
     k2 = k // 2
     parallel = gripper.is_parallel
-    shapes = _shape_list(splines, weights)
-    scales = np.ones(len(weights)) if length_scale is None else np.asarray(length_scale, float)
-    scales = scales[np.asarray(weights) > 0]
-    tips = None if gripper.is_point else (gripper, scales)
-    c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
+    shapes, _, tips, c = _inputs(splines, weights, centers, gripper, length_scale)
     packed = _pack(shapes)
 
     def finish(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
