@@ -14,10 +14,12 @@ from planargrasp.cli._class_check import (
     PAIR_LIMIT,
     RATIO_LIMIT,
     SPREAD_FLOOR,
+    _median,
     check_one_class,
     class_dissimilarities,
     class_warning,
     hull_area,
+    hull_areas,
     outline_distances,
     profile_distances,
     radial_profiles,
@@ -68,6 +70,20 @@ def test_hull_area_is_qhulls(seed):
     r = 1 + 0.4 * np.cos(5 * s + seed)
     star = np.stack([r * np.cos(s), r * np.sin(s)], -1) @ rng.normal(size=(2, 2))
     assert hull_area(star) == pytest.approx(ConvexHull(star).volume, rel=1e-12)
+    # all at once, as one at a time (the chains of several sets pruned together)
+    sets = [square, heptagon, cloud, star, star[::7]]
+    np.testing.assert_array_equal(hull_areas(sets), [hull_area(p) for p in sets])
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 10, 11, 190])
+def test_median_is_numpys(n):
+    """The check's medians are NumPy's, to the last bit (odd and even counts, ties, NaN)."""
+    rng = np.random.default_rng(n)
+    for values in (rng.random(n), rng.integers(0, 3, n).astype(float), rng.random((n, 2))):
+        assert _median(values) == np.median(values)
+    with_nan = rng.random(n)
+    with_nan[n // 2] = np.nan
+    assert np.isnan(_median(with_nan)) and np.isnan(np.median(with_nan))
 
 
 def test_rule_on_made_up_distances():

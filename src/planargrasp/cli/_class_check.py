@@ -59,6 +59,7 @@ __all__ = [
     "class_dissimilarities",
     "class_warning",
     "hull_area",
+    "hull_areas",
     "outline_distances",
     "pair_limits",
     "profile_distances",
@@ -145,21 +146,32 @@ def shape_outlines(splines: list, *, n_points: int = N_POINTS) -> NDArray[np.flo
     return out
 
 
-def _half_hull(points: list[list[float]]) -> list[list[float]]:
-    """One chain of Andrew's monotone chain: the points (sorted) that turn left, in order."""
-    chain: list[list[float]] = []
-    for x, y in points:
-        while len(chain) >= 2:
-            (ax, ay), (bx, by) = chain[-2], chain[-1]
-            if (bx - ax) * (y - ay) - (by - ay) * (x - ax) > 0.0:
-                break
-            chain.pop()
-        chain.append([x, y])
-    return chain
+def _monotone_chains(chains: list[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """Andrew's monotone chain of each ``(n_i, 2)`` point sequence (sorted along the chain).
+
+    Every inner point that does not turn strictly left from its neighbours is dropped, in all
+    the chains at once, until none is left: a few dozen passes of array arithmetic instead of
+    a Python loop over the points. A vertex of a chain is never dropped (its neighbours lie
+    strictly above a line through it), and what is left, a chain of strict left turns from
+    the first point to the last through every vertex, is the chain itself: a point between
+    two consecutive vertices lies on or above their edge, and a convex chain lies below it.
+    """
+    points = np.concatenate(chains)
+    owner = np.repeat(np.arange(len(chains)), [len(c) for c in chains])
+    while len(points) > 2:
+        a, b, c = points[:-2], points[1:-1], points[2:]
+        turn = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        inner = (owner[:-2] == owner[1:-1]) & (owner[1:-1] == owner[2:])
+        keep = np.concatenate([[True], ~inner | (turn > 0.0), [True]])
+        if keep.all():
+            break
+        points, owner = points[keep], owner[keep]
+    return np.split(points, np.cumsum(np.bincount(owner, minlength=len(chains)))[:-1])
 
 
-def hull_area(points: NDArray[np.float64]) -> float:
-    """The area of the convex hull of ``(n, 2)`` points (Andrew's monotone chain, shoelace).
+def hull_areas(point_sets: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """The areas of the convex hulls of ``(n_i, 2)`` point sets (Andrew's monotone chain,
+    shoelace), all at once.
 
     Equal to ``scipy.spatial.ConvexHull(points).volume`` to rounding; written here because
     importing `scipy.spatial` costs about 0.12 s at every command's start, ten times the
@@ -167,28 +179,39 @@ def hull_area(points: NDArray[np.float64]) -> float:
 
     Parameters
     ----------
-    points : (n, 2) array, n >= 3
+    point_sets : list of (n_i, 2) arrays, n_i >= 3
 
     Returns
     -------
-    float
+    (len(point_sets),) array
         0 for collinear points.
     """
-    p = np.asarray(points, dtype=float)
-    ordered = p[np.lexsort((p[:, 1], p[:, 0]))].tolist()
-    lower, upper = _half_hull(ordered), _half_hull(ordered[::-1])
-    ring = np.array(lower[:-1] + upper[:-1]).reshape(-1, 2)
-    x, y = ring[:, 0], ring[:, 1]
-    return float(0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    chains = []
+    for points in point_sets:
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        ordered = p[np.lexsort((p[:, 1], p[:, 0]))]
+        chains += [ordered, ordered[::-1]]  # the lower chain, then the upper
+    hulls = _monotone_chains(chains)
+    areas = np.empty(len(point_sets))
+    for k, (lower, upper) in enumerate(zip(hulls[0::2], hulls[1::2], strict=True)):
+        ring = np.concatenate([lower[:-1], upper[:-1]])
+        x, y = ring[:, 0], ring[:, 1]
+        areas[k] = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return areas
+
+
+def hull_area(points: NDArray[np.float64]) -> float:
+    """The area of the convex hull of ``(n, 2)`` points, n >= 3 (`hull_areas` of one set)."""
+    return float(hull_areas([points])[0])
 
 
 def shape_descriptors(splines: list) -> NDArray[np.float64]:
     """``(n, 3)`` elongation ``lambda2 / lambda1``, solidity and ``perimeter^2 / (4 pi area)``."""
     out = np.empty((len(splines), 3))
-    for k, spline in enumerate(splines):
+    hulls = hull_areas([spline.sample(1024) for spline in splines])
+    for k, (spline, hull) in enumerate(zip(splines, hulls, strict=True)):
         evals = np.linalg.eigvalsh(spline.second_moment)
         area = abs(spline.area)
-        hull = hull_area(spline.sample(1024))
         out[k] = (evals[0] / evals[1], min(1.0, area / hull), spline.length**2 / (4 * np.pi * area))
     return out
 
@@ -208,8 +231,11 @@ def outline_distances(outlines: NDArray[np.float64]) -> NDArray[np.float64]:
         for i in range(n - 1):
             rest = slice(i + 1, n)
             d2 = sq[i][None, :, None] + sq[rest][:, None, :] - 2 * (p[i] @ other[rest])
-            d = np.sqrt(np.maximum(d2, 0.0))
-            chamfer = 0.5 * (d.min(axis=2).mean(axis=1) + d.min(axis=1).mean(axis=1))
+            # the root of the least square: the least root (both rounded the same), for 2 m
+            # roots instead of m**2
+            near_a = np.sqrt(np.maximum(d2.min(axis=2), 0.0))
+            near_b = np.sqrt(np.maximum(d2.min(axis=1), 0.0))
+            chamfer = 0.5 * (near_a.mean(axis=1) + near_b.mean(axis=1))
             best[i, rest] = np.minimum(best[i, rest], chamfer)
     best = np.minimum(best, best.T)
     np.fill_diagonal(best, 0.0)
@@ -271,11 +297,21 @@ def _upper(n: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     return np.triu_indices(n, 1)
 
 
+def _median(values: NDArray[np.float64]) -> float:
+    """`numpy.median` of all the values (the same float; a tenth of its overhead, which the
+    few hundred splits of a class's check pay)."""
+    v = np.sort(values, axis=None)
+    n = v.size
+    if n == 0 or np.isnan(v[-1]):
+        return np.nan
+    return float(v[n // 2]) if n % 2 else float((v[n // 2 - 1] + v[n // 2]) / 2)
+
+
 def _median_within(d: NDArray[np.float64], group: NDArray[np.intp]) -> float:
     if len(group) < 2:
         return np.nan
     block = d[np.ix_(group, group)]
-    return float(np.median(block[_upper(len(group))]))
+    return _median(block[_upper(len(group))])
 
 
 def _spread_out(d: NDArray[np.float64], m: int) -> list[int]:
@@ -335,7 +371,7 @@ def check_one_class(
             ga, gb = np.flatnonzero(near_a), np.flatnonzero(~near_a)
             if len(gb) == 0:
                 continue
-            between = float(np.median(d[np.ix_(ga, gb)]))
+            between = _median(d[np.ix_(ga, gb)])
             spreads = [_median_within(d, ga), _median_within(d, gb)]
             spread = max(spread_floor, np.nanmax(spreads))
             ratio = between / spread
