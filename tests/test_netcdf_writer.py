@@ -20,18 +20,42 @@ def ellipses():
     return [fit_closed_spline(ellipse_points(2.0, b).points, n_ctrl=48)[0] for b in (0.6, 0.8)]
 
 
+def _attribute(obj, key: str) -> tuple:
+    """An attribute's HDF5 form: its type class (with a string's encoding and whether it is
+    variable-length), its shape and its value; references as the names they point to."""
+    aid = obj.attrs.get_id(key)
+    kind = aid.get_type()
+    form = [type(kind).__name__, aid.get_space().get_simple_extent_dims()]
+    if isinstance(kind, h5py.h5t.TypeStringID):
+        form += [kind.is_variable_str(), kind.get_cset()]
+    value = obj.attrs[key]
+    if key == "DIMENSION_LIST":
+        value = [[obj.file[r].name for r in refs] for refs in value]
+    elif key == "REFERENCE_LIST":
+        value = sorted((obj.file[r].name, int(i)) for r, i in value)
+    elif isinstance(value, np.ndarray):
+        value = (value.dtype.str, value.tolist())
+    return (*form, repr(value))
+
+
 def _layout(data: bytes) -> dict:
-    """Each HDF5 object's attribute names, chunks and filters, and the file's attributes."""
+    """Each HDF5 object's attributes (`_attribute`), dtype, fill value, chunks and filters,
+    and the file's attributes (all but the writer's name and versions)."""
     out = {}
     with h5py.File(io.BytesIO(data), "r") as f:
-        out["/"] = [k for k in f.attrs if k != "_NCProperties"]
+        out["/"] = {k: _attribute(f, k) for k in f.attrs if k != "_NCProperties"}
+        out["/_NCProperties"] = _attribute(f, "_NCProperties")[:4]  # a fixed-length ASCII text
 
         def visit(name, obj):
             out[name] = (
-                sorted(obj.attrs),
-                getattr(obj, "chunks", None),
-                getattr(obj, "compression", None),
-                getattr(obj, "compression_opts", None),
+                {k: _attribute(obj, k) for k in obj.attrs},
+                obj.dtype.str,
+                repr(obj.fillvalue),
+                obj.chunks,
+                obj.compression,
+                obj.compression_opts,
+                obj.shuffle,
+                obj.id.get_create_plist().get_attr_creation_order(),
             )
 
         f.visititems(visit)
@@ -54,7 +78,8 @@ def test_netcdf_writer_matches_xarray(tmp_path, ellipses, kind, compress):
     (tmp_path / "old.nc").write_bytes(old.getvalue())
     xr.testing.assert_identical(back, load_maps(tmp_path / "old.nc"))
     assert list(back.variables) == list(ds.variables)
-    assert _layout(new) == _layout(old.getvalue())  # the same chunks, filters, attributes
+    # the same attributes (HDF5 types and values), dimension scales, chunks and filters
+    assert _layout(new) == _layout(old.getvalue())
     for name in ds.variables:
         with xr.open_dataset(tmp_path / "new.nc", engine="h5netcdf") as a:
             with xr.open_dataset(tmp_path / "old.nc", engine="h5netcdf") as b:
@@ -87,3 +112,16 @@ def test_netcdf_writer_leaves_min_friction_to_xarray(tmp_path, ellipses):
     ds = stack.to_dataset()
     xr.testing.assert_identical(load_maps(save_maps(ds, tmp_path / "m.nc")), ds)
     assert np.isfinite(ds["probability"]).any()
+
+
+def test_netcdf_writer_wants_a_coordinate_per_dimension():
+    from planargrasp.planning._netcdf import netcdf_bytes
+
+    data = {"p": (("center", "theta"), np.zeros((1, 4)), {})}
+    coords = {"center": (("center",), np.zeros(1), {})}
+    with pytest.raises(ValueError, match=r"coordinate variable per dimension.*\['theta'\]"):
+        netcdf_bytes(data, coords, {})
+    full = netcdf_bytes(data, {**coords, "theta": (("theta",), np.arange(4.0), {})}, {"a": 1})
+    with h5py.File(io.BytesIO(full), "r") as f:
+        assert [s.name for s in f["p"].dims[1].values()] == ["/theta"]
+        assert f.attrs["a"].tolist() == [1]
