@@ -16,16 +16,6 @@ from planargrasp.estimators._grid_kernels import (
     accumulate_rows_threaded,
     edge_flags,
 )
-from planargrasp.estimators._metric_kernels import (
-    TABLE_SIZE,
-    shape_metric_serial,
-    shape_metric_threaded,
-)
-from planargrasp.estimators._tip_kernels import (
-    tip_accumulate_rows,
-    tip_edge_flags,
-    tip_rows_threaded,
-)
 
 __all__ = [
     "accumulate_independent",
@@ -37,6 +27,8 @@ __all__ = [
 
 def law_table(survival) -> np.ndarray:
     """``S(u / (1 - u))`` at ``u = k / TABLE_SIZE``, shape ``(TABLE_SIZE + 1,)``; ``S(inf) = 0``."""
+    from planargrasp.estimators._metric_kernels import TABLE_SIZE
+
     u = np.arange(TABLE_SIZE + 1) / TABLE_SIZE
     with np.errstate(divide="ignore"):
         mu = np.where(u < 1, u / np.where(u < 1, 1 - u, 1.0), np.inf)
@@ -111,6 +103,12 @@ def accumulate_tip_independent(
     ``arrays``: ``pt, nr, nsub, start, qp, qn`` (`_grid_nodes.stacked`); ``tips``: ``tc, lm,
     qc, ql`` (`_tip_nodes.stacked_tips`); ``ob``: (M, 3) ``w_min, w_max, L`` per shape.
     """
+    from planargrasp.estimators._tip_kernels import (
+        tip_accumulate_rows,
+        tip_edge_flags,
+        tip_rows_threaded,
+    )
+
     pt, nr, nsub, start, qp, qn = arrays
     tc, _, qc, _ = tips
     refined = nsub > 1
@@ -155,6 +153,8 @@ def accumulate_metric_independent(
         indicator) and the cell averages; only ``j >= i`` is written.
     threads : run the rows on Numba's threads.
     """
+    from planargrasp.estimators._metric_kernels import shape_metric_serial, shape_metric_threaded
+
     k = pt.shape[1]
     g = np.empty((k + 1, k + 1))
     lines = np.zeros((k, k + 1))

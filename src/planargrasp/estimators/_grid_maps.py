@@ -17,11 +17,7 @@ from planargrasp.estimators._grid_args import (
 from planargrasp.estimators._grid_kernels import accumulate_parallel
 from planargrasp.estimators._grid_nodes import GridContacts, grid_contacts, stacked
 from planargrasp.estimators._smoothing import _mirror, smooth_cells
-from planargrasp.estimators._tip_kernels import tip_accumulate_parallel
-from planargrasp.estimators._tip_nodes import stacked_tips, tip_contacts
 from planargrasp.estimators.gridmap import GridMap, periodic_interp
-from planargrasp.estimators.metrics import accumulate as _accumulate_metric
-from planargrasp.estimators.metrics import unscale
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
 
@@ -45,6 +41,9 @@ def _accumulate(
     ``ob``: (M, 3) opening ``w_min, w_max, L`` per shape for fingertip contacts
     (`_tip_kernels`), None for point fingers with an unlimited opening."""
     if ob is not None:
+        from planargrasp.estimators._tip_kernels import tip_accumulate_parallel
+        from planargrasp.estimators._tip_nodes import stacked_tips
+
         arrays, tips = stacked(parts), stacked_tips(parts)
         if raw.ndim == 1:
             tc, lm, qc, ql = tips
@@ -60,6 +59,8 @@ def _accumulate(
         )
         return
     if metric is not None:
+        from planargrasp.estimators.metrics import accumulate as _accumulate_metric
+
         k = raw.shape[0]
         threads = len(parts) * k * k // 2 >= _THREADED_PAIRS and numba.get_num_threads() > 1
         _accumulate_metric(stacked(parts), weights, mu, *metric[:2], raw, cell, threads, metric[2])
@@ -104,6 +105,8 @@ def shape_contacts(
     the fingertip radius in the shape's units (``scale``: its length scale)."""
     if gripper.is_point:
         return grid_contacts(spline, center, resolutions, parallel, profile)
+    from planargrasp.estimators._tip_nodes import tip_contacts
+
     radius = gripper.finger_radius * float(scale)
     return tip_contacts(spline, center, resolutions, parallel, radius, profile)
 
@@ -185,7 +188,10 @@ def _grid_map(
     k2 = _coarse_resolution(k, parallel)
     resolutions = (k, k2) if error_estimate else (k,)
     maps = _maps(shapes, n, sampled, center, resolutions, mu, gripper, metric)
-    maps = maps if metric is None else unscale(maps, mu, metric[1])
+    if metric is not None:
+        from planargrasp.estimators.metrics import unscale
+
+        maps = unscale(maps, mu, metric[1])
     probability, raw, std_error = maps[0]
     max_error = rms_error = math.nan
     if error_estimate:
