@@ -9,7 +9,8 @@ attributes that are already NetCDF-safe (`planargrasp.planning.dataset`). For it
 writes what xarray's h5netcdf backend writes, in the NetCDF-4 format's HDF5 conventions: the
 global attributes (a string as one UTF-8 string, a number as a 1-D array), each variable
 (data variables first, then coordinates, in their order; the groups track creation order)
-created with a NaN fill value, gzip at the given level for the data variables; each dimension
+created with a NaN fill value, gzip at the given level after HDF5's byte shuffle for the data
+variables; each dimension
 coordinate made a dimension scale with its ``_Netcdf4Dimid``; every other variable's axes
 attached to their scales, its ``_Netcdf4Coordinates`` (the dimension ids), ``_FillValue``
 NaN, its attributes and a ``coordinates`` attribute naming the auxiliary coordinates whose
@@ -38,7 +39,7 @@ def netcdf_bytes(
     coords: Mapping[str, Part],
     attrs: Mapping[str, Any],
     *,
-    complevel: int = 4,
+    complevel: int = 1,
 ) -> bytes:
     """A NetCDF-4 file of float64 variables, as `xarray.Dataset.to_netcdf` (h5netcdf) writes it.
 
@@ -51,7 +52,7 @@ def netcdf_bytes(
     attrs : mapping
         The dataset attributes (NetCDF-safe: str, int, float or a 1-D numeric array).
     complevel : int
-        Gzip level of the data variables; 0 writes them uncompressed.
+        Gzip level of the data variables (after the byte shuffle); 0 writes them uncompressed.
 
     Returns
     -------
@@ -82,7 +83,7 @@ def netcdf_bytes(
         for name, (_, array, _) in variables.items():
             kwargs: dict[str, Any] = {}
             if name in data and complevel and np.ndim(array):
-                kwargs = {"compression": "gzip", "compression_opts": complevel}
+                kwargs = {"compression": "gzip", "compression_opts": complevel, "shuffle": True}
             made[name] = f.create_dataset(
                 name,
                 data=np.asarray(array, dtype=np.float64),

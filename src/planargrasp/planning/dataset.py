@@ -253,7 +253,7 @@ class MapStack:
         attrs : dict, optional
             More dataset attributes (NetCDF-safe), after the stack's own.
         compress : bool
-            Gzip the data variables (level 4).
+            Gzip the data variables (level 1, after HDF5's byte shuffle, as `save_maps`).
 
         Returns
         -------
@@ -275,7 +275,7 @@ class MapStack:
             attrs=self.attrs,
             extra=self.extra,
         )
-        return netcdf_bytes(data, coords, {**ds_attrs, **(attrs or {})}, complevel=4 * compress)
+        return netcdf_bytes(data, coords, {**ds_attrs, **(attrs or {})}, complevel=int(compress))
 
     def to_dataset(self) -> xr.Dataset:
         """The labelled maps (`maps_from_estimates`, plus the ladder for min-friction).

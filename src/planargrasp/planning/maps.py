@@ -358,7 +358,8 @@ def best_plans(ds: xr.Dataset, *, top: int = 1, exchangeable: bool = True) -> xr
 def save_maps(
     ds: xr.Dataset, path: str | Path | IO[bytes], *, compress: bool = True
 ) -> Path | IO[bytes]:
-    """Write a map dataset to NetCDF-4 (engine h5netcdf, gzip if ``compress``).
+    """Write a map dataset to NetCDF-4 (engine h5netcdf; gzip level 1 after the byte shuffle if
+    ``compress``).
 
     The file is built in memory and written with one ordinary write, so a failed write (a full
     disk) is an `OSError` here and never reaches the HDF5 library.
@@ -379,7 +380,9 @@ def save_maps(
     """
     import io
 
-    encoding = {name: {"zlib": True, "complevel": 4} for name in ds.data_vars} if compress else {}
+    # level 1 after the byte shuffle: a smaller file than level 4 without it, in 2/3 the time
+    zlib = {"zlib": True, "complevel": 1, "shuffle": True}
+    encoding = {name: dict(zlib) for name in ds.data_vars} if compress else {}
     buffer = io.BytesIO()
     ds.to_netcdf(buffer, engine="h5netcdf", encoding=encoding)
     if hasattr(path, "write"):
