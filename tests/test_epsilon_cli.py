@@ -76,6 +76,8 @@ def test_batch_epsilon_needs_plan(bottles, tmp_path, capsys):
     assert main(["batch", data, "--out", str(out), "--epsilon", "0.002"]) == 2
     err = capsys.readouterr().err
     assert "--epsilon" in err and "--plan" in err and not out.exists()
+    assert main(["batch", data, "--out", str(out), "--optimality", "-1"]) == 2
+    assert "argument --epsilon/--optimality: expected a number >= 0" in capsys.readouterr().err
 
 
 @pytest.fixture(scope="module")
@@ -148,6 +150,7 @@ def test_plan_optimality_and_batch_epsilon_are_one_option():
     for name, flag in (("plan", "--optimality"), ("batch", "--epsilon")):
         (action,) = [a for a in sub.choices[name]._actions if flag in a.option_strings]
         found[name] = (action.dest, action.default, action.type.bounds, action.help)
+        assert "--optimality" in action.option_strings  # plan's spelling works for both
     assert (
         found["plan"]
         == found["batch"]

@@ -246,14 +246,17 @@ def add_check_samples_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_optimality_option(p: argparse.ArgumentParser, flag: str = "--optimality") -> None:
+def add_optimality_option(p: argparse.ArgumentParser, *flags: str) -> None:
     """The epsilon-optimal screen of the planner's centers (`PlanSearch.optimality`, issue 24).
 
     ``plan`` spells it ``--optimality`` (its ``--epsilon`` is the PAC search's), ``batch``
-    ``--epsilon`` (a batch has no PAC search); both store ``args.optimality``.
+    ``--epsilon`` and ``--optimality`` (a batch has no PAC search; the second spelling is
+    ``plan``'s); all store ``args.optimality``. ``flags``: default ``--optimality``.
     """
+    flags = flags or ("--optimality",)
+    flag = flags[0]
     p.add_argument(
-        flag,
+        *flags,
         dest="optimality",
         type=float_arg(flag, minimum=0.0, maximum=MAX_OPTIMALITY),
         default=0.0,

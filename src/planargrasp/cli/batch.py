@@ -280,7 +280,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     add_gripper_length_options(p)
     p.add_argument("--plan", action="store_true", help="also run the planner per class/gripper")
-    add_optimality_option(p, "--epsilon")  # plan's --optimality: batch has no PAC --epsilon
+    # plan's --optimality, also spelled so: batch has no PAC --epsilon
+    add_optimality_option(p, "--epsilon", "--optimality")
     add_top_option(p)
     p.add_argument(
         "--shape-model",
