@@ -125,3 +125,32 @@ def test_netcdf_writer_wants_a_coordinate_per_dimension():
     with h5py.File(io.BytesIO(full), "r") as f:
         assert [s.name for s in f["p"].dims[1].values()] == ["/theta"]
         assert f.attrs["a"].tolist() == [1]
+
+
+@pytest.mark.parametrize(
+    "value",
+    ["", "µ-Grad ünïcode", 3, np.int64(5), 0.5, np.arange(3), [1.0, 2.0], ["a", "b"], b"abc"],
+)
+def test_netcdf_writer_attributes_are_h5netcdfs(value):
+    """Each NetCDF attribute type is written as h5netcdf writes it (HDF5 type, shape, value),
+    and what NetCDF has not (booleans, None) is refused by name, as h5netcdf refuses it."""
+    import h5netcdf
+
+    from planargrasp.planning._netcdf import netcdf_bytes
+
+    ref = io.BytesIO()
+    with h5netcdf.File(ref, "w", invalid_netcdf=None, decode_vlen_strings=False) as f:
+        f.attrs["a"] = value
+    one = {"c": (("c",), np.zeros(1), {})}
+    new = netcdf_bytes({"p": (("c",), np.zeros(1), {})}, one, {"a": value})
+    with h5py.File(io.BytesIO(ref.getvalue()), "r") as f, h5py.File(io.BytesIO(new), "r") as g:
+        assert _attribute(g, "a") == _attribute(f, "a")
+
+
+@pytest.mark.parametrize("value", [True, np.bool_(False), None, np.zeros((2, 2))])
+def test_netcdf_writer_refuses_what_netcdf_has_not(value):
+    from planargrasp.planning._netcdf import netcdf_bytes
+
+    one = {"c": (("c",), np.zeros(1), {})}
+    with pytest.raises(TypeError, match="attribute 'a' to be a string, a number"):
+        netcdf_bytes({"p": (("c",), np.zeros(1), {"a": value})}, one, {})

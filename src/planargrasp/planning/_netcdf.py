@@ -78,7 +78,7 @@ def netcdf_bytes(
     buffer = io.BytesIO()
     with h5py.File(buffer, "w", track_order=True) as f:  # variables listed in creation order
         for key, value in attrs.items():
-            f.attrs[key] = _attribute(value)
+            f.attrs[key] = _attribute(key, value)
         made = {}
         for name, (_, array, _) in variables.items():
             kwargs: dict[str, Any] = {}
@@ -102,7 +102,7 @@ def netcdf_bytes(
             var.attrs["_Netcdf4Coordinates"] = np.array([dim_ids[d] for d in dims], np.int32)
             var.attrs["_FillValue"] = np.array([np.nan])
             for key, value in var_attrs.items():
-                var.attrs[key] = _attribute(value)
+                var.attrs[key] = _attribute(key, value)
             spanned = sorted(
                 aux
                 for aux, aux_dims in auxiliary.items()
@@ -116,9 +116,23 @@ def netcdf_bytes(
     return buffer.getvalue()
 
 
-def _attribute(value: Any) -> Any:
-    """An attribute as NetCDF-4 holds it: a string as one UTF-8 string, a number or a numeric
-    array as a 1-D array (a NetCDF attribute has no scalar form)."""
+def _attribute(key: str, value: Any) -> Any:
+    """An attribute as NetCDF-4 holds it (as h5netcdf writes it): a string as one UTF-8 string
+    (bytes: ASCII), strings as an array of them, a number or numbers as a 1-D array (a NetCDF
+    attribute has no scalar form). Booleans and other objects are not NetCDF: a `TypeError`
+    naming ``key``."""
+    import h5py
+
+    if isinstance(value, bytes | np.bytes_):  # an ASCII string
+        return np.array(value, dtype=h5py.string_dtype("ascii"))
     if isinstance(value, str):
         return value
-    return np.atleast_1d(np.asarray(value))
+    array = np.atleast_1d(np.asarray(value))
+    if array.dtype.kind in "US" and array.ndim == 1:
+        return np.array([str(v) for v in array], dtype=h5py.string_dtype())
+    if array.dtype.kind not in "iuf" or array.ndim != 1:
+        raise TypeError(
+            f"expected attribute {key!r} to be a string, a number or a 1-D array of numbers "
+            f"or strings (NetCDF), got {value!r}"
+        )
+    return array
