@@ -83,21 +83,22 @@ def _raster_fraction(
     n = _RASTER
     step = (hi - lo) / (n - 1)
     ys = lo[1] + step[1] * np.arange(n)
-    rows = np.arange(n)[:, None]
     frac = np.zeros((n, n))
     for spline, w in zip(splines, weights, strict=True):
         if w <= 0:
             continue
         a = spline.sample(_OUTLINE_POINTS)
         b = np.roll(a, -1, axis=0)
-        below_a = a[None, :, 1] <= ys[:, None]
-        crosses = below_a != (b[None, :, 1] <= ys[:, None])  # (rows, edges)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = a[:, 0] + (ys[:, None] - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+        # edge e crosses the rows y with min(y_a, y_b) <= y < max(y_a, y_b): r0[e] to r1[e]
+        r0 = np.searchsorted(ys, np.minimum(a[:, 1], b[:, 1]), side="left")
+        r1 = np.searchsorted(ys, np.maximum(a[:, 1], b[:, 1]), side="left")
+        edge = np.repeat(np.arange(len(a)), r1 - r0)
+        row = np.arange(len(edge)) + np.repeat(r0 - (np.cumsum(r1 - r0) - (r1 - r0)), r1 - r0)
+        a, b = a[edge], b[edge]  # no edge that crosses a row is horizontal
+        x = a[:, 0] + (ys[row] - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
         # A crossing at x counts for every grid point strictly to its right.
         first = np.clip(np.floor((x - lo[0]) / step[0]) + 1, 0, n).astype(np.int64)
-        counts = np.zeros((n, n + 1), dtype=np.int64)
-        np.add.at(counts, (np.broadcast_to(rows, first.shape)[crosses], first[crosses]), 1)
+        counts = np.bincount(row * (n + 1) + first, minlength=n * (n + 1)).reshape(n, n + 1)
         frac += w * (np.cumsum(counts[:, :n], axis=1) % 2)
     return frac
 
