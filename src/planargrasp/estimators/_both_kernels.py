@@ -113,12 +113,18 @@ def both_center_contacts(polys, ctrl, knot_spacing, period, profile, cx, cy, k, 
         norm = np.sqrt(normal[i, 0] * normal[i, 0] + normal[i, 1] * normal[i, 1])
         normal[i, 0] /= norm
         normal[i, 1] /= norm
-    tangents = tangency_angles(polys, cx, cy, TANGENT_BRACKETS)
+    # int64 and bool, not literals: the grid path's specialisations (`shape_center_contacts`)
+    samples, max_split, jump_split = (
+        np.int64(TURNING_SAMPLES),
+        np.int64(MAX_SPLIT),
+        np.int64(JUMP_SPLIT),
+    )
+    tangents = tangency_angles(polys, cx, cy, np.int64(TANGENT_BRACKETS))
     nsub, jump, start, n_nodes = plan_nodes(
-        k, s, tangents, profile, TURNING_SAMPLES, knot_spacing, False, TURN, MAX_SPLIT, JUMP_SPLIT
+        k, s, tangents, profile, samples, knot_spacing, np.bool_(False), TURN, max_split, jump_split
     )
     jaw_nsub, _, jaw_start, jaw_nodes = plan_nodes(  # the same jumps: they do not depend on it
-        k, s, tangents, profile, TURNING_SAMPLES, knot_spacing, True, TURN, MAX_SPLIT, JUMP_SPLIT
+        k, s, tangents, profile, samples, knot_spacing, np.bool_(True), TURN, max_split, jump_split
     )
     qp, qn, pending = fill_nodes(
         polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes
@@ -211,11 +217,14 @@ def center_both_map(
     one = np.empty(1)
     for m in range(n):
         p, q, ns, st, a, b, jaw_ns, jaw_st, ja, jb = both_center_contacts(
-            np.ascontiguousarray(polys[poff[m] : poff[m + 1]]),
-            np.ascontiguousarray(ctrl[coff[m] : coff[m + 1]]),
+            # Rows of C arrays: C-contiguous slices (as Numba types them), read-only where the
+            # packed arrays are (`np.ascontiguousarray` would type them writable, a second
+            # specialisation of the ray and node kernels beside the grid path's).
+            polys[poff[m] : poff[m + 1]],
+            ctrl[coff[m] : coff[m + 1]],
             knot_spacing[m],
             period[m],
-            np.ascontiguousarray(profile[proff[m] : proff[m + 1]]),
+            profile[proff[m] : proff[m + 1]],
             cx,
             cy,
             k,

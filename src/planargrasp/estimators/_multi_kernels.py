@@ -93,18 +93,20 @@ def shape_center_contacts(
         norm = np.sqrt(normal[i, 0] * normal[i, 0] + normal[i, 1] * normal[i, 1])
         normal[i, 0] /= norm
         normal[i, 1] /= norm
-    tangents = tangency_angles(polys, cx, cy, TANGENT_BRACKETS)
+    # The settings as int64, not literals (a global is a literal in a kernel): the
+    # specialisations the grid path compiles from Python (`_grid_nodes.grid_contacts`) serve.
+    tangents = tangency_angles(polys, cx, cy, np.int64(TANGENT_BRACKETS))
     nsub, jump, start, n_nodes = plan_nodes(
         k,
         s,
         tangents,
         profile,
-        TURNING_SAMPLES,
+        np.int64(TURNING_SAMPLES),
         knot_spacing,
         parallel,
         TURN,
-        MAX_SPLIT,
-        JUMP_SPLIT,
+        np.int64(MAX_SPLIT),
+        np.int64(JUMP_SPLIT),
     )
     node_point, node_normal, pending = fill_nodes(
         polys, period, cx, cy, point, normal, s, nsub, jump, start, n_nodes
@@ -197,11 +199,14 @@ def _shape_at(
 ):
     """`shape_center_contacts` of packed shape ``m``."""
     return shape_center_contacts(
-        np.ascontiguousarray(polys[poff[m] : poff[m + 1]]),
-        np.ascontiguousarray(ctrl[coff[m] : coff[m + 1]]),
+        # Rows of C arrays: C-contiguous slices (as Numba types them), read-only where the
+        # packed arrays are (`np.ascontiguousarray` would type them writable, a second
+        # specialisation of the ray and node kernels beside the grid path's).
+        polys[poff[m] : poff[m + 1]],
+        ctrl[coff[m] : coff[m + 1]],
         knot_spacing[m],
         period[m],
-        np.ascontiguousarray(profile[proff[m] : proff[m + 1]]),
+        profile[proff[m] : proff[m + 1]],
         cx,
         cy,
         k,
@@ -263,7 +268,7 @@ def center_map(
             cx,
             cy,
             k,
-            False,
+            np.bool_(False),  # not a literal: one specialisation for both grippers
             directions,
         )
         for i in range(k):  # element by element: no slice assignment from an array, whose
@@ -325,7 +330,7 @@ def center_jaw_map(
             cx,
             cy,
             k,
-            True,
+            np.bool_(True),  # not a literal, as in `center_map`
             directions,
         )
         accumulate_parallel(
@@ -372,7 +377,7 @@ def local_maxima(p, upper, n):
     values[:] = -np.inf
     cells = np.empty(n, np.int64)
     cells[:] = 0
-    count = 0
+    count = np.int64(0)  # not a literal 0: `_insert` then compiles once, for int64
     if p.ndim == 1:
         k = p.shape[0]
         for i in range(k // 2):

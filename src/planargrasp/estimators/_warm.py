@@ -12,15 +12,18 @@ the image kernels are compiled after the command, in a detached process, for the
 `compiling_in_parallel` starts a child process (``python -m planargrasp.estimators._warm
 GRIPPER [plan]``, `child_kernels`) that compiles, for a map, the tangent directions, the
 subdivision plan, the node fill and the accumulation kernels, for a plan the planner's kernels
-(`planner_kernels`: the turning profile and the contacts of its maps), on inputs of the real
-types, while this process reads and fits the images, compiling the fit on first use, then the
-span bins and the ray kernels (for a map also the turning profile; for a plan the Monte Carlo
-rays and the maps' local maxima: `parent_kernels`, and before the images the accumulation,
-which the child's planner reaches last and then loads); it then waits for the child. Both write the
-on-disk cache, which the rest of the computation loads (Numba looks a kernel up in the cache
-when it is first called, so whichever process is second loads what the other compiled). If
-the child fails, or is late, nothing is lost: what it has not cached is compiled here on first
-use, as without the split.
+(`planner_kernels`: the turning profile, the contacts of its maps with the node fill, the
+maps' local maxima and the rays of per-ray origins), on inputs of the real types, while this
+process reads and fits the images, compiling the fit on first use, then the span bins and the
+ray kernels (for a map also the turning profile: `parent_kernels`; for a plan, before the
+images, the tangent directions, the subdivision plan and the accumulation, which the child's
+planner reaches later and then loads); it then waits for the child. Both write the on-disk
+cache, which the rest of the computation loads (Numba looks a kernel up in the cache when it
+is first called, so whichever process is second loads what the other compiled). The
+planner's kernels call the grid path's specialisations of the ray and node kernels (the same
+array types: read-only control points and profiles, int64 settings), so each is compiled
+once, by one side. If the child fails, or is late, nothing is lost: what it has not cached is
+compiled here on first use, as without the split.
 """
 
 from __future__ import annotations
@@ -41,8 +44,6 @@ __all__ = [
     "compile_split",
     "compiling_in_parallel",
     "parent_kernels",
-    "peak_kernels",
-    "monte_carlo_kernels",
     "planner_kernels",
 ]
 
@@ -60,8 +61,10 @@ def _circle():
 def child_kernels(gripper: str, *, planner: bool = False) -> None:
     """The child's half: the node kernels (`node_kernels`) and the accumulation (the turning
     profile is the parent's); for a plan (``planner``), the planner's kernels
-    (`planner_kernels`: the turning profile, the multi-center maps' contacts, and their
-    accumulation, which the parent compiles first: loaded here when it is cached in time).
+    (`planner_kernels`: the turning profile, the multi-center maps' contacts and node fill,
+    their local maxima and the rays of per-ray origins; the tangent directions, subdivision
+    plan and accumulation, which the parent compiles first, are loaded here when cached in
+    time).
 
     Parameters
     ----------
@@ -72,18 +75,23 @@ def child_kernels(gripper: str, *, planner: bool = False) -> None:
     -------
     None
     """
-    from planargrasp.estimators._node_kernels import TURNING_SAMPLES
-
-    spline = _circle()  # the span bins are the parent's (it traces first, then needs these)
-    if planner:  # a plan calls no grid-path node kernel: the planner has its own specialisations
+    if planner:  # the node kernels and the accumulation are the parent's: loaded here
         planner_kernels(gripper)
         return
-    # A stand-in for the turning profile (`_grid_nodes.shape_profile`: read-only, one value per
-    # sample and one more), whose kernel the parent compiles: the types are what counts here.
+    spline = _circle()  # the span bins are the parent's (it traces first, then needs these)
+    node_kernels(spline, _profile_stand_in(spline))
+    accumulation_kernels(gripper)
+
+
+def _profile_stand_in(spline) -> np.ndarray:
+    """A stand-in for the turning profile of ``spline`` (`_grid_nodes.shape_profile`:
+    read-only, one value per sample and one more), whose kernel another call compiles: the
+    types are what counts here."""
+    from planargrasp.estimators._node_kernels import TURNING_SAMPLES
+
     profile = np.zeros(spline.polys.shape[0] * TURNING_SAMPLES + 1)
     profile.flags.writeable = False
-    node_kernels(spline, profile)
-    accumulation_kernels(gripper)
+    return profile
 
 
 def planner_kernels(gripper: str) -> None:
@@ -91,7 +99,10 @@ def planner_kernels(gripper: str) -> None:
 
     A small plan (two ellipses, 36 directions, 5 centers, refinement and 4 Monte Carlo draws)
     of ``gripper``: the multi-center maps and contacts, their local maxima and the Monte Carlo
-    rays, with the argument types of a real plan.
+    rays, with the argument types of a real plan. The rays of per-ray origins are this
+    process's alone (`planargrasp.shape._kernels.general_hits_serial`, which a plan's
+    refinement also traces): it reaches
+    them at its end, and the parent, which waits for it, loads them.
 
     Parameters
     ----------
@@ -127,17 +138,21 @@ def planner_kernels(gripper: str) -> None:
         )
 
 
-def node_kernels(spline, profile: np.ndarray) -> None:
+def node_kernels(spline, profile: np.ndarray, *, fill: bool = True) -> None:
     """Compile (or load) the tangent directions, the subdivision plan and the node fill.
 
     Called as `planargrasp.estimators._grid_nodes.grid_contacts` calls them, on contacts of
-    the real types made up without tracing (the ray kernels are the parent's).
+    the real types made up without tracing (the ray kernels are the parent's). The planner's
+    `planargrasp.estimators._multi_kernels.shape_center_contacts` calls the same
+    specialisations.
 
     Parameters
     ----------
     spline : ClosedBSpline
     profile : (n, TURNING_SAMPLES) float ndarray
         The spline's `planargrasp.estimators._grid_nodes.shape_profile`.
+    fill : bool
+        Also the node fill (False: only the tangent directions and the subdivision plan).
 
     Returns
     -------
@@ -174,6 +189,8 @@ def node_kernels(spline, profile: np.ndarray) -> None:
             MAX_SPLIT,
             JUMP_SPLIT,
         )
+        if not fill:
+            continue
         fill_nodes(
             spline.polys,
             spline.period,
@@ -246,9 +263,10 @@ def compiling_in_parallel(
         The accumulation kernels the child compiles.
     planner : bool
         For a plan: the child compiles the planner's kernels (`planner_kernels`); this process
-        compiles the accumulation (`accumulation_kernels`) before the block, so that the
-        child's planner, which reaches it last in its maps, finds it cached, and the caller the
-        rest (`parent_kernels` with ``gripper``).
+        compiles the tangent directions, the subdivision plan (`node_kernels` without the
+        fill) and the accumulation (`accumulation_kernels`) before the block, so that the
+        child's planner, which reaches them later in its maps, finds them cached, and the
+        caller the rest (`parent_kernels` with ``gripper``).
     timeout : float
         Seconds to wait for the child after the block.
 
@@ -266,7 +284,10 @@ def compiling_in_parallel(
         env={**os.environ, "OMP_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"},
     )
     try:
-        if planner:  # first: the child's planner reaches them late and then loads them
+        if planner:  # first: the child's planner reaches them later and then loads them
+            spline = _circle()
+            # The node fill is the child's (it comes next in its planner): the two halves even
+            node_kernels(spline, _profile_stand_in(spline), fill=False)
             accumulation_kernels(gripper)
         yield split
         split.child_ok = child.wait(timeout=timeout) == 0
@@ -302,11 +323,12 @@ def compile_split(gripper: str, *, planner: bool = False, timeout: float = 300.0
 def parent_kernels(gripper: str | None = None) -> None:
     """The parent's half: the fit (compiled already when images were read and fitted), the
     turning profile and the contact kernels (span bins, ray tracing; the subdivision plan and
-    node fill are the child's); with ``gripper`` (a plan's split) the fit, the rays from one
-    center (as the pose ranking traces them), the Monte Carlo rays (`monte_carlo_kernels`) and
-    the maps' local maxima (`peak_kernels`) (the accumulation is compiled before, as
-    `compiling_in_parallel` starts), not the grid path's node kernels, which a plan does not
-    call.
+    node fill are the child's); with ``gripper`` (a plan's split) the fit and the rays from one
+    center (as the pose ranking traces them; their span bins and ray helpers the child's
+    planner compiles first, the same specialisations, and this process loads). The subdivision
+    plan and the accumulation are compiled before, as `compiling_in_parallel` starts; the
+    maps' local maxima and the rays of per-ray origins (the Monte Carlo check's) are the
+    child's: its planner reaches them at its end, where this process would compile them too.
 
     Parameters
     ----------
@@ -328,42 +350,6 @@ def parent_kernels(gripper: str | None = None) -> None:
             grid_contacts(spline, np.zeros(2), (_K, _K // 2), parallel, shape_profile(spline))
         return
     contacts_from_rays(spline, np.zeros(2), 2 * np.pi * np.arange(_K) / _K)  # the pose ranking's
-    monte_carlo_kernels()
-    peak_kernels(gripper)
-
-
-def peak_kernels(gripper: str) -> None:
-    """Compile (or load) the local maxima of a plan's maps
-    (`planargrasp.estimators._multi_kernels.local_maxima`), which the planner calls after its
-    first maps: the parent compiles them, the child loads them.
-
-    Parameters
-    ----------
-    gripper : {"independent", "parallel"}
-        A (K, K) map (independent fingers) or a (K,) one (the parallel jaw).
-
-    Returns
-    -------
-    None
-    """
-    from planargrasp.estimators._multi_kernels import local_maxima
-
-    shape = (_K,) if gripper == "parallel" else (_K, _K)
-    local_maxima(np.zeros(shape), True, 2)
-
-
-def monte_carlo_kernels() -> None:
-    """Compile (or load) the rays of per-ray origins (`planargrasp.shape._kernels.general_hits`,
-    the planner's Monte Carlo check), on a few rays of a circle.
-
-    Returns
-    -------
-    None
-    """
-    from planargrasp.grasp.contacts import outermost_hit
-
-    theta = 2 * np.pi * np.arange(_K) / _K
-    outermost_hit(_circle(), 0.1 * np.stack([np.cos(theta), np.sin(theta)], axis=-1), theta)
 
 
 if __name__ == "__main__":

@@ -162,17 +162,28 @@ def _pack(shapes: list[tuple[ClosedBSpline, float, np.ndarray, int]]) -> _Packed
     def offsets(sizes: list[int]) -> np.ndarray:
         return np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
 
+    def read_only(a: np.ndarray) -> np.ndarray:
+        a.flags.writeable = False
+        return a
+
     splines = [s for s, _, _, _ in shapes]
+    # The control points and turning profiles read-only, as `ClosedBSpline.coef` and
+    # `shape_profile` are: the planner's kernels then share the grid path's specialisations of
+    # the ray and node kernels (`span_bins`, `_center_ray`, `plan_nodes` ...), one compile each.
     return _Packed(
         polys=np.ascontiguousarray(np.concatenate([s.polys for s in splines]), dtype=np.float64),
         poff=offsets([s.polys.shape[0] for s in splines]),
-        ctrl=np.ascontiguousarray(np.concatenate([s.coef for s in splines]), dtype=np.float64),
+        ctrl=read_only(
+            np.ascontiguousarray(np.concatenate([s.coef for s in splines]), dtype=np.float64)
+        ),
         coff=offsets([s.coef.shape[0] for s in splines]),
         circles=np.ascontiguousarray(np.concatenate([s.span_circles for s in splines])),
         bounds=np.ascontiguousarray(np.concatenate([s.span_bounds for s in splines])),
         knot_spacing=np.array([s.knot_spacing for s in splines], dtype=np.float64),
         period=np.array([s.period for s in splines], dtype=np.float64),
-        profile=np.ascontiguousarray(np.concatenate([p for _, _, p, _ in shapes]), dtype=float),
+        profile=read_only(
+            np.ascontiguousarray(np.concatenate([p for _, _, p, _ in shapes]), dtype=float)
+        ),
         proff=offsets([p.size for _, _, p, _ in shapes]),
         n_bins=np.array([b for _, _, _, b in shapes], dtype=np.int64),
         weight=np.array([w for _, w, _, _ in shapes], dtype=np.float64),

@@ -9,17 +9,20 @@ the contour gives no contact (``hit`` False, NaN geometry), never an exception.
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
 from planargrasp.errors import InputError
 from planargrasp.grasp._fingertip_kernels import fingertip_hits
-from planargrasp.shape._kernels import center_hits, center_hits_serial, general_hits, span_bins
+from planargrasp.shape._kernels import (
+    center_hits,
+    center_hits_serial,
+    general_hits,
+    general_hits_serial,
+    span_bins,
+)
 from planargrasp.shape.spline import ClosedBSpline
 
 __all__ = ["Contacts", "contacts_from_rays", "outermost_hit"]
@@ -51,27 +54,15 @@ class Contacts:
     hit: np.ndarray
 
 
-@contextlib.contextmanager
-def _threads_for(n_rays: int) -> Iterator[None]:
-    """Numba's threads for ``n_rays`` rays: one below `_PARALLEL_MIN_RAYS` (restored after)."""
-    if n_rays >= _PARALLEL_MIN_RAYS:
-        yield
-        return
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(before)
-
-
 def _outermost_hits(
     polys: np.ndarray, ctrl: np.ndarray, circles: np.ndarray, p: np.ndarray, u: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """`planargrasp.shape._kernels.general_hits` (its arguments and results) on one thread
-    below `_PARALLEL_MIN_RAYS` rays."""
-    with _threads_for(p.shape[0]):
-        return general_hits(polys, ctrl, circles, p, u)
+    """`planargrasp.shape._kernels.general_hits` (its arguments and results); below
+    `_PARALLEL_MIN_RAYS` rays `general_hits_serial` (the same hits on one thread, and a first
+    run compiles no parallel loop: a plan's Monte Carlo check traces about 2000 rays a call)."""
+    if p.shape[0] < _PARALLEL_MIN_RAYS:
+        return general_hits_serial(polys, ctrl, circles, p, u)
+    return general_hits(polys, ctrl, circles, p, u)
 
 
 def _outermost_hits_from_center(

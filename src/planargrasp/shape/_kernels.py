@@ -22,6 +22,7 @@ __all__ = [
     "center_hits_serial",
     "center_ray_dir",
     "general_hits",
+    "general_hits_serial",
     "span_bins",
     "write_contact",
 ]
@@ -110,16 +111,31 @@ def general_hits(polys, ctrl, circles, p, u):
     point : (R, 2) contact points, NaN on a miss.
     tangent : (R, 2) unit tangents at the contacts, NaN on a miss.
     """
-    r = p.shape[0]
-    lam_out, s_out, pt_out, tan_out = _center_outputs(r)
-    for j in prange(r):
-        best, i, t = _general_ray(polys, ctrl, circles, p[j, 0], p[j, 1], u[j, 0], u[j, 1])
-        if best > 0.0:
-            lam_out[j] = best
-            s_out[j] = i + t
-            # prange's index is unsigned: as int64, the one specialisation of the other callers
-            write_contact(polys, i, t, np.int64(j), pt_out, tan_out)
-    return lam_out, s_out, pt_out, tan_out
+    out = _center_outputs(p.shape[0])
+    for j in prange(p.shape[0]):
+        # prange's index is unsigned: as int64, the one specialisation of the other callers
+        _general_hit(polys, ctrl, circles, p, u, np.int64(j), out)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def general_hits_serial(polys, ctrl, circles, p, u):
+    """`general_hits` on one thread, for small batches (the planner's Monte Carlo check: a
+    loop, not a parallel one, compiles in a third of the time)."""
+    out = _center_outputs(p.shape[0])
+    for j in range(p.shape[0]):
+        _general_hit(polys, ctrl, circles, p, u, j, out)
+    return out
+
+
+@njit(cache=True)
+def _general_hit(polys, ctrl, circles, p, u, j, out):
+    """Trace ray ``j`` of ``p, u`` and write its hit, if any, into ``out`` (`_center_outputs`)."""
+    best, i, t = _general_ray(polys, ctrl, circles, p[j, 0], p[j, 1], u[j, 0], u[j, 1])
+    if best > 0.0:
+        out[0][j] = best
+        out[1][j] = i + t
+        write_contact(polys, i, t, j, out[2], out[3])
 
 
 @njit(cache=True, nogil=True)
