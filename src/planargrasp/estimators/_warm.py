@@ -206,12 +206,16 @@ def node_kernels(spline, profile: np.ndarray, *, fill: bool = True) -> None:
         )
 
 
-def accumulation_kernels(gripper: str) -> None:
+def accumulation_kernels(gripper: str, *, planner: bool = False) -> None:
     """Compile (or load) the accumulation kernels of ``gripper`` on inputs of the real types.
 
     Parameters
     ----------
     gripper : {"independent", "parallel"}
+    planner : bool
+        The planner's accumulation of independent fingers
+        (`planargrasp.estimators._multi_kernels.accumulate_center`, the same row kernels in a
+        kernel of its own, with the types `center_map` passes), not the grid path's.
 
     Returns
     -------
@@ -220,6 +224,7 @@ def accumulation_kernels(gripper: str) -> None:
     from planargrasp.estimators._accumulation import accumulate_independent
     from planargrasp.estimators._grid_kernels import accumulate_parallel
     from planargrasp.estimators._grid_maps import _BLOCK
+    from planargrasp.estimators._multi_kernels import accumulate_center
 
     k = _K
     theta = 2 * np.pi * np.arange(k) / k
@@ -232,6 +237,9 @@ def accumulation_kernels(gripper: str) -> None:
     weight = np.ones(1)
     if gripper == "parallel":
         accumulate_parallel(pt, nr, nsub, start, qp, qn, 1.0, weight, np.zeros(k), np.zeros(k))
+    elif planner:
+        raw, cell = np.zeros((k, k)), np.zeros((k, k))
+        accumulate_center(pt, nr, nsub, start, qp, qn, 1.0, weight, raw, cell, _BLOCK)
     else:
         raw, cell = np.zeros((k, k)), np.zeros((k, k))
         accumulate_independent(
@@ -288,7 +296,7 @@ def compiling_in_parallel(
             spline = _circle()
             # The node fill is the child's (it comes next in its planner): the two halves even
             node_kernels(spline, _profile_stand_in(spline), fill=False)
-            accumulation_kernels(gripper)
+            accumulation_kernels(gripper, planner=True)
         yield split
         split.child_ok = child.wait(timeout=timeout) == 0
     except subprocess.TimeoutExpired:
