@@ -2,14 +2,18 @@
 
 Run:  .venv/bin/python benchmarks/bench_epsilon_planner.py [--data DIR] [--classes N]
       [--start S] [--resolution 360] [--epsilon 0.002] [--threads 2] [--repeat 2]
-      [--timing-classes bottle,key] [--skip-bottles] [--no-guarantee]
+      [--timing-classes bottle,key] [--skip-bottles] [--no-guarantee] [--factors 2,4]
 
 * Guarantee: for each MPEG-7 class (all its shapes, the default lattice of >= 200 centers) and
   both grippers, `plan_grasps` without refinement or Monte Carlo check, exhaustive
   (``PlanSearch(optimality=None)``) and screened (``optimality=epsilon``): the screened top
   plan's P (at K) must be >= the exhaustive top plan's P - epsilon. Prints each case (with
   the centers computed at K), the count that hold, the centers computed at K and the time
-  ratio.
+  ratio. ``--factors 2,4``: besides, per case, the screen's maps alone
+  (`planargrasp.planning._screen.screened_maps`, the planner's lattice and inputs) at each of
+  those factors ``F`` (the screening grid ``K/F``; default: the planner's `screen_factor`
+  only, through `plan_grasps`), in turns, each checked against the exhaustive optimum, with
+  the centers computed at K and the time per factor.
 * In-process planner for each of ``--timing-classes`` (default the 20 bottles) with the default
   search (refinement, 200 Monte Carlo draws, top 5), both ways, the median of ``--repeat`` warm
   calls taken in turns, and the top 5 P of each (``--no-guarantee``: this part only).
@@ -23,11 +27,17 @@ import sys
 import time
 import warnings
 
+import numpy as np
+
 from _common import default_data_dir
 from planargrasp._process import tune_allocator_once
+from planargrasp.defaults import DEFAULT_MU
 from planargrasp.grasp.gripper import Gripper
+from planargrasp.planning._screen import screen_factor, screened_maps
+from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
+from planargrasp.uncertainty.shapes import ShapeSet, length_scales
 
 
 def _load(folder, name):
@@ -39,6 +49,35 @@ def _load(folder, name):
 def _classes(folder) -> list[str]:
     images = (p for p in folder.glob("*-*.*") if p.suffix.lower() in {".png", ".gif"})
     return sorted({p.name.rsplit("-", 1)[0] for p in images})
+
+
+def _screens(shapes, gripper, k, eps, factors, threads, best) -> dict[int, tuple]:
+    """Per factor: (seconds, centers at K, the best value at K, within eps of ``best``)."""
+    model = ShapeSet(shapes)
+    splines, weights = model.enumerate()
+    splines, weights = list(splines), np.asarray(weights, dtype=float)
+    scales = length_scales(model, splines)
+    centers = class_lattice(splines, weights, n_centers=PlanSearch().n_centers).centers
+    out = {}
+    for f in factors:
+        t0 = time.perf_counter()
+        _, screen = screened_maps(
+            splines,
+            weights,
+            centers,
+            epsilon=eps,
+            resolution=k,
+            mu=DEFAULT_MU,
+            gripper=gripper,
+            peaks=4,
+            threads=threads,
+            length_scale=scales,
+            factor=f,
+        )
+        dt = time.perf_counter() - t0
+        n_k = int(np.count_nonzero(screen.refined))
+        out[f] = (dt, n_k, screen.best, screen.best >= best - eps)
+    return out
 
 
 def main() -> int:
@@ -53,6 +92,7 @@ def main() -> int:
     ap.add_argument("--skip-bottles", action="store_true", help="no in-process timing")
     ap.add_argument("--timing-classes", default="bottle", help="classes of the timing part")
     ap.add_argument("--no-guarantee", action="store_true", help="the timing part only")
+    ap.add_argument("--factors", default="", help="screen factors F to time apart, e.g. 2,4")
     args = ap.parse_args()
     tune_allocator_once()
     from pathlib import Path
@@ -64,7 +104,12 @@ def main() -> int:
     k, eps = args.resolution, args.epsilon
     grippers = {"independent": Gripper.independent(), "parallel": Gripper.parallel()}
     print(f"command: {' '.join(sys.argv)}")
-    print(f"K = {k}, epsilon = {eps}, threads = {args.threads}, {len(names)} classes")
+    factors = [int(f) for f in args.factors.split(",") if f]
+    rule = {kind: screen_factor(k, g) for kind, g in grippers.items()}
+    print(
+        f"K = {k}, epsilon = {eps}, threads = {args.threads}, {len(names)} classes; the "
+        f"planner's screen factor: {rule}; factors timed apart: {factors or 'none'}"
+    )
 
     def search(opt, **kw):
         return PlanSearch(optimality=opt, threads=args.threads, **kw)
@@ -73,6 +118,8 @@ def main() -> int:
     for g in grippers.values():  # compile K and K/2 outside the timings
         for opt in (None, eps):
             plan_grasps(warm, gripper=g, resolution=k, rng=0, search=search(opt, n_centers=8))
+        if factors:
+            _screens(warm, g, k, eps, factors, args.threads, 0.0)
     for name in [] if args.skip_bottles else args.timing_classes.split(","):
         shapes = _load(folder, name)
         for kind, g in grippers.items():
@@ -102,6 +149,7 @@ def main() -> int:
     if args.no_guarantee:
         return 0
     held, cases, t_exh, t_eps, gaps, at_k, all_c = 0, 0, 0.0, 0.0, [], 0, 0
+    per_f = {f: [0.0, 0, 0, 0.0] for f in factors}  # seconds, at K, held, largest gap
     for name in names:
         shapes = _load(folder, name)
         for kind, g in grippers.items():
@@ -125,11 +173,21 @@ def main() -> int:
             n_c = len(res[None].centers)
             n_k = res[eps].where_values.attrs.get("centers_at_k", n_c)
             at_k, all_c = at_k + n_k, all_c + n_c
+            turn = factors if cases % 2 else factors[::-1]  # alternating, as the load drifts
+            extra = _screens(shapes, g, k, eps, turn, args.threads, best)
+            for f, (dt, nk_f, top_f, ok_f) in extra.items():
+                acc = per_f[f]
+                acc[0], acc[1], acc[2] = acc[0] + dt, acc[1] + nk_f, acc[2] + ok_f
+                acc[3] = max(acc[3], best - top_f)
+            line = "".join(
+                f"  F={f}: {dt:.2f} s, {nk_f} at K{'' if ok_f else ' MISS'}"
+                for f, (dt, nk_f, _, ok_f) in sorted(extra.items())
+            )
             print(
                 f"{name:15s} {kind:11s} exhaustive P {best:.6f}  epsilon P {got:.6f}  "
                 f"gap {best - got:+.2e}  {'ok' if ok else 'MISS'}  "
                 f"{n_c} centers, {n_k} at K  {times[None]:6.2f} s vs {times[eps]:6.2f} s  "
-                f"[{held}/{cases} ok]",
+                f"[{held}/{cases} ok]{line}",
                 flush=True,
             )
     print(
@@ -138,7 +196,14 @@ def main() -> int:
         f"planner time (maps, no refinement): exhaustive {t_exh:.1f} s, "
         f"epsilon {t_eps:.1f} s, ratio {t_exh / t_eps:.2f}x"
     )
-    return 0 if held == cases else 1
+    for f, (dt, nk_f, held_f, gap_f) in per_f.items():
+        print(
+            f"screen alone, F = {f} (K/F = {k // f}): {held_f} of {cases} within epsilon, "
+            f"largest gap {gap_f:.2e}, centers at K {nk_f} of {all_c}, {dt:.1f} s; time "
+            f"F = {factors[0]} / F = {f}: {per_f[factors[0]][0] / dt:.2f}x"
+        )
+    ok_all = held == cases and all(v[2] == cases for v in per_f.values())
+    return 0 if ok_all else 1
 
 
 if __name__ == "__main__":

@@ -55,56 +55,59 @@ def _mirror(upper: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=16)
-def _shifted_spectra(k2: int, variance: float) -> tuple[np.ndarray, np.ndarray]:
-    """The ``K/2`` cells' kernels seen from the even and the odd ``K`` points, read-only: the
-    full spectra (2, K/2) and the half spectra (2, K/2 // 2 + 1) of
-    ``W_p[n] = w[2 n + p] + w[2 n + p - 1]`` (``w`` the ``K`` cells' kernel `_kernel`)."""
-    k = 2 * k2
+def _shifted_spectra(kc: int, variance: float, factor: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """The ``K/F`` cells' kernels seen from the ``F`` phases of the ``K`` points (``K = F kc``),
+    read-only: the full spectra (F, kc) and the half spectra (F, kc // 2 + 1) of ``W_p[n] =
+    w[F n + p] + w[F n + p - 1] + ... + w[F n + p - F + 1]`` (``w`` the ``K`` cells' kernel
+    `_kernel`; ``F = 2``: ``W_p[n] = w[2 n + p] + w[2 n + p - 1]``)."""
+    k = factor * kc
     w = _kernel(k, math.sqrt(variance))
-    n = 2 * np.arange(k2)
-    shifted = np.stack([w[(n + p) % k] + w[(n + p - 1) % k] for p in (0, 1)])
+    n = factor * np.arange(kc)
+    shifted = np.stack([sum(w[(n + p - q) % k] for q in range(factor)) for p in range(factor)])
     full, half = fft.fft(shifted, axis=-1), fft.rfft(shifted, axis=-1)
     full.flags.writeable = False
     half.flags.writeable = False
     return full, half
 
 
-def smooth_upsampled(cell: np.ndarray, variance: float) -> np.ndarray:
-    """The map of cell averages at ``K/2`` evaluated on the ``K`` grid (the screen's ``Q'``).
+def smooth_upsampled(cell: np.ndarray, variance: float, *, factor: int = 2) -> np.ndarray:
+    """The map of cell averages at ``K/F`` evaluated on the ``K`` grid (the screen's ``Q'``).
 
-    Each ``K/2`` cell ``[M H, (M + 1) H]`` (``H = 4 pi / K``) is the union of the ``K`` cells
-    ``2 M`` and ``2 M + 1`` (``h = H / 2``), so the smoothed ``K/2`` map at the ``K`` grid point
-    ``j h``, ``sum_M D_M P(j h - eps in cell M)``, is at an even ``j = 2 J`` the ``K/2`` map
-    (`smooth_cells`, kernel ``W_0[n] = P(eps in [(2 n - 2) h, 2 n h])``) and at an odd ``j = 2 J
-    + 1`` the convolution with the half-shifted kernel ``W_1[n] = P(eps in [(2 n - 1) h, (2 n +
-    1) h])``: 2 convolutions at ``K/2`` in 1-D, 4 in 2-D (the kernel is separable), from one
-    transform of the cells. It is `smooth_cells` at ``K`` of the ``K/2`` averages repeated
-    twice along each axis (to rounding), for less.
+    Each ``K/F`` cell ``[M H, (M + 1) H]`` (``H = F h``, ``h = 2 pi / K``) is the union of the
+    ``K`` cells ``F M`` to ``F M + F - 1``, so the smoothed ``K/F`` map at the ``K`` grid point
+    ``j h``, ``sum_M D_M P(j h - eps in cell M)``, is at ``j = F J + p`` (phase ``p = 0 .. F -
+    1``) the convolution of the cells with the kernel shifted by ``p`` fine cells, ``W_p[n] =
+    P(eps in [(F n + p - F) h, (F n + p) h])``: at ``p = 0`` the ``K/F`` map itself
+    (`smooth_cells`). That is ``F`` convolutions at ``K/F`` in 1-D, ``F**2`` in 2-D (the kernel
+    is separable), from one transform of the cells. It is `smooth_cells` at ``K`` of the
+    ``K/F`` averages repeated ``F`` times along each axis (to rounding), for less.
 
     Parameters
     ----------
-    cell : (K/2,) or (K/2, K/2) array
-        Cell averages on the ``K/2`` grid (symmetric in 2-D).
+    cell : (K/F,) or (K/F, K/F) array
+        Cell averages on the ``K/F`` grid (symmetric in 2-D).
     variance : float
         The direction noise's variance (> 0).
+    factor : int
+        ``F >= 2``, the fine cells per coarse cell along each axis.
 
     Returns
     -------
     (K,) or (K, K) array
         In [0, 1].
     """
-    k2 = cell.shape[0]
-    full, half = _shifted_spectra(k2, float(variance))
+    kc, f = cell.shape[0], int(factor)
+    full, half = _shifted_spectra(kc, float(variance), f)
     if cell.ndim == 1:
         spectrum = fft.rfft(cell)
-        out = np.empty(2 * k2)
-        for p in (0, 1):
-            out[p::2] = fft.irfft(spectrum * half[p], n=k2)
+        out = np.empty(f * kc)
+        for p in range(f):
+            out[p::f] = fft.irfft(spectrum * half[p], n=kc)
     else:
         spectrum = fft.rfft2(cell)
-        out = np.empty((2 * k2, 2 * k2))
-        for p1 in (0, 1):  # the inverse along axis 0 once per row parity, then along axis 1
+        out = np.empty((f * kc, f * kc))
+        for p1 in range(f):  # the inverse along axis 0 once per row phase, then along axis 1
             rows = fft.ifft(spectrum * full[p1][:, None], axis=0, overwrite_x=True)
-            for p2 in (0, 1):
-                out[p1::2, p2::2] = fft.irfft(rows * half[p2][None, :], n=k2, axis=1)
+            for p2 in range(f):
+                out[p1::f, p2::f] = fft.irfft(rows * half[p2][None, :], n=kc, axis=1)
     return np.clip(out, 0.0, 1.0)

@@ -13,8 +13,8 @@ computed here: the planner asks `grid_map` for it at the plans it returns.
 parallel jaw) from one set of contacts per center (`planargrasp.estimators._both_kernels`),
 equal bit for bit to two `center_maps` calls.
 
-`upsampled_maps` computes the cell averages at ``K/2`` and evaluates their map on the ``K``
-grid, for the planner's epsilon-optimal screen (`planargrasp.planning._screen`).
+`upsampled_maps` computes the cell averages at ``K/F`` (``F = 2`` or more) and evaluates their
+map on the ``K`` grid, for the planner's epsilon-optimal screen (`planargrasp.planning._screen`).
 
 What is kept per center is small: the best probability (the "where to grasp" value), its
 directions, and the ``peaks`` largest local maxima of the map (candidates for the planner's
@@ -423,39 +423,43 @@ def upsampled_maps(
     peaks: int = 4,
     threads: int | None = None,
     length_scale: np.ndarray | None = None,
+    factor: int = 2,
 ) -> CenterMaps:
-    """`center_maps` from the cell averages at ``K/2``, evaluated on the ``K`` grid (the
+    """`center_maps` from the cell averages at ``K/F``, evaluated on the ``K`` grid (the
     epsilon-optimal screen, `planargrasp.planning._screen`).
 
-    Each center's contacts and cell averages are those of `center_maps` at ``K/2``; the map is
-    `planargrasp.estimators._smoothing.smooth_upsampled` (the ``K/2`` map at the ``K`` grid
-    points: a quarter of the cells of a ``K`` map for independent fingers, 4 convolutions at
-    ``K/2``); its maxima are found on the ``K`` grid.
+    Each center's contacts and cell averages are those of `center_maps` at ``K/F``; the map is
+    `planargrasp.estimators._smoothing.smooth_upsampled` (the ``K/F`` map at the ``K`` grid
+    points: ``1 / F**2`` of the cells of a ``K`` map for independent fingers, ``F**2``
+    convolutions at ``K/F``); its maxima are found on the ``K`` grid.
 
     Parameters
     ----------
     splines, weights, centers, mu, gripper, peaks, threads, length_scale
         As `center_maps` (closure at ``mu``; ``gripper.variance > 0``).
     resolution : int
-        ``K``, even (and ``K/2`` even for the parallel jaw; checked by the caller).
+        ``K``, a multiple of ``factor`` (and ``K/F`` even for the parallel jaw; checked by the
+        caller).
+    factor : int
+        ``F >= 2``, the screen's coarsening (`planargrasp.planning._screen.screen_factor`).
 
     Returns
     -------
     CenterMaps
         At ``K`` (``resolution``): the maps' best values, peaks and directions on the ``K``
-        grid (at the even ``K`` points the values are the ``K/2`` map's).
+        grid (at the ``K`` points of phase 0 the values are the ``K/F`` map's).
     """
-    k = int(resolution)
-    k2 = k // 2
+    k, f = int(resolution), int(factor)
+    kc = k // f
     parallel = gripper.is_parallel
     shapes, _, tips, c = _inputs(splines, weights, centers, gripper, length_scale)
     packed = _pack(shapes)
 
     def finish(raw, cell, parallel, variance, mu, metric) -> np.ndarray:
-        return smooth_upsampled(cell if parallel else _mirror(cell), variance)
+        return smooth_upsampled(cell if parallel else _mirror(cell), variance, factor=f)
 
     def work(x0: np.ndarray):
-        p = _one_center(packed, x0, k2, parallel, mu, gripper.variance, None, tips, finish)
+        p = _one_center(packed, x0, kc, parallel, mu, gripper.variance, None, tips, finish)
         values, cells = _peaks(p, peaks)
         return None, float(np.max(p)), values, cells
 

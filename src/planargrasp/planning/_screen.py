@@ -2,18 +2,19 @@
 
 The exhaustive planner computes every candidate center's map at ``K`` directions and takes
 the best value ``P*(c)`` of each (the largest of the map at the ``K`` grid points). The screen
-computes every center's cell averages at ``K/2`` (a quarter of the cells for independent
-fingers) and only some centers at ``K``, such that the best value found, ``L = max P*(c)``
-over the centers computed at ``K``, satisfies ``L >= max_c P*(c) - epsilon``.
+computes every center's cell averages at ``K/F`` (``1 / F**2`` of the cells for independent
+fingers; the factor ``F`` per ``K`` below, 2 at K = 180, 4 at K = 360) and only some centers at
+``K``, such that the best value found, ``L = max P*(c)`` over the centers computed at ``K``,
+satisfies ``L >= max_c P*(c) - epsilon``.
 
 The screening value
 -------------------
-``Q'(c)`` is the largest value of the ``K/2`` map evaluated at the ``K`` grid points
-(`planargrasp.estimators._smoothing.smooth_upsampled`: the ``K/2`` cell averages convolved
-with the noise at the even and the half-shifted odd ``K`` points; at the even points it is the
-``K/2`` map itself). ``P*(c)`` and ``Q'(c)`` are maxima over the same points, so the grid
-offset (the ``K/2`` grid missing the peak, which a maximum over the ``K/2`` points alone pays)
-is gone; what is left is that the ``K/2`` cells average over twice the width.
+``Q'(c)`` is the largest value of the ``K/F`` map evaluated at the ``K`` grid points
+(`planargrasp.estimators._smoothing.smooth_upsampled`: the ``K/F`` cell averages convolved
+with the noise at the ``F`` phases of the ``K`` points per axis; at phase 0 it is the ``K/F``
+map itself). ``P*(c)`` and ``Q'(c)`` are maxima over the same points, so the grid offset (the
+``K/F`` grid missing the peak, which a maximum over the ``K/F`` points alone pays) is gone;
+what is left is that the ``K/F`` cells average over ``F`` times the width.
 
 The rule
 --------
@@ -29,22 +30,27 @@ With ``B`` a bound on ``P*(c) - Q'(c)``:
 The bound ``B`` is ``safety * max(s, d)``, ``safety = 2``:
 
 * ``s``, the cells' term (`cell_term`). A map of cell averages on cells of width ``H``,
-  evaluated at a grid point, is the smooth map ``P`` (the indicator convolved with the noise)
-  plus ``H**2 / 12`` times its Laplacian, to second order (for a cell of width ``H`` the
-  averaged indicator moves the mass at offset ``u`` from the cell's center by ``-u``, whose
-  second moment ``H**2 / 12`` meets the kernel's second derivative). The ``K`` map has
-  ``h**2 / 12`` (``h = 2 pi / K``), the ``K/2`` one ``(2 h)**2 / 12``, so ``P*(c) - Q'(c)``
-  is about ``-(h**2 / 4) Lap P`` at the maximum, where the Laplacian is negative. The
-  indicator is in [0, 1], so ``-Lap P`` is at most the mass of the kernel Laplacian's
-  negative lobe: ``2 / e / sigma**2`` for the 2-D normal (independent fingers; the lobe ``r <
-  sqrt(2) sigma``), ``2 phi(1) / sigma**2`` in 1-D (the parallel jaw; ``phi`` the standard
-  normal density). So ``s = (h**2 / 4) lambda / sigma**2``: 0.0045 at K = 180, 0.0011 at
-  K = 360 for independent fingers of 12.8 degrees of noise (0.0030 and 0.0007 for the jaw).
-  The term is an average over where the indicator's edges fall in their cells: one edge
-  at offset ``t`` contributes between 0 and twice it, so ``s`` also bounds that spread while
-  the edges near the maximum are few (two per axis). The old screen's term for the grid
-  offset (``0.242 n (h / 2)**2 / sigma**2`` at ``K/2``, ``n`` axes) was twice ``s`` for the
-  jaw and 2.6 times for independent fingers;
+  evaluated at a point ``x``, is ``sum_M D_M G(x - cell M)`` (``D_M`` the indicator's average
+  over cell ``M``, ``G`` the kernel's mass): the indicator ``I`` at ``z = c_M + u`` (``c_M``
+  the cell's center, ``|u| <= H / 2``) meets the kernel averaged over the cell, ``g(x - c_M) +
+  (H**2 / 24) g''(x - c_M)``, instead of ``g(x - c_M - u)``. Expanding both in ``u`` and ``I``
+  in ``u`` within the cell, the zeroth order cancels (``E u**2 = H**2 / 12``), and the first
+  order of ``I`` meets the first of the kernel: the map is the smooth map ``P = I * g`` plus
+  ``(H**2 / 12) I' * g' = (H**2 / 12) P''``, to second order, per axis (the 2-D cells are
+  products: ``(H**2 / 12) Lap P``). For an indicator ``I'`` is its edges, so this is the
+  average over where the edges fall in their cells (one edge at offset ``t`` contributes
+  between 0 and twice it: ``s`` also bounds that spread while the edges near the maximum are
+  few, two per axis). The ``K`` map has ``H = h = 2 pi / K``, the ``K/F`` one ``H = F h``, so
+  ``P*(c) - Q'(c)`` is about ``-((F**2 - 1) h**2 / 12) Lap P`` at the maximum, where the
+  Laplacian is negative (``F = 2``: ``-(h**2 / 4) Lap P``). The indicator is in [0, 1], so
+  ``-Lap P`` is at most the mass of the kernel Laplacian's negative lobe: ``2 / e / sigma**2``
+  for the 2-D normal (independent fingers; the lobe ``r < sqrt(2) sigma``), ``2 phi(1) /
+  sigma**2`` in 1-D (the parallel jaw; ``phi`` the standard normal density). So ``s = ((F**2
+  - 1) h**2 / 12) lambda / sigma**2``; for independent fingers of 12.8 degrees of noise
+  (0.66 times that for the jaw): 0.0045 at K = 180 (``F = 2``), 0.0011 at K = 360 with ``F =
+  2``, 0.0056 with ``F = 4`` (the jaw 0.0030, 0.0007, 0.0037). The old screen's term for the
+  grid offset (``0.242 n (h / 2)**2 / sigma**2`` at ``K/2``, ``n`` axes) was twice ``s`` for
+  the jaw and 2.6 times for independent fingers at ``F = 2``;
 * ``d``, calibrated on the data, as the planner goes: the largest ``P*(c) - Q'(c)`` seen at
   the centers computed at ``K`` (it carries the two grids' own quadrature differences, which
   the cells' term does not: they reach a few 1e-3 at centers far below the top, 1e-3 near it).
@@ -53,13 +59,27 @@ The bound ``B`` is ``safety * max(s, d)``, ``safety = 2``:
 only when no center is left with ``min(Q'(c) + B, 1) >= L + epsilon`` at the last ``B``). The
 guarantee holds exactly when ``B`` bounds ``P*(c) - Q'(c)``; the benchmark
 ``bench_epsilon_planner.py`` checks it against the exhaustive search on the MPEG-7 classes
-(``benchmarks/README.md``, "Upsampled screen"). A rigorous bound from the cell averages alone
-(the ``K`` cells of one ``K/2`` cell differ from its average by at most ``n D (1 - D)`` in
-all, ``n`` = 4 or 2) was measured too (bottle, K = 180): 5 to 7 times the differences seen at
-the maxima, and the two grids' quadrature differences exceeded it by up to 0.004 at some grid
-points, so it replaces neither term. The screen needs closure maps in [0, 1] and direction
-noise (``variance > 0``); otherwise, or when ``K`` is odd (or ``K/2`` odd for the jaw) or
-``K/2`` below the grid's least resolution, the planner computes every center at ``K``.
+(``benchmarks/README.md``, "Upsampled screen" and "Coarser screen"). A rigorous bound from
+the cell averages alone (the ``K`` cells of one ``K/2`` cell differ from its average by at
+most ``n D (1 - D)`` in all, ``n`` = 4 or 2) was measured too (bottle, K = 180): 5 to 7 times
+the differences seen at the maxima, and the two grids' quadrature differences exceeded it by
+up to 0.004 at some grid points, so it replaces neither term.
+
+The factor
+----------
+`screen_factor`: ``F = 2`` where ``K/2`` is a screening grid (``K`` even, ``K/2`` at least the
+grid's least resolution, ``K/2`` even for the jaw): the screen checked on the 60 MPEG-7
+classes at K = 180, cells 4 degrees wide. A larger ``F`` is taken, the largest one, where
+``K/F`` is a screening grid (``F`` divides ``K``, ``K/F`` at least the least resolution and
+even for the jaw) and the cells' term without its gripper constant, ``(F**2 - 1) h**2 / (12
+sigma**2)``, is at most ``CELLS_CAP = (1 / 12) (4 / 12.8)**2``, the ``H**2 / (12 sigma**2)``
+of cells ``H = sigma / 3.2`` wide (4 degrees at 12.8 degrees of noise): 4/3 of the K = 180,
+``F = 2`` screen's. At the default noise that is the coarse grid ``K/F >= 90``: ``F = 4`` at
+K = 360 (``s`` 1.25 times the K = 180 one; its guarantee measured on its own,
+``benchmarks/README.md``), 3 at K = 270 (where the jaw has no ``K/2`` screen), 8 at K = 720, 2
+at K = 180 and below; smaller noise keeps ``F = 2`` (at 6.4 degrees up to K = 360). The
+screen needs closure maps in [0, 1] and direction noise (``variance > 0``); otherwise, or where
+no factor applies, the planner computes every center at ``K``.
 """
 
 from __future__ import annotations
@@ -85,6 +105,7 @@ __all__ = [
     "Screen",
     "cell_term",
     "coarse_resolution",
+    "screen_factor",
     "screened_maps",
 ]
 
@@ -92,6 +113,7 @@ SAFETY = 2.0  # factor on the coarse-to-fine bound
 SCREEN_KEYS = ("screen_resolution", "screen_bound", "centers_at_k", "centers_pruned")  # attrs
 _LOBE_1D = 2 * math.exp(-0.5) / math.sqrt(2 * math.pi)  # 2 phi(1) = 0.484
 _LOBE_2D = 2 * math.exp(-1.0)  # 2 / e = 0.736
+CELLS_CAP = (4 / 12.8) ** 2 / 12  # a factor F > 2 keeps (F**2 - 1) h**2 / (12 sigma**2) below
 
 
 @dataclass(frozen=True)
@@ -101,7 +123,7 @@ class Screen:
     Attributes
     ----------
     epsilon : the guarantee's slack.
-    coarse_resolution : ``K/2``, the screening grid.
+    coarse_resolution : ``K/F``, the screening grid.
     bound : the final coarse-to-fine bound ``B``.
     cells : its cells' term ``s`` (before the safety factor; `cell_term`).
     observed : the largest ``P*(c) - Q'(c)`` seen (``d``).
@@ -119,8 +141,8 @@ class Screen:
 
     def attrs(self) -> dict[str, float | int]:
         """The guarantee as attributes of the result (the "where to grasp" map, a batch plan
-        piece): ``optimality`` (epsilon), ``screen_resolution`` (``K/2``), ``screen_bound``
-        (``B``), ``centers_at_k`` (refined) and ``centers_pruned`` (left at ``K/2``)."""
+        piece): ``optimality`` (epsilon), ``screen_resolution`` (``K/F``), ``screen_bound``
+        (``B``), ``centers_at_k`` (refined) and ``centers_pruned`` (left at ``K/F``)."""
         n = int(np.count_nonzero(self.refined))
         return {
             "optimality": float(self.epsilon),
@@ -131,17 +153,52 @@ class Screen:
         }
 
 
+def _applies(k: int, f: int, gripper: Gripper) -> bool:
+    """Whether ``K/F`` is a screening grid: ``F`` divides ``K``, ``K/F`` at least the least
+    resolution, and even for the parallel jaw."""
+    kc = k // f
+    return k % f == 0 and kc >= MIN_RESOLUTION and not (gripper.is_parallel and kc % 2)
+
+
+def screen_factor(k: int, gripper: Gripper) -> int | None:
+    """The screen's factor ``F`` at ``K`` (the module's docstring, "The factor").
+
+    Parameters
+    ----------
+    k : int
+        The fine grid ``K``.
+    gripper : Gripper
+        Its kind (the jaw needs ``K/F`` even) and direction noise.
+
+    Returns
+    -------
+    int or None
+        The largest ``F > 2`` with ``K/F`` a screening grid and ``(F**2 - 1) h**2 / (12
+        sigma**2) <= CELLS_CAP`` (``h = 2 pi / K``); else 2 where ``K/2`` is one; None where
+        no factor applies.
+    """
+    k = int(k)
+    best = 2 if _applies(k, 2, gripper) else None
+    if gripper.variance <= 0:
+        return best
+    h2 = (2 * math.pi / k) ** 2 / gripper.variance
+    for f in range(3, k // MIN_RESOLUTION + 1):
+        if (f * f - 1) * h2 / 12 > CELLS_CAP:
+            break  # it grows with F
+        if _applies(k, f, gripper):
+            best = f
+    return best
+
+
 def coarse_resolution(k: int, gripper: Gripper) -> int | None:
-    """The screening grid ``K/2`` (``K`` even; ``K/2`` even for the parallel jaw), None where
-    there is none or it is below the least one."""
-    k2 = k // 2
-    if k % 2 or (gripper.is_parallel and k2 % 2) or k2 < MIN_RESOLUTION:
-        return None
-    return k2
+    """The screening grid ``K/F`` (`screen_factor`), None where there is none."""
+    f = screen_factor(k, gripper)
+    return None if f is None else int(k) // f
 
 
-def cell_term(k: int, gripper: Gripper) -> float:
-    """The cells' term ``s`` of the bound: ``(h**2 / 4) lambda / sigma**2``, ``h = 2 pi / k``.
+def cell_term(k: int, gripper: Gripper, *, factor: int = 2) -> float:
+    """The cells' term ``s`` of the bound: ``((F**2 - 1) h**2 / 12) lambda / sigma**2``, ``h =
+    2 pi / k`` (``F = 2``: ``(h**2 / 4) lambda / sigma**2``).
 
     ``lambda = 2 / e`` for independent fingers (the 2-D normal's Laplacian), ``2 phi(1)`` for
     the parallel jaw (the module's docstring).
@@ -149,9 +206,11 @@ def cell_term(k: int, gripper: Gripper) -> float:
     Parameters
     ----------
     k : int
-        The fine grid ``K`` (the screen's cells are at ``K/2``).
+        The fine grid ``K``.
     gripper : Gripper
         Its direction noise.
+    factor : int
+        ``F``: the screen's cells are at ``K/F``.
 
     Returns
     -------
@@ -162,7 +221,7 @@ def cell_term(k: int, gripper: Gripper) -> float:
         return math.inf
     lobe = _LOBE_1D if gripper.is_parallel else _LOBE_2D
     h = 2 * math.pi / k
-    return 0.25 * h**2 * lobe / gripper.variance
+    return (factor * factor - 1) / 12 * h**2 * lobe / gripper.variance  # F = 2: 0.25 exactly
 
 
 def screened_maps(
@@ -177,8 +236,9 @@ def screened_maps(
     peaks: int,
     threads: int | None,
     length_scale: np.ndarray | None,
+    factor: int | None = None,
 ) -> tuple[CenterMaps, Screen] | None:
-    """`center_maps` at ``K`` where it can matter, ``K/2`` elsewhere (the module's rule).
+    """`center_maps` at ``K`` where it can matter, ``K/F`` elsewhere (the module's rule).
 
     Parameters
     ----------
@@ -186,24 +246,29 @@ def screened_maps(
         As `planargrasp.estimators.multicenter.center_maps` (closure at ``mu``).
     epsilon : float
         The guarantee's slack (> 0).
+    factor : int, optional
+        ``F`` (default `screen_factor`; another one for the benchmarks and tests: it must
+        divide ``K``, with ``K/F`` at least the least resolution and even for the jaw).
 
     Returns
     -------
     (CenterMaps, Screen) or None
         The maps' summaries: the centers computed at ``K`` with their ``K`` values and peaks
-        (those of `center_maps` bit for bit), the others with those of their ``K/2`` cells on
+        (those of `center_maps` bit for bit), the others with those of their ``K/F`` cells on
         the ``K`` grid (`upsampled_maps`), every peak value of those capped strictly below
         ``L`` (the top candidate is a ``K`` one); None where the screen does not apply (the
         caller then computes every center at ``K``).
     """
     k = int(resolution)
-    k2 = coarse_resolution(k, gripper)
-    cells = cell_term(k, gripper) if k2 is not None else math.inf
+    f = screen_factor(k, gripper) if factor is None else int(factor)
+    if f is not None and (f < 2 or not _applies(k, f, gripper)):
+        raise ValueError(f"no screen at K = {k} with the factor {f}")
+    cells = cell_term(k, gripper, factor=f) if f is not None else math.inf
     c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
     if not math.isfinite(cells) or len(c) < 2:
         return None
     kw = dict(mu=mu, gripper=gripper, peaks=peaks, threads=threads, length_scale=length_scale)
-    coarse = upsampled_maps(splines, weights, c, resolution=k, **kw)
+    coarse = upsampled_maps(splines, weights, c, resolution=k, factor=f, **kw)
     best = coarse.best.copy()
     peak_value, peak_theta = coarse.peak_value.copy(), coarse.peak_theta.copy()
     refined = np.zeros(len(c), dtype=bool)
@@ -235,4 +300,4 @@ def screened_maps(
         gripper=gripper.kind,
         maps=None,
     )
-    return maps, Screen(epsilon, k2, bound, cells, observed, refined, top)
+    return maps, Screen(epsilon, k // f, bound, cells, observed, refined, top)
