@@ -1,5 +1,6 @@
 """The epsilon-optimal planner (issue 24): `PlanSearch(optimality=eps)` against the exhaustive
-search over the same candidates (same lattice, same K), on MPEG-7 classes, both grippers."""
+search over the same candidates (same lattice, same K), on MPEG-7 classes, both grippers, at
+K = 180 (the screen at K/2) and K = 360 (at K/4, `screen_factor`)."""
 
 from __future__ import annotations
 
@@ -13,14 +14,19 @@ from planargrasp.errors import InputError
 from planargrasp.estimators._smoothing import smooth_cells, smooth_upsampled
 from planargrasp.estimators.multicenter import center_maps, default_threads
 from planargrasp.grasp.gripper import Gripper
-from planargrasp.planning._screen import cell_term, coarse_resolution, screened_maps
+from planargrasp.planning._screen import (
+    cell_term,
+    coarse_resolution,
+    screen_factor,
+    screened_maps,
+)
 from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
 from planargrasp.uncertainty.shapes import ShapeSet, length_scales
 
 EPS = 0.002
-K = 180
+FACTORS = {180: 2, 360: 4}  # K: the screen's factor there
 CLASSES = [
     "bottle",
     "key",
@@ -45,10 +51,11 @@ def _class(folder, name):
         return load_class(folder, name)[:SHAPES]
 
 
-@pytest.fixture(scope="module")
-def cases(mpeg7_dir):
-    """Per (class, gripper): the screened plan, the exhaustive optimum, the screen, the
-    exhaustive maps and the screened ones."""
+@pytest.fixture(scope="module", params=sorted(FACTORS))
+def cases(mpeg7_dir, request):
+    """Per (class, gripper), at K = 180 and 360: the screened plan, the exhaustive optimum, the
+    screen, the exhaustive maps and the screened ones."""
+    K = request.param
     out = {}
     for name in CLASSES:
         shapes = _class(mpeg7_dir, name)
@@ -81,6 +88,11 @@ def cases(mpeg7_dir):
                 threads=None,
                 length_scale=scales,
             )
+            assert (
+                screen.coarse_resolution
+                == K // FACTORS[K]
+                == res.where_values.attrs["screen_resolution"]
+            )
             out[name, kind] = (res, float(exact.best.max()), screen, exact, maps)
     return out
 
@@ -106,7 +118,7 @@ def test_top_plan_is_never_above_the_exhaustive_optimum(cases):
 @pytest.mark.slow
 def test_the_screen_prunes_and_stays_within_its_bound(cases):
     refined = [screen.refined.mean() for _, _, screen, *_ in cases.values()]
-    assert np.mean(refined) < 0.5, refined  # it saves work: most centers stay at K/2
+    assert np.mean(refined) < 0.5, refined  # it saves work: most centers stay at K/F
     for _, best, screen, *_ in cases.values():
         assert screen.best >= best - EPS
         assert screen.bound >= 2 * screen.cells > 0
@@ -123,7 +135,7 @@ def test_refined_centers_are_the_fine_maps_bit_for_bit(cases):
         assert r.any() and np.array_equal(maps.best[r], exact.best[r])
         assert np.array_equal(maps.peak_value[r], exact.peak_value[r])
         assert np.array_equal(maps.peak_theta[r], exact.peak_theta[r])
-        # The others: their K/2 cells on the K grid, peaks capped below the best found.
+        # The others: their K/F cells on the K grid, peaks capped below the best found.
         assert np.all(maps.peak_value[~r] < screen.best)
 
 
@@ -151,36 +163,80 @@ def test_optimality_zero_or_none_is_the_exhaustive_planner(mpeg7_dir):
 
 def test_cell_term_at_the_issue_settings():
     # (h / 2)**2 * lambda / sigma**2, h = 2 pi / K, 12.8 degrees of noise; lambda = 2 / e in 2-D.
-    s = cell_term(360, Gripper.independent())
+    free, jaw = Gripper.independent(), Gripper.parallel()
+    s = cell_term(360, free)
     assert 0.0010 < s < 0.0012
-    assert cell_term(180, Gripper.independent()) == pytest.approx(4 * s)
-    assert cell_term(360, Gripper.parallel()) == pytest.approx(s * 0.4839 / 0.7358, rel=1e-3)
-    assert coarse_resolution(180, Gripper.parallel()) == 90
-    assert coarse_resolution(100, Gripper.independent()) == 50
-    assert coarse_resolution(36, Gripper.parallel()) == 18
-    assert coarse_resolution(34, Gripper.parallel()) is None  # K/2 odd: no jaw screen
-    assert coarse_resolution(33, Gripper.independent()) is None
+    assert cell_term(180, free) == pytest.approx(4 * s)
+    assert cell_term(360, jaw) == pytest.approx(s * 0.4839 / 0.7358, rel=1e-3)
+    assert coarse_resolution(180, jaw) == 90
+    assert coarse_resolution(100, free) == 50
+    assert coarse_resolution(36, jaw) == 18
+    assert coarse_resolution(34, jaw) is None  # K/2 odd: no jaw screen
+    assert coarse_resolution(33, free) is None
 
 
-@pytest.mark.parametrize("k2", [9, 18, 90])
-def test_upsampled_map_is_the_coarse_cells_on_the_fine_grid(k2):
-    rng = np.random.default_rng(k2)
+def test_cell_term_and_factor_of_coarser_screens():
+    # (F**2 - 1) h**2 / 12 * lambda / sigma**2: F = 4 is 15/3 = 5 times F = 2 at the same K,
+    # 1.25 times the K = 180, F = 2 screen (the same K/F = 90 cells).
+    free, jaw = Gripper.independent(), Gripper.parallel()
+    for g in (free, jaw):
+        assert cell_term(180, g, factor=2) == cell_term(180, g)
+        assert cell_term(360, g, factor=4) == pytest.approx(5 * cell_term(360, g))
+        assert cell_term(360, g, factor=4) == pytest.approx(1.25 * cell_term(180, g))
+        assert cell_term(360, g, factor=3) == pytest.approx(8 / 3 * cell_term(360, g))
+    assert 0.0055 < cell_term(360, free, factor=4) < 0.0057
+    # The largest F with K/F a screening grid and its cells' term within the cap (K/F >= 90 at
+    # the default noise); F = 2 wherever K/2 is one.
+    expected = {90: 2, 100: 2, 180: 2, 200: 2, 270: 3, 360: 4, 720: 8}
+    for k, f in expected.items():
+        assert screen_factor(k, free) == f
+        assert coarse_resolution(k, free) == k // f
+    assert screen_factor(90, jaw) is None  # K/2 = 45 odd, K/3 = 30 beyond the cap
+    assert screen_factor(270, jaw) == 3  # K/2 odd, K/3 = 90 even
+    assert screen_factor(360, jaw) == 4 and screen_factor(180, jaw) == 2
+    assert screen_factor(360, Gripper.independent(variance=0.05 / 4)) == 2  # half the noise
+    assert screen_factor(33, free) is None
+
+
+def test_screened_maps_rejects_a_factor_that_does_not_divide(mpeg7_dir):
+    splines = list(_class(mpeg7_dir, "bottle")[:2])
+    kw = dict(epsilon=EPS, mu=DEFAULT_MU, peaks=4, threads=1, length_scale=None)
+    centers = np.zeros((3, 2))
+    with pytest.raises(ValueError, match="factor"):
+        screened_maps(
+            splines,
+            np.full(2, 0.5),
+            centers,
+            resolution=36,
+            gripper=Gripper.parallel(),
+            factor=4,
+            **kw,
+        )  # K/4 = 9 odd for the jaw
+
+
+@pytest.mark.parametrize(("kc", "factor"), [(9, 2), (18, 2), (90, 2), (10, 3), (12, 4), (90, 4)])
+def test_upsampled_map_is_the_coarse_cells_on_the_fine_grid(kc, factor):
+    rng = np.random.default_rng(kc * factor)
     variance = Gripper.independent().variance
-    cell = rng.random((k2, k2))
+    f = factor
+    cell = rng.random((kc, kc))
     cell = 0.5 * (cell + cell.T)
-    up = smooth_upsampled(cell, variance)
-    assert up.shape == (2 * k2, 2 * k2)
-    # The K/2 cells repeated on the K grid, smoothed at K; at the even points the K/2 map.
-    repeated = smooth_cells(np.repeat(np.repeat(cell, 2, axis=0), 2, axis=1), variance)
+    up = smooth_upsampled(cell, variance, factor=f)
+    assert up.shape == (f * kc, f * kc)
+    # The K/F cells repeated on the K grid, smoothed at K; at phase 0 the K/F map.
+    repeated = smooth_cells(np.repeat(np.repeat(cell, f, axis=0), f, axis=1), variance)
     assert np.max(np.abs(up - repeated)) < 1e-12
-    assert np.max(np.abs(up[::2, ::2] - smooth_cells(cell, variance))) < 1e-12
+    assert np.max(np.abs(up[::f, ::f] - smooth_cells(cell, variance))) < 1e-12
     assert np.max(np.abs(up - up.T)) < 1e-12
-    line = rng.random(k2)
-    up1 = smooth_upsampled(line, variance)
-    assert np.max(np.abs(up1 - smooth_cells(np.repeat(line, 2), variance))) < 1e-12
-    assert np.max(np.abs(up1[::2] - smooth_cells(line, variance))) < 1e-12
-    # A shifted convention would not match: the odd points see the half-shifted kernel.
-    assert np.max(np.abs(up1[1::2] - smooth_cells(line, variance))) > 1e-6
+    line = rng.random(kc)
+    up1 = smooth_upsampled(line, variance, factor=f)
+    assert np.max(np.abs(up1 - smooth_cells(np.repeat(line, f), variance))) < 1e-12
+    assert np.max(np.abs(up1[::f] - smooth_cells(line, variance))) < 1e-12
+    # A shifted convention would not match: the other phases see the shifted kernels.
+    for p in range(1, f):
+        assert np.max(np.abs(up1[p::f] - smooth_cells(line, variance))) > 1e-6
+    if f == 2:  # the default
+        assert np.array_equal(smooth_upsampled(line, variance), up1)
 
 
 @pytest.mark.parametrize("bad", [-0.1, 1, 1.5, "0.01", True, float("nan")])
