@@ -2,18 +2,18 @@
 
 Run:  .venv/bin/python benchmarks/bench_epsilon_planner.py [--data DIR] [--classes N]
       [--start S] [--resolution 360] [--epsilon 0.002] [--threads 2] [--repeat 2]
-      [--timing-classes bottle,key] [--skip-bottles] [--no-guarantee] [--factors 2,4]
+      [--timing-classes bottle,key] [--skip-bottles] [--no-guarantee] [--factors 2,4,4-2]
 
 * Guarantee: for each MPEG-7 class (all its shapes, the default lattice of >= 200 centers) and
   both grippers, `plan_grasps` without refinement or Monte Carlo check, exhaustive
   (``PlanSearch(optimality=None)``) and screened (``optimality=epsilon``): the screened top
   plan's P (at K) must be >= the exhaustive top plan's P - epsilon. Prints each case (with
   the centers computed at K), the count that hold, the centers computed at K and the time
-  ratio. ``--factors 2,4``: besides, per case, the screen's maps alone
-  (`planargrasp.planning._screen.screened_maps`, the planner's lattice and inputs) at each of
-  those factors ``F`` (the screening grid ``K/F``; default: the planner's `screen_factor`
-  only, through `plan_grasps`), in turns, each checked against the exhaustive optimum, with
-  the centers computed at K and the time per factor.
+  ratio. ``--factors 2,4,4-2``: besides, per case, the screen's maps alone
+  (`planargrasp.planning._screen.screened_maps`, the planner's lattice and inputs) with each
+  of those screens (``F``: one level, the grid ``K/F``; ``4-2``: ``K/4``, then ``K/2`` for the
+  survivors; default: the planner's `screen_levels` only, through `plan_grasps`), in turns,
+  each checked against the exhaustive optimum, with the centers computed at K and the time.
 * In-process planner for each of ``--timing-classes`` (default the 20 bottles) with the default
   search (refinement, 200 Monte Carlo draws, top 5), both ways, the median of ``--repeat`` warm
   calls taken in turns, and the top 5 P of each (``--no-guarantee``: this part only).
@@ -33,7 +33,7 @@ from _common import default_data_dir
 from planargrasp._process import tune_allocator_once
 from planargrasp.defaults import DEFAULT_MU
 from planargrasp.grasp.gripper import Gripper
-from planargrasp.planning._screen import screen_factor, screened_maps
+from planargrasp.planning._screen import screen_levels, screened_maps
 from planargrasp.planning.lattice import class_lattice
 from planargrasp.planning.planner import PlanSearch, plan_grasps
 from planargrasp.shape.classes import load_class
@@ -51,8 +51,13 @@ def _classes(folder) -> list[str]:
     return sorted({p.name.rsplit("-", 1)[0] for p in images})
 
 
+def _name(levels: tuple[int, ...]) -> str:
+    return "-".join(map(str, levels))
+
+
 def _screens(shapes, gripper, k, eps, factors, threads, best) -> dict[int, tuple]:
-    """Per factor: (seconds, centers at K, the best value at K, within eps of ``best``)."""
+    """Per screen (its levels): (seconds, centers at K, the best value at K, within eps of
+    ``best``)."""
     model = ShapeSet(shapes)
     splines, weights = model.enumerate()
     splines, weights = list(splines), np.asarray(weights, dtype=float)
@@ -72,7 +77,7 @@ def _screens(shapes, gripper, k, eps, factors, threads, best) -> dict[int, tuple
             peaks=4,
             threads=threads,
             length_scale=scales,
-            factor=f,
+            levels=f,
         )
         dt = time.perf_counter() - t0
         n_k = int(np.count_nonzero(screen.refined))
@@ -104,11 +109,11 @@ def main() -> int:
     k, eps = args.resolution, args.epsilon
     grippers = {"independent": Gripper.independent(), "parallel": Gripper.parallel()}
     print(f"command: {' '.join(sys.argv)}")
-    factors = [int(f) for f in args.factors.split(",") if f]
-    rule = {kind: screen_factor(k, g) for kind, g in grippers.items()}
+    factors = [tuple(int(x) for x in f.split("-")) for f in args.factors.split(",") if f]
+    rule = {kind: screen_levels(k, g) for kind, g in grippers.items()}
     print(
         f"K = {k}, epsilon = {eps}, threads = {args.threads}, {len(names)} classes; the "
-        f"planner's screen factor: {rule}; factors timed apart: {factors or 'none'}"
+        f"planner's screen levels: {rule}; screens timed apart: {factors or 'none'}"
     )
 
     def search(opt, **kw):
@@ -180,7 +185,7 @@ def main() -> int:
                 acc[0], acc[1], acc[2] = acc[0] + dt, acc[1] + nk_f, acc[2] + ok_f
                 acc[3] = max(acc[3], best - top_f)
             line = "".join(
-                f"  F={f}: {dt:.2f} s, {nk_f} at K{'' if ok_f else ' MISS'}"
+                f"  F={_name(f)}: {dt:.2f} s, {nk_f} at K{'' if ok_f else ' MISS'}"
                 for f, (dt, nk_f, _, ok_f) in sorted(extra.items())
             )
             print(
@@ -198,9 +203,9 @@ def main() -> int:
     )
     for f, (dt, nk_f, held_f, gap_f) in per_f.items():
         print(
-            f"screen alone, F = {f} (K/F = {k // f}): {held_f} of {cases} within epsilon, "
-            f"largest gap {gap_f:.2e}, centers at K {nk_f} of {all_c}, {dt:.1f} s; time "
-            f"F = {factors[0]} / F = {f}: {per_f[factors[0]][0] / dt:.2f}x"
+            f"screen alone, F = {_name(f)} (K/F = {k // f[0]}): {held_f} of {cases} within "
+            f"epsilon, largest gap {gap_f:.2e}, centers at K {nk_f} of {all_c}, {dt:.1f} s; "
+            f"time F = {_name(factors[0])} / F = {_name(f)}: {per_f[factors[0]][0] / dt:.2f}x"
         )
     ok_all = held == cases and all(v[2] == cases for v in per_f.values())
     return 0 if ok_all else 1

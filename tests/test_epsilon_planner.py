@@ -93,6 +93,9 @@ def cases(mpeg7_dir, request):
                 == K // FACTORS[K]
                 == res.where_values.attrs["screen_resolution"]
             )
+            assert screen.levels == ((4, 2) if K == 360 else (2,))
+            assert screen.at_level[0] == len(lattice.centers)
+            assert all(n >= np.count_nonzero(screen.refined) for n in screen.at_level)
             out[name, kind] = (res, float(exact.best.max()), screen, exact, maps)
     return out
 
@@ -125,6 +128,16 @@ def test_the_screen_prunes_and_stays_within_its_bound(cases):
         if screen.best > 1 - EPS:  # no probability beats it by EPS: the first batch only
             assert np.count_nonzero(screen.refined) <= 2 * default_threads()
     assert any(screen.best > 1 - EPS for _, _, screen, *_ in cases.values())
+
+
+@pytest.mark.slow
+def test_each_level_keeps_its_own_bound(cases):
+    for (_, kind), (_, _, screen, *_) in cases.items():
+        k = screen.coarse_resolution * screen.levels[0]
+        assert len(screen.bounds) == len(screen.levels) == len(screen.at_level)
+        assert screen.bounds[0] == screen.bound
+        for f, b in zip(screen.levels, screen.bounds, strict=True):
+            assert b >= 2 * cell_term(k, GRIPPERS[kind], factor=f)
 
 
 @pytest.mark.slow
@@ -202,14 +215,14 @@ def test_screened_maps_rejects_a_factor_that_does_not_divide(mpeg7_dir):
     splines = list(_class(mpeg7_dir, "bottle")[:2])
     kw = dict(epsilon=EPS, mu=DEFAULT_MU, peaks=4, threads=1, length_scale=None)
     centers = np.zeros((3, 2))
-    with pytest.raises(ValueError, match="factor"):
+    with pytest.raises(ValueError, match="factors"):
         screened_maps(
             splines,
             np.full(2, 0.5),
             centers,
             resolution=36,
             gripper=Gripper.parallel(),
-            factor=4,
+            levels=(4,),
             **kw,
         )  # K/4 = 9 odd for the jaw
 

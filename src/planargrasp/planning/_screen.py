@@ -3,9 +3,9 @@
 The exhaustive planner computes every candidate center's map at ``K`` directions and takes
 the best value ``P*(c)`` of each (the largest of the map at the ``K`` grid points). The screen
 computes every center's cell averages at ``K/F`` (``1 / F**2`` of the cells for independent
-fingers; the factor ``F`` per ``K`` below, 2 at K = 180, 4 at K = 360) and only some centers at
-``K``, such that the best value found, ``L = max P*(c)`` over the centers computed at ``K``,
-satisfies ``L >= max_c P*(c) - epsilon``.
+fingers; the factor ``F`` per ``K`` below, 2 at K = 180, 4 at K = 360, then ``K/2`` for the
+survivors, "Levels") and only some centers at ``K``, such that the best value found, ``L =
+max P*(c)`` over the centers computed at ``K``, satisfies ``L >= max_c P*(c) - epsilon``.
 
 The screening value
 -------------------
@@ -80,6 +80,19 @@ K = 360 (``s`` 1.25 times the K = 180 one; its guarantee measured on its own,
 at K = 180 and below; smaller noise keeps ``F = 2`` (at 6.4 degrees up to K = 360). The
 screen needs closure maps in [0, 1] and direction noise (``variance > 0``); otherwise, or where
 no factor applies, the planner computes every center at ``K``.
+
+Levels
+------
+Where ``F > 2`` (`screen_levels`: ``(4, 2)`` at K = 360) the centers that pass the ``K/F`` test
+are screened at ``K/2`` too before any is computed at ``K`` (its cells cost a quarter of the
+``K`` ones for independent fingers, and its bound is tighter): a center is computed at ``K``
+only when it passes the test of every level computed for it, each level with its own bound
+``B_j = safety * max(s_j, d_j)`` (``s_j`` its cells' term, ``d_j`` its largest ``P*(c) -
+Q'_j(c)`` seen at the centers computed at ``K``). A center left out has ``P*(c) <= min(Q'_j(c)
++ B_j, 1) < L + epsilon`` at some level ``j``, so the guarantee is that of each level's bound.
+The first batch (before ``L`` is known) goes to ``K`` by its ``K/F`` order, with its ``K/2``
+maps computed too (they calibrate ``d_2``); after that, the ``K/2`` maps of the centers that
+pass the ``K/F`` test, then the ``K`` maps of the next batch that passes both.
 """
 
 from __future__ import annotations
@@ -106,6 +119,7 @@ __all__ = [
     "cell_term",
     "coarse_resolution",
     "screen_factor",
+    "screen_levels",
     "screened_maps",
 ]
 
@@ -129,6 +143,10 @@ class Screen:
     observed : the largest ``P*(c) - Q'(c)`` seen (``d``).
     refined : (C,) bool, the centers computed at ``K``.
     best : the best value ``L`` at ``K``.
+    levels : the factors ``F``, coarse to fine (`screen_levels`; the first one is
+        ``coarse_resolution``'s and ``bound``'s).
+    bounds : each level's final bound.
+    at_level : the centers computed at each level.
     """
 
     epsilon: float
@@ -138,6 +156,9 @@ class Screen:
     observed: float
     refined: np.ndarray
     best: float
+    levels: tuple[int, ...] = (2,)
+    bounds: tuple[float, ...] = ()
+    at_level: tuple[int, ...] = ()
 
     def attrs(self) -> dict[str, float | int]:
         """The guarantee as attributes of the result (the "where to grasp" map, a batch plan
@@ -224,6 +245,16 @@ def cell_term(k: int, gripper: Gripper, *, factor: int = 2) -> float:
     return (factor * factor - 1) / 12 * h**2 * lobe / gripper.variance  # F = 2: 0.25 exactly
 
 
+def screen_levels(k: int, gripper: Gripper) -> tuple[int, ...] | None:
+    """The screen's factors, coarse to fine: ``(F,)`` (`screen_factor`), and ``(F, 2)`` where
+    ``F > 2`` and ``K/2`` is a screening grid too (the module's docstring, "Levels"); None
+    where no factor applies."""
+    f = screen_factor(k, gripper)
+    if f is None:
+        return None
+    return (f, 2) if f > 2 and _applies(int(k), 2, gripper) else (f,)
+
+
 def screened_maps(
     splines: list[ClosedBSpline],
     weights: np.ndarray,
@@ -236,7 +267,7 @@ def screened_maps(
     peaks: int,
     threads: int | None,
     length_scale: np.ndarray | None,
-    factor: int | None = None,
+    levels: tuple[int, ...] | None = None,
 ) -> tuple[CenterMaps, Screen] | None:
     """`center_maps` at ``K`` where it can matter, ``K/F`` elsewhere (the module's rule).
 
@@ -246,40 +277,65 @@ def screened_maps(
         As `planargrasp.estimators.multicenter.center_maps` (closure at ``mu``).
     epsilon : float
         The guarantee's slack (> 0).
-    factor : int, optional
-        ``F`` (default `screen_factor`; another one for the benchmarks and tests: it must
-        divide ``K``, with ``K/F`` at least the least resolution and even for the jaw).
+    levels : tuple of int, optional
+        The factors ``F``, coarse to fine (decreasing; default `screen_levels`; others for the
+        benchmarks and tests: each must divide ``K``, with ``K/F`` at least the least
+        resolution and even for the jaw).
 
     Returns
     -------
     (CenterMaps, Screen) or None
         The maps' summaries: the centers computed at ``K`` with their ``K`` values and peaks
-        (those of `center_maps` bit for bit), the others with those of their ``K/F`` cells on
-        the ``K`` grid (`upsampled_maps`), every peak value of those capped strictly below
-        ``L`` (the top candidate is a ``K`` one); None where the screen does not apply (the
-        caller then computes every center at ``K``).
+        (those of `center_maps` bit for bit), the others with those of their finest ``K/F``
+        cells computed on the ``K`` grid (`upsampled_maps`), every peak value of those capped
+        strictly below ``L`` (the top candidate is a ``K`` one); None where the screen does
+        not apply (the caller then computes every center at ``K``).
     """
     k = int(resolution)
-    f = screen_factor(k, gripper) if factor is None else int(factor)
-    if f is not None and (f < 2 or not _applies(k, f, gripper)):
-        raise ValueError(f"no screen at K = {k} with the factor {f}")
-    cells = cell_term(k, gripper, factor=f) if f is not None else math.inf
+    fs = screen_levels(k, gripper) if levels is None else tuple(int(f) for f in levels)
+    if fs is not None and (
+        not fs
+        or any(f < 2 or not _applies(k, f, gripper) for f in fs)
+        or any(a <= b for a, b in zip(fs, fs[1:], strict=False))
+    ):
+        raise ValueError(f"no screen at K = {k} with the factors {fs}")
+    cells = [cell_term(k, gripper, factor=f) for f in fs] if fs is not None else [math.inf]
     c = np.ascontiguousarray(centers, dtype=np.float64).reshape(-1, 2)
-    if not math.isfinite(cells) or len(c) < 2:
+    if not math.isfinite(cells[0]) or len(c) < 2:
         return None
     kw = dict(mu=mu, gripper=gripper, peaks=peaks, threads=threads, length_scale=length_scale)
-    coarse = upsampled_maps(splines, weights, c, resolution=k, factor=f, **kw)
+    coarse = upsampled_maps(splines, weights, c, resolution=k, factor=fs[0], **kw)
     best = coarse.best.copy()
     peak_value, peak_theta = coarse.peak_value.copy(), coarse.peak_theta.copy()
+    # Per level: each center's Q' (NaN where not computed), the observed d and the bound B.
+    value = [coarse.best] + [np.full(len(c), np.nan) for _ in fs[1:]]
+    observed = [0.0] * len(fs)
+    bound = [SAFETY * s for s in cells]
     refined = np.zeros(len(c), dtype=bool)
     order = np.argsort(-coarse.best, kind="stable")
     batch = 2 * (threads or default_threads())
-    top, observed = -math.inf, 0.0
-    bound = SAFETY * cells
+    top = -math.inf
+
+    def level(j: int, idx: list[int]) -> None:
+        """Level ``j``'s maps at the centers ``idx`` (their peaks replace the coarser ones)."""
+        if idx:
+            at = np.array(idx)
+            m = upsampled_maps(splines, weights, c[at], resolution=k, factor=fs[j], **kw)
+            value[j][at], peak_value[at], peak_theta[at] = m.best, m.peak_value, m.peak_theta
+
+    def passes(i: int, j: int) -> bool:  # not computed (NaN): passes, to be computed
+        v = value[j][i]
+        return not v == v or min(v + bound[j], 1.0) >= top + epsilon
+
     while True:
-        todo = [
-            i for i in order if not refined[i] and min(coarse.best[i] + bound, 1.0) >= top + epsilon
-        ]
+        todo = [i for i in order if not refined[i] and passes(i, 0)]
+        if todo and math.isfinite(top):
+            for j in range(1, len(fs)):  # the finer levels of the survivors, coarse to fine
+                level(j, [i for i in todo if np.isnan(value[j][i])])
+                todo = [i for i in todo if passes(i, j)]
+        else:  # the first batch (L unknown yet) goes to K: its finer levels only calibrate d
+            for j in range(1, len(fs)):
+                level(j, todo[:batch])
         if not todo:
             break
         idx = np.array(todo[:batch])
@@ -287,8 +343,9 @@ def screened_maps(
         best[idx], peak_value[idx], peak_theta[idx] = fine.best, fine.peak_value, fine.peak_theta
         refined[idx] = True
         top = max(top, float(fine.best.max()))
-        observed = max(observed, float(np.max(fine.best - coarse.best[idx])))
-        bound = SAFETY * max(cells, observed)
+        for j in range(len(fs)):
+            observed[j] = max(observed[j], float(np.max(fine.best - value[j][idx])))
+            bound[j] = SAFETY * max(cells[j], observed[j])
     below = np.nextafter(top, -math.inf)
     peak_value[~refined] = np.minimum(peak_value[~refined], below)
     maps = CenterMaps(
@@ -300,4 +357,17 @@ def screened_maps(
         gripper=gripper.kind,
         maps=None,
     )
-    return maps, Screen(epsilon, k // f, bound, cells, observed, refined, top)
+    at_level = tuple(int(np.count_nonzero(~np.isnan(v))) for v in value)
+    screen = Screen(
+        epsilon,
+        k // fs[0],
+        bound[0],
+        cells[0],
+        observed[0],
+        refined,
+        top,
+        fs,
+        tuple(bound),
+        at_level,
+    )
+    return maps, screen
