@@ -55,7 +55,11 @@ def test_plan_is_exhaustive_by_default_and_says_so(bottles, capsys):
 def test_plan_prints_the_screen(bottles, capsys):
     assert main(["plan", *bottles, "--gripper", "parallel", "--optimality", "0.01", *FAST]) == 0
     line = next(t for t in capsys.readouterr().out.splitlines() if t.startswith("search: "))
-    assert "epsilon-optimal" in line and "within 0.01" in line and "pruned at K/2 = 18" in line
+    assert (
+        "epsilon-optimal" in line
+        and "within 0.01" in line
+        and "pruned by the screen from K/2 = 18" in line
+    )
 
 
 def test_plan_optimality_with_a_sampled_model_is_exhaustive(bottles, capsys):

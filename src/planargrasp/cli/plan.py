@@ -291,7 +291,7 @@ def _screen_line(args: argparse.Namespace, result) -> str | None:
     return (
         f"search: epsilon-optimal, the first plan's center within {args.optimality:g} of the "
         f"exhaustive search's best; {screen['centers_at_k']} of {n} centers at "
-        f"K = {result.resolution}, {screen['centers_pruned']} pruned at "
+        f"K = {result.resolution}, {screen['centers_pruned']} pruned by the screen from "
         f"K/{result.resolution // screen['screen_resolution']} = "
         f"{screen['screen_resolution']} (bound {screen['screen_bound']:.4f})"
     )
