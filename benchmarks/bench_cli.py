@@ -15,8 +15,13 @@ does not run beside the next one. ``--against SRC`` times the first runs of anot
 too (``PYTHONPATH=SRC``, e.g. main's, unpacked with ``git archive``), alternating with this one
 in each round; ``--cold-only`` skips the warm rows.
 
+``--bytecode`` lets the commands keep Python's bytecode cache (``__pycache__/*.pyc``), as a
+user's install does: this project's sandbox sets ``PYTHONDONTWRITEBYTECODE=1``, so without
+the flag every run compiles planargrasp's modules from source (about 0.1 s of a ``map``; the
+installed packages, NumPy, SciPy and Numba, have their bytecode from pip either way).
+
 Run: ``python benchmarks/bench_cli.py [--data DIR] [--repeat 5] [--busy] [--cold 3]
-[--against SRC] [--cold-only]``
+[--against SRC] [--cold-only] [--bytecode]``
 """
 
 from __future__ import annotations
@@ -135,7 +140,16 @@ def main() -> None:
     parser.add_argument(
         "--cold-commands", default="map,plan", help="the commands --cold times (map,plan)"
     )
+    parser.add_argument(
+        "--bytecode",
+        action="store_true",
+        help="let Python keep its bytecode cache of planargrasp's modules, as an installed "
+        "package has it (unsets PYTHONDONTWRITEBYTECODE, which this project's sandbox sets: "
+        "without it each run compiles the modules' sources again)",
+    )
     args = parser.parse_args()
+    if args.bytecode:
+        os.environ.pop("PYTHONDONTWRITEBYTECODE", None)  # the warm-up runs write the cache
     py = sys.executable
     cli = [py, "-m", "planargrasp"]
     bottles = sorted(str(p) for p in args.data.glob("bottle-*.png"))
@@ -202,6 +216,7 @@ def _print(rows: dict[str, float], args) -> None:
     flags = " --busy" * args.busy + f" --cold {args.cold}" * (args.cold > 0)
     flags += f" --against {args.against}" * bool(args.against) + " --cold-only" * args.cold_only
     flags += f" --cold-commands {args.cold_commands}" * (args.cold_commands != "map,plan")
+    flags += " --bytecode" * args.bytecode
     print(f"command: python benchmarks/bench_cli.py --repeat {args.repeat}{flags}")
     print(f"load average at the end: {os.getloadavg()[0]:.1f}")
 
