@@ -13,7 +13,8 @@ and the children it waits for. After each first run it waits for the image kerne
 compile (`planargrasp.shape._image_ops`, started as the command ends) to finish, so that it
 does not run beside the next one. ``--against SRC`` times the first runs of another source tree
 too (``PYTHONPATH=SRC``, e.g. main's, unpacked with ``git archive``), alternating with this one
-in each round; ``--cold-only`` skips the warm rows.
+in each round, and the warm ``map --out`` of both trees in turns with the floor;
+``--cold-only`` skips the warm rows.
 
 ``--bytecode`` lets the commands keep Python's bytecode cache (``__pycache__/*.pyc``), as a
 user's install does: this project's sandbox sets ``PYTHONDONTWRITEBYTECODE=1``, so without
@@ -135,7 +136,7 @@ def main() -> None:
         metavar="N",
         help="also time N first runs (1 if N is omitted)",
     )
-    parser.add_argument("--against", type=Path, help="another source tree for --cold")
+    parser.add_argument("--against", type=Path, help="another source tree for --cold and map --out")
     parser.add_argument("--cold-only", action="store_true", help="only the --cold rows")
     parser.add_argument(
         "--cold-commands", default="map,plan", help="the commands --cold times (map,plan)"
@@ -193,6 +194,20 @@ def main() -> None:
         ),
         "planargrasp plan --gripper parallel (warm)": median_time(lambda: _run(jaw), args.repeat),
     }
+    if args.against:  # map --out of both trees in turns, with the floor between
+        env = {**os.environ, "PYTHONPATH": str(args.against.resolve())}
+        _run([*mapping, "--out", str(out)], env=env)  # its caches
+        times: dict[str, list[float]] = {}
+        for _ in range(args.repeat):
+            for label, argv, run_env in (
+                ("planargrasp map --out (warm), in turns", [*mapping, "--out", str(out)], None),
+                ("... [--against], in turns", [*mapping, "--out", str(out)], env),
+                ("... the floor with the libraries, in turns", [py, str(with_libraries)], None),
+            ):
+                t0 = time.perf_counter()
+                _run(argv, env=run_env)
+                times.setdefault(label, []).append(time.perf_counter() - t0)
+        rows |= {label: statistics.median(t) for label, t in times.items()}
     floor.cleanup()
     if args.busy:
         spinner = subprocess.Popen([py, "-c", SPIN])
