@@ -53,8 +53,6 @@ from planargrasp.estimators._smoothing import (
     smooth_cells,
     smooth_upsampled,
 )
-from planargrasp.estimators._tip_kernels import tip_center_jaw_map
-from planargrasp.estimators._tip_nodes import tip_center_contacts
 from planargrasp.grasp.gripper import Gripper
 from planargrasp.shape.spline import ClosedBSpline
 
@@ -221,7 +219,11 @@ def _metric_maps(shapes, center, k, parallel, mu, metric, raw, cell) -> None:
 def _tip_maps(packed, scales, center, k, parallel, mu, gripper, raw, cell) -> None:
     """The raw and cell maps with fingertips or an opening range (`grid_map`'s path:
     `planargrasp.estimators._tip_nodes` and `_tip_kernels`). The parallel jaw with fingertips
-    is one kernel call for all the shapes (`tip_center_jaw_map`, the same maps bit for bit)."""
+    is one kernel call for all the shapes (`tip_center_jaw_map`, the same maps bit for bit).
+    Their kernels are imported here: a plan with point fingers does not define them."""
+    from planargrasp.estimators._tip_kernels import tip_center_jaw_map
+    from planargrasp.estimators._tip_nodes import tip_center_contacts
+
     if parallel and gripper.finger_radius > 0:
         tip_center_jaw_map(
             packed.polys,
