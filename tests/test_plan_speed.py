@@ -35,6 +35,19 @@ def _cache(splines) -> NodeMaps:
     )
 
 
+def _count_pose_maps(monkeypatch) -> list[int]:
+    """The number of centers of each map call of the pose ranking, appended as they come."""
+    computed: list[int] = []
+    center_maps = pose_ranking.center_maps
+
+    def counted(splines, weights, centers, **kw):
+        computed.append(len(centers))
+        return center_maps(splines, weights, centers, **kw)
+
+    monkeypatch.setattr(pose_ranking, "center_maps", counted)
+    return computed
+
+
 def test_a_candidate_at_the_bound_is_not_searched():
     splines = [a.spline for a in pg.synthetic_class("bottle", n=2, rng=0, size=96)]
     pose = PoseNoise(0.05)  # class units
@@ -88,14 +101,7 @@ def test_the_search_tolerance_keeps_the_top_plan(mpeg7_dir, monkeypatch, gripper
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         bottles = load_class(mpeg7_dir, "bottle")
-    computed: list[int] = []
-    center_maps = pose_ranking.center_maps
-
-    def counted(splines, weights, centers, **kw):
-        computed.append(len(centers))
-        return center_maps(splines, weights, centers, **kw)
-
-    monkeypatch.setattr(pose_ranking, "center_maps", counted)
+    computed = _count_pose_maps(monkeypatch)
     search = pg.PlanSearch(n_centers=60, mc_samples=0)
     kw = dict(gripper=Gripper.from_name(gripper), top=3, rng=0, search=search, resolution=90)
     fast = pg.plan_grasps(bottles, pose=PoseNoise(1.0), **kw)
@@ -150,14 +156,7 @@ def test_known_maps_are_taken_only_at_the_same_centers():
 @pytest.mark.parametrize("name", ["bottle", "key"])
 def test_the_jaw_reuses_its_lattice_maps_with_the_same_plans(monkeypatch, name):
     shapes = pg.synthetic_class(name, n=3, rng=1, size=96)
-    computed: list[int] = []
-    center_maps = pose_ranking.center_maps
-
-    def counted(splines, weights, centers, **kw):
-        computed.append(len(centers))
-        return center_maps(splines, weights, centers, **kw)
-
-    monkeypatch.setattr(pose_ranking, "center_maps", counted)
+    computed = _count_pose_maps(monkeypatch)
     kw = dict(gripper=Gripper.parallel(), top=3, rng=0, resolution=60, pose=PoseNoise(1.0))
     kw["search"] = pg.PlanSearch(n_centers=40, mc_samples=0)
     seeded = pg.plan_grasps(shapes, **kw)

@@ -263,8 +263,9 @@ def add_optimality_option(p: argparse.ArgumentParser, *flags: str) -> None:
         metavar="EPS",
         help="the planner's epsilon-optimal search over the candidate centers (finite classes, "
         "closure at a fixed mu; docs/conventions.md): the top plan's center is within EPS of "
-        "the exhaustive search's best, every center screened at K/2 and only those that can "
-        f"beat the best by EPS computed at K; 0 to {MAX_OPTIMALITY:g}, for example 0.002 "
+        "the exhaustive search's best, every center screened at a coarser grid (K/2 at "
+        "K = 180, K/4 then K/2 at 360) and only those that can beat the best by EPS computed "
+        f"at K; 0 to {MAX_OPTIMALITY:g}, for example 0.002 "
         "(default 0: exhaustive, every center at K)",
     )
 

@@ -71,9 +71,10 @@ the distance between the two contacts (equal for point fingers).
 screen of the candidate centers (`planargrasp.planning._screen`; ``docs/conventions.md``,
 "Epsilon-optimal search"): the first plan's center is within EPS of the exhaustive search's
 best center at ``K``; plans 2 and on carry no such guarantee. ``settings.screen`` says what the
-screen did: the screening grid ``K/2``, the coarse-to-fine bound, the centers computed at ``K``
-and those pruned at ``K/2``. It is spelled ``--optimality`` because ``--epsilon`` is the PAC
-search's (``batch``, which has no PAC search, spells it ``--epsilon``).
+screen did: the screening grid ``K/F`` (``K/2`` at K = 180, ``K/4`` at K = 360), the
+coarse-to-fine bound, the centers computed at ``K`` and those pruned by the screen. It is
+spelled ``--optimality`` because ``--epsilon`` is the PAC search's (``batch``, which has no PAC
+search, spells it ``--epsilon`` or ``--optimality``).
 
 ``probability`` is the ranking key (the exact-grid value over the class's shapes of the metric
 ``settings.metric_value``: P(force closure) at ``--mu`` or under ``--friction``, the expected

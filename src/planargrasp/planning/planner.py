@@ -9,8 +9,8 @@ shapes, exact) or a continuous shape model (PAC search, `planargrasp.planning.pa
    the jaw angle (parallel jaw), all centers at once (`planargrasp.estimators.multicenter`);
    each map's local maxima are the candidate plans, and the map's maximum is the "where to
    grasp" value of its center; with ``PlanSearch(optimality=eps)`` only the centers that can
-   beat the best by ``eps`` are computed at ``K``, the others at ``K/2``
-   (`planargrasp.planning._screen`);
+   beat the best by ``eps`` are computed at ``K``, the others at a coarser grid (``K/2`` at
+   K = 180, ``K/4`` then ``K/2`` at K = 360: `planargrasp.planning._screen`);
 3. the best ``top + 2`` candidates after non-maximum suppression are refined: the center by a
    compass search down to a quarter of the lattice spacing, the directions on a grid twice
    (independent) or four times (parallel) as fine, whose map also gives the discretization
@@ -102,10 +102,10 @@ class PlanSearch:
     optimality : float, optional
         Finite classes: the top plan's center is within ``optimality`` of the best lattice
         (or user) center's value at ``K``, the exhaustive search's, by the screen of
-        `planargrasp.planning._screen` (every center at ``K/2``, at ``K`` only those that can
+        `planargrasp.planning._screen` (every center at ``K/F``, at ``K`` only those that can
         beat the best found by ``optimality``); None or 0: every center at ``K`` (exhaustive,
         the default). With the screen, the where values of the centers not computed at ``K``
-        are those of their ``K/2`` cells on the ``K`` grid, and the result's
+        are those of their coarser cells on the ``K`` grid, and the result's
         ``where_values.attrs`` record the screen
         (`planargrasp.planning._screen.Screen.attrs`: ``optimality``, ``screen_resolution``,
         ``screen_bound``, ``centers_at_k``, ``centers_pruned``; none of them when the search
